@@ -1,0 +1,200 @@
+"""Leg inverse kinematics: foot position in the body frame -> the leg's three joint angles.
+
+Both robots have the same leg structure: an abduction joint (haa) about the body x axis, then
+two parallel joints (hfe, kfe) about the body y axis, with fixed offsets between them.  The
+geometry is read off the pinocchio model at q = 0 (``LegGeometry.from_model``), so one closed
+form serves every robot of that structure:
+
+1. haa: the component of the foot along the pitch axis, ``w``, is constant (the sum of the
+   lateral offsets), so the abduction angle rotates (w, v_z) onto (p_y, p_z).
+2. hfe, kfe: what is left is a planar two-link arm in the leg's sagittal plane.
+
+The knee branch (and the side of the foot below the hip) is the one of the standing
+configuration, for every target.  The same formulas are written against an ``ops`` namespace so
+that the CasADi NLP can evaluate them symbolically (``leg_ik_expression``).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .robot_model import RobotModel
+
+
+class UnreachableError(ValueError):
+    """An IK target the leg cannot reach; the message names the leg, the target and why."""
+
+
+NUMPY_OPS = SimpleNamespace(sqrt=np.sqrt, atan2=np.arctan2, acos=np.arccos, cos=np.cos, sin=np.sin)
+"""Math functions used by the generic IK expression, numpy flavour (casadi has the same names)."""
+
+
+@dataclass(frozen=True)
+class LegGeometry:
+    """The fixed geometry of one roll-pitch-pitch leg, in the body frame at q = 0.
+
+    hip [m]: haa joint origin.  haa_sign, hfe_sign, kfe_sign: +1 or -1, the joint axis along
+    +/- body x (haa) or +/- body y (hfe, kfe).  r1, r2, r3 [m]: haa->hfe, hfe->kfe and kfe->foot
+    offsets.  foot_below: sign of the foot's height relative to the hip in the standing leg
+    plane (-1 when the foot is below).  knee_branch: sign of the knee's interior-angle solution
+    in the standing configuration.
+    """
+
+    leg_name: str
+    hip: np.ndarray
+    haa_sign: float
+    hfe_sign: float
+    kfe_sign: float
+    r1: np.ndarray
+    r2: np.ndarray
+    r3: np.ndarray
+    foot_below: float
+    knee_branch: float
+
+    @property
+    def lateral_offset(self) -> float:
+        """w [m]: the foot's constant offset along the pitch axis in the haa-rotated frame."""
+        return float(self.r1[1] + self.r2[1] + self.r3[1])
+
+    @staticmethod
+    def from_model(robot: RobotModel, leg: int) -> "LegGeometry":
+        """Read one leg's geometry from the pinocchio model; refuse other leg structures."""
+        model = robot.model
+        data = model.createData()
+        q0 = pin.neutral(model)
+        pin.forwardKinematics(model, data, q0)
+        pin.updateFramePlacements(model, data)
+        pin.computeJointJacobians(model, data, q0)
+        haa, hfe, kfe = robot.leg_joint_ids[leg]
+        points = [data.oMi[j].translation.copy() for j in (haa, hfe, kfe)]
+        points.append(data.oMf[robot.foot_frame_ids[leg]].translation.copy())
+        signs = []
+        for joint, axis in ((haa, 0), (hfe, 1), (kfe, 1)):
+            jacobian = pin.getJointJacobian(model, data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            direction = jacobian[3:, model.idx_vs[joint]]
+            if abs(abs(direction[axis]) - 1.0) > 1e-9:
+                raise ValueError(f"{robot.name} leg {robot.leg_names[leg]}: joint axis "
+                                 f"{direction.round(6).tolist()} is not along body "
+                                 f"{'xyz'[axis]}; no closed-form IK (use solve_leg_ik_numeric)")
+            signs.append(float(np.sign(direction[axis])))
+        r1, r2, r3 = (points[i + 1] - points[i] for i in range(3))
+        # Fix both branches from the standing configuration, then keep them for every target.
+        q_body = robot.q_standing.copy()
+        q_body[:7] = q0[:7]
+        pin.framesForwardKinematics(model, data, q_body)
+        foot_standing = data.oMf[robot.foot_frame_ids[leg]].translation.copy()
+        q_standing = q_body[robot.leg_q_indices(leg)]
+        for foot_below in (-1.0, 1.0):
+            for knee_branch in (1.0, -1.0):
+                candidate = LegGeometry(robot.leg_names[leg], points[0], *signs, r1, r2, r3,
+                                        foot_below, knee_branch)
+                if np.allclose(solve_leg_ik(candidate, foot_standing), q_standing, atol=1e-9):
+                    return candidate
+        raise ValueError(f"{robot.name} leg {robot.leg_names[leg]}: the closed form does not "
+                         "reproduce the standing configuration")
+
+
+def _leg_plane(g: LegGeometry, foot: Any, ops: Any) -> tuple[Any, ...]:
+    """Foot in the haa-rotated leg plane: (py, pz, vz, sx, sz, cos_gamma), see the module doc."""
+    px, py, pz = foot[0] - g.hip[0], foot[1] - g.hip[1], foot[2] - g.hip[2]
+    w = g.lateral_offset
+    vz = g.foot_below * ops.sqrt(py * py + pz * pz - w * w)
+    sx, sz = px - g.r1[0], vz - g.r1[2]
+    l2, l3 = np.hypot(g.r2[0], g.r2[2]), np.hypot(g.r3[0], g.r3[2])
+    cos_gamma = (sx * sx + sz * sz - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
+    return py, pz, vz, sx, sz, cos_gamma
+
+
+def leg_ik_expression(g: LegGeometry, foot: Any, ops: Any = NUMPY_OPS) -> tuple[Any, Any, Any]:
+    """Closed-form (haa, hfe, kfe) [rad] for a foot position [m] in the body frame.
+
+    Arithmetic and ``ops`` functions only, so ``foot`` may hold casadi symbols; no reachability
+    check (see ``leg_reach_residuals``).  Angles come out in (-pi, pi] without wrapping because
+    each is the atan2 of the cross and dot products of two vectors.
+    """
+    py, pz, vz, sx, sz, cos_gamma = _leg_plane(g, foot, ops)
+    w = g.lateral_offset
+    # haa turns the leg plane so that (w, vz) lands on (py, pz).
+    q1 = ops.atan2(w * pz - vz * py, w * py + vz * pz)
+    # What is left is a two-link arm in the (x, z) plane of the haa-rotated frame.
+    beta2, beta3 = np.arctan2(g.r2[2], g.r2[0]), np.arctan2(g.r3[2], g.r3[0])
+    phi = g.knee_branch * ops.acos(cos_gamma) - beta2 + beta3
+    ex = g.r2[0] + g.r3[0] * ops.cos(phi) + g.r3[2] * ops.sin(phi)
+    ez = g.r2[2] + g.r3[2] * ops.cos(phi) - g.r3[0] * ops.sin(phi)
+    theta = ops.atan2(sx * ez - sz * ex, sx * ex + sz * ez)
+    return g.haa_sign * q1, g.hfe_sign * theta, g.kfe_sign * phi
+
+
+def leg_reach_residuals(g: LegGeometry, foot: Any, ops: Any = NUMPY_OPS) -> tuple[Any, Any, Any]:
+    """Three quantities, all >= 0 exactly when a foot position [m] (body frame) is reachable.
+
+    (p_y^2 + p_z^2 - w^2 [m^2]: clear of the abduction axis; 1 - cos(gamma): within the leg's
+    length; 1 + cos(gamma): beyond its folded length).  Usable as NLP constraints.
+    """
+    py, pz, _, _, _, cos_gamma = _leg_plane(g, foot, ops)
+    w = g.lateral_offset
+    return py * py + pz * pz - w * w, 1.0 - cos_gamma, 1.0 + cos_gamma
+
+
+_CLIPPED_OPS = SimpleNamespace(sqrt=lambda x: np.sqrt(np.maximum(x, 0.0)), atan2=np.arctan2,
+                               acos=lambda x: np.arccos(np.clip(x, -1.0, 1.0)), cos=np.cos, sin=np.sin)
+"""numpy ops that absorb rounding at the reach boundary (after the reach check has passed)."""
+
+_REACH_TOLERANCE = 1e-12
+
+
+def solve_leg_ik(g: LegGeometry, foot: np.ndarray) -> np.ndarray:
+    """Joint angles (haa, hfe, kfe) [rad] that put the foot at ``foot`` [m] (body frame).
+
+    Raises UnreachableError, naming the leg, the target and the violated reach, when no
+    solution exists on this leg's branch.
+    """
+    foot = np.asarray(foot, dtype=float)
+    if foot.shape != (3,) or not np.all(np.isfinite(foot)):
+        raise UnreachableError(f"leg {g.leg_name}: foot target must be 3 finite numbers, got {foot}")
+    lateral, outer, inner = leg_reach_residuals(g, foot, _CLIPPED_OPS)
+    where = f"leg {g.leg_name}: target {np.round(foot, 4).tolist()} m"
+    if lateral < -_REACH_TOLERANCE:
+        raise UnreachableError(f"{where} is closer to the abduction axis than the leg's lateral "
+                               f"offset {abs(g.lateral_offset):.4f} m")
+    if outer < -_REACH_TOLERANCE:
+        raise UnreachableError(f"{where} is beyond the leg's reach (fully stretched)")
+    if inner < -_REACH_TOLERANCE:
+        raise UnreachableError(f"{where} is inside the leg's folded reach")
+    return np.array(leg_ik_expression(g, foot, _CLIPPED_OPS), dtype=float)
+
+
+def solve_leg_ik_numeric(robot: RobotModel, leg: int, foot: np.ndarray, q_leg_guess: np.ndarray,
+                         tolerance: float = 1e-12, max_iterations: int = 100,
+                         damping: float = 1e-6) -> tuple[bool, np.ndarray, str]:
+    """Damped least-squares IK for legs without a closed form (or to cross-check it).
+
+    foot [m] in the body frame, base at the origin with identity orientation.  Returns
+    (success, q_leg [rad], reason); a failure is a value, not an exception.
+    """
+    model, data = robot.model, robot.model.createData()
+    q = robot.q_standing.copy()
+    q[:7] = pin.neutral(model)[:7]
+    iq, iv = robot.leg_q_indices(leg), robot.leg_v_indices(leg)
+    q[iq] = q_leg_guess
+    frame = robot.foot_frame_ids[leg]
+    error = np.full(3, np.inf)
+    for iteration in range(max_iterations):
+        pin.framesForwardKinematics(model, data, q)
+        error = np.asarray(foot, dtype=float) - data.oMf[frame].translation
+        if np.linalg.norm(error) < tolerance:
+            return True, q[iq].copy(), f"converged in {iteration} iterations"
+        jacobian = pin.computeFrameJacobian(model, data, q, frame,
+                                            pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3, iv]
+        step = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + damping * np.eye(3), error)
+        q[iq] += step
+    return False, q[iq].copy(), f"no convergence: residual {np.linalg.norm(error):.3g} m"
+
+
+def leg_geometries(robot: RobotModel) -> tuple[LegGeometry, ...]:
+    """The closed-form geometry of every leg, in LEG_NAMES order."""
+    return tuple(LegGeometry.from_model(robot, leg) for leg in range(len(robot.leg_names)))

@@ -1,0 +1,182 @@
+"""Symbolic (CasADi) multibody kinematics and ZMP, built from a pinocchio model's own data.
+
+PyPI pinocchio has no CasADi bindings, so this walks the pinocchio model (joint types,
+joint placements, body inertias) and writes the first pass of the recursive Newton-Euler
+algorithm in CasADi SX: for every joint i with parent p,
+
+    v_i = X_i v_p + S_i q'_i,    a_i = X_i a_p + S_i q''_i + v_i x S_i q'_i
+
+(spatial motion vectors in the joint frame, as pinocchio does).  The link-by-link momentum rates
+and the ZMP then follow the paper's eq. 14-19 exactly as ``zmp.link_momentum_rates`` does.  It is
+generic over pinocchio's free-flyer and revolute joints, so it serves both robots; the tests
+compare it with pinocchio's numeric ZMP to 1e-9 m.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+
+from .kinematics import LegGeometry, leg_ik_expression
+from .robot_model import RobotModel
+
+_REVOLUTE_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0),
+                  "JointModelRZ": (0.0, 0.0, 1.0)}
+
+
+def _quaternion_matrix(x, y, z, w) -> ca.SX:
+    """Rotation matrix of a unit quaternion (x, y, z, w)."""
+    return ca.vertcat(
+        ca.horzcat(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+        ca.horzcat(2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+        ca.horzcat(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
+
+
+def _axis_rotation(axis: np.ndarray, angle) -> ca.SX:
+    """Rodrigues' rotation about a unit axis by a symbolic angle [rad]."""
+    k = ca.DM(pin.skew(axis))
+    return ca.DM.eye(3) + ca.sin(angle) * k + (1 - ca.cos(angle)) * (k @ k)
+
+
+def _joint_axis(joint: pin.JointModel) -> np.ndarray | None:
+    """Unit axis of a revolute joint in its own frame; None for the free flyer."""
+    name = joint.shortname()
+    if name == "JointModelFreeFlyer":
+        return None
+    if name in _REVOLUTE_AXES:
+        return np.array(_REVOLUTE_AXES[name])
+    if name == "JointModelRevoluteUnaligned":
+        return np.array(joint.axis)
+    raise ValueError(f"joint type {name}: not supported by the symbolic model")
+
+
+@dataclass(frozen=True)
+class SymbolicBody:
+    """One body's world-frame kinematics as SX: COM position [m], rotation, angular velocity
+    [rad/s] and acceleration [rad/s^2], COM classical acceleration [m/s^2]."""
+
+    position: ca.SX
+    rotation: ca.SX
+    omega: ca.SX
+    alpha: ca.SX
+    acceleration: ca.SX
+
+
+def symbolic_bodies(robot: RobotModel, q: ca.SX, v: ca.SX, a: ca.SX) -> tuple[list, list[SymbolicBody]]:
+    """World placements (R, p) of every joint and the kinematics of every body, for SX q, v, a."""
+    model = robot.model
+    placements: list = [(ca.DM.eye(3), ca.DM.zeros(3))]
+    velocities: list = [(ca.DM.zeros(3), ca.DM.zeros(3))]       # (angular, linear), joint frame
+    accelerations: list = [(ca.DM.zeros(3), ca.DM.zeros(3))]
+    bodies: list[SymbolicBody] = []
+    for i in range(1, model.njoints):
+        joint = model.joints[i]
+        iq, iv = joint.idx_q, joint.idx_v
+        fixed = model.jointPlacements[i]
+        axis = _joint_axis(joint)
+        if axis is None:
+            rotation_j = _quaternion_matrix(q[iq + 3], q[iq + 4], q[iq + 5], q[iq + 6])
+            translation_j = q[iq:iq + 3]
+            s_lin, s_ang = v[iv:iv + 3], v[iv + 3:iv + 6]
+            ds_lin, ds_ang = a[iv:iv + 3], a[iv + 3:iv + 6]
+        else:
+            rotation_j = _axis_rotation(axis, q[iq])
+            translation_j = ca.DM.zeros(3)
+            s_lin, s_ang = ca.DM.zeros(3), ca.DM(axis) * v[iv]
+            ds_lin, ds_ang = ca.DM.zeros(3), ca.DM(axis) * a[iv]
+        # parent -> child: fixed placement, then the joint's own motion.
+        rotation = ca.DM(fixed.rotation) @ rotation_j
+        translation = ca.DM(fixed.translation) + ca.DM(fixed.rotation) @ translation_j
+        parent = model.parents[i]
+        parent_rotation, parent_position = placements[parent]
+        placements.append((parent_rotation @ rotation, parent_position + parent_rotation @ translation))
+        w_p, v_p = velocities[parent]
+        dw_p, dv_p = accelerations[parent]
+        # Motion transform from the parent frame to this joint's frame.
+        w_x = rotation.T @ w_p
+        v_x = rotation.T @ (v_p + ca.cross(w_p, translation))
+        dw_x = rotation.T @ dw_p
+        dv_x = rotation.T @ (dv_p + ca.cross(dw_p, translation))
+        w_i, v_i = w_x + s_ang, v_x + s_lin
+        # a_i = X a_p + S q'' + v_i x (S q') (the free flyer's S is constant in its own frame).
+        dw_i = dw_x + ds_ang + ca.cross(w_i, s_ang)
+        dv_i = dv_x + ds_lin + ca.cross(w_i, s_lin) + ca.cross(v_i, s_ang)
+        velocities.append((w_i, v_i))
+        accelerations.append((dw_i, dv_i))
+        lever = ca.DM(model.inertias[i].lever)
+        point_velocity = v_i + ca.cross(w_i, lever)
+        point_acceleration = dv_i + ca.cross(dw_i, lever) + ca.cross(w_i, point_velocity)
+        world_rotation, world_position = placements[-1]
+        bodies.append(SymbolicBody(
+            position=world_position + world_rotation @ lever, rotation=world_rotation,
+            omega=world_rotation @ w_i, alpha=world_rotation @ dw_i,
+            acceleration=world_rotation @ point_acceleration))
+    return placements, bodies
+
+
+def symbolic_zmp(robot: RobotModel, q: ca.SX, v: ca.SX, a: ca.SX, ground_height: float = 0.0) -> ca.SX:
+    """ZMP (x, y) [m] as SX, from the link-by-link momentum rates (paper eq. 14-19)."""
+    model = robot.model
+    _, bodies = symbolic_bodies(robot, q, v, a)
+    mass = robot.total_mass
+    gravity = float(-model.gravity.linear[2])
+    mass_times_com, linear_rate, angular_rate = ca.DM.zeros(3), ca.DM.zeros(3), ca.DM.zeros(3)
+    for i, body in enumerate(bodies, start=1):
+        m_i = model.inertias[i].mass
+        inertia_world = body.rotation @ ca.DM(model.inertias[i].inertia) @ body.rotation.T
+        mass_times_com += m_i * body.position
+        linear_rate += m_i * body.acceleration
+        angular_rate += (ca.cross(body.position, m_i * body.acceleration) + inertia_world @ body.alpha
+                         + ca.cross(body.omega, inertia_world @ body.omega))
+    com = mass_times_com / mass
+    vertical = mass * gravity + linear_rate[2]
+    return ca.vertcat(
+        (mass * gravity * com[0] - angular_rate[1] + ground_height * linear_rate[0]) / vertical,
+        (mass * gravity * com[1] + angular_rate[0] + ground_height * linear_rate[1]) / vertical)
+
+
+def zmp_function(robot: RobotModel) -> ca.Function:
+    """casadi.Function zmp(q[nq], v[nv], a[nv]) -> (x, y) [m]."""
+    q, v, a = ca.SX.sym("q", robot.model.nq), ca.SX.sym("v", robot.model.nv), ca.SX.sym("a", robot.model.nv)
+    return ca.Function("zmp", [q, v, a], [symbolic_zmp(robot, q, v, a)], ["q", "v", "a"], ["zmp"])
+
+
+def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...]) -> ca.Function:
+    """casadi.Function from key points to what the gait NLP constrains.
+
+    Inputs: body position, velocity, acceleration (3 each, world, level body) and the four feet's
+    positions, velocities, accelerations (12 each, legs in LEG_NAMES order, world).
+    Outputs: zmp (2) [m]; joints (12) [rad], the IK angles in joint_names order; reach (12),
+    leg_reach_residuals of every leg (all >= 0 when reachable); knee_height (4) [m].
+    The joint rates and accelerations are the exact time derivatives of the closed-form IK:
+    q' = dIK/dp p' and q'' = dIK/dp p'' + p'^T d2IK/dp2 p'.
+    """
+    from .kinematics import leg_reach_residuals
+    model = robot.model
+    body_p, body_v, body_a = (ca.SX.sym(n, 3) for n in ("body_p", "body_v", "body_a"))
+    feet_p, feet_v, feet_a = (ca.SX.sym(n, 12) for n in ("feet_p", "feet_v", "feet_a"))
+    q, v, a = ca.SX.zeros(model.nq), ca.SX.zeros(model.nv), ca.SX.zeros(model.nv)
+    q[:3], q[6] = body_p, 1.0
+    v[:3], a[:3] = body_v, body_a
+    joints, reach = [], []
+    for leg, geometry in enumerate(geometries):
+        relative = feet_p[3 * leg:3 * leg + 3] - body_p
+        relative_v = feet_v[3 * leg:3 * leg + 3] - body_v
+        relative_a = feet_a[3 * leg:3 * leg + 3] - body_a
+        angles = ca.vertcat(*leg_ik_expression(geometry, relative, ca))
+        rate = ca.jtimes(angles, relative, relative_v)
+        acceleration = ca.jtimes(angles, relative, relative_a) + ca.jtimes(rate, relative, relative_v)
+        iq, iv = robot.leg_q_indices(leg), robot.leg_v_indices(leg)
+        for k in range(3):
+            q[int(iq[k])], v[int(iv[k])], a[int(iv[k])] = angles[k], rate[k], acceleration[k]
+        joints.append(angles)
+        reach.append(ca.vertcat(*leg_reach_residuals(geometry, relative, ca)))
+    placements, _ = symbolic_bodies(robot, q, v, a)
+    knee_height = ca.vertcat(*[placements[ids[2]][1][2] for ids in robot.leg_joint_ids])
+    return ca.Function(
+        "keypoints", [body_p, body_v, body_a, feet_p, feet_v, feet_a],
+        [symbolic_zmp(robot, q, v, a), ca.vertcat(*joints), ca.vertcat(*reach), knee_height],
+        ["body_p", "body_v", "body_a", "feet_p", "feet_v", "feet_a"],
+        ["zmp", "joints", "reach", "knee_height"])

@@ -1,0 +1,30 @@
+from glob import glob
+
+from setuptools import setup
+
+package_name = "quad_gait_planner"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=[package_name],
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", sorted(glob("config/*.yaml"))),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="quad_gait_planner developers",
+    maintainer_email="dev@quad-gait-planner.org",
+    description="ZMP-based gait planner for a 12-joint quadruped (Solo-12).",
+    license="Apache-2.0",
+    tests_require=["pytest"],
+    entry_points={
+        "console_scripts": [
+            "quad-gait = quad_gait_planner.cli:main",
+            "planner = quad_gait_planner.planner_node:main",
+            "plant = quad_gait_planner.plant_node:main",
+        ],
+    },
+)
