@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .kinematics import LegGeometry, leg_ik_expression
+from .kinematics import LegGeometry, leg_ik_expression, leg_reach_residuals
 from .robot_model import RobotModel
 
 _REVOLUTE_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0),
@@ -143,6 +143,15 @@ def zmp_function(robot: RobotModel) -> ca.Function:
     return ca.Function("zmp", [q, v, a], [symbolic_zmp(robot, q, v, a)], ["q", "v", "a"], ["zmp"])
 
 
+def _leg_ik_derivatives(geometry: LegGeometry) -> ca.Function:
+    """(p, p', p'') of the foot relative to the body -> the IK angles and their time derivatives."""
+    p, dp, ddp = ca.SX.sym("p", 3), ca.SX.sym("dp", 3), ca.SX.sym("ddp", 3)
+    angles = ca.vertcat(*leg_ik_expression(geometry, p, ca))
+    rate = ca.jtimes(angles, p, dp)
+    acceleration = ca.jtimes(angles, p, ddp) + ca.jtimes(rate, p, dp)
+    return ca.Function("leg_ik", [p, dp, ddp], [angles, rate, acceleration])
+
+
 def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...]) -> ca.Function:
     """casadi.Function from key points to what the gait NLP constrains.
 
@@ -153,7 +162,6 @@ def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
     The joint rates and accelerations are the exact time derivatives of the closed-form IK:
     q' = dIK/dp p' and q'' = dIK/dp p'' + p'^T d2IK/dp2 p'.
     """
-    from .kinematics import leg_reach_residuals
     model = robot.model
     body_p, body_v, body_a = (ca.SX.sym(n, 3) for n in ("body_p", "body_v", "body_a"))
     feet_p, feet_v, feet_a = (ca.SX.sym(n, 12) for n in ("feet_p", "feet_v", "feet_a"))
@@ -165,9 +173,7 @@ def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
         relative = feet_p[3 * leg:3 * leg + 3] - body_p
         relative_v = feet_v[3 * leg:3 * leg + 3] - body_v
         relative_a = feet_a[3 * leg:3 * leg + 3] - body_a
-        angles = ca.vertcat(*leg_ik_expression(geometry, relative, ca))
-        rate = ca.jtimes(angles, relative, relative_v)
-        acceleration = ca.jtimes(angles, relative, relative_a) + ca.jtimes(rate, relative, relative_v)
+        angles, rate, acceleration = _leg_ik_derivatives(geometry)(relative, relative_v, relative_a)
         iq, iv = robot.leg_q_indices(leg), robot.leg_v_indices(leg)
         for k in range(3):
             q[int(iq[k])], v[int(iv[k])], a[int(iv[k])] = angles[k], rate[k], acceleration[k]
