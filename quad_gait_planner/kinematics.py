@@ -29,7 +29,8 @@ class UnreachableError(ValueError):
     """An IK target the leg cannot reach; the message names the leg, the target and why."""
 
 
-NUMPY_OPS = SimpleNamespace(sqrt=np.sqrt, atan2=np.arctan2, acos=np.arccos, cos=np.cos, sin=np.sin)
+NUMPY_OPS = SimpleNamespace(sqrt=np.sqrt, atan2=np.arctan2, acos=np.arccos, cos=np.cos, sin=np.sin,
+                            fmax=np.maximum)
 """Math functions used by the generic IK expression, numpy flavour (casadi has the same names)."""
 
 
@@ -102,7 +103,8 @@ def _leg_plane(g: LegGeometry, foot: Any, ops: Any) -> tuple[Any, ...]:
     """Foot in the haa-rotated leg plane: (py, pz, vz, sx, sz, cos_gamma), see the module doc."""
     px, py, pz = foot[0] - g.hip[0], foot[1] - g.hip[1], foot[2] - g.hip[2]
     w = g.lateral_offset
-    vz = g.foot_below * ops.sqrt(py * py + pz * pz - w * w)
+    # Clamped so that an out-of-reach target gives finite residuals (the lateral one negative).
+    vz = g.foot_below * ops.sqrt(ops.fmax(py * py + pz * pz - w * w, 0.0))
     sx, sz = px - g.r1[0], vz - g.r1[2]
     l2, l3 = np.hypot(g.r2[0], g.r2[2]), np.hypot(g.r3[0], g.r3[2])
     cos_gamma = (sx * sx + sz * sz - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
@@ -140,7 +142,7 @@ def leg_reach_residuals(g: LegGeometry, foot: Any, ops: Any = NUMPY_OPS) -> tupl
     return py * py + pz * pz - w * w, 1.0 - cos_gamma, 1.0 + cos_gamma
 
 
-_CLIPPED_OPS = SimpleNamespace(sqrt=lambda x: np.sqrt(np.maximum(x, 0.0)), atan2=np.arctan2,
+_CLIPPED_OPS = SimpleNamespace(sqrt=np.sqrt, atan2=np.arctan2, fmax=np.maximum,
                                acos=lambda x: np.arccos(np.clip(x, -1.0, 1.0)), cos=np.cos, sin=np.sin)
 """numpy ops that absorb rounding at the reach boundary (after the reach check has passed)."""
 

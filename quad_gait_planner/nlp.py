@@ -21,13 +21,14 @@ sample counts.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
 
 from .gait import PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand, cycle_segments
+from .codegen import compiled
 from .kinematics import LegGeometry
 from .robot_model import RobotModel
 from .robot_spec import LEG_NAMES
@@ -47,20 +48,28 @@ class NlpOptions:
     """Settings of the gait NLP.
 
     zmp_margin [m]: required ZMP distance inside the support polygon; sample_rate [Hz]: constraint
-    samples per second in every phase (>= 100); knee_clearance [m]; reach_margin [-]: on the
+    samples per second in every phase (>= 100); kinematic_rate [Hz]: samples per second for the
+    joint-limit, reach and knee constraints (smooth, cheap to re-check densely); knee_clearance [m]; reach_margin [-]: on the
     knee's cos(gamma) residuals; per_bounds [-]; yh_max [m]; max_iterations; jit: compile the NLP
-    to C (faster solves, slower first build); yh_regularisation [1/m]: weight of yh^2.
+    to C (faster solves, slower first build); yh_regularisation [1/m]: weight of yh^2;
+    aggregate: constrain each phase's soft minimum of each family instead of every sample row
+    (conservative, see ``GaitNlp._build``); sharpness: the soft minimum's sharpness per family
+    [1 / the family's unit].
     """
 
     zmp_margin: float = 0.02
     sample_rate: float = 100.0
+    kinematic_rate: float = 20.0
     knee_clearance: float = 0.02
     reach_margin: float = 1e-3
     per_bounds: tuple[float, float] = (0.1, 0.9)
     yh_max: float = 0.15
     max_iterations: int = 100
-    jit: bool = False
+    jit: bool = True
     yh_regularisation: float = 0.01
+    aggregate: bool = True
+    sharpness: dict = field(default_factory=lambda: {
+        "zmp": 4000.0, "joint_limits": 300.0, "reach": 1000.0, "knee_clearance": 4000.0})
 
 
 @dataclass(frozen=True)
@@ -88,6 +97,10 @@ def polygon_halfplanes(feet: np.ndarray, stance: tuple[int, ...]) -> np.ndarray:
     return np.vstack([rows, np.repeat(rows[-1:], EDGES - len(rows), axis=0)])
 
 
+def _counts(duration_bound: float, rate: float) -> int:
+    return max(2, int(np.ceil(duration_bound * rate)))
+
+
 class GaitNlp:
     """The NLP for one robot, sequence and constraint-sample count; built once, solved often."""
 
@@ -98,18 +111,31 @@ class GaitNlp:
         if mode not in ("plan", "speed"):
             raise ValueError(f"mode: expected 'plan' or 'speed', got {mode!r}")
         self.robot, self.sequence, self.options, self.mode = robot, sequence, options, mode
-        per_low, per_high = options.per_bounds
-        # Sample counts fixed by the longest phase durations any allowed (per, T) can give.
-        self.phase1_count = max(2, int(np.ceil(per_high * max_step_duration * options.sample_rate)))
-        self.swing_count = max(2, int(np.ceil((1 - per_low) * max_step_duration / 2 * options.sample_rate)))
         self.max_step_duration = max_step_duration
+        per_low, per_high = options.per_bounds
+        # Sample counts fixed by the longest phase durations any allowed (per, T) can give, so
+        # every phase is sampled at least at the configured rate.
+        longest = (per_high * max_step_duration, (1 - per_low) * max_step_duration / 2)
+        self.zmp_layout = self._layout([_counts(d, options.sample_rate) for d in longest])
+        self.kinematic_layout = self._layout([_counts(d, options.kinematic_rate) for d in longest])
         self._build(keypoint_function(robot, geometries))
 
-    # --- decision variables and parameters ------------------------------------------------
-    def _parameter_count(self) -> int:
+    @staticmethod
+    def _layout(counts: list[int]) -> list[tuple[int, float]]:
+        """(segment index, phase fraction u) of every sample, the cycle's end included."""
+        layout = []
+        for index in range(SEGMENTS_PER_CYCLE):
+            count = counts[0] if index % PHASES_PER_STEP == 0 else counts[1]
+            layout += [(index, k / count) for k in range(count)]
+        return layout + [(SEGMENTS_PER_CYCLE - 1, 1.0)]
+
+    # --- parameters --------------------------------------------------------------------------
+    @staticmethod
+    def _parameter_count() -> int:
         return 2 + 9 + 12 + SEGMENTS_PER_CYCLE * EDGES * 3
 
-    def _unpack(self, p):
+    @staticmethod
+    def _unpack(p):
         command = SimpleNamespace(length=p[0], height=p[1])
         state = SimpleNamespace(body_position=[p[2], p[5], p[8]], body_velocity=[p[3], p[6], 0.0],
                                 body_acceleration=[p[4], p[7], 0.0],
@@ -118,93 +144,107 @@ class GaitNlp:
 
     def parameters(self, command: StepCommand, state: GaitState) -> np.ndarray:
         """The numeric parameter vector for a command from a state."""
-        halfplanes = []
+        # The stance feet of every phase do not depend on (per, yh): any values give them.
         numeric = cycle_segments(command, state, self.sequence, 0.5, 0.0)
-        for segment in numeric:
-            halfplanes.append(polygon_halfplanes(np.array(segment.feet, dtype=float), segment.stance_legs()))
+        halfplanes = [polygon_halfplanes(np.array(s.feet, dtype=float), s.stance_legs()) for s in numeric]
         b, v, a = state.body_position, state.body_velocity, state.body_acceleration
         return np.concatenate([[command.length, command.height, b[0], v[0], a[0], b[1], v[1], a[1],
-                                b[2], 0.0, 0.0], np.asarray(state.feet, dtype=float).ravel(),
+                                b[2], command.step_duration, 0.0], np.asarray(state.feet, dtype=float).ravel(),
                                np.concatenate(halfplanes).ravel()])
 
-    def sample_layout(self) -> list[tuple[int, float]]:
-        """(segment index, phase fraction u) of every constraint sample, the cycle end included."""
-        layout = []
-        for index in range(SEGMENTS_PER_CYCLE):
-            count = self.phase1_count if index % PHASES_PER_STEP == 0 else self.swing_count
-            layout += [(index, k / count) for k in range(count)]
-        return layout + [(SEGMENTS_PER_CYCLE - 1, 1.0)]
-
     # --- formulation -----------------------------------------------------------------------
+    @staticmethod
+    def _keypoint_matrix(segments, layout) -> ca.SX:
+        """39 x len(layout): body p, v, a then feet p, v, a at every sample, as SX."""
+        columns = []
+        for index, u in layout:
+            body_p, body_v, body_a, feet_p, feet_v, feet_a = segments[index].keypoints(u)
+            columns.append(ca.vertcat(*body_p, *body_v, *body_a, *[c for f in feet_p for c in f],
+                                      *[c for f in feet_v for c in f], *[c for f in feet_a for c in f]))
+        return ca.horzcat(*columns)
+
+    def _compiled(self, function: ca.Function) -> ca.Function:
+        """The function (and its forward derivatives) as cached compiled C when options.jit."""
+        return compiled(function) if self.options.jit else function
+
     def _build(self, keypoints: ca.Function) -> None:
+        # Decision variables and parameters.
         w = ca.SX.sym("w", len(VARIABLES))
         p = ca.SX.sym("p", self._parameter_count())
-        per, yh, step_duration, s = w[0], w[1], w[2], w[3]
         command, state, offset = self._unpack(p)
-        segments = cycle_segments(command, state, self.sequence, per, yh, step_duration)
-        columns, planes = [], []
-        layout = self.sample_layout()
-        for index, u in layout:
-            keys = segments[index].keypoints(u)
-            columns.append(ca.vertcat(*keys[0], *keys[1], *keys[2], *[c for f in keys[3] for c in f],
-                                      *[c for f in keys[4] for c in f], *[c for f in keys[5] for c in f]))
-            start = offset + index * EDGES * 3
-            planes.append(ca.reshape(p[start:start + EDGES * 3], 3, EDGES).T)
-        inputs = ca.Function("inputs", [w, p], [ca.horzcat(*columns)])
-        count = len(layout)
-        self.sample_count = count
+        # In plan mode T is the command's (a parameter), so derivatives need only per and yh.
+        step_duration = p[9] if self.mode == "plan" else w[2]
+        segments = cycle_segments(command, state, self.sequence, w[0], w[1], step_duration)
+        inputs = ca.Function("inputs", [w, p], [self._keypoint_matrix(segments, self.zmp_layout),
+                                                self._keypoint_matrix(segments, self.kinematic_layout)])
+        planes = ca.vertcat(*[ca.reshape(p[offset + i * EDGES * 3:offset + (i + 1) * EDGES * 3], 3, EDGES).T
+                              for i, _ in self.zmp_layout])
+        plane_function = ca.Function("planes", [p], [planes])
+        # Split the key-point function: the ZMP needs rates, the kinematic constraints do not.
+        symbols = keypoints.sx_in()
+        outputs = keypoints.call(symbols)
+        zmp_of = self._compiled(ca.Function("zmp_of_keypoints", symbols, [outputs[0]]))
+        kinematics_of = self._compiled(ca.Function("kinematics_of_keypoints", symbols, outputs[1:]))
 
         wm, pm = ca.MX.sym("w", len(VARIABLES)), ca.MX.sym("p", self._parameter_count())
-        stacked = inputs(wm, pm)
-        mapped = keypoints.map(count, "serial")
-        zmp, joints, reach, knee = mapped(stacked[0:3, :], stacked[3:6, :], stacked[6:9, :],
-                                          stacked[9:21, :], stacked[21:33, :], stacked[33:45, :])
-        plane_matrix = ca.Function("planes", [p], [ca.vertcat(*planes)])(pm)  # (count*EDGES) x 3
-        # For sample j and edge e: n_x zmp_x + n_y zmp_y - o - s.
-        zx = ca.reshape(ca.repmat(zmp[0, :], EDGES, 1), EDGES * count, 1)
-        zy = ca.reshape(ca.repmat(zmp[1, :], EDGES, 1), EDGES * count, 1)
-        zmp_rows = plane_matrix[:, 0] * zx + plane_matrix[:, 1] * zy - plane_matrix[:, 2] - wm[3]
-        self._families = {
-            "zmp": zmp_rows,
-            "joint_limits": ca.reshape(joints, -1, 1),
-            "reach": ca.reshape(reach, -1, 1),
-            "knee_clearance": ca.reshape(knee, -1, 1),
+        zmp_inputs, kinematic_inputs = inputs(wm, pm)
+
+        def split(matrix):
+            return (matrix[0:3, :], matrix[3:6, :], matrix[6:9, :], matrix[9:21, :],
+                    matrix[21:33, :], matrix[33:45, :])
+
+        zmp = zmp_of.map(len(self.zmp_layout), "thread", 2)(*split(zmp_inputs))
+        joints, reach, knee = kinematics_of.map(len(self.kinematic_layout), "serial")(*split(kinematic_inputs))
+        plane_matrix = plane_function(pm)                       # (samples * EDGES) x 3
+        zx = ca.reshape(ca.repmat(zmp[0, :], EDGES, 1), -1, 1)
+        zy = ca.reshape(ca.repmat(zmp[1, :], EDGES, 1), -1, 1)
+        # Constraints, by family (TOWR-style), as slacks that are >= 0 when satisfied.
+        rows_per_sample = {"zmp": EDGES, "joint_limits": 24, "reach": 12, "knee_clearance": 4}
+        self._slacks = {
+            "zmp": plane_matrix[:, 0] * zx + plane_matrix[:, 1] * zy - plane_matrix[:, 2],
+            "joint_limits": ca.vertcat(*[ca.vertcat(joints[:, k] - self.robot.lower_limit,
+                                                    self.robot.upper_limit - joints[:, k])
+                                         for k in range(len(self.kinematic_layout))]),
+            "reach": ca.reshape(reach, -1, 1) - np.tile([0.0, self.options.reach_margin,
+                                                         self.options.reach_margin],
+                                                        4 * len(self.kinematic_layout)),
+            "knee_clearance": ca.reshape(knee, -1, 1) - self.options.knee_clearance,
         }
-        g = ca.vertcat(*self._families.values())
+        self._rows_per_sample = rows_per_sample
+        rows = []
+        for name in CONSTRAINT_FAMILIES:
+            slack = self._slacks[name] - (wm[3] if name == "zmp" else 0.0)
+            layout = self.zmp_layout if name == "zmp" else self.kinematic_layout
+            segment_of_row = np.repeat([index for index, _ in layout], rows_per_sample[name])
+            if self.options.aggregate:
+                # Kreisselmeier-Steinhauser soft minimum per phase: a lower bound of the smallest
+                # slack (by at most ln(rows) / sharpness), so softmin >= 0 keeps every sample's
+                # constraint, with 12 rows per family instead of thousands.
+                sharpness = self.options.sharpness[name]
+                for segment in range(SEGMENTS_PER_CYCLE):
+                    part = slack[np.flatnonzero(segment_of_row == segment).tolist()]
+                    low = ca.mmin(part)
+                    rows.append(low - ca.log(ca.sum1(ca.exp(-sharpness * (part - low)))) / sharpness)
+            else:
+                rows.append(slack)
+        g = ca.vertcat(*rows)
+        # Objective.
         if self.mode == "plan":
             objective = -wm[3] + self.options.yh_regularisation * wm[1] ** 2
         else:
             objective = wm[2]
-        ipopt = {"print_level": 0, "max_iter": self.options.max_iterations, "tol": 1e-8,
-                 "acceptable_tol": 1e-6, "sb": "yes", "mu_strategy": "adaptive",
+        ipopt = {"max_iter": self.options.max_iterations, "tol": 1e-8, "acceptable_tol": 1e-6,
+                 "sb": "yes", "print_level": 0, "mu_strategy": "adaptive",
                  "hessian_approximation": "limited-memory"}
-        solver_options = {"ipopt": ipopt, "print_time": False}
-        if self.options.jit:
-            solver_options.update({"jit": True, "compiler": "shell",
-                                   "jit_options": {"flags": ["-O2"], "verbose": False}})
-        self.solver = ca.nlpsol("gait", "ipopt", {"x": wm, "p": pm, "f": objective, "g": g}, solver_options)
-        self._family_sizes = {name: expr.shape[0] for name, expr in self._families.items()}
-        self._evaluate = ca.Function("families", [wm, pm], list(self._families.values()))
+        problem = {"x": wm, "p": pm, "f": objective, "g": g}
+        self.solver = ca.nlpsol("gait", "ipopt", problem, {"ipopt": ipopt, "print_time": False, "calc_lam_p": False})
+        # A warm start (previous primal and dual values) wants a small initial barrier parameter.
+        warm = {**ipopt, "warm_start_init_point": "yes", "mu_init": 1e-5,
+                "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6}
+        self.warm_solver = ca.nlpsol("gait_warm", "ipopt", problem, {"ipopt": warm, "print_time": False, "calc_lam_p": False})
+        self.lbg, self.ubg = np.zeros(g.shape[0]), np.full(g.shape[0], np.inf)
+        self._evaluate = ca.Function("slacks", [wm, pm], [self._slacks[n] for n in CONSTRAINT_FAMILIES])
         self._zmp = ca.Function("zmp", [wm, pm], [zmp])
-        self._bounds()
-
-    def _bounds(self) -> None:
-        count, robot, options = self.sample_count, self.robot, self.options
-        lower = {"zmp": np.zeros(EDGES * count),
-                 "joint_limits": np.tile(robot.lower_limit, count),
-                 "reach": np.full(12 * count, options.reach_margin),
-                 "knee_clearance": np.full(4 * count, options.knee_clearance)}
-        upper = {"zmp": np.full(EDGES * count, np.inf),
-                 "joint_limits": np.tile(robot.upper_limit, count),
-                 "reach": np.full(12 * count, np.inf),
-                 "knee_clearance": np.full(4 * count, np.inf)}
-        # The reach residual of the lateral term is in m^2; keep its bound at a plain zero.
-        lateral = np.zeros((count, 4, 3), dtype=bool)
-        lateral[:, :, 0] = True
-        lower["reach"][lateral.ravel()] = 0.0
-        self.lbg = np.concatenate([lower[name] for name in CONSTRAINT_FAMILIES])
-        self.ubg = np.concatenate([upper[name] for name in CONSTRAINT_FAMILIES])
-        self._family_bounds = (lower, upper)
 
     # --- solve -----------------------------------------------------------------------------
     def solve(self, command: StepCommand, state: GaitState, margin: float,
@@ -226,14 +266,15 @@ class GaitNlp:
         else:
             x0 = np.clip(warm_start[0], lbx, ubx)
             arguments = {"x0": x0, "lam_x0": warm_start[1], "lam_g0": warm_start[2]}
+        solver = self.solver if warm_start is None else self.warm_solver
         started = time.perf_counter()
-        solution = self.solver(p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, **arguments)
+        solution = solver(p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, **arguments)
         elapsed = time.perf_counter() - started
-        stats = self.solver.stats()
+        stats = solver.stats()
         x = np.array(solution["x"]).ravel()
         values = [np.array(v).ravel() for v in self._evaluate(x, p)]
         families = dict(zip(CONSTRAINT_FAMILIES, values))
-        zmp_rows = families["zmp"] + x[3]  # distances without the epigraph variable
+        zmp_rows = families["zmp"]
         return NlpResult(
             success=bool(stats["success"]), status=str(stats["return_status"]),
             per=float(x[0]), yh=float(x[1]), step_duration=float(x[2]),
@@ -246,22 +287,20 @@ class GaitNlp:
         """The symbolic ZMP at the constraint samples (count x 2) [m] for a solution."""
         return np.array(self._zmp(result.warm_start[0], self.parameters(command, state))).T
 
-    def worst_violation(self, result: NlpResult, margin: float) -> tuple[str, int, float] | None:
-        """(family, sample index, amount) of the most violated constraint at a result, or None.
-
-        For the ZMP the amount is how far [m] the sampled ZMP falls short of ``margin``.
-        """
-        lower, upper = self._family_bounds
+    def worst_violation(self, result: NlpResult, margin: float) -> tuple[str, int, float, float] | None:
+        """(family, segment index, phase fraction u, amount) of the most violated per-sample
+        constraint at a result, or None.  For the ZMP the amount is how far [m] the sampled ZMP
+        falls short of ``margin``."""
         worst = None
         for name in CONSTRAINT_FAMILIES:
-            values = result.constraints[name]
+            slack = result.constraints[name]
             if name == "zmp":
-                distance = (values + result.warm_start[0][3]).reshape(-1, EDGES).min(axis=1)
-                deficit, per_sample = margin - distance, 1
+                slack = slack.reshape(-1, EDGES).min(axis=1) - margin
+                per_sample, layout = 1, self.zmp_layout
             else:
-                deficit = np.maximum(lower[name] - values, values - upper[name])
-                per_sample = {"joint_limits": 12, "reach": 12, "knee_clearance": 4}[name]
-            index = int(np.argmax(deficit))
-            if deficit[index] > 1e-6 and (worst is None or deficit[index] > worst[2]):
-                worst = (name, index // per_sample, float(deficit[index]))
+                per_sample, layout = self._rows_per_sample[name], self.kinematic_layout
+            index = int(np.argmin(slack))
+            if -slack[index] > 1e-6 and (worst is None or -slack[index] > worst[3]):
+                segment, u = layout[index // per_sample]
+                worst = (name, segment, u, float(-slack[index]))
         return worst

@@ -170,19 +170,16 @@ class Planner:
         worst = nlp.worst_violation(result, margin)
         if worst is None:
             return f"solver status {result.status}"
-        family, sample, amount = worst
-        index, u = nlp.sample_layout()[sample]
+        family, index, u, amount = worst
         segment = cycle_segments(command, state, self.config.sequence, result.per, result.yh,
                                  result.step_duration)[index]
         when = state.time + float(segment.start) + u * float(segment.duration)
         swing = (f", {LEG_NAMES[segment.swing_leg]} swinging" if segment.swing_leg is not None
                  else ", four feet down")
-        unit = "m" if family in ("zmp", "knee_clearance") else ""
         what = {"zmp": f"the ZMP is {amount:.4f} m short of the {margin:.3f} m margin",
                 "joint_limits": f"a joint exceeds its limit by {amount:.4f} rad",
                 "reach": f"a foot is out of reach (residual {amount:.4g})",
                 "knee_clearance": f"a knee is {amount:.4f} m too low"}[family]
-        del unit
         return (f"{family}: {what} at t = {when:.3f} s (step {segment.step + 1}, "
                 f"phase {segment.phase}{swing}); solver status {result.status}")
 
