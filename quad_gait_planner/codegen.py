@@ -24,12 +24,12 @@ COMPILER_FLAGS = ("-O2", "-fPIC")
 FORWARD_DIRECTIONS = (1, 2, 3, 4)
 
 
-def _key(function: ca.Function) -> str:
+def _key(function: ca.Function, directions: tuple[int, ...]) -> str:
     digest = hashlib.sha256()
     digest.update(function.serialize().encode())
     digest.update(" ".join(COMPILER_FLAGS).encode())
     digest.update(ca.__version__.encode())
-    digest.update(repr(FORWARD_DIRECTIONS).encode())
+    digest.update(repr(directions).encode())
     return digest.hexdigest()[:20]
 
 
@@ -64,10 +64,12 @@ def _compile_library(parts: list[ca.Function], library: Path) -> None:
         os.replace(temporary, library)
 
 
-def compiled(function: ca.Function, cache_dir: Path = CACHE_DIR) -> ca.Function:
-    """``function`` as compiled C with its forward derivatives, from the disk cache if present."""
-    library = Path(cache_dir) / f"{function.name()}-{_key(function)}.so"
+def compiled(function: ca.Function, directions: tuple[int, ...] = FORWARD_DIRECTIONS,
+             cache_dir: Path = CACHE_DIR) -> ca.Function:
+    """``function`` as compiled C with its forward derivatives of ``directions`` directions, from
+    the disk cache if present."""
+    library = Path(cache_dir) / f"{function.name()}-{_key(function, directions)}.so"
     if not library.exists():
-        parts = [function] + [function.forward(n) for n in FORWARD_DIRECTIONS]
+        parts = [function] + [function.forward(n) for n in directions]
         _compile_library(parts, library)
     return ca.external(function.name(), str(library))

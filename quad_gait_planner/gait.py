@@ -27,7 +27,7 @@ from typing import Any, Sequence
 import numpy as np
 import pinocchio as pin
 
-from .bezier import quintic_control_points, quintic_eval
+from .bezier import BezierCurve, quintic_control_points, quintic_eval
 from .robot_model import RobotModel
 from .robot_spec import LEG_NAMES
 
@@ -167,6 +167,38 @@ class Segment:
         return body[0], body[1], body[2], feet_p, feet_v, feet_a
 
 
+def _curve(points: list, duration: float, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity, acceleration of a numeric scalar quintic at phase fractions u."""
+    curve = BezierCurve(np.array(points, dtype=float).reshape(6, 1), float(duration))
+    t = np.asarray(u) * float(duration)
+    return curve.position(t)[:, 0], curve.velocity(t)[:, 0], curve.acceleration(t)[:, 0]
+
+
+def segment_keypoints_batch(segment: Segment, u: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``Segment.keypoints`` for many phase fractions at once (numeric segments only).
+
+    Returns body p, v, a (m x 3) and feet p, v, a (m x 4 x 3).
+    """
+    u = np.asarray(u, dtype=float)
+    count = len(u)
+    body = np.zeros((3, count, 3))
+    x = _curve(segment.body_x, segment.body_x_duration, segment.body_u0 + u * segment.body_du)
+    y = (_curve(segment.body_y, segment.duration, u) if segment.phase == 1
+         else (np.full(count, float(segment.body_y[-1])), np.zeros(count), np.zeros(count)))
+    for k in range(3):
+        body[k, :, 0], body[k, :, 1] = x[k], y[k]
+    body[0, :, 2] = float(segment.body_z)
+    feet = np.zeros((3, count, len(LEG_NAMES), 3))
+    feet[0] = np.array(segment.feet, dtype=float)[None]
+    if segment.swing_leg is not None:
+        fx = _curve(segment.swing_x, segment.duration, u)
+        fz = _curve(segment.swing_z, segment.duration, u)
+        for k in range(3):
+            feet[k, :, segment.swing_leg, 0], feet[k, :, segment.swing_leg, 2] = fx[k], fz[k]
+        feet[0, :, segment.swing_leg, 1] = float(segment.swing_y)
+    return body[0], body[1], body[2], feet[0], feet[1], feet[2]
+
+
 def gait_parameters(command: StepCommand, per: float, yh: float, previous_yh: float) -> GaitParameters:
     """The table-2 values of the first step of a cycle for given free parameters (numbers)."""
     step_duration = command.step_duration
@@ -267,23 +299,22 @@ class SampledCycle:
 
 def sample_cycle(segments: Sequence[Segment], start_time: float, rate: float,
                  include_end: bool = True) -> SampledCycle:
-    """Evaluate numeric segments at ``rate`` [Hz] (uniform time grid; the cycle end included)."""
-    total = float(sum(s.duration for s in segments))
-    count = int(round(total * rate))
-    times = np.arange(count + (1 if include_end else 0)) / rate
+    """Evaluate numeric segments at ``rate`` [Hz] on a uniform time grid (the cycle end included).
+
+    A sample exactly on a phase boundary belongs to the later phase (the end to the last).
+    """
+    total = float(sum(float(s.duration) for s in segments))
+    times = np.arange(int(round(total * rate)) + (1 if include_end else 0)) / rate
     times = times[times <= total + 1e-12]
     starts = np.array([float(s.start) for s in segments])
-    rows = []
-    for t in times:
-        index = min(int(np.searchsorted(starts, t, side="right")) - 1, len(segments) - 1)
-        segment = segments[index]
-        u = min(max((t - float(segment.start)) / float(segment.duration), 0.0), 1.0)
-        rows.append((segment, segment.keypoints(u)))
-    def stack(k: int) -> np.ndarray:
-        return np.array([np.array(keys[k], dtype=float) for _, keys in rows])
-    stance = np.array([[leg in seg.stance_legs() for leg in range(len(LEG_NAMES))] for seg, _ in rows])
-    return SampledCycle(
-        time=start_time + times, body_position=stack(0), body_velocity=stack(1),
-        body_acceleration=stack(2), foot_position=stack(3), foot_velocity=stack(4),
-        foot_acceleration=stack(5), stance=stance,
-        step=np.array([seg.step for seg, _ in rows]), phase=np.array([seg.phase for seg, _ in rows]))
+    owner = np.minimum(np.searchsorted(starts, times + 1e-12, side="right") - 1, len(segments) - 1)
+    parts: list[tuple] = []
+    for index, segment in enumerate(segments):
+        chosen = owner == index
+        u = np.clip((times[chosen] - float(segment.start)) / float(segment.duration), 0.0, 1.0)
+        keys = segment_keypoints_batch(segment, u)
+        stance = np.zeros((len(u), len(LEG_NAMES)), dtype=bool)
+        stance[:, list(segment.stance_legs())] = True
+        parts.append((*keys, stance, np.full(len(u), segment.step), np.full(len(u), segment.phase)))
+    columns = [np.concatenate([part[k] for part in parts]) for k in range(9)]
+    return SampledCycle(start_time + times, *columns)

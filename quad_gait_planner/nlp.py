@@ -184,7 +184,7 @@ class GaitNlp:
         symbols = keypoints.sx_in()
         outputs = keypoints.call(symbols)
         zmp_of = self._compiled(ca.Function("zmp_of_keypoints", symbols, [outputs[0]]))
-        kinematics_of = self._compiled(ca.Function("kinematics_of_keypoints", symbols, outputs[1:]))
+        kinematics_of = self._compiled(ca.Function("kinematics_of_keypoints", symbols, outputs[1:4]))
 
         wm, pm = ca.MX.sym("w", len(VARIABLES)), ca.MX.sym("p", self._parameter_count())
         zmp_inputs, kinematic_inputs = inputs(wm, pm)
@@ -211,8 +211,9 @@ class GaitNlp:
             "knee_clearance": ca.reshape(knee, -1, 1) - self.options.knee_clearance,
         }
         self._rows_per_sample = rows_per_sample
-        rows = []
+        rows, self._family_rows = [], {}
         for name in CONSTRAINT_FAMILIES:
+            first = sum(row.shape[0] for row in rows)
             slack = self._slacks[name] - (wm[3] if name == "zmp" else 0.0)
             layout = self.zmp_layout if name == "zmp" else self.kinematic_layout
             segment_of_row = np.repeat([index for index, _ in layout], rows_per_sample[name])
@@ -227,6 +228,7 @@ class GaitNlp:
                     rows.append(low - ca.log(ca.sum1(ca.exp(-sharpness * (part - low)))) / sharpness)
             else:
                 rows.append(slack)
+            self._family_rows[name] = slice(first, sum(row.shape[0] for row in rows))
         g = ca.vertcat(*rows)
         # Objective.
         if self.mode == "plan":
@@ -249,8 +251,16 @@ class GaitNlp:
     # --- solve -----------------------------------------------------------------------------
     def solve(self, command: StepCommand, state: GaitState, margin: float,
               warm_start: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
-              step_duration_bounds: tuple[float, float] | None = None) -> NlpResult:
-        """Solve for (per, yh[, T]) from ``state``; margin [m] is the required smallest margin."""
+              step_duration_bounds: tuple[float, float] | None = None,
+              extra_margins: dict[str, float] | None = None) -> NlpResult:
+        """Solve for (per, yh[, T]) from ``state``; margin [m] is the required smallest ZMP margin.
+
+        extra_margins: per constraint family, an amount every slack must exceed (in the family's
+        unit), used to tighten a family when the dense re-check finds a peak between samples.
+        """
+        lbg = self.lbg.copy()
+        for name, amount in (extra_margins or {}).items():
+            lbg[self._family_rows[name]] = amount
         per_low, per_high = self.options.per_bounds
         T = command.step_duration
         t_low, t_high = step_duration_bounds if step_duration_bounds else (T, T)
@@ -268,7 +278,7 @@ class GaitNlp:
             arguments = {"x0": x0, "lam_x0": warm_start[1], "lam_g0": warm_start[2]}
         solver = self.solver if warm_start is None else self.warm_solver
         started = time.perf_counter()
-        solution = solver(p=p, lbx=lbx, ubx=ubx, lbg=self.lbg, ubg=self.ubg, **arguments)
+        solution = solver(p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=self.ubg, **arguments)
         elapsed = time.perf_counter() - started
         stats = solver.stats()
         x = np.array(solution["x"]).ravel()

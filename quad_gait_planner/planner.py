@@ -11,16 +11,22 @@ from dataclasses import dataclass, field
 from typing import Any, Optional
 
 import numpy as np
+import pinocchio as pin
 
 from .gait import (SEQUENCES, GaitState, SampledCycle, StepCommand, cycle_segments, end_state,
                    sample_cycle)
-from .kinematics import UnreachableError, leg_geometries, leg_reach_residuals
-from .motion import WholeBodyMotion, whole_body_motion
+from .codegen import compiled
+from .kinematics import leg_geometries, leg_reach_residuals
+from .motion import WholeBodyMotion
 from .nlp import GaitNlp, NlpOptions, NlpResult
 from .robot_model import RobotModel, load_robot
 from .robot_spec import LEG_NAMES
 from .support_polygon import SupportPolygon
-from .zmp import zmp_trajectory
+from .symbolic_model import keypoint_function
+
+
+DURATION_CLASS_BASE = 0.25
+DURATION_CLASS_RATIO = 1.5
 
 
 class CommandError(ValueError):
@@ -71,6 +77,19 @@ class GaitPlan:
     warm_start: Any = None
 
 
+@dataclass(frozen=True)
+class DenseCycle:
+    """A cycle evaluated densely: samples, joint motion, exact ZMP (N x 2) [m], its margin (N)
+    [m], reach residuals (N x 12) and knee heights (N x 4) [m]."""
+
+    samples: SampledCycle
+    motion: WholeBodyMotion
+    zmp: np.ndarray
+    margin: np.ndarray
+    reach: np.ndarray
+    knee: np.ndarray
+
+
 def _finite_positive(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise CommandError(f"{name}: must be a number, got {type(value).__name__}")
@@ -95,6 +114,8 @@ class Planner:
         self.robot = robot if robot is not None else load_robot(config.robot)
         self.geometries = leg_geometries(self.robot)
         self._nlps: dict[tuple, GaitNlp] = {}
+        # The dense re-check evaluates the same symbolic model as the NLP, compiled.
+        self._keypoints = compiled(keypoint_function(self.robot, self.geometries), directions=())
         standing = GaitState.standing(self.robot)
         self.max_length = self._largest(lambda v: self._reachable(StepCommand(v, 0.01, 0.1), standing), 1.0)
 
@@ -142,28 +163,73 @@ class Planner:
 
     # --- solving -----------------------------------------------------------------------------
     def nlp(self, step_duration: float, mode: str = "plan") -> GaitNlp:
-        """The built NLP for a step duration bound (cached by its sample counts)."""
-        options = self.config.nlp
-        key = (mode, int(np.ceil(options.per_bounds[1] * step_duration * options.sample_rate)),
-               int(np.ceil((1 - options.per_bounds[0]) * step_duration / 2 * options.sample_rate)))
+        """The built NLP whose sampling covers ``step_duration`` [s].
+
+        NLPs are cached by step-duration class (upper bounds 0.25 s x 1.5^k): a class's NLP
+        samples its longest step at the configured rate, so every shorter step is sampled more
+        densely, and commands of similar duration share one compiled NLP.
+        """
+        bound = DURATION_CLASS_BASE
+        while bound < step_duration * (1 - 1e-12):
+            bound *= DURATION_CLASS_RATIO
+        key = (mode, round(bound, 9))
         if key not in self._nlps:
-            self._nlps[key] = GaitNlp(self.robot, self.geometries, self.config.sequence,
-                                      step_duration, options, mode)
+            self._nlps[key] = GaitNlp(self.robot, self.geometries, self.config.sequence, bound,
+                                      self.config.nlp, mode)
         return self._nlps[key]
+
+    def _dense(self, command: StepCommand, state: GaitState, per: float, yh: float,
+               rate: float) -> "DenseCycle":
+        """The numeric cycle at ``rate`` [Hz] through the compiled symbolic model."""
+        sampled = sample_cycle(cycle_segments(command, state, self.config.sequence, per, yh),
+                               state.time, rate)
+        count = len(sampled.time)
+        inputs = [sampled.body_position.T, sampled.body_velocity.T, sampled.body_acceleration.T,
+                  sampled.foot_position.reshape(count, 12).T, sampled.foot_velocity.reshape(count, 12).T,
+                  sampled.foot_acceleration.reshape(count, 12).T]
+        zmp, joints, reach, knee, rates, accelerations = (np.array(out).T for out in self._keypoints(*inputs))
+        model = self.robot.model
+        q = np.tile(pin.neutral(model), (count, 1))
+        v, a = np.zeros((count, model.nv)), np.zeros((count, model.nv))
+        q[:, :3], v[:, :3], a[:, :3] = sampled.body_position, sampled.body_velocity, sampled.body_acceleration
+        joint_q, joint_v = self.robot.joint_q_indices(), self.robot.joint_v_indices()
+        q[:, joint_q], v[:, joint_v], a[:, joint_v] = joints, rates, accelerations
+        margin = np.empty(count)
+        for step, phase in set(zip(sampled.step.tolist(), sampled.phase.tolist())):
+            chosen = (sampled.step == step) & (sampled.phase == phase)
+            first = np.flatnonzero(chosen)[0]
+            polygon = SupportPolygon.from_points(
+                sampled.foot_position[first][sampled.stance[first]][:, :2])
+            margin[chosen] = polygon.signed_distance(zmp[chosen])
+        return DenseCycle(sampled, WholeBodyMotion(sampled.time, q, v, a), zmp, margin, reach, knee)
 
     def evaluate(self, command: StepCommand, state: GaitState, per: float, yh: float,
                  rate: float) -> tuple[SampledCycle, WholeBodyMotion, np.ndarray, np.ndarray]:
-        """The numeric cycle at ``rate`` [Hz]: samples, joint motion, exact ZMP and its margin [m]."""
-        sampled = sample_cycle(cycle_segments(command, state, self.config.sequence, per, yh),
-                               state.time, rate)
-        motion = whole_body_motion(self.robot, self.geometries, sampled.time,
-                                   sampled.body_position, sampled.body_velocity,
-                                   sampled.body_acceleration, sampled.foot_position,
-                                   sampled.foot_velocity, sampled.foot_acceleration)
-        zmp = zmp_trajectory(self.robot, motion.q, motion.v, motion.a)
-        margin = np.array([SupportPolygon.from_points(sampled.foot_position[k][sampled.stance[k]][:, :2])
-                           .signed_distance(zmp[k]) for k in range(len(zmp))])
-        return sampled, motion, zmp, margin
+        """The numeric cycle at ``rate`` [Hz]: samples, joint motion, exact ZMP (N x 2) and its
+        margin [m] to the support polygon (positive inside)."""
+        dense = self._dense(command, state, per, yh, rate)
+        return dense.samples, dense.motion, dense.zmp, dense.margin
+
+    def _recheck(self, dense: DenseCycle) -> tuple[str, float, str] | None:
+        """The worst joint-limit, reach, knee or swing-clearance violation at dense samples, as
+        (family, amount in the family's unit, description), or None."""
+        joints = dense.motion.q[:, self.robot.joint_q_indices()]
+        excess = np.maximum(self.robot.lower_limit - joints, joints - self.robot.upper_limit)
+        reach = dense.reach[:, [k for k in range(12) if k % 3]] - self.config.nlp.reach_margin
+        checks = [("joint_limits", excess, "joint {name} exceeds its limit by {amount:.4f} rad"),
+                  ("reach", -reach, "a foot is out of reach ({amount:.4g})"),
+                  ("knee_clearance", self.config.nlp.knee_clearance - dense.knee,
+                   "a knee is {amount:.4f} m below the clearance"),
+                  ("swing_clearance", -dense.samples.foot_position[:, :, 2],
+                   "a swing foot is {amount:.4f} m below the ground")]
+        for family, amounts, text in checks:
+            sample, column = np.unravel_index(int(np.argmax(amounts)), amounts.shape)
+            amount = float(amounts[sample, column])
+            if amount > 1e-6:
+                name = self.robot.joint_names[column] if family == "joint_limits" else ""
+                return family, amount, (f"{family}: {text.format(name=name, amount=amount)} at "
+                                        f"t = {dense.samples.time[sample]:.3f} s")
+        return None
 
     def _describe(self, nlp: GaitNlp, result: NlpResult, margin: float, command: StepCommand,
                   state: GaitState) -> str:
@@ -204,10 +270,11 @@ class Planner:
         except CommandError as error:
             return GaitPlan(command=command, success=False, reason=str(error), sequence=sequence)
         margin = self.config.nlp.zmp_margin
+        extra: dict[str, float] = {}
         nlp = self.nlp(command.step_duration)
         total_time, total_iterations = 0.0, 0
         for attempt in range(self.config.max_retries + 1):
-            result = nlp.solve(command, state, margin, warm_start)
+            result = nlp.solve(command, state, margin, warm_start, extra_margins=extra)
             total_time += result.solve_time
             total_iterations += result.iterations
             if not result.success or nlp.worst_violation(result, margin) is not None:
@@ -220,32 +287,33 @@ class Planner:
                                 step_duration=command.step_duration, solve_time=total_time,
                                 iterations=total_iterations, solver_status=result.status,
                                 max_feasible_speed=speed, start_state=state)
-            try:
-                sampled, motion, zmp, dense_margin = self.evaluate(
-                    command, state, result.per, result.yh, self.config.recheck_rate)
-            except UnreachableError as error:
-                return GaitPlan(command=command, success=False, reason=f"reach: {error}",
-                                sequence=sequence, start_state=state)
-            recheck = float(dense_margin.min())
-            # Accept when the dense re-check agrees with the sampled margin (to 0.1 mm).
-            if recheck >= self.config.nlp.zmp_margin - 1e-4:
+            # The dense re-check: a peak between constraint samples tightens that family's
+            # constraint by the amount found, and the NLP is solved again from this solution.
+            dense = self._dense(command, state, result.per, result.yh, self.config.recheck_rate)
+            recheck = float(dense.margin.min())
+            violation = self._recheck(dense)
+            if violation is None and recheck >= self.config.nlp.zmp_margin - 1e-4:
                 break
-            margin += self.config.nlp.zmp_margin - recheck + 1e-4
+            if violation is not None:
+                family, amount, description = violation
+                extra[family] = extra.get(family, 0.0) + amount + 1e-4
+            else:
+                description = f"zmp: the margin is {recheck:.4f} m"
+                margin += self.config.nlp.zmp_margin - recheck + 1e-4
             warm_start = result.warm_start
         else:
-            return GaitPlan(command=command, success=False, sequence=sequence,
-                            reason=f"zmp: the {self.config.recheck_rate:.0f} Hz re-check finds a margin "
-                                   f"of {recheck:.4f} m after {self.config.max_retries} re-solves",
-                            start_state=state)
+            return GaitPlan(command=command, success=False, sequence=sequence, start_state=state,
+                            reason=f"infeasible at the {self.config.recheck_rate:.0f} Hz re-check after "
+                                   f"{self.config.max_retries} re-solves: {description}")
         step = int(round(self.config.recheck_rate / self.config.output_rate))
-        keep = np.arange(0, len(sampled.time), step)
+        keep = np.arange(0, len(dense.samples.time), step)
         return GaitPlan(
             command=command, success=True, reason="ok", sequence=sequence, per=result.per,
             yh=result.yh, step_duration=command.step_duration, min_margin=result.min_margin,
             recheck_margin=recheck, solve_time=total_time, iterations=total_iterations,
-            solver_status=result.status, samples=_subsample(sampled, keep),
-            motion=WholeBodyMotion(motion.time[keep], motion.q[keep], motion.v[keep], motion.a[keep]),
-            zmp=zmp[keep], margin=dense_margin[keep], start_state=state,
+            solver_status=result.status, samples=_subsample(dense.samples, keep),
+            motion=WholeBodyMotion(*(getattr(dense.motion, f)[keep] for f in ("time", "q", "v", "a"))),
+            zmp=dense.zmp[keep], margin=dense.margin[keep], start_state=state,
             end_state=end_state(command, state, sequence, result.per, result.yh),
             warm_start=result.warm_start)
 

@@ -66,6 +66,10 @@ class RobotModel:
         """Indices into q of the 12 actuated joints, in joint_names order."""
         return np.concatenate([self.leg_q_indices(leg) for leg in range(len(self.leg_names))])
 
+    def joint_v_indices(self) -> np.ndarray:
+        """Indices into v of the 12 actuated joints, in joint_names order."""
+        return np.concatenate([self.leg_v_indices(leg) for leg in range(len(self.leg_names))])
+
     def standing_com_height(self) -> float:
         """Height [m] of the whole-robot COM above the ground in the standing configuration."""
         data = self.model.createData()

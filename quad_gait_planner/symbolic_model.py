@@ -158,7 +158,8 @@ def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
     Inputs: body position, velocity, acceleration (3 each, world, level body) and the four feet's
     positions, velocities, accelerations (12 each, legs in LEG_NAMES order, world).
     Outputs: zmp (2) [m]; joints (12) [rad], the IK angles in joint_names order; reach (12),
-    leg_reach_residuals of every leg (all >= 0 when reachable); knee_height (4) [m].
+    leg_reach_residuals of every leg (all >= 0 when reachable); knee_height (4) [m];
+    joint_velocities (12) [rad/s] and joint_accelerations (12) [rad/s^2].
     The joint rates and accelerations are the exact time derivatives of the closed-form IK:
     q' = dIK/dp p' and q'' = dIK/dp p'' + p'^T d2IK/dp2 p'.
     """
@@ -168,7 +169,7 @@ def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
     q, v, a = ca.SX.zeros(model.nq), ca.SX.zeros(model.nv), ca.SX.zeros(model.nv)
     q[:3], q[6] = body_p, 1.0
     v[:3], a[:3] = body_v, body_a
-    joints, reach = [], []
+    joints, rates, accelerations, reach = [], [], [], []
     for leg, geometry in enumerate(geometries):
         relative = feet_p[3 * leg:3 * leg + 3] - body_p
         relative_v = feet_v[3 * leg:3 * leg + 3] - body_v
@@ -178,11 +179,14 @@ def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
         for k in range(3):
             q[int(iq[k])], v[int(iv[k])], a[int(iv[k])] = angles[k], rate[k], acceleration[k]
         joints.append(angles)
+        rates.append(rate)
+        accelerations.append(acceleration)
         reach.append(ca.vertcat(*leg_reach_residuals(geometry, relative, ca)))
     placements, _ = symbolic_bodies(robot, q, v, a)
     knee_height = ca.vertcat(*[placements[ids[2]][1][2] for ids in robot.leg_joint_ids])
     return ca.Function(
         "keypoints", [body_p, body_v, body_a, feet_p, feet_v, feet_a],
-        [symbolic_zmp(robot, q, v, a), ca.vertcat(*joints), ca.vertcat(*reach), knee_height],
+        [symbolic_zmp(robot, q, v, a), ca.vertcat(*joints), ca.vertcat(*reach), knee_height,
+         ca.vertcat(*rates), ca.vertcat(*accelerations)],
         ["body_p", "body_v", "body_a", "feet_p", "feet_v", "feet_a"],
-        ["zmp", "joints", "reach", "knee_height"])
+        ["zmp", "joints", "reach", "knee_height", "joint_velocities", "joint_accelerations"])
