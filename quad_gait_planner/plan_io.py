@@ -1,0 +1,110 @@
+"""A GaitPlan as JSON (the schema in the README) and as a plot of its ZMP route."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .gait import gait_parameters
+from .planner import GaitPlan
+from .robot_model import RobotModel
+from .robot_spec import LEG_NAMES
+from .support_polygon import SupportPolygon
+
+
+def _polygon_at(plan: GaitPlan, k: int) -> list[list[float]]:
+    """Vertices (counter-clockwise, x y [m]) of the support polygon at sample k."""
+    samples = plan.samples
+    return SupportPolygon.from_points(samples.foot_position[k][samples.stance[k]][:, :2]).vertices.tolist()
+
+
+def _polygons(plan: GaitPlan) -> list[list[list[float]]]:
+    return [_polygon_at(plan, k) for k in range(len(plan.samples.time))]
+
+
+def plan_to_dict(plan: GaitPlan, robot: RobotModel) -> dict[str, Any]:
+    """Everything in a plan as plain JSON types (SI units, world frame, quaternion x y z w)."""
+    command = plan.command
+    result: dict[str, Any] = {
+        "robot": robot.name, "sequence": plan.sequence,
+        "command": {"length": command.length, "height": command.height, "speed": command.speed},
+        "success": plan.success, "reason": plan.reason,
+        "solver": {"status": plan.solver_status, "iterations": plan.iterations,
+                   "solve_time": plan.solve_time},
+        "max_feasible_speed": plan.max_feasible_speed,
+        "joint_names": list(robot.joint_names), "leg_names": list(LEG_NAMES),
+    }
+    if not plan.success:
+        return result
+    previous_yh = abs(float(plan.start_state.body_position[1] - np.mean(plan.start_state.feet[:, 1])))
+    table = gait_parameters(command, plan.per, plan.yh, previous_yh)
+    motion, samples = plan.motion, plan.samples
+    joints_q, joints_v = robot.joint_q_indices(), robot.joint_v_indices()
+    result.update({
+        "parameters": {"per": plan.per, "yh": plan.yh, "step_duration": plan.step_duration,
+                       "table2_first_step": table.__dict__},
+        "min_margin": plan.min_margin, "recheck_margin": plan.recheck_margin,
+        "samples": {
+            "time": motion.time.tolist(),
+            "base_position": motion.q[:, :3].tolist(),
+            "base_quaternion": motion.q[:, 3:7].tolist(),
+            "joint_positions": motion.q[:, joints_q].tolist(),
+            "joint_velocities": motion.v[:, joints_v].tolist(),
+            "joint_accelerations": motion.a[:, joints_v].tolist(),
+            "stance": samples.stance.tolist(),
+            "foot_positions": samples.foot_position.tolist(),
+            "zmp": plan.zmp.tolist(),
+            "support_polygon": _polygons(plan),
+            "margin": plan.margin.tolist(),
+        },
+    })
+    return result
+
+
+def write_json(plan: GaitPlan, robot: RobotModel, path: Path) -> None:
+    """Write the plan's JSON to ``path``."""
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(json.dumps(plan_to_dict(plan, robot), indent=1))
+
+
+def plot_plan(plans: list[GaitPlan], path: Path, title: str = "") -> None:
+    """ZMP route over the support polygons (top view) and the margin over time, as a PNG."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(9, 9), gridspec_kw={"height_ratios": [2, 1]})
+    for plan in plans:
+        if not plan.success:
+            continue
+        samples = plan.samples
+        seen = set()
+        for k in range(len(samples.time)):
+            key = (samples.step[k], samples.phase[k])
+            if key in seen:
+                continue
+            seen.add(key)
+            vertices = np.array(_polygon_at(plan, k))
+            closed = np.vstack([vertices, vertices[:1]])
+            top.plot(closed[:, 0], closed[:, 1], color="tab:blue", alpha=0.35, lw=1)
+        top.plot(plan.zmp[:, 0], plan.zmp[:, 1], color="tab:red", lw=1.5)
+        top.plot(samples.body_position[:, 0], samples.body_position[:, 1], color="k", lw=1, ls="--")
+        bottom.plot(samples.time, plan.margin * 1000.0, color="tab:red")
+    top.plot([], [], color="tab:blue", label="support polygons")
+    top.plot([], [], color="tab:red", label="planned ZMP (exact multibody)")
+    top.plot([], [], color="k", ls="--", label="body COM path")
+    top.set_xlabel("x [m]")
+    top.set_ylabel("y [m]")
+    top.set_aspect("equal")
+    top.legend(loc="upper left", fontsize=8)
+    top.set_title(title)
+    bottom.axhline(0.0, color="k", lw=0.8)
+    bottom.set_xlabel("t [s]")
+    bottom.set_ylabel("ZMP margin [mm]")
+    figure.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=110)
+    plt.close(figure)
+
