@@ -17,7 +17,7 @@ setup(
     zip_safe=True,
     maintainer="quad_gait_planner developers",
     maintainer_email="dev@quad-gait-planner.org",
-    description="ZMP-based gait planner for a 12-joint quadruped (Solo-12).",
+    description="ZMP-constrained crawl-gait planner for an 18-DOF point-foot quadruped.",
     license="Apache-2.0",
     tests_require=["pytest"],
     entry_points={

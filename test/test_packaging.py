@@ -164,7 +164,7 @@ def test_quad_gait_on_path():
 # (c) architecture: the algorithm core is ROS-free
 # --------------------------------------------------------------------------
 
-ROS_MODULE_NAMES = {"ros_conversions"}
+ROS_MODULE_NAMES = {"ros_conversions", "ros_parameters"}
 
 
 def is_ros_module(name: str) -> bool:

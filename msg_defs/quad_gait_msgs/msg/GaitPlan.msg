@@ -10,11 +10,11 @@ bool success                  # true when the planner produced a feasible plan
 string reason                 # human-readable reason on failure (empty on success)
 
 # Gait parameters
-string sequence               # leg swing sequence (order in which legs swing), e.g. "B" or "lf,rh,rf,lh"
+string sequence               # leg swing sequence of the paper's fig. 7: "A", "B" or "C"
 float64 per                   # fraction of the step time T in which the body moves with all four feet on the ground [-], 0..1
-float64 yh                    # lateral body shift along y in phase 1 (lean before lifting a leg) [m]
+float64 yh                    # lateral body offset from the feet's mid-line while a leg swings [m]
 float64 step_duration         # step time T: duration of one step, all three phases [s]
-float64 min_zmp_margin        # smallest distance of the ZMP inside the support polygon over the plan [m] (negative: outside)
+float64 min_zmp_margin        # smallest distance of the planned ZMP inside the support polygon, re-checked at 1 kHz [m]
 
 # Solver statistics
 float64 solve_time            # wall-clock time of the optimisation [s]
@@ -22,7 +22,7 @@ int32 iterations              # number of solver iterations [-]
 string solver_status          # solver return status (e.g. "Solve_Succeeded")
 
 # Time series (one entry per sample)
-float64[] time                # sample times from the start of the plan [s]
+float64[] time                # sample times from the start of execution (the trajectory's header.stamp) [s]
 geometry_msgs/Pose[] base_poses   # base pose per sample: position [m], orientation as unit quaternion [-]
 float64[] planned_zmp_x       # planned ZMP x per sample [m]
 float64[] planned_zmp_y       # planned ZMP y per sample [m]

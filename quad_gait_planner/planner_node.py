@@ -1,0 +1,174 @@
+"""The ``planner`` node: step commands in; joint trajectories, gait plans and markers out.
+
+Topics (relative, so remappable):
+    step_command      quad_gait_msgs/StepCommand   in
+    joint_trajectory  trajectory_msgs/JointTrajectory   out, one per feasible command
+    gait_plan         quad_gait_msgs/GaitPlan      out, exactly one per command
+    zmp_markers       visualization_msgs/MarkerArray   out: ZMP route, support polygons, COM path
+    planned_path      nav_msgs/Path                out: the planned base path
+
+Commands are planned one after another, each from the state where the previous plan ends.
+Commands that arrive while one is being solved wait, in order, in a bounded queue; a command
+that finds the queue full is answered at once with success = false.  Solving happens on a
+worker thread so that the subscription keeps accepting (and answering) commands.
+"""
+from __future__ import annotations
+
+import sys
+import threading
+from collections import deque
+from dataclasses import replace
+
+import rclpy
+from ament_index_python.packages import get_package_share_directory
+from nav_msgs.msg import Path
+from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
+from quad_gait_msgs.msg import StepCommand as StepCommandMsg
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from .gait import SEQUENCES, GaitState
+from .nlp import NlpOptions
+from .ros_parameters import ParameterSpec, declare
+from .planner import GaitPlan, Planner, PlannerConfig
+from .ros_conversions import (base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg,
+                              zmp_markers)
+
+PARAMETERS = (
+    ParameterSpec("robot", "default", "robot: 'default' (the paper's), 'solo12', or a DH robot .yaml"),
+    ParameterSpec("sequence", "B", "leg swing sequence of the paper's fig. 7", choices=tuple(sorted(SEQUENCES))),
+    ParameterSpec("zmp_margin", 0.02, "required ZMP distance inside the support polygon [m]", 0.0, 0.2),
+    ParameterSpec("sample_rate", 100.0, "NLP constraint samples per second in every phase [Hz]", 100.0, 1000.0),
+    ParameterSpec("output_rate", 100.0, "trajectory points per second [Hz]", 10.0, 1000.0),
+    ParameterSpec("recheck_rate", 1000.0, "dense re-check rate, a multiple of output_rate [Hz]", 100.0, 10000.0),
+    ParameterSpec("queue_length", 8, "commands that may wait while one is solved", 1, 1000),
+    ParameterSpec("start_delay", 0.5, "from the first trajectory's publication to its start [s]", 0.0, 10.0),
+    ParameterSpec("frame_id", "odom", "world frame of markers, paths and poses"),
+)
+
+
+class PlannerNode(Node):
+    """Plans each step command from the end of the previous plan and publishes the results."""
+
+    def __init__(self) -> None:
+        super().__init__("planner")
+        self.settings = declare(self, PARAMETERS)
+        p = self.settings
+        config = PlannerConfig(robot=p["robot"], sequence=p["sequence"], output_rate=p["output_rate"],
+                               recheck_rate=p["recheck_rate"],
+                               nlp=replace(NlpOptions(), zmp_margin=p["zmp_margin"], sample_rate=p["sample_rate"]))
+        self.get_logger().info(f"loading robot {p['robot']!r} (the first run on a machine compiles C code)")
+        self.planner = Planner(config)
+        self.state = GaitState.standing(self.planner.robot)
+        self.warm_start = None
+        self.execution_end = 0.0          # [s] node clock: where the next trajectory may start
+        self.queue: deque = deque()
+        self.condition = threading.Condition()
+        self.stopping = False
+        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        self.trajectory_pub = self.create_publisher(JointTrajectory, "joint_trajectory", reliable)
+        self.plan_pub = self.create_publisher(GaitPlanMsg, "gait_plan", reliable)
+        self.marker_pub = self.create_publisher(MarkerArray, "zmp_markers", reliable)
+        self.path_pub = self.create_publisher(Path, "planned_path", reliable)
+        self.create_subscription(StepCommandMsg, "step_command", self.on_command, reliable)
+        self.worker = threading.Thread(target=self.work, name="planner-worker", daemon=True)
+        self.worker.start()
+        self.get_logger().info(f"ready: robot {self.planner.robot.name}, sequence {p['sequence']}")
+
+    def now(self) -> float:
+        """The node clock [s] (simulated time when use_sim_time is set)."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def on_command(self, msg: StepCommandMsg) -> None:
+        """Queue a command, or answer at once when the queue is full."""
+        with self.condition:
+            if len(self.queue) >= self.settings["queue_length"]:
+                full = True
+            else:
+                full = False
+                self.queue.append(msg)
+                self.condition.notify()
+        if full:
+            rejection = GaitPlan(command=command_from_msg(msg), success=False, sequence=self.settings["sequence"],
+                                 reason=f"queue: full ({self.settings['queue_length']} commands waiting); "
+                                        "command rejected, nothing planned")
+            self.plan_pub.publish(gait_plan_msg(rejection, msg, self.now(), self.settings["frame_id"]))
+
+    def work(self) -> None:
+        """The worker thread: plan queued commands in order until the node stops."""
+        while True:
+            with self.condition:
+                while not self.queue and not self.stopping:
+                    self.condition.wait()
+                if self.stopping:
+                    return
+                msg = self.queue.popleft()
+            self.plan_command(msg)
+
+    def plan_command(self, msg: StepCommandMsg) -> None:
+        """Plan one command and publish everything it produces (exactly one GaitPlan)."""
+        frame = self.settings["frame_id"]
+        command = command_from_msg(msg)
+        try:
+            plan = self.planner.plan(command, self.state, self.warm_start)
+        except Exception as error:  # noqa: BLE001 - the node must answer and keep serving
+            self.get_logger().error(f"planning failed unexpectedly: {error!r}")
+            plan = GaitPlan(command=command, success=False, sequence=self.settings["sequence"],
+                            reason=f"internal error: {error!r}")
+        now = self.now()
+        if plan.success:
+            start = max(now + self.settings["start_delay"], self.execution_end)
+            self.execution_end = start + float(plan.motion.time[-1] - plan.motion.time[0])
+            self.trajectory_pub.publish(joint_trajectory_msg(plan, self.planner.robot, start, frame))
+            self.marker_pub.publish(zmp_markers(plan, now, frame))
+            self.path_pub.publish(base_path_msg(plan, start, frame))
+            self.state, self.warm_start = plan.end_state, plan.warm_start
+            self.get_logger().info(
+                f"planned length {command.length} m, height {command.height} m, speed {command.speed} m/s: "
+                f"per {plan.per:.3f}, yh {plan.yh:.4f} m, margin {plan.recheck_margin * 1000:.1f} mm, "
+                f"{plan.solve_time * 1000:.0f} ms")
+        else:
+            self.get_logger().warning(f"command rejected: {plan.reason}")
+        self.plan_pub.publish(gait_plan_msg(plan, msg, now, frame))
+
+    def stop(self) -> None:
+        """Stop the worker thread."""
+        with self.condition:
+            self.stopping = True
+            self.condition.notify()
+        self.worker.join(timeout=5.0)
+
+
+def with_default_parameters(argv: list[str], node_name: str) -> list[str]:
+    """argv plus the installed config/<node_name>.yaml when no parameters file is given."""
+    if "--params-file" in argv:
+        return argv
+    path = f"{get_package_share_directory('quad_gait_planner')}/config/{node_name}.yaml"
+    if "--ros-args" in argv:
+        index = argv.index("--ros-args") + 1
+        return argv[:index] + ["--params-file", path] + argv[index:]
+    return argv + ["--ros-args", "--params-file", path]
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run quad_gait_planner planner``."""
+    rclpy.init(args=with_default_parameters(list(sys.argv if argv is None else argv), "planner"))
+    node = None
+    try:
+        node = PlannerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.stop()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,54 @@
+"""Declared, described and bounded ROS parameters (generate_parameter_library's discipline).
+
+Kept apart from the nodes so that both declare parameters the same way; rclpy enforces the
+ranges, and ``declare`` adds the checks rclpy cannot express (choices).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.node import Node
+
+
+@dataclass(frozen=True)
+class ParameterSpec:
+    """One parameter: name, default, description, and bounds (numbers) or choices (strings)."""
+
+    name: str
+    default: Any
+    description: str
+    low: Optional[float] = None
+    high: Optional[float] = None
+    choices: Optional[tuple[str, ...]] = None
+
+
+def declare(node: Node, specs: tuple[ParameterSpec, ...]) -> dict[str, Any]:
+    """Declare every parameter with its descriptor and return the validated values.
+
+    Raises ValueError naming the parameter when a value is out of its bounds or choices.
+    """
+    values = {}
+    for spec in specs:
+        descriptor = ParameterDescriptor(description=spec.description, read_only=True)
+        if isinstance(spec.default, bool):
+            descriptor.type = ParameterType.PARAMETER_BOOL
+        elif isinstance(spec.default, int):
+            descriptor.type = ParameterType.PARAMETER_INTEGER
+            descriptor.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
+        elif isinstance(spec.default, float):
+            descriptor.type = ParameterType.PARAMETER_DOUBLE
+            descriptor.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
+                                                                  to_value=float(spec.high), step=0.0)]
+        else:
+            descriptor.type = ParameterType.PARAMETER_STRING
+            if spec.choices:
+                descriptor.additional_constraints = f"one of {list(spec.choices)}"
+        value = node.declare_parameter(spec.name, spec.default, descriptor).value
+        if spec.low is not None and not spec.low <= value <= spec.high:
+            raise ValueError(f"parameter {spec.name}: {value} is outside [{spec.low}, {spec.high}]")
+        if spec.choices and value not in spec.choices:
+            raise ValueError(f"parameter {spec.name}: {value!r} is not one of {list(spec.choices)}")
+        values[spec.name] = value
+    return values
