@@ -23,7 +23,7 @@ from typing import Sequence
 
 import numpy as np
 
-from .analysis import (PAPER_A, PAPER_B, PAPER_LIMIT, PAPER_WINDOWS, PeakFit, RobotAnalysis,
+from .analysis import (PAPER_A, PAPER_B, PAPER_WINDOWS, PeakFit, RobotAnalysis,
                        ZmpRoute, analysis_record, analyze_robot, window_record)
 from .robot_model import ROBOT_NAMES
 
@@ -32,8 +32,10 @@ def _cm(value: float) -> str:
     return "   -  " if not math.isfinite(value) else f"{100 * value:6.2f}"
 
 
-def print_tables(analysis: RobotAnalysis, out=sys.stdout) -> None:
-    """The fit, the per lines and the window table, in cm for yh (as the paper quotes them)."""
+def print_tables(analysis: RobotAnalysis, out=None) -> None:
+    """The fit, the per lines and the window table, in cm for yh (as the paper quotes them),
+    to ``out`` (default: the current sys.stdout)."""
+    out = sys.stdout if out is None else out
     c = analysis.command
     print(f"\n=== {analysis.robot}: length {c.length} m, height {c.height} m, speed {c.speed} m/s, "
           f"T = {c.step_duration:.3f} s, lateral limit {analysis.limit:.4f} m, {analysis.rate:.0f} Hz",
@@ -226,12 +228,13 @@ def plot_route(robot: str, route: ZmpRoute, path: Path) -> None:
             continue
         closed = np.vstack([vertices, vertices[:1]])
         left.plot(closed[:, 0], closed[:, 1], color=colours[step], lw=1, alpha=0.8)
-    for step in range(4):
-        chosen = (route.step == step) & (route.phase >= 2)
-        left.plot(route.zmp[chosen, 0], route.zmp[chosen, 1], ".", ms=2, color=colours[step],
+    for step in sorted(set(route.step.tolist())):
+        swing = (route.step == step) & (route.phase >= 2)
+        left.plot(route.zmp[swing, 0], route.zmp[swing, 1], "-", lw=1.5, color=colours[step],
                   label=f"step {step + 1} swing (its triangle)")
-    shift = route.phase == 1
-    left.plot(route.zmp[shift, 0], route.zmp[shift, 1], ".", ms=2, color="k", label="phase 1 (four feet)")
+        shift = (route.step == step) & (route.phase == 1)
+        left.plot(route.zmp[shift, 0], route.zmp[shift, 1], "-", lw=1, color="k",
+                  label="phase 1 (four feet)" if step == 0 else None)
     left.plot(route.body[:, 0], route.body[:, 1], ":", color="0.5", label="body")
     for side in (1, -1):
         left.axhline(route.mid_line + side * route.limit, color="k", lw=0.8, ls="--")

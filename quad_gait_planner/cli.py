@@ -59,13 +59,12 @@ def main(argv: list[str] | None = None) -> int:
                       help="required ZMP margin inside the support polygon [m]")
     plan.add_argument("--json", help="write the first cycle's plan here")
     plan.add_argument("--plot", help="write the ZMP route plot (PNG) here")
-    analyze = commands.add_parser("analyze", help="reproduce the paper's analyses", add_help=False)
-    analyze.add_argument("rest", nargs=argparse.REMAINDER)
-    args = parser.parse_args(argv)
-    if args.command == "plan":
-        return _plan(args)
-    from .analysis_cli import analyze_main  # heavy sweeps; loaded only when asked for
-    return analyze_main(args.rest)
+    commands.add_parser("analyze", help="reproduce the paper's analyses (quad-gait analyze --help)")
+    argv = sys.argv[1:] if argv is None else argv
+    if argv[:1] == ["analyze"]:
+        from .analysis_cli import analyze_main  # heavy sweeps; loaded only when asked for
+        return analyze_main(argv[1:])
+    return _plan(parser.parse_args(argv))
 
 
 if __name__ == "__main__":

@@ -299,13 +299,16 @@ class SampledCycle:
 
 def sample_cycle(segments: Sequence[Segment], start_time: float, rate: float,
                  include_end: bool = True) -> SampledCycle:
-    """Evaluate numeric segments at ``rate`` [Hz] on a uniform time grid (the cycle end included).
+    """Evaluate numeric segments at ``rate`` [Hz] on a uniform time grid, plus the cycle's end.
 
-    A sample exactly on a phase boundary belongs to the later phase (the end to the last).
+    A sample exactly on a phase boundary belongs to the later phase; the end belongs to the
+    last phase, with the swing foot landed (in stance).
     """
     total = float(sum(float(s.duration) for s in segments))
-    times = np.arange(int(round(total * rate)) + (1 if include_end else 0)) / rate
-    times = times[times <= total + 1e-12]
+    times = np.arange(int(np.floor(total * rate + 1e-9)) + 1) / rate
+    times = times[times < total - 1e-9]
+    if include_end:
+        times = np.append(times, total)
     starts = np.array([float(s.start) for s in segments])
     owner = np.minimum(np.searchsorted(starts, times + 1e-12, side="right") - 1, len(segments) - 1)
     parts: list[tuple] = []
@@ -315,6 +318,8 @@ def sample_cycle(segments: Sequence[Segment], start_time: float, rate: float,
         keys = segment_keypoints_batch(segment, u)
         stance = np.zeros((len(u), len(LEG_NAMES)), dtype=bool)
         stance[:, list(segment.stance_legs())] = True
+        if segment.phase == PHASES_PER_STEP:  # the swing foot is down again at the phase's end
+            stance[u >= 1.0 - 1e-9, segment.swing_leg] = True
         parts.append((*keys, stance, np.full(len(u), segment.step), np.full(len(u), segment.phase)))
     columns = [np.concatenate([part[k] for part in parts]) for k in range(9)]
     return SampledCycle(start_time + times, *columns)

@@ -30,7 +30,7 @@ class UnreachableError(ValueError):
 
 
 NUMPY_OPS = SimpleNamespace(sqrt=np.sqrt, atan2=np.arctan2, acos=np.arccos, cos=np.cos, sin=np.sin,
-                            fmax=np.maximum)
+                            fmax=np.maximum, fmin=np.minimum)
 """Math functions used by the generic IK expression, numpy flavour (casadi has the same names)."""
 
 
@@ -124,7 +124,10 @@ def leg_ik_expression(g: LegGeometry, foot: Any, ops: Any = NUMPY_OPS) -> tuple[
     q1 = ops.atan2(w * pz - vz * py, w * py + vz * pz)
     # What is left is a two-link arm in the (x, z) plane of the haa-rotated frame.
     beta2, beta3 = np.arctan2(g.r2[2], g.r2[0]), np.arctan2(g.r3[2], g.r3[0])
-    phi = g.knee_branch * ops.acos(cos_gamma) - beta2 + beta3
+    # Clamped so that an unreachable target still gives finite angles (the nearest reachable
+    # pose): the NLP may probe there, and its reach constraints then lead it back.
+    clamped = ops.fmin(ops.fmax(cos_gamma, -1.0), 1.0)
+    phi = g.knee_branch * ops.acos(clamped) - beta2 + beta3
     ex = g.r2[0] + g.r3[0] * ops.cos(phi) + g.r3[2] * ops.sin(phi)
     ez = g.r2[2] + g.r3[2] * ops.cos(phi) - g.r3[0] * ops.sin(phi)
     theta = ops.atan2(sx * ez - sz * ex, sx * ex + sz * ez)
@@ -142,9 +145,6 @@ def leg_reach_residuals(g: LegGeometry, foot: Any, ops: Any = NUMPY_OPS) -> tupl
     return py * py + pz * pz - w * w, 1.0 - cos_gamma, 1.0 + cos_gamma
 
 
-_CLIPPED_OPS = SimpleNamespace(sqrt=np.sqrt, atan2=np.arctan2, fmax=np.maximum,
-                               acos=lambda x: np.arccos(np.clip(x, -1.0, 1.0)), cos=np.cos, sin=np.sin)
-"""numpy ops that absorb rounding at the reach boundary (after the reach check has passed)."""
 
 _REACH_TOLERANCE = 1e-12
 
@@ -158,7 +158,7 @@ def solve_leg_ik(g: LegGeometry, foot: np.ndarray) -> np.ndarray:
     foot = np.asarray(foot, dtype=float)
     if foot.shape != (3,) or not np.all(np.isfinite(foot)):
         raise UnreachableError(f"leg {g.leg_name}: foot target must be 3 finite numbers, got {foot}")
-    lateral, outer, inner = leg_reach_residuals(g, foot, _CLIPPED_OPS)
+    lateral, outer, inner = leg_reach_residuals(g, foot, NUMPY_OPS)
     where = f"leg {g.leg_name}: target {np.round(foot, 4).tolist()} m"
     if lateral < -_REACH_TOLERANCE:
         raise UnreachableError(f"{where} is closer to the abduction axis than the leg's lateral "
@@ -167,7 +167,7 @@ def solve_leg_ik(g: LegGeometry, foot: np.ndarray) -> np.ndarray:
         raise UnreachableError(f"{where} is beyond the leg's reach (fully stretched)")
     if inner < -_REACH_TOLERANCE:
         raise UnreachableError(f"{where} is inside the leg's folded reach")
-    return np.array(leg_ik_expression(g, foot, _CLIPPED_OPS), dtype=float)
+    return np.array(leg_ik_expression(g, foot, NUMPY_OPS), dtype=float)
 
 
 def solve_leg_ik_numeric(robot: RobotModel, leg: int, foot: np.ndarray, q_leg_guess: np.ndarray,

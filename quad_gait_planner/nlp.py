@@ -41,6 +41,8 @@ EDGES = 4
 
 VARIABLES = ("per", "yh", "T", "s")
 CONSTRAINT_FAMILIES = ("zmp", "joint_limits", "reach", "knee_clearance")
+VIOLATION_UNITS = {"zmp": 0.01, "joint_limits": 0.05, "reach": 0.05, "knee_clearance": 0.01}
+"""A comparable amount of violation per family [m, rad, -, m] for naming the worst one."""
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,7 @@ class NlpOptions:
     reach_margin: float = 1e-3
     per_bounds: tuple[float, float] = (0.1, 0.9)
     yh_max: float = 0.15
-    max_iterations: int = 100
+    max_iterations: int = 60
     jit: bool = True
     yh_regularisation: float = 0.01
     aggregate: bool = True
@@ -310,7 +312,9 @@ class GaitNlp:
             else:
                 per_sample, layout = self._rows_per_sample[name], self.kinematic_layout
             index = int(np.argmin(slack))
-            if -slack[index] > 1e-6 and (worst is None or -slack[index] > worst[3]):
+            # Families compare by their violation relative to a unit of their own (m, rad, ...).
+            if -slack[index] > 1e-6 and (worst is None or -slack[index] / VIOLATION_UNITS[name]
+                                         > worst[3] / VIOLATION_UNITS[worst[0]]):
                 segment, u = layout[index // per_sample]
                 worst = (name, segment, u, float(-slack[index]))
         return worst

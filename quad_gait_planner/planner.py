@@ -7,6 +7,7 @@ solver's warm start); the only thing a Planner keeps is its cache of built NLPs.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
@@ -16,7 +17,7 @@ import pinocchio as pin
 from .gait import (SEQUENCES, GaitState, SampledCycle, StepCommand, cycle_segments, end_state,
                    sample_cycle)
 from .codegen import compiled
-from .kinematics import leg_geometries, leg_reach_residuals
+from .kinematics import UnreachableError, leg_geometries, leg_reach_residuals
 from .motion import WholeBodyMotion
 from .nlp import GaitNlp, NlpOptions, NlpResult
 from .robot_model import RobotModel, load_robot
@@ -38,7 +39,9 @@ class PlannerConfig:
     """robot: "default", "solo12" or a DH robot file; sequence: "A", "B" or "C";
     output_rate [Hz] of the published trajectory; recheck_rate [Hz] of the dense verification
     (a multiple of output_rate); min_step_duration and max_step_duration [s]: the allowed
-    T = length / (4 speed); max_retries: re-solves with a tightened margin when the dense
+    T = length / (4 speed); min_length [m] and min_height [m]: the smallest stride and swing
+    height worth planning; max_height_fraction: the largest swing height as a fraction of the
+    standing base height; max_retries: re-solves with a tightened margin when the dense
     re-check finds a ZMP peak between constraint samples."""
 
     robot: str = "default"
@@ -48,6 +51,9 @@ class PlannerConfig:
     recheck_rate: float = 1000.0
     min_step_duration: float = 0.25
     max_step_duration: float = 10.0
+    min_length: float = 0.02
+    min_height: float = 0.01
+    max_height_fraction: float = 0.5
     max_retries: int = 2
 
 
@@ -91,7 +97,7 @@ class DenseCycle:
 
 
 def _finite_positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise CommandError(f"{name}: must be a number, got {type(value).__name__}")
     if not math.isfinite(value):
         raise CommandError(f"{name}: must be finite, got {value}")
@@ -106,10 +112,18 @@ class Planner:
     def __init__(self, config: PlannerConfig = PlannerConfig(), robot: RobotModel | None = None):
         if config.sequence not in SEQUENCES:
             raise ValueError(f"sequence: unknown sequence {config.sequence!r}; expected one of {list(SEQUENCES)}")
+        for name in ("output_rate", "recheck_rate", "min_step_duration", "max_step_duration",
+                     "min_length", "min_height", "max_height_fraction"):
+            value = getattr(config, name)
+            if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
         ratio = config.recheck_rate / config.output_rate
-        if config.output_rate <= 0 or abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
+        if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             raise ValueError("recheck_rate: must be a positive multiple of output_rate, got "
                              f"{config.recheck_rate} and {config.output_rate}")
+        if config.min_step_duration >= config.max_step_duration:
+            raise ValueError(f"min_step_duration: {config.min_step_duration} s must be below "
+                             f"max_step_duration {config.max_step_duration} s")
         self.config = config
         self.robot = robot if robot is not None else load_robot(config.robot)
         self.geometries = leg_geometries(self.robot)
@@ -121,9 +135,12 @@ class Planner:
 
     # --- validation --------------------------------------------------------------------------
     def _reachable(self, command: StepCommand, state: GaitState) -> bool:
-        """Every foot within reach over a cycle with the body on the mid-line (yh = 0)."""
-        sampled = sample_cycle(cycle_segments(command, state, self.config.sequence, 0.5, 0.0),
-                               0.0, 20.0 / command.step_duration)
+        """Every foot within reach over a cycle with the body on the mid-line (yh = 0).
+
+        Geometry only: the timing does not move the key points' paths, so a 1 s step is used.
+        """
+        geometric = StepCommand(command.length, command.height, command.length / 4.0)
+        sampled = sample_cycle(cycle_segments(geometric, state, self.config.sequence, 0.5, 0.0), 0.0, 20.0)
         relative = sampled.foot_position - sampled.body_position[:, None, :]
         for leg, geometry in enumerate(self.geometries):
             residuals = leg_reach_residuals(geometry, relative[:, leg, :].T)
@@ -145,20 +162,29 @@ class Planner:
         length = _finite_positive("length", command.length)
         height = _finite_positive("height", command.height)
         speed = _finite_positive("speed", command.speed)
+        config = self.config
+        if length < config.min_length:
+            raise CommandError(f"length: {length} m is below the smallest stride {config.min_length} m")
         if length > self.max_length:
             raise CommandError(f"length: {length} m is beyond the legs' reach; the largest stride "
                                f"is {self.max_length:.3f} m")
+        max_height = config.max_height_fraction * float(self.robot.q_standing[2])
+        if height < config.min_height:
+            raise CommandError(f"height: {height} m is below the smallest swing height {config.min_height} m")
+        if height > max_height:
+            raise CommandError(f"height: {height} m is too high; the largest swing height is {max_height:.3f} m "
+                               f"({config.max_height_fraction} x the standing base height)")
         command = StepCommand(length, height, speed)
+        low, high = config.min_step_duration, config.max_step_duration
+        if not low <= command.step_duration <= high:
+            raise CommandError(
+                f"speed: {speed} m/s gives a step of {command.step_duration:.4g} s at length {length} m; "
+                f"the step must last {low}-{high} s, so speed must be within "
+                f"{length / (4 * high):.4f}-{length / (4 * low):.4f} m/s")
         if not self._reachable(command, state):
             max_height = self._largest(lambda h: self._reachable(StepCommand(length, h, speed), state), 1.0)
             raise CommandError(f"height: {height} m is beyond the legs' reach at length {length} m; "
                                f"the largest swing height is {max_height:.3f} m")
-        low, high = self.config.min_step_duration, self.config.max_step_duration
-        if not low <= command.step_duration <= high:
-            raise CommandError(
-                f"speed: {speed} m/s gives a step of {command.step_duration:.3f} s at length {length} m; "
-                f"the step must last {low}-{high} s, so speed must be within "
-                f"{length / (4 * high):.4f}-{length / (4 * low):.4f} m/s")
         return command
 
     # --- solving -----------------------------------------------------------------------------
@@ -188,6 +214,12 @@ class Planner:
                   sampled.foot_position.reshape(count, 12).T, sampled.foot_velocity.reshape(count, 12).T,
                   sampled.foot_acceleration.reshape(count, 12).T]
         zmp, joints, reach, knee, rates, accelerations = (np.array(out).T for out in self._keypoints(*inputs))
+        unreachable = ~np.all(reach[:, [k for k in range(12) if k % 3]] >= -1e-9, axis=1) | ~np.isfinite(zmp).all(axis=1)
+        if unreachable.any():
+            sample = int(np.argmax(unreachable))
+            legs = [LEG_NAMES[leg] for leg in range(4) if not np.all(reach[sample, 3 * leg + 1:3 * leg + 3] >= -1e-9)]
+            raise UnreachableError(f"t = {sampled.time[sample]:.3f} s: foot of leg {', '.join(legs) or '?'} "
+                                   f"out of reach (per {per:.3f}, yh {yh:.4f} m)")
         model = self.robot.model
         q = np.tile(pin.neutral(model), (count, 1))
         v, a = np.zeros((count, model.nv)), np.zeros((count, model.nv))
@@ -206,7 +238,8 @@ class Planner:
     def evaluate(self, command: StepCommand, state: GaitState, per: float, yh: float,
                  rate: float) -> tuple[SampledCycle, WholeBodyMotion, np.ndarray, np.ndarray]:
         """The numeric cycle at ``rate`` [Hz]: samples, joint motion, exact ZMP (N x 2) and its
-        margin [m] to the support polygon (positive inside)."""
+        margin [m] to the support polygon (positive inside).  Raises UnreachableError when a foot
+        is out of reach somewhere in the cycle."""
         dense = self._dense(command, state, per, yh, rate)
         return dense.samples, dense.motion, dense.zmp, dense.margin
 
@@ -251,8 +284,8 @@ class Planner:
 
     def _max_feasible_speed(self, command: StepCommand, state: GaitState, margin: float) -> Optional[float]:
         """Largest speed (same length and height) whose gait satisfies every constraint, by
-        minimising the step duration over [T, 4 T] (None if even 4 T fails)."""
-        upper = min(4.0 * command.step_duration, self.config.max_step_duration)
+        minimising the step duration over [T, 3 T] (None if even 3 T fails)."""
+        upper = min(3.0 * command.step_duration, self.config.max_step_duration)
         if upper <= command.step_duration:
             return None
         nlp = self.nlp(upper, mode="speed")
@@ -277,11 +310,13 @@ class Planner:
             result = nlp.solve(command, state, margin, warm_start, extra_margins=extra)
             total_time += result.solve_time
             total_iterations += result.iterations
-            if not result.success or nlp.worst_violation(result, margin) is not None:
+            # IPOPT may stop short (iteration limit, restoration failure) at a point that meets
+            # every sampled constraint; the dense re-check below then decides, as for any solve.
+            if nlp.worst_violation(result, margin) is not None:
                 reason = self._describe(nlp, result, margin, command, state)
                 speed = self._max_feasible_speed(command, state, margin)
                 suffix = (f"; the largest feasible speed at this length and height is {speed:.4f} m/s"
-                          if speed is not None else "; no speed down to a quarter of this one is feasible")
+                          if speed is not None else "; no speed down to a third of this one is feasible")
                 return GaitPlan(command=command, success=False, reason="infeasible: " + reason + suffix,
                                 sequence=sequence, per=result.per, yh=result.yh,
                                 step_duration=command.step_duration, solve_time=total_time,
@@ -289,7 +324,11 @@ class Planner:
                                 max_feasible_speed=speed, start_state=state)
             # The dense re-check: a peak between constraint samples tightens that family's
             # constraint by the amount found, and the NLP is solved again from this solution.
-            dense = self._dense(command, state, result.per, result.yh, self.config.recheck_rate)
+            try:
+                dense = self._dense(command, state, result.per, result.yh, self.config.recheck_rate)
+            except UnreachableError as error:
+                return GaitPlan(command=command, success=False, sequence=sequence, start_state=state,
+                                reason=f"reach: at the {self.config.recheck_rate:.0f} Hz re-check, {error}")
             recheck = float(dense.margin.min())
             violation = self._recheck(dense)
             if violation is None and recheck >= self.config.nlp.zmp_margin - 1e-4:
@@ -306,7 +345,8 @@ class Planner:
                             reason=f"infeasible at the {self.config.recheck_rate:.0f} Hz re-check after "
                                    f"{self.config.max_retries} re-solves: {description}")
         step = int(round(self.config.recheck_rate / self.config.output_rate))
-        keep = np.arange(0, len(dense.samples.time), step)
+        last = len(dense.samples.time) - 1
+        keep = np.append(np.arange(0, last, step), last)  # the cycle's end always included
         return GaitPlan(
             command=command, success=True, reason="ok", sequence=sequence, per=result.per,
             yh=result.yh, step_duration=command.step_duration, min_margin=result.min_margin,

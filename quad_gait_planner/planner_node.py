@@ -106,7 +106,10 @@ class PlannerNode(Node):
                 if self.stopping:
                     return
                 msg = self.queue.popleft()
-            self.plan_command(msg)
+            try:
+                self.plan_command(msg)
+            except Exception as error:  # noqa: BLE001 - the worker must outlive any one command
+                self.get_logger().error(f"answering a command failed: {error!r}")
 
     def plan_command(self, msg: StepCommandMsg) -> None:
         """Plan one command and publish everything it produces (exactly one GaitPlan)."""

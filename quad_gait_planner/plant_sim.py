@@ -5,9 +5,10 @@ This is the paper's simulation model (section 3-1, eq. 10-11, and 3-2): the equa
     D(q) q'' + C(q, q') q' + g(q) = S^T tau + J_c(q)^T lambda
 
 with the feet that touch the ground held by 3D point-contact constraints J_c q'' + J_c' q' = 0
-(the constraint forces lambda are eliminated, as in eq. 11, by pinocchio's ``constraintDynamics``)
-and the joint torques tau from a PD controller on the planned joint trajectory (section 3-2),
-plus an inverse-dynamics feed-forward torque.
+(the constraint forces lambda are eliminated, as in eq. 11, by pinocchio's
+``constraintDynamics``; lambda is the force of the ground on each foot, world axes) and the
+joint torques tau from a PD controller on the planned joint trajectory (section 3-2) plus an
+inverse-dynamics feed-forward torque.
 
 Contacts follow the physics, not the plan (an active-set model of unilateral contacts):
 
@@ -15,18 +16,24 @@ Contacts follow the physics, not the plan (an active-set model of unilateral con
   stabilisation pulls it back when the discrete integration lets it drift);
 - a contact whose normal force would be negative is released, and the step is solved again
   without it (the most negative one first, until every normal force is >= 0);
-- a free foot that reaches the ground while moving down becomes a contact (its anchor is the
+- a free foot that crosses the ground while moving down becomes a contact (its anchor is the
   touchdown point on the ground) and an inelastic impact (``impulseDynamics``, restitution 0)
-  sets its velocity to zero; contacts whose impulse would pull are released and the impact is
-  solved again.
+  sets its velocity to zero.
 
 Friction is not enforced: a contact sticks whatever its tangential force, and a tangential
 force beyond the friction cone (|f_t| > mu f_n) is reported as a ``slip`` event.
 
-Integration is semi-implicit Euler: v+ = v + dt q'', q+ = integrate(q, dt v+) on the
-configuration manifold (the free-flyer's quaternion), at ``PlantConfig.time_step``.
+The feed-forward torque is contact-consistent inverse dynamics: RNEA of the target motion
+minus J^T f, with ground forces f that carry the needed wrench through its centre of pressure
+(``distribute_wrench``).  It is either precomputed along a plan's whole-body motion and
+handed in as the trajectory's ``efforts`` (``JointTrajectoryTarget.from_motion(..., stance)``,
+the fast path) or recomputed online at every step from the state and the joint targets.
 
-Frames and units: world frame (REP 103, z up, ground plane z = ``ground_height``); q and v
+Integration is semi-implicit Euler, v+ = v + dt q'', q+ = integrate(q, dt v+) on the
+configuration manifold (the free-flyer's quaternion), at ``PlantConfig.time_step``; the PD
+part of the torque is linearly implicit (see ``PlantSimulator``).
+
+Frames and units: world frame (REP 103, z up, flat ground at z = ``ground_height``); q and v
 in pinocchio's order (base position [m], base quaternion x y z w, 12 joint angles [rad];
 base linear and angular velocity in the base frame, 12 joint rates [rad/s]); forces [N] in
 world axes, acting on the robot; torques [N m]; time [s].  Legs in ``LEG_NAMES`` order
@@ -36,7 +43,7 @@ from __future__ import annotations
 
 import math
 import time as _time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass
 from enum import Enum
 from typing import Any, Optional, Sequence
 
@@ -47,6 +54,11 @@ from .robot_model import RobotModel
 from .robot_spec import LEG_NAMES
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+_LIFTING_MISFIT = 2.0
+"""[m/s^2] A stance foot whose target joint motion accelerates it this much (about 0.2 g)
+relative to the rigid-body motion the other stance feet imply is treated by the online
+feed-forward as lifting: a consistent plan misfits by far less (tracking error only)."""
 
 STATUS_OK = "ok"
 STATUS_FELL = "fell"
@@ -61,20 +73,24 @@ class EventKind(str, Enum):
     TIP = "tip"              # a foot left the ground while the plan has it in stance
     SLIP = "slip"            # a contact's tangential force left the friction cone (onset)
     FALL = "fall"            # base height or tilt past the limit; ends a run
-    LIFTOFF = "liftoff"      # a contact was released (normal force or impulse would pull)
+    LIFTOFF = "liftoff"      # a contact was released (its normal force would pull)
     TOUCHDOWN = "touchdown"  # a free foot reached the ground and became a contact
 
 
 @dataclass(frozen=True)
 class PlantEvent:
     """One event: its kind, time [s] (the end of the step in which it happened), the leg
-    (index into LEG_NAMES, None for whole-robot events such as a fall) and a human-readable
-    detail with the numbers that triggered it."""
+    (index into LEG_NAMES; None for whole-robot events such as a fall), a readable detail and
+    the number that triggered it: for liftoff and tip the normal force [N] the foot would
+    have had (negative), for slip the friction ratio |f_t| / f_n [-], for touchdown the
+    foot's vertical speed [m/s] (negative), for a fall the base height above the ground [m]
+    or its tilt [rad] (the detail says which)."""
 
     kind: EventKind
     time: float
     leg: Optional[int]
     detail: str
+    value: float = math.nan
 
     @property
     def leg_name(self) -> Optional[str]:
@@ -89,15 +105,22 @@ class PlantConfig:
     """Settings of the plant simulator.
 
     time_step [s]: integration step (1 kHz by default).
-    kp [N m/rad], kd [N m s/rad]: joint PD gains, one number for all joints or 12 (in the
-    robot's joint order).  None: scaled to the robot (see ``default_gains``): kp = 4 m g h with
-    m the total mass, g gravity and h the standing base height (the torque of the robot's
-    weight acting at its standing height, 4x per radian); kd per joint critically damps the
-    joint's own inertia (the inverse of the joint's diagonal entry of D^-1 when standing):
+    kp [N m/rad], kd [N m s/rad]: joint PD gains, one number for all joints or 12 (robot joint
+    order).  None: scaled to the robot (``default_gains``): kp = 4 m g h, with m the total
+    mass, g gravity and h the standing base height (the moment of the robot's weight at its
+    standing height, four times per radian: 342 N m/rad for the default robot, 21 for
+    Solo-12); kd per joint critically damps the joint's own inertia I_j (``joint_own_inertia``),
     kd_j = 2 sqrt(kp I_j).
-    feedforward: add the inverse-dynamics torque of the target motion (contact-consistent,
-    see ``PlantSimulator.feedforward_torque``) to the PD torque.
+    feedforward: add an inverse-dynamics torque: the trajectory's ``efforts`` when it has
+    them, else the contact-consistent inverse dynamics of the target computed at every step
+    (``PlantSimulator.feedforward_torque``).
+    feedforward_min_share [-]: the feed-forward gives each of four stance feet at least this
+    share of the vertical load when the centre of pressure allows it (``support_weights``).
     mu [-]: friction coefficient, for slip detection.
+    tip_grace [s]: in ``run``, a planned-stance foot released less than this before its
+    planned liftoff is an early liftoff, not a tip (a schedule sampled at 100 Hz does not
+    hold the liftoff instant, and a feed-forward that sheds the load just before it lets the
+    foot go a few milliseconds early).
     slip_tolerance [-]: a contact slips when |f_t| > mu f_n + slip_tolerance m g (the
     tolerance keeps a foot being unloaded, whose tiny forces have any ratio, from counting).
     fall_height_fraction [-]: a fall is the base (root joint origin) lower above the ground
@@ -106,16 +129,19 @@ class PlantConfig:
     baumgarte_kp [1/s^2], baumgarte_kd [1/s]: contact position and velocity corrector gains
     (the contact acceleration is driven to -kp e - kd e' instead of 0).
     ground_height [m]: height of the flat ground.
-    contact_tolerance [m]: at ``reset``, feet lower than ground_height + this are contacts.
-    interpolation: "hermite" (cubic Hermite on positions and velocities; accelerations
-    linear) or "linear" (everything linear) between trajectory samples in ``run``.
+    contact_tolerance [m]: at ``reset``, feet lower than ground_height + this are contacts; a
+    free foot sinking more than this below the ground lands even without crossing it.
+    interpolation: "hermite" (cubic Hermite on positions and velocities, accelerations and
+    efforts linear) or "linear" (all linear) between trajectory samples in ``run``.
     """
 
     time_step: float = 0.001
     kp: Optional[float | Sequence[float]] = None
     kd: Optional[float | Sequence[float]] = None
     feedforward: bool = True
+    feedforward_min_share: float = 0.05
     mu: float = 0.8
+    tip_grace: float = 0.02
     slip_tolerance: float = 0.01
     fall_height_fraction: float = 0.5
     fall_tilt: float = 0.5
@@ -127,7 +153,8 @@ class PlantConfig:
 
     def __post_init__(self) -> None:
         positive = ("time_step", "fall_height_fraction", "fall_tilt")
-        non_negative = ("mu", "slip_tolerance", "baumgarte_kp", "baumgarte_kd", "contact_tolerance")
+        non_negative = ("feedforward_min_share", "mu", "tip_grace", "slip_tolerance", "baumgarte_kp",
+                        "baumgarte_kd", "contact_tolerance")
         for name in positive + non_negative + ("ground_height",):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
@@ -138,20 +165,28 @@ class PlantConfig:
                 raise ValueError(f"{name}: must be >= 0, got {value}")
         if self.fall_height_fraction >= 1.0:
             raise ValueError(f"fall_height_fraction: must be below 1, got {self.fall_height_fraction}")
+        if self.feedforward_min_share > 0.25:
+            raise ValueError(f"feedforward_min_share: must be at most 0.25 (a quarter of the load "
+                             f"per foot), got {self.feedforward_min_share}")
         if self.interpolation not in ("hermite", "linear"):
             raise ValueError(f"interpolation: expected 'hermite' or 'linear', got {self.interpolation!r}")
+        if not isinstance(self.feedforward, bool):
+            raise ValueError(f"feedforward: expected a bool, got {self.feedforward!r}")
         for name in ("kp", "kd"):
             value = getattr(self, name)
             if value is None:
                 continue
-            gains = np.atleast_1d(np.asarray(value, dtype=float))
+            try:
+                gains = np.atleast_1d(np.asarray(value, dtype=float))
+            except (TypeError, ValueError):
+                raise ValueError(f"{name}: expected one or 12 numbers, got {value!r}") from None
             if gains.shape not in ((1,), (12,)) or not np.all(np.isfinite(gains)) or np.any(gains < 0):
                 raise ValueError(f"{name}: expected one or 12 finite numbers >= 0, got {value!r}")
 
 
 def joint_own_inertia(robot: RobotModel) -> np.ndarray:
-    """Each joint's own inertia [kg m^2] (12) when standing: 1 / (D^-1)_jj, the inertia a
-    torque on joint j alone meets when everything else (base included) is free."""
+    """Each joint's own inertia [kg m^2] (12) when standing: 1 / (D^-1)_jj, the inertia that
+    a torque on joint j alone meets when everything else, the base included, is free."""
     model = robot.model
     inertia_matrix = pin.crba(model, model.createData(), robot.q_standing)
     inertia_matrix = np.triu(inertia_matrix) + np.triu(inertia_matrix, 1).T
@@ -160,18 +195,180 @@ def joint_own_inertia(robot: RobotModel) -> np.ndarray:
 
 
 def default_gains(robot: RobotModel, kp: Optional[np.ndarray] = None) -> tuple[np.ndarray, np.ndarray]:
-    """(kp [N m/rad], kd [N m s/rad]) per joint (12), scaled to the robot (see PlantConfig);
-    kd for a given kp when kp is passed."""
+    """(kp [N m/rad], kd [N m s/rad]) per joint (12) scaled to the robot (see PlantConfig);
+    with ``kp`` given, that kp and its critically damping kd."""
     if kp is None:
         gravity = float(np.linalg.norm(robot.model.gravity.linear))
         kp = np.full(12, 4.0 * robot.total_mass * gravity * float(robot.q_standing[2]))
+    kp = np.broadcast_to(np.asarray(kp, dtype=float).ravel(), (12,)).copy()
     return kp, 2.0 * np.sqrt(kp * joint_own_inertia(robot))
+
+
+# --- the feed-forward's force distribution -------------------------------------------------
+
+def _barycentric(a: Sequence[float], b: Sequence[float], c: Sequence[float],
+                 p: Sequence[float]) -> tuple[float, float, float]:
+    """Barycentric coordinates of p in the triangle (a, b, c) (2D points)."""
+    abx, aby, acx, acy = b[0] - a[0], b[1] - a[1], c[0] - a[0], c[1] - a[1]
+    apx, apy = p[0] - a[0], p[1] - a[1]
+    det = abx * acy - acx * aby
+    wb = (apx * acy - acx * apy) / det
+    wc = (abx * apy - apx * aby) / det
+    return 1.0 - wb - wc, wb, wc
+
+
+def _triangle_det(a: Sequence[float], b: Sequence[float], c: Sequence[float]) -> float:
+    return (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])
+
+
+def support_weights(points: Sequence[Sequence[float]], target: Sequence[float],
+                    floor: float = 0.05) -> list[float]:
+    """Weights w_i >= 0 summing to 1 with sum w_i points_i = target: how a vertical load whose
+    centre of pressure is ``target`` (x, y) [m] spreads over ground points (n x 2, n <= 4).
+
+    Three points: the barycentric coordinates.  Four (a one-parameter family): the smallest
+    (2-norm) weights, moved along the family just enough to give every point at least
+    ``floor`` of the load (a stance foot kept lightly loaded is not released by the smallest
+    disturbance), or if the target does not allow that, the weights whose smallest entry is
+    largest.  Two: the target projected onto the segment; one: 1.  A target outside the
+    points' hull gets the nearest weights clipped to >= 0: the load cannot be carried as asked.
+    """
+    n = len(points)
+    if n == 1:
+        return [1.0]
+    if n == 2:
+        (ax, ay), (bx, by) = points[0][:2], points[1][:2]
+        ex, ey = bx - ax, by - ay
+        length = ex * ex + ey * ey
+        t = 0.0 if length <= 0.0 else ((target[0] - ax) * ex + (target[1] - ay) * ey) / length
+        t = min(1.0, max(0.0, t))
+        return [1.0 - t, t]
+    if n == 3:
+        if abs(_triangle_det(*points)) < 1e-12:
+            weights = [1.0 / 3.0] * 3
+        else:
+            weights = list(_barycentric(points[0], points[1], points[2], target))
+    else:
+        # A particular solution in the best-conditioned triangle (weight 0 on the fourth
+        # point k) plus s times the family's direction: the fourth point's own barycentric
+        # coordinates with -1 at k (sum beta_i p_i - p_k = 0, sum beta_i - 1 = 0).
+        triangles = [[i for i in range(4) if i != k] for k in range(4)]
+        dets = [abs(_triangle_det(*(points[i] for i in t))) for t in triangles]
+        k = max(range(4), key=dets.__getitem__)
+        if dets[k] < 1e-12:
+            return [0.25] * 4
+        i, j, l = triangles[k]
+        base = [0.0] * 4
+        base[i], base[j], base[l] = _barycentric(points[i], points[j], points[l], target)
+        direction = [0.0] * 4
+        direction[i], direction[j], direction[l] = _barycentric(points[i], points[j], points[l], points[k])
+        direction[k] = -1.0
+        # min over i of w_i(s) is concave and piecewise linear: its maximum is at a crossing
+        # of a rising and a falling w_i (or the family has no falling entry, which -1 rules out).
+        best_s, best = 0.0, -math.inf
+        for r in range(4):
+            if direction[r] <= 0.0:
+                continue
+            for f in range(4):
+                if direction[f] >= 0.0:
+                    continue
+                s = (base[f] - base[r]) / (direction[r] - direction[f])
+                value = min(base[m] + s * direction[m] for m in range(4))
+                if value > best:
+                    best_s, best = s, value
+        if best <= floor:
+            s = best_s
+        else:
+            low, high = -math.inf, math.inf
+            for m in range(4):
+                if direction[m] > 0.0:
+                    low = max(low, (floor - base[m]) / direction[m])
+                elif direction[m] < 0.0:
+                    high = min(high, (floor - base[m]) / direction[m])
+            norm = sum(d * d for d in direction)
+            s = min(max(-sum(b * d for b, d in zip(base, direction)) / norm, low), high)
+        weights = [base[m] + s * direction[m] for m in range(4)]
+    if min(weights) < 0.0:
+        weights = [max(w, 0.0) for w in weights]
+        total = sum(weights)
+        weights = [w / total for w in weights]
+    return weights
+
+
+def distribute_wrench(force: Sequence[float], moment: Sequence[float], origin: Sequence[float],
+                      points: Sequence[Sequence[float]], ground_height: float = 0.0,
+                      floor: float = 0.05) -> list[list[float]]:
+    """Contact forces f_i [N] (n x 3, world) at ``points`` (n x 3) [m] with sum f_i = ``force``
+    [N] and sum (p_i - origin) x f_i = ``moment`` [N m] (world axes, about ``origin``).
+
+    The wrench is put through its centre of pressure on the ground (the point about which it
+    has no horizontal moment); ``support_weights`` (with ``floor``) splits it over the feet,
+    every foot taking the same share of the tangential force as of the normal one, so all
+    feet use the same friction ratio |F_t| / F_z, the smallest that can carry the wrench.
+    The remaining moment about the vertical is added as the tangential forces of least norm
+    that make it, f_i += m_z z x (p_i - p_mean) / sum |p_i - p_mean|^2 (their sum is zero).
+    With no upward force to spread (the robot does not press on the ground) the force is
+    split evenly and the moment is not balanced.
+    """
+    fx, fy, fz = force
+    mx, my, mz = moment
+    ox, oy, oz = origin
+    n = len(points)
+    if fz <= 1e-9 * (abs(fx) + abs(fy) + 1.0):
+        return [[fx / n, fy / n, fz / n] for _ in range(n)]
+    lever_z = oz - ground_height
+    target = (ox - (my + lever_z * fx) / fz, oy - (lever_z * fy - mx) / fz)
+    weights = support_weights([p[:2] for p in points], target, floor)
+    forces = [[w * fx, w * fy, w * fz] for w in weights]
+    cx = sum(w * p[0] for w, p in zip(weights, points))
+    cy = sum(w * p[1] for w, p in zip(weights, points))
+    yaw_residual = mz - ((cx - ox) * fy - (cy - oy) * fx)
+    if n >= 2:
+        mean_x = sum(p[0] for p in points) / n
+        mean_y = sum(p[1] for p in points) / n
+        spread = sum((p[0] - mean_x) ** 2 + (p[1] - mean_y) ** 2 for p in points)
+        if spread > 0.0:
+            rate = yaw_residual / spread
+            for f, p in zip(forces, points):
+                f[0] -= rate * (p[1] - mean_y)
+                f[1] += rate * (p[0] - mean_x)
+    return forces
+
+
+def motion_feedforward(robot: RobotModel, q: np.ndarray, v: np.ndarray, a: np.ndarray,
+                       stance: np.ndarray, ground_height: float = 0.0,
+                       floor: float = 0.05) -> np.ndarray:
+    """Joint torques [N m] (N x 12, robot joint order) that realise a whole-body motion (q N x
+    nq, v and a N x nv, e.g. a plan's ``motion``) with the ``stance`` feet (N x 4 bool) on the
+    ground: tau = RNEA(q, v, a)_joints - J_joints^T f, the ground forces f spread over the
+    stance feet by ``distribute_wrench``.  Suitable as a trajectory's ``efforts``."""
+    model, data = robot.model, robot.model.createData()
+    feet = robot.foot_frame_ids
+    count = len(q)
+    torques = np.empty((count, 12))
+    for k in range(count):
+        tau_full = pin.rnea(model, data, q[k], v[k], a[k])
+        torques[k] = tau_full[6:]
+        legs = [leg for leg in range(4) if stance[k, leg]]
+        if not legs:
+            continue
+        pin.computeJointJacobians(model, data, q[k])
+        placement = data.oMi[1]
+        rotation = placement.rotation
+        jacobians = [pin.getFrameJacobian(model, data, feet[leg], _LWA)[:3, 6:] for leg in legs]
+        points = [data.oMf[feet[leg]].translation.tolist() for leg in legs]
+        forces = distribute_wrench((rotation @ tau_full[:3]).tolist(),
+                                   (rotation @ tau_full[3:6]).tolist(),
+                                   placement.translation.tolist(), points, ground_height, floor)
+        for jacobian, force in zip(jacobians, forces):
+            torques[k] -= jacobian.T @ np.asarray(force)
+    return torques
 
 
 # --- inputs --------------------------------------------------------------------------------
 
 def _float_array(value: Any, name: str, shape: tuple[Optional[int], ...]) -> np.ndarray:
-    """``value`` as a finite float array of the given shape (None: any length); else ValueError."""
+    """``value`` as a finite, read-only float array of the given shape (None: any length)."""
     try:
         array = np.array(value, dtype=float)
     except (TypeError, ValueError) as error:
@@ -190,8 +387,9 @@ def _sample_times(value: Any, name: str) -> np.ndarray:
     times = _float_array(value, name, (None,))
     if times.shape[0] < 2:
         raise ValueError(f"{name}: need at least 2 samples, got {times.shape[0]}")
-    if np.any(np.diff(times) <= 0.0):
-        first = int(np.argmax(np.diff(times) <= 0.0))
+    steps = np.diff(times)
+    if np.any(steps <= 0.0):
+        first = int(np.argmax(steps <= 0.0))
         raise ValueError(f"{name}: must be strictly increasing; sample {first + 1} "
                          f"({times[first + 1]}) follows {times[first]}")
     return times
@@ -199,12 +397,13 @@ def _sample_times(value: Any, name: str) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class JointTrajectoryTarget:
-    """A sampled joint trajectory to track.
+    """A sampled joint trajectory to track (the content of a trajectory_msgs/JointTrajectory).
 
     time [s] (N, strictly increasing); joint_names (J unique names); positions [rad],
-    velocities [rad/s], accelerations [rad/s^2] (N x J, columns in joint_names order).
-    All finite; read-only once built.  ``for_robot`` reorders the columns by name into a
-    robot's joint order.  eq=False: numpy fields have no field-wise equality.
+    velocities [rad/s], accelerations [rad/s^2] (N x J, columns in joint_names order);
+    efforts [N m] (N x J, optional): feed-forward torques, e.g. ``motion_feedforward`` of a
+    plan.  All finite; read-only once built.  ``for_robot`` reorders the columns by name into
+    a robot's joint order.  eq=False: numpy fields have no field-wise equality.
     """
 
     time: np.ndarray
@@ -212,20 +411,23 @@ class JointTrajectoryTarget:
     positions: np.ndarray
     velocities: np.ndarray
     accelerations: np.ndarray
+    efforts: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
         times = _sample_times(self.time, "time")
         names = self.joint_names
-        if isinstance(names, str) or not all(isinstance(n, str) for n in names):
+        if isinstance(names, str) or not all(isinstance(name, str) for name in names):
             raise ValueError(f"joint_names: expected a sequence of strings, got {names!r}")
         names = tuple(names)
         if len(set(names)) != len(names):
             raise ValueError(f"joint_names: repeated names in {list(names)}")
-        count = times.shape[0]
+        shape = (times.shape[0], len(names))
         object.__setattr__(self, "time", times)
         object.__setattr__(self, "joint_names", names)
-        for name in ("positions", "velocities", "accelerations"):
-            object.__setattr__(self, name, _float_array(getattr(self, name), name, (count, len(names))))
+        for field_name in ("positions", "velocities", "accelerations", "efforts"):
+            value = getattr(self, field_name)
+            if value is not None or field_name != "efforts":
+                object.__setattr__(self, field_name, _float_array(value, field_name, shape))
 
     def for_robot(self, robot: RobotModel) -> "JointTrajectoryTarget":
         """The same trajectory with its columns in ``robot.joint_names`` order.
@@ -233,44 +435,66 @@ class JointTrajectoryTarget:
         Raises ValueError (field joint_names) unless the names are the robot's, as a set.
         """
         wanted = tuple(robot.joint_names)
-        if set(self.joint_names) != set(wanted):
+        if set(self.joint_names) != set(wanted) or len(self.joint_names) != len(wanted):
             missing = sorted(set(wanted) - set(self.joint_names))
             unknown = sorted(set(self.joint_names) - set(wanted))
             raise ValueError(f"joint_names: must be the joints of robot {robot.name!r}; "
                              f"missing {missing}, unknown {unknown}")
         order = [self.joint_names.index(name) for name in wanted]
-        return JointTrajectoryTarget(self.time, wanted, self.positions[:, order],
-                                     self.velocities[:, order], self.accelerations[:, order])
+        return JointTrajectoryTarget(
+            self.time, wanted, self.positions[:, order], self.velocities[:, order],
+            self.accelerations[:, order], None if self.efforts is None else self.efforts[:, order])
 
     @classmethod
-    def from_motion(cls, robot: RobotModel, motion: Any) -> "JointTrajectoryTarget":
-        """The joint part of a ``motion.WholeBodyMotion`` (time, q N x nq, v and a N x nv)."""
+    def from_motion(cls, robot: RobotModel, motion: Any, stance: Optional[np.ndarray] = None,
+                    ground_height: float = 0.0) -> "JointTrajectoryTarget":
+        """The joint part of a ``motion.WholeBodyMotion`` (time, q N x nq, v and a N x nv);
+        with ``stance`` (N x 4 bool, e.g. a plan's ``samples.stance``) also its feed-forward
+        efforts (``motion_feedforward``; see the comment below for the load at transitions)."""
         iq = robot.joint_q_indices()
         iv = np.concatenate([robot.leg_v_indices(leg) for leg in range(4)])
-        return cls(np.asarray(motion.time), tuple(robot.joint_names), np.asarray(motion.q)[:, iq],
-                   np.asarray(motion.v)[:, iv], np.asarray(motion.a)[:, iv])
+        q, v, a = np.asarray(motion.q), np.asarray(motion.v), np.asarray(motion.a)
+        efforts = None
+        if stance is not None:
+            stance = np.asarray(stance, dtype=bool)
+            if stance.shape != (len(q), 4):
+                raise ValueError(f"stance: expected shape {len(q)} x 4, got {stance.shape}")
+            # A foot carries feed-forward load only at samples where it and both neighbours are
+            # in stance: the (linearly interpolated) load is shed over the sample interval
+            # before a liftoff and taken up over the one after a touchdown, never pressed on a
+            # foot that is about to leave or not yet down.
+            loaded = stance.copy()
+            loaded[1:] &= stance[:-1]
+            loaded[:-1] &= stance[1:]
+            efforts = motion_feedforward(robot, q, v, a, loaded, ground_height)
+        return cls(np.asarray(motion.time), tuple(robot.joint_names), q[:, iq], v[:, iv],
+                   a[:, iv], efforts)
 
-    def sample(self, times: np.ndarray, method: str = "hermite") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(positions, velocities, accelerations) at ``times`` [s] (M x J each), clamped to the
-        trajectory's time span.  "hermite": cubic Hermite through positions and velocities
-        (velocity = its derivative), accelerations linear; "linear": all linear."""
+    def sample(self, times: np.ndarray, method: str = "hermite") -> tuple[np.ndarray, ...]:
+        """(positions, velocities, accelerations, efforts or None) at ``times`` [s] (M x J
+        each), clamped to the trajectory's time span.  "hermite": cubic Hermite through
+        positions and velocities (velocity = its derivative), accelerations and efforts
+        linear; "linear": all linear."""
         t = np.clip(np.asarray(times, dtype=float), self.time[0], self.time[-1])
         index = np.clip(np.searchsorted(self.time, t, side="right") - 1, 0, len(self.time) - 2)
         t0, t1 = self.time[index], self.time[index + 1]
         h = (t1 - t0)[:, None]
         s = ((t - t0) / (t1 - t0))[:, None]
+
+        def linear(values: np.ndarray) -> np.ndarray:
+            return values[index] + s * (values[index + 1] - values[index])
+
+        efforts = None if self.efforts is None else linear(self.efforts)
+        if method == "linear":
+            return linear(self.positions), linear(self.velocities), linear(self.accelerations), efforts
         p0, p1 = self.positions[index], self.positions[index + 1]
         v0, v1 = self.velocities[index], self.velocities[index + 1]
-        a0, a1 = self.accelerations[index], self.accelerations[index + 1]
-        accelerations = a0 + s * (a1 - a0)
-        if method == "linear":
-            return p0 + s * (p1 - p0), v0 + s * (v1 - v0), accelerations
         s2, s3 = s * s, s * s * s
         positions = ((2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * v0
                      + (3 * s2 - 2 * s3) * p1 + (s3 - s2) * h * v1)
         velocities = (((6 * s2 - 6 * s) * p0 + (6 * s - 6 * s2) * p1) / h
                       + (3 * s2 - 4 * s + 1) * v0 + (3 * s2 - 2 * s) * v1)
-        return positions, velocities, accelerations
+        return positions, velocities, linear(self.accelerations), efforts
 
 
 @dataclass(frozen=True, eq=False)
@@ -279,9 +503,9 @@ class ContactSchedule:
     bool, LEG_NAMES order), e.g. a plan's ``samples.time`` and ``samples.stance``.
 
     Between samples a foot counts as planned stance only when both neighbouring samples say
-    so: a transition interval counts as swing, so a foot released anywhere inside the interval
-    of a planned liftoff (whose exact time the samples do not hold) is not a tip.  Before the
-    first sample the first row holds, after the last the last row.
+    so: a transition interval counts as swing, so a foot released anywhere inside the
+    interval of a planned liftoff (whose exact time the samples do not hold) is not a tip.
+    Before the first sample the first row holds, after the last the last row.
     """
 
     time: np.ndarray
@@ -308,10 +532,10 @@ class ContactSchedule:
     def stance_at(self, times: np.ndarray) -> np.ndarray:
         """Planned stance (M x 4 bool) at ``times`` [s] (M)."""
         t = np.asarray(times, dtype=float)
-        after = np.searchsorted(self.time, t, side="left")      # first sample at or after t
-        before = np.searchsorted(self.time, t, side="right") - 1  # last sample at or before t
         last = len(self.time) - 1
-        return self.stance[np.clip(before, 0, last)] & self.stance[np.clip(after, 0, last)]
+        after = np.clip(np.searchsorted(self.time, t, side="left"), 0, last)
+        before = np.clip(np.searchsorted(self.time, t, side="right") - 1, 0, last)
+        return self.stance[before] & self.stance[after]
 
 
 # --- state and outputs ---------------------------------------------------------------------
@@ -322,8 +546,8 @@ class PlantState:
 
     time [s]; q (nq), v (nv): configuration and velocity; contact (4 bool): feet held by a
     contact; anchor [m] (4 x 3, world): each contact's point on the ground (nan for free
-    feet); slipping (4 bool): contacts currently outside the friction cone (so a slip is
-    reported once, at its onset); fallen: a fall has been detected.
+    feet); slipping (4 bool): contacts outside the friction cone at the last step (a slip is
+    reported at its onset only); fallen: a fall has been detected.
     """
 
     time: float
@@ -337,16 +561,17 @@ class PlantState:
 
 @dataclass(frozen=True, eq=False)
 class PlantStep:
-    """The outcome of one step from time - time_step to ``time`` [s].
+    """The outcome of one step from ``time`` - time_step to ``time`` [s].
 
-    q (nq), v (nv): state at ``time``.  torque [N m] (12, joint order): the applied (clipped)
-    joint torque over the step.  contact_force [N] (4 x 3, world axes, on the robot): each
-    foot's constraint force over the step (zero for feet not in contact then, including a
-    foot released in the step or touching down at its end).  contact (4 bool): feet in contact
-    at ``time``.  foot_position [m] (4 x 3, world) at ``time``.  cop [m] (2): centre of
-    pressure of the contact forces, sum f_z p / sum f_z over the loaded contact points
-    (nan, nan without contact force).  events: what happened in the step.  status: "ok",
-    "fell" (a fall was detected, now or before) or "diverged" (the state became non-finite).
+    q (nq), v (nv): the state at ``time``.  torque [N m] (12, joint order): the joint torque
+    that acted over the step (PD at the step's end + feed-forward, clipped to the effort
+    limit).  contact_force [N] (4 x 3, world axes, ground on robot): each foot's constraint
+    force over the step (zero for feet not in contact then: free feet, a foot released in
+    the step, a foot touching down at its end).  contact (4 bool): feet in contact at
+    ``time``.  foot_position [m] (4 x 3, world) at ``time``.  cop [m] (2): the centre of
+    pressure of the contact forces, sum f_z p / sum f_z over the contact points (nan, nan
+    without contact force).  events: what happened in the step.  status: "ok", "fell" (a
+    fall was detected, now or before) or "diverged" (the state became non-finite).
     """
 
     time: float
@@ -363,11 +588,11 @@ class PlantStep:
 
 @dataclass(frozen=True, eq=False)
 class PlantReport:
-    """A run: one row per step (K steps; the fields of PlantStep stacked: time K, q K x nq,
-    v K x nv, torque K x 12, contact_force K x 4 x 3, contact K x 4, foot_position K x 4 x 3,
-    cop K x 2), the initial state (initial_time [s], initial_q, initial_v, after the reset's
-    contact projection), all events in time order, the final status ("ok", "fell",
-    "diverged") with a reason, and the wall-clock time [s] the steps took."""
+    """A run: one row per step (K steps; PlantStep's fields stacked: time K, q K x nq, v K x nv,
+    torque K x 12, contact_force K x 4 x 3, contact K x 4, foot_position K x 4 x 3, cop K x 2),
+    the initial state (initial_time [s], initial_q, initial_v, after ``reset``'s contact
+    projection), all events in time order, the final status ("ok", "fell", "diverged") with
+    a reason, and wall_time [s], the wall-clock time the steps took."""
 
     time: np.ndarray
     q: np.ndarray
@@ -385,22 +610,22 @@ class PlantReport:
     initial_v: np.ndarray
     wall_time: float = 0.0
 
-    def events_of(self, kind: str | EventKind) -> tuple[PlantEvent, ...]:
-        """The events of one kind."""
-        return tuple(e for e in self.events if e.kind == kind)
+    def events_of(self, *kinds: str | EventKind) -> tuple[PlantEvent, ...]:
+        """The events of the given kinds."""
+        return tuple(event for event in self.events if event.kind in kinds)
 
     @property
     def real_time_factor(self) -> float:
         """Simulated seconds per wall-clock second."""
         simulated = float(self.time[-1] - self.initial_time) if len(self.time) else 0.0
-        return simulated / self.wall_time if self.wall_time > 0 else math.inf
+        return simulated / self.wall_time if self.wall_time > 0.0 else math.inf
 
 
 # --- the simulator -------------------------------------------------------------------------
 
 @dataclass
 class _ContactSet:
-    """pinocchio's constraint models and data for one set of contact feet (a bitmask)."""
+    """pinocchio's constraint models and data for one set of contact feet."""
 
     legs: tuple[int, ...]
     models: Any
@@ -414,8 +639,13 @@ class PlantSimulator:
     The simulator holds state because it integrates an ODE with a hybrid part: each step
     advances (time, q, v) from the previous values, and the contact set with its anchor
     points (where each stuck foot was put down) depends on the whole history.  That state is
-    explicit: ``state`` returns it, ``reset`` sets it, and nothing else persists between
-    steps.  pinocchio work buffers (Data objects, one per contact set met) are caches only.
+    explicit: ``state`` returns it, ``reset`` sets it, and nothing else carries over between
+    steps (pinocchio Data objects, one per contact set met, are work buffers).
+
+    The PD torque is linearly implicit (as MuJoCo treats joint damping): it acts on the
+    state at the end of the step, tau = kp (q* - q - dt v+) + kd (v* - v+) + ff, which moves
+    dt kd + dt^2 kp onto each unsaturated joint's diagonal of D (pinocchio's armature, on a
+    private copy of the model) and keeps stiff gains stable at 1 kHz on light swing legs.
     """
 
     def __init__(self, robot: RobotModel, config: PlantConfig = PlantConfig(),
@@ -423,27 +653,35 @@ class PlantSimulator:
                  time: float = 0.0):
         self.robot = robot
         self.config = config
-        self.model = robot.model
+        self.model = robot.model                  # kinematics and the feed-forward
+        self._sim_model = pin.Model(robot.model)  # dynamics: its armature carries the implicit PD
         self._data = self.model.createData()
-        kp = None if config.kp is None else np.broadcast_to(
-            np.asarray(config.kp, dtype=float), (12,)).copy()
-        self.kp, self.kd = default_gains(robot, kp)
+        if self.model.nv != 18 or not np.array_equal(
+                np.concatenate([robot.leg_v_indices(leg) for leg in range(4)]), np.arange(6, 18)):
+            raise ValueError("robot: expected a free-flyer followed by the 12 joints (nv = 18)")
+        self.kp, self.kd = default_gains(robot, None if config.kp is None else config.kp)
         if config.kd is not None:
-            self.kd = np.broadcast_to(np.asarray(config.kd, dtype=float), (12,)).copy()
+            self.kd = np.broadcast_to(np.asarray(config.kd, dtype=float).ravel(), (12,)).copy()
         self.effort_limit = np.asarray(robot.effort_limit, dtype=float).copy()
         self.mass = robot.total_mass
         self.gravity = float(np.linalg.norm(self.model.gravity.linear))
+        dt = config.time_step
+        self._dt = dt
+        self._implicit = dt * self.kd + dt * dt * self.kp
+        self._bare_armature = np.array(robot.model.armature, dtype=float)
+        self._pd_armature = self._bare_armature.copy()
+        self._pd_armature[6:] += self._implicit
         self._iq = robot.joint_q_indices()
-        self._iv = np.concatenate([robot.leg_v_indices(leg) for leg in range(4)])
-        if not np.array_equal(self._iv, np.arange(6, 18)):
-            raise ValueError("robot: expected the 12 joints right after the free-flyer (v 6..17)")
         self._feet_ids = tuple(robot.foot_frame_ids)
         self._foot_joint = tuple(self.model.frames[f].parentJoint for f in self._feet_ids)
         self._foot_placement = tuple(self.model.frames[f].placement.copy() for f in self._feet_ids)
         self._sets: dict[int, _ContactSet] = {}
         self._prox = pin.ProximalSettings(1e-12, 1e-12, 0.0, 1)
+        self._zero_v = np.zeros(self.model.nv)
         # q_standing has its feet on z = 0: its base z is the standing height above ground.
         self._standing_height = float(robot.q_standing[2])
+        self._fall_height = config.ground_height + config.fall_height_fraction * self._standing_height
+        self._fall_cos = math.cos(config.fall_tilt)
         self._slip_force = config.slip_tolerance * self.mass * self.gravity
         self.reset(q, v, time)
 
@@ -451,47 +689,49 @@ class PlantSimulator:
     @property
     def state(self) -> PlantState:
         """A snapshot of the simulator's state."""
+        anchor = np.array(self._anchor)
+        anchor[~np.array(self._contact)] = np.nan
         return PlantState(time=self._time, q=self._q.copy(), v=self._v.copy(),
-                          contact=self._contact.copy(), anchor=self._anchor.copy(),
-                          slipping=self._slipping.copy(), fallen=self._fallen)
+                          contact=np.array(self._contact), anchor=anchor,
+                          slipping=np.array(self._slipping), fallen=self._fallen)
 
     def reset(self, q: Optional[np.ndarray] = None, v: Optional[np.ndarray] = None,
               time: float = 0.0) -> PlantState:
-        """Start from (q, v) at ``time`` [s] (default: standing at rest).
+        """Start from (q, v) at ``time`` [s] (default: standing at rest at 0 s).
 
-        Feet within ``contact_tolerance`` of the ground (or below it) become contacts anchored
-        at their ground projection; v is then projected onto those contacts by an inelastic
-        impact, so that a v which moves a contact foot does not start the run with a violated
+        Feet within ``contact_tolerance`` of the ground (or below it) become contacts
+        anchored at their ground projection; v is then projected onto those contacts by an
+        inelastic impact, so a v that moves a contact foot does not start with a violated
         constraint.  Raises ValueError naming q, v or time for bad input.
         """
         model = self.model
-        q = self.robot.q_standing.copy() if q is None else _float_array(q, "q", (model.nq,)).copy()
-        v = np.zeros(model.nv) if v is None else _float_array(v, "v", (model.nv,)).copy()
-        if not math.isfinite(time):
-            raise ValueError(f"time: must be finite, got {time}")
-        norm = np.linalg.norm(q[3:7])
+        q = self.robot.q_standing.copy() if q is None else np.array(_float_array(q, "q", (model.nq,)))
+        v = np.zeros(model.nv) if v is None else np.array(_float_array(v, "v", (model.nv,)))
+        if isinstance(time, bool) or not isinstance(time, (int, float)) or not math.isfinite(time):
+            raise ValueError(f"time: must be a finite number, got {time!r}")
+        norm = float(np.linalg.norm(q[3:7]))
         if abs(norm - 1.0) > 1e-6:
             raise ValueError(f"q: the base quaternion q[3:7] must have unit norm, got {norm}")
         q[3:7] /= norm
         self._q, self._v, self._time = q, v, float(time)
         self._fallen = False
-        self._slipping = np.zeros(4, dtype=bool)
-        self._contact = np.zeros(4, dtype=bool)
-        self._anchor = np.full((4, 3), np.nan)
+        self._slipping = [False] * 4
+        self._contact = [False] * 4
+        self._anchor = [[0.0, 0.0, 0.0] for _ in range(4)]
         feet = self._foot_positions(q)
-        ground = self.config.ground_height
         for leg in range(4):
-            if feet[leg, 2] <= ground + self.config.contact_tolerance:
+            if feet[leg][2] <= self.config.ground_height + self.config.contact_tolerance:
                 self._add_contact(leg, feet[leg])
-        if self._contact.any():
-            self._v, _, _ = self._impact(self._q, self._v, self._mask(), 0)
-        self._feet = self._foot_positions(self._q)
+        if any(self._contact):
+            self._v, _ = self._impact(self._q, self._v, self._mask(), 0)
+        self._feet_z = [foot[2] for foot in feet]
         return self.state
 
     # --- contact bookkeeping ---------------------------------------------------------------
-    def _mask(self, contact: Optional[np.ndarray] = None) -> int:
-        contact = self._contact if contact is None else contact
-        return int(sum(1 << leg for leg in range(4) if contact[leg]))
+    def _mask(self) -> int:
+        """Bitmask of the contact set (bit i: leg i)."""
+        c = self._contact
+        return int(c[0]) | int(c[1]) << 1 | int(c[2]) << 2 | int(c[3]) << 3
 
     def _contact_set(self, mask: int) -> _ContactSet:
         entry = self._sets.get(mask)
@@ -502,101 +742,125 @@ class PlantSimulator:
             corrector = pin.BaumgarteCorrectorParameters(self.config.baumgarte_kp,
                                                          self.config.baumgarte_kd)
             for leg in legs:
-                anchor = pin.SE3(np.eye(3), self._anchor[leg].copy())
                 constraint = pin.RigidConstraintModel(
-                    pin.ContactType.CONTACT_3D, self.model, self._foot_joint[leg],
-                    self._foot_placement[leg], 0, anchor, _LWA)
+                    pin.ContactType.CONTACT_3D, self._sim_model, self._foot_joint[leg],
+                    self._foot_placement[leg], 0, pin.SE3(np.eye(3), np.array(self._anchor[leg])),
+                    _LWA)
                 constraint.setBaumgarteCorrectorParameters(corrector)
                 models.append(constraint)
             for constraint in models:
                 datas.append(constraint.createData())
-            data = self.model.createData()
-            pin.initConstraintDynamics(self.model, data, models, datas)
+            data = self._sim_model.createData()
+            pin.initConstraintDynamics(self._sim_model, data, models, datas)
             entry = _ContactSet(legs, models, datas, data)
             self._sets[mask] = entry
         return entry
 
-    def _add_contact(self, leg: int, foot: np.ndarray) -> None:
-        point = np.array([foot[0], foot[1], self.config.ground_height])
+    def _add_contact(self, leg: int, foot: Sequence[float]) -> None:
+        point = [float(foot[0]), float(foot[1]), self.config.ground_height]
         self._contact[leg] = True
         self._anchor[leg] = point
-        # Cached sets that hold this leg must see the new anchor.
+        # Cached contact sets holding this leg must see its new anchor.
         for mask, entry in self._sets.items():
             if mask >> leg & 1:
-                entry.models[entry.legs.index(leg)].joint2_placement = pin.SE3(np.eye(3), point.copy())
+                entry.models[entry.legs.index(leg)].joint2_placement = pin.SE3(np.eye(3), np.array(point))
 
     def _release(self, leg: int) -> None:
         self._contact[leg] = False
-        self._anchor[leg] = np.nan
         self._slipping[leg] = False
 
-    def _foot_positions(self, q: np.ndarray) -> np.ndarray:
+    def _foot_positions(self, q: np.ndarray) -> list[list[float]]:
         pin.framesForwardKinematics(self.model, self._data, q)
-        return np.array([self._data.oMf[f].translation for f in self._feet_ids])
+        return [self._data.oMf[f].translation.tolist() for f in self._feet_ids]
 
     # --- dynamics pieces -------------------------------------------------------------------
-    def _solve(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray,
-               mask: int) -> tuple[np.ndarray, np.ndarray, int, list[tuple[int, float]]]:
-        """Constrained forward dynamics with the active-set release of pulling contacts.
+    def _solve(self, q: np.ndarray, v: np.ndarray, explicit: np.ndarray, mask: int) -> tuple:
+        """Constrained forward dynamics with the implicit PD, torque saturation and the
+        active-set release of pulling contacts.
 
-        Returns (q'', forces 4 x 3, final mask, released [(leg, normal force it would have)]).
+        explicit: the joint torque without its implicit part, kp (q* - q - dt v) + kd (v* - v)
+        + ff.  Returns (q'', contact legs, their forces (flat, 3 per leg), released [(leg,
+        the normal force it would have had)], applied joint torque).
         """
+        model = self._sim_model
         released: list[tuple[int, float]] = []
-        forces = np.zeros((4, 3))
+        implicit = self._implicit
+        armature = self._pd_armature
+        joint_torque = explicit
+        tau = np.zeros(model.nv)
+        tau[6:] = joint_torque
         while True:
-            if mask == 0:
-                return pin.aba(self.model, self._data, q, v, tau), forces, mask, released
-            entry = self._contact_set(mask)
-            acceleration = pin.constraintDynamics(self.model, entry.data, q, v, tau,
-                                                  entry.models, entry.datas)
-            lam = entry.data.lambda_c.reshape(-1, 3)
-            worst = int(np.argmin(lam[:, 2]))
-            if lam[worst, 2] < 0.0:
-                leg = entry.legs[worst]
-                released.append((leg, float(lam[worst, 2])))
-                mask &= ~(1 << leg)
+            model.armature = armature
+            if mask:
+                entry = self._contact_set(mask)
+                acceleration = pin.constraintDynamics(model, entry.data, q, v, tau,
+                                                      entry.models, entry.datas)
+                lam = entry.data.lambda_c
+                normals = lam[2::3]
+                worst = int(normals.argmin())
+                if normals[worst] < 0.0:
+                    leg = entry.legs[worst]
+                    released.append((leg, float(normals[worst])))
+                    mask &= ~(1 << leg)
+                    continue
+                legs = entry.legs
+            else:
+                acceleration = pin.aba(model, self._data, q, v, tau)
+                legs, lam = (), np.zeros(0)
+            applied = joint_torque - implicit * acceleration[6:]
+            over = np.abs(applied) > self.effort_limit
+            if over.any():
+                # Hold saturated joints at their limit (no implicit PD on them) and re-solve.
+                implicit = np.where(over, 0.0, implicit)
+                armature = self._bare_armature.copy()
+                armature[6:] += implicit
+                joint_torque = np.where(over, np.sign(applied) * self.effort_limit, joint_torque)
+                tau[6:] = joint_torque
                 continue
-            forces[list(entry.legs)] = lam
-            return acceleration, forces, mask, released
+            return acceleration, legs, lam, released, applied
 
     def _impact(self, q: np.ndarray, v: np.ndarray, mask: int,
-                landing: int) -> tuple[np.ndarray, int, list[tuple[int, float]]]:
+                landing: int) -> tuple[np.ndarray, list[tuple[int, float]]]:
         """Inelastic impact on the contacts of ``mask``: every contact's velocity becomes zero.
 
         Only the feet of ``landing`` (a bitmask within ``mask``) may be dropped: one whose
         normal impulse would pull is not landing after all, and the impact is solved again
         without it.  Feet already in contact stay (a pulling impulse on them is a rounding-
         level effect of the landing foot; whether they stay loaded is the next step's force
-        check).  Returns (v after, final mask, dropped [(leg, impulse N s)]).
+        check).  Returns (v after, dropped [(leg, impulse N s)]).
         """
+        model = self._sim_model
+        model.armature = self._bare_armature  # an impact meets the bare inertia: no PD term
         dropped: list[tuple[int, float]] = []
         while mask:
             entry = self._contact_set(mask)
-            after = pin.impulseDynamics(self.model, entry.data, q, v, entry.models, entry.datas,
+            after = pin.impulseDynamics(model, entry.data, q, v, entry.models, entry.datas,
                                         0.0, self._prox)
-            impulse = entry.data.impulse_c.reshape(-1, 3)[:, 2]
+            impulse = entry.data.impulse_c[2::3]
             candidates = [i for i, leg in enumerate(entry.legs) if landing >> leg & 1]
-            if candidates:
-                worst = min(candidates, key=lambda i: impulse[i])
-                if impulse[worst] < 0.0:
-                    leg = entry.legs[worst]
-                    dropped.append((leg, float(impulse[worst])))
-                    mask &= ~(1 << leg)
-                    landing &= ~(1 << leg)
-                    continue
-            return np.array(after), mask, dropped
-        return v, mask, dropped
+            worst = min(candidates, key=lambda i: impulse[i]) if candidates else None
+            if worst is not None and impulse[worst] < 0.0:
+                leg = entry.legs[worst]
+                dropped.append((leg, float(impulse[worst])))
+                mask &= ~(1 << leg)
+                landing &= ~(1 << leg)
+                continue
+            return np.array(after), dropped
+        return v, dropped
 
     def feedforward_torque(self, q: np.ndarray, v: np.ndarray, joint_acceleration: np.ndarray,
-                           stance: np.ndarray) -> np.ndarray:
+                           stance: Sequence[bool]) -> np.ndarray:
         """Joint torques [N m] (12) that produce ``joint_acceleration`` at (q, v) with the
         ``stance`` feet (4 bool) fixed on the ground: contact-consistent inverse dynamics.
 
-        The base acceleration is the one the fixed feet imply (least squares of
-        J_b a_b = -(J_j a_j + J' v) over the stance feet), tau_full = RNEA(q, v, a), the contact
-        forces are the smallest (2-norm) ones that balance the unactuated base rows
-        (J_b^T f = tau_full_base), and the joint torques are tau_full_joints - J_j^T f.
-        With no stance foot the base acceleration is taken as zero.
+        The base acceleration is the one the fixed feet imply: the rigid-body acceleration
+        field (A + B x r, world axes) that best fits (least squares) the foot accelerations
+        -(J_j a_j + J' v) the joints alone would give (a foot misfitting by more than
+        ``_LIFTING_MISFIT``, which the target moves like a swing foot, is left out of the fit
+        and of the load); tau_full = RNEA(q, v, a); its base rows
+        are the wrench the ground must supply, spread over the stance feet as forces f by
+        ``distribute_wrench``; the joint torques are tau_full_joints - J_j^T f.  With no
+        stance foot the base acceleration is taken as zero (no ground to push on).
         """
         model, data = self.model, self._data
         acceleration = np.zeros(model.nv)
@@ -604,154 +868,192 @@ class PlantSimulator:
         legs = [leg for leg in range(4) if stance[leg]]
         if not legs:
             return pin.rnea(model, data, q, v, acceleration)[6:].copy()
-        pin.computeJointJacobians(model, data, q)
-        jacobian = np.vstack([pin.getFrameJacobian(model, data, self._feet_ids[leg], _LWA)[:3]
-                              for leg in legs])
-        pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
-        drift = np.concatenate([pin.getFrameClassicalAcceleration(model, data, self._feet_ids[leg], _LWA).linear
-                                for leg in legs])
-        base, joints = jacobian[:, :6], jacobian[:, 6:]
-        rhs = -(joints @ joint_acceleration + drift)
-        if len(legs) >= 2:
-            acceleration[:6] = np.linalg.solve(base.T @ base, base.T @ rhs)
-        else:
-            acceleration[:6] = np.linalg.lstsq(base, rhs, rcond=None)[0]
+        pin.forwardKinematics(model, data, q, v, self._zero_v)
+        pin.computeJointJacobians(model, data)
+        placement = data.oMi[1]
+        rotation, origin = placement.rotation, placement.translation.tolist()
+        blocks, points, targets = [], [], []
+        for leg in legs:
+            frame = self._feet_ids[leg]
+            block = pin.getFrameJacobian(model, data, frame, _LWA)[:3, 6 + 3 * leg:9 + 3 * leg]
+            drift = pin.getFrameClassicalAcceleration(model, data, frame, _LWA).linear
+            blocks.append(block)
+            points.append(data.oMf[frame].translation.tolist())   # placed by getFrameJacobian
+            targets.append((-(block @ joint_acceleration[3 * leg:3 * leg + 3] + drift)).tolist())
+        levers = [[p[i] - origin[i] for i in range(3)] for p in points]
+        linear, angular = _rigid_fit(levers, targets)
+        # A stance foot that the target motion moves away from the others (its joints are
+        # commanded as for a swing) has no consistent base motion: treat it as lifting,
+        # leave it out of the fit and out of the load, and fit again.
+        while len(legs) >= 3:
+            misfit = [_norm3([d[i] - linear[i] - (angular[(i + 1) % 3] * r[(i + 2) % 3]
+                                                  - angular[(i + 2) % 3] * r[(i + 1) % 3])
+                              for i in range(3)]) for r, d in zip(levers, targets)]
+            worst = max(range(len(legs)), key=misfit.__getitem__)
+            if misfit[worst] <= _LIFTING_MISFIT:
+                break
+            for items in (legs, blocks, points, targets, levers):
+                del items[worst]
+            linear, angular = _rigid_fit(levers, targets)
+        acceleration[:3] = rotation.T @ np.array(linear)
+        acceleration[3:6] = rotation.T @ np.array(angular)
         tau_full = pin.rnea(model, data, q, v, acceleration)
-        if len(legs) >= 2:
-            forces = base @ np.linalg.solve(base.T @ base, tau_full[:6])
-        else:
-            forces = np.linalg.lstsq(base.T, tau_full[:6], rcond=None)[0]
-        return tau_full[6:] - joints.T @ forces
-
-    def _fall_check(self, q: np.ndarray) -> Optional[str]:
-        height = float(q[2]) - self.config.ground_height
-        limit = self.config.fall_height_fraction * self._standing_height
-        if height < limit:
-            return f"base height {height:.4f} m below {limit:.4f} m"
-        x, y, z, w = q[3:7]
-        # The base z axis's world z component: R[2, 2] of the unit quaternion.
-        tilt = math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
-        if tilt > self.config.fall_tilt:
-            return f"base tilt {tilt:.3f} rad above {self.config.fall_tilt:.3f} rad"
-        return None
+        forces = distribute_wrench((rotation @ tau_full[:3]).tolist(),
+                                   (rotation @ tau_full[3:6]).tolist(), origin, points,
+                                   self.config.ground_height, self.config.feedforward_min_share)
+        torque = tau_full[6:].copy()
+        for leg, block, force in zip(legs, blocks, forces):
+            torque[3 * leg:3 * leg + 3] -= block.T @ np.array(force)
+        return torque
 
     # --- stepping --------------------------------------------------------------------------
     def _advance(self, target_q: np.ndarray, target_v: np.ndarray, target_a: np.ndarray,
-                 planned: Optional[np.ndarray]) -> tuple:
-        """One step; returns the raw fields of a PlantStep (arrays owned by the caller)."""
-        config, model = self.config, self.model
-        dt = config.time_step
+                 planned: Optional[Sequence[bool]], effort: Optional[np.ndarray],
+                 tip_planned: Optional[Sequence[bool]] = None) -> tuple:
+        """One step; returns the fields of a PlantStep as a tuple (fresh arrays).
+
+        planned: the plan's stance (feed-forward load); tip_planned: the stance a release is
+        a tip against (default: planned)."""
+        if tip_planned is None:
+            tip_planned = planned
+        config = self.config
+        dt = self._dt
         q, v = self._q, self._v
         t_end = self._time + dt
         events: list[PlantEvent] = []
-        anchor = self._anchor.copy()  # the contact points the step's forces act at
 
-        # Torque: PD on the joint targets plus the feed-forward, clipped to the effort limit.
-        torque = self.kp * (target_q - q[7:]) + self.kd * (target_v - v[6:])
+        # Torque: implicit PD toward the targets at the end of the step, plus feed-forward.
+        joint_v = v[6:]
+        explicit = self.kp * (target_q - q[7:] - dt * joint_v) + self.kd * (target_v - joint_v)
         if config.feedforward:
-            stance = self._contact if planned is None else planned
-            torque += self.feedforward_torque(q, v, target_a, stance)
-        np.clip(torque, -self.effort_limit, self.effort_limit, out=torque)
-        tau = np.zeros(model.nv)
-        tau[6:] = torque
+            if effort is not None:
+                explicit += effort
+            else:
+                explicit += self.feedforward_torque(q, v, target_a,
+                                                    self._contact if planned is None else planned)
 
         # Dynamics with the current contacts; pulling contacts are released.
-        acceleration, forces, mask, released = self._solve(q, v, tau, self._mask())
+        acceleration, legs, lam, released, torque = self._solve(q, v, explicit, self._mask())
         for leg, normal in released:
             self._release(leg)
             events.append(PlantEvent(EventKind.LIFTOFF, t_end, leg,
-                                     f"normal force would be {normal:.4g} N"))
-            if planned is not None and planned[leg]:
+                                     f"normal force would be {normal:.4g} N", normal))
+            if tip_planned is not None and tip_planned[leg]:
                 events.append(PlantEvent(EventKind.TIP, t_end, leg,
                                          f"released (normal force would be {normal:.4g} N) while "
-                                         "the plan has it in stance"))
+                                         "the plan has it in stance", normal))
 
-        # Friction-cone check on the contacts that carried force.
-        tangential = np.hypot(forces[:, 0], forces[:, 1])
-        outside = self._contact & (tangential > config.mu * forces[:, 2] + self._slip_force)
-        for leg in np.flatnonzero(outside & ~self._slipping):
-            events.append(PlantEvent(EventKind.SLIP, t_end, int(leg),
-                                     f"|f_t| = {tangential[leg]:.4g} N > mu f_n = "
-                                     f"{config.mu * forces[leg, 2]:.4g} N"))
-        self._slipping = outside
+        # Contact forces, friction-cone check (onset only) and centre of pressure.
+        forces = np.zeros((4, 3))
+        cop = [math.nan, math.nan]
+        if legs:
+            flat = lam.tolist()
+            forces[list(legs)] = lam.reshape(-1, 3)
+            total = moment_x = moment_y = 0.0
+            mu, slip_force = config.mu, self._slip_force
+            for index, leg in enumerate(legs):
+                fx, fy, fz = flat[3 * index:3 * index + 3]
+                anchor = self._anchor[leg]
+                total += fz
+                moment_x += fz * anchor[0]
+                moment_y += fz * anchor[1]
+                outside = fx * fx + fy * fy > (mu * fz + slip_force) ** 2
+                if outside and not self._slipping[leg]:
+                    ratio = math.hypot(fx, fy) / fz if fz > 0.0 else math.inf
+                    events.append(PlantEvent(EventKind.SLIP, t_end, leg,
+                                             f"|f_t| = {math.hypot(fx, fy):.4g} N > mu f_n = "
+                                             f"{mu * fz:.4g} N", ratio))
+                self._slipping[leg] = outside
+            if total > 0.0:
+                cop = [moment_x / total, moment_y / total]
 
         # Semi-implicit Euler on the manifold.
         v_next = v + dt * acceleration
-        q_next = pin.integrate(model, q, dt * v_next)
+        q_next = pin.integrate(self.model, q, dt * v_next)
 
         # Touchdown: a free foot that crosses the ground moving down (or sinks more than the
-        # contact tolerance into it) becomes a contact; an impact stops it.  Requiring the
+        # contact tolerance into it) becomes a contact, and an impact stops it.  Requiring the
         # crossing keeps a foot just released at ground level from landing again at once.
         feet = self._foot_positions(q_next)
-        ground = config.ground_height
-        landing = [leg for leg in range(4) if not self._contact[leg] and feet[leg, 2] <= ground
-                   and (self._feet[leg, 2] > ground
-                        or feet[leg, 2] < ground - config.contact_tolerance)]
+        ground, tolerance = config.ground_height, config.contact_tolerance
+        landing = [leg for leg in range(4) if not self._contact[leg] and feet[leg][2] <= ground
+                   and (self._feet_z[leg] > ground or feet[leg][2] < ground - tolerance)]
         if landing:
-            pin.forwardKinematics(model, self._data, q_next, v_next)
-            down = []
-            for leg in landing:
-                velocity = pin.getFrameVelocity(model, self._data, self._feet_ids[leg], _LWA).linear
-                if velocity[2] < 0.0:
-                    down.append((leg, float(velocity[2])))
+            pin.forwardKinematics(self.model, self._data, q_next, v_next)
+            down = [(leg, float(pin.getFrameVelocity(self.model, self._data, self._feet_ids[leg],
+                                                     _LWA).linear[2])) for leg in landing]
+            down = [(leg, speed) for leg, speed in down if speed < 0.0]
             if down:
+                landing_mask = 0
                 for leg, _ in down:
                     self._add_contact(leg, feet[leg])
-                v_next, _, dropped = self._impact(q_next, v_next, self._mask(),
-                                                  self._mask(np.isin(np.arange(4), [l for l, _ in down])))
+                    landing_mask |= 1 << leg
+                v_next, dropped = self._impact(q_next, v_next, self._mask(), landing_mask)
                 dropped_legs = {leg for leg, _ in dropped}
                 for leg in dropped_legs:
                     self._release(leg)
                 for leg, speed in down:
                     if leg not in dropped_legs:
                         events.append(PlantEvent(EventKind.TOUCHDOWN, t_end, leg,
-                                                 f"at {np.round(feet[leg], 4).tolist()} m, "
-                                                 f"vertical speed {speed:.4g} m/s"))
-        self._feet = feet
-
+                                                 f"at ({feet[leg][0]:.4f}, {feet[leg][1]:.4f}) m, "
+                                                 f"vertical speed {speed:.4g} m/s", speed))
+        self._feet_z = [foot[2] for foot in feet]
         self._q, self._v, self._time = q_next, v_next, t_end
 
-        # Centre of pressure of the forces over the step, at the contact points that bore them.
-        normal = forces[:, 2]
-        total = float(normal.sum())
-        if total > 0.0:
-            loaded = normal > 0.0
-            points = np.where(loaded[:, None], np.nan_to_num(anchor), 0.0)
-            cop = (normal @ points[:, :2]) / total
-        else:
-            cop = np.array([np.nan, np.nan])
-
-        if not (np.all(np.isfinite(q_next)) and np.all(np.isfinite(v_next))):
+        if not math.isfinite(float(v_next.sum())):
             status = STATUS_DIVERGED
         else:
             if not self._fallen:
-                why = self._fall_check(q_next)
-                if why is not None:
+                fall = self._fall_check(q_next)
+                if fall is not None:
                     self._fallen = True
-                    events.append(PlantEvent(EventKind.FALL, t_end, None, why))
+                    events.append(PlantEvent(EventKind.FALL, t_end, None, *fall))
             status = STATUS_FELL if self._fallen else STATUS_OK
-        return (t_end, q_next, v_next, torque, forces, self._contact.copy(), feet, cop,
+        return (t_end, q_next, v_next, torque, forces, list(self._contact), feet, cop,
                 tuple(events), status)
 
-    def step(self, target_joint_q: np.ndarray, target_joint_v: np.ndarray,
-             target_joint_a: np.ndarray, planned_stance: Optional[np.ndarray] = None) -> PlantStep:
-        """Advance one time step tracking the joint targets (12 each, robot joint order:
-        [rad], [rad/s], [rad/s^2]).
+    def _fall_check(self, q: np.ndarray) -> Optional[tuple[str, float]]:
+        """(detail, value) of a fall at q, or None."""
+        height = float(q[2]) - self.config.ground_height
+        if height < self._fall_height - self.config.ground_height:
+            return (f"base height {height:.4f} m above the ground, below "
+                    f"{self._fall_height - self.config.ground_height:.4f} m", height)
+        x, y = float(q[3]), float(q[4])
+        # cos(tilt) is the world z component of the base z axis, R[2, 2] = 1 - 2 (x^2 + y^2).
+        cos_tilt = 1.0 - 2.0 * (x * x + y * y)
+        if cos_tilt < self._fall_cos:
+            tilt = math.acos(max(-1.0, cos_tilt))
+            return f"base tilt {tilt:.3f} rad above {self.config.fall_tilt:.3f} rad", tilt
+        return None
 
-        planned_stance (4 bool, optional): the plan's stance at this time.  When given, the
-        feed-forward distributes the load over these feet (else over the current contacts)
+    def step(self, target_joint_q: np.ndarray, target_joint_v: np.ndarray,
+             target_joint_a: np.ndarray, planned_stance: Optional[Sequence[bool]] = None,
+             effort: Optional[np.ndarray] = None) -> PlantStep:
+        """Advance one time step toward the joint targets for the end of the step (12 each,
+        robot joint order: [rad], [rad/s], [rad/s^2]).
+
+        planned_stance (4 bool, optional): the plan's stance during this step.  When given,
+        the online feed-forward puts the load on these feet (else on the current contacts)
         and a planned-stance foot that leaves the ground is reported as a tip.
+        effort (12, [N m], optional): a feed-forward torque to use instead of the online one
+        (either is applied only when ``config.feedforward``).
         """
         target_q = _float_array(target_joint_q, "target_joint_q", (12,))
         target_v = _float_array(target_joint_v, "target_joint_v", (12,))
         target_a = _float_array(target_joint_a, "target_joint_a", (12,))
         planned = None
         if planned_stance is not None:
-            planned = np.asarray(planned_stance, dtype=bool)
+            planned = np.asarray(planned_stance)
             if planned.shape != (4,):
                 raise ValueError(f"planned_stance: expected 4 booleans, got shape {planned.shape}")
-        fields = self._advance(target_q, target_v, target_a, planned)
-        return PlantStep(*fields)
+            planned = [bool(b) for b in planned]
+        if effort is not None:
+            effort = _float_array(effort, "effort", (12,))
+        (t, q, v, torque, forces, contact, feet, cop, events, status) = self._advance(
+            target_q, target_v, target_a, planned, effort)
+        return PlantStep(time=t, q=q, v=v, torque=torque, contact_force=forces,
+                         contact=np.array(contact), foot_position=np.array(feet),
+                         cop=np.array(cop), events=events, status=status)
 
     def run(self, trajectory: JointTrajectoryTarget, schedule: Optional[ContactSchedule] = None,
             initial_q: Optional[np.ndarray] = None,
@@ -759,20 +1061,24 @@ class PlantSimulator:
         """Track ``trajectory`` from its first to its last sample time (or until a fall).
 
         The trajectory is reordered into the robot's joint order by name and interpolated
-        (``config.interpolation``) at the start of every step.  Initial state: ``initial_q``
-        (default: the standing base pose with the trajectory's first joint angles, lowered
-        or raised so that the lowest foot touches the ground) and ``initial_v`` (default: the
-        base at rest, the trajectory's first joint rates), then ``reset``'s contact projection.
-        schedule: the plan's stance, for the feed-forward's load distribution and tip events.
+        (``config.interpolation``) at the end of every step.  Initial state: ``initial_q``
+        (default: the standing base pose with the trajectory's first joint angles, lowered or
+        raised so that the lowest foot touches the ground) and ``initial_v`` (default: the
+        base at rest, the trajectory's first joint rates), then ``reset``'s contact
+        projection.  schedule: the plan's stance (sampled at the middle of each step), for
+        the online feed-forward's load distribution and for tip events (with
+        ``config.tip_grace``).
         """
         trajectory = trajectory.for_robot(self.robot)
-        dt = self.config.time_step
+        if schedule is not None and not isinstance(schedule, ContactSchedule):
+            raise ValueError(f"schedule: expected a ContactSchedule, got {type(schedule).__name__}")
+        dt = self._dt
         t0, t1 = float(trajectory.time[0]), float(trajectory.time[-1])
         if initial_q is None:
             initial_q = self.robot.q_standing.copy()
             initial_q[self._iq] = trajectory.positions[0]
-            feet = self._foot_positions(initial_q)
-            initial_q[2] -= feet[:, 2].min() - self.config.ground_height
+            lowest = min(foot[2] for foot in self._foot_positions(initial_q))
+            initial_q[2] -= lowest - self.config.ground_height
         if initial_v is None:
             initial_v = np.zeros(self.model.nv)
             initial_v[6:] = trajectory.velocities[0]
@@ -780,9 +1086,14 @@ class PlantSimulator:
         start = self.state
 
         count = int(math.floor((t1 - t0) / dt + 1e-9))
-        times = t0 + dt * np.arange(count)
-        target_q, target_v, target_a = trajectory.sample(times, self.config.interpolation)
-        planned = None if schedule is None else schedule.stance_at(times)
+        ends = t0 + dt * np.arange(1, count + 1)
+        target_q, target_v, target_a, efforts = trajectory.sample(ends, self.config.interpolation)
+        planned = tip_planned = None
+        if schedule is not None:
+            middle = ends - 0.5 * dt
+            stance = schedule.stance_at(middle)
+            planned = stance.tolist()
+            tip_planned = (stance & schedule.stance_at(middle + self.config.tip_grace)).tolist()
 
         nq, nv = self.model.nq, self.model.nv
         out_time = np.empty(count)
@@ -798,15 +1109,18 @@ class PlantSimulator:
         for k in range(count):
             (out_time[k], out_q[k], out_v[k], out_torque[k], out_force[k], out_contact[k],
              out_feet[k], out_cop[k], step_events, step_status) = self._advance(
-                target_q[k], target_v[k], target_a[k], None if planned is None else planned[k])
-            events.extend(step_events)
+                target_q[k], target_v[k], target_a[k], None if planned is None else planned[k],
+                None if efforts is None else efforts[k],
+                None if tip_planned is None else tip_planned[k])
+            if step_events:
+                events.extend(step_events)
             if step_status != STATUS_OK:
-                status, done = step_status, k + 1
-                reason = (next((e.detail for e in step_events if e.kind == EventKind.FALL), "")
-                          if step_status == STATUS_FELL else
-                          f"the state became non-finite at t = {out_time[k]:.4f} s")
-                reason = f"{step_status} at t = {out_time[k]:.4f} s: {reason}" \
-                    if step_status == STATUS_FELL else reason
+                done, status = k + 1, step_status
+                if step_status == STATUS_FELL:
+                    why = next((e.detail for e in step_events if e.kind == EventKind.FALL), "")
+                    reason = f"fell at t = {out_time[k]:.4f} s: {why}"
+                else:
+                    reason = f"the state became non-finite at t = {out_time[k]:.4f} s"
                 break
         wall = _time.perf_counter() - wall
         return PlantReport(
@@ -815,3 +1129,53 @@ class PlantSimulator:
             foot_position=out_feet[:done], cop=out_cop[:done], events=tuple(events),
             status=status, reason=reason, initial_time=t0, initial_q=start.q,
             initial_v=start.v, wall_time=wall)
+
+
+def _rigid_fit(points: Sequence[Sequence[float]],
+               values: Sequence[Sequence[float]]) -> tuple[list[float], list[float]]:
+    """The rigid-body acceleration field A + B x r (A, B: 3-vectors) that best fits (least
+    squares) the values d_i (3-vectors) at the points r_i.  One point: B = 0.  Two: B has no
+    component along the line through them (the minimum-norm solution)."""
+    n = len(points)
+    mean_p = [sum(p[i] for p in points) / n for i in range(3)]
+    mean_d = [sum(d[i] for d in values) / n for i in range(3)]
+    if n == 1:
+        return list(values[0]), [0.0, 0.0, 0.0]
+    # sum over i of [r]x^T [r]x B = sum r x (d - mean_d), r = p - mean_p:
+    # S = sum (|r|^2 I - r r^T), rhs = sum r x d.
+    s = [[0.0] * 3 for _ in range(3)]
+    rhs = [0.0, 0.0, 0.0]
+    for p, d in zip(points, values):
+        r = [p[0] - mean_p[0], p[1] - mean_p[1], p[2] - mean_p[2]]
+        e = [d[0] - mean_d[0], d[1] - mean_d[1], d[2] - mean_d[2]]
+        rr = r[0] * r[0] + r[1] * r[1] + r[2] * r[2]
+        for a in range(3):
+            for b in range(3):
+                s[a][b] += (rr if a == b else 0.0) - r[a] * r[b]
+        rhs[0] += r[1] * e[2] - r[2] * e[1]
+        rhs[1] += r[2] * e[0] - r[0] * e[2]
+        rhs[2] += r[0] * e[1] - r[1] * e[0]
+    angular = _solve_symmetric3(s, rhs)
+    # A = mean_d - B x mean_p
+    linear = [mean_d[0] - (angular[1] * mean_p[2] - angular[2] * mean_p[1]),
+              mean_d[1] - (angular[2] * mean_p[0] - angular[0] * mean_p[2]),
+              mean_d[2] - (angular[0] * mean_p[1] - angular[1] * mean_p[0])]
+    return linear, angular
+
+
+def _norm3(vector: Sequence[float]) -> float:
+    return math.sqrt(vector[0] * vector[0] + vector[1] * vector[1] + vector[2] * vector[2])
+
+
+def _solve_symmetric3(s: list[list[float]], rhs: list[float]) -> list[float]:
+    """Solve the 3 x 3 symmetric positive semi-definite system s x = rhs (Cramer's rule;
+    the minimum-norm least-squares solution when s is singular)."""
+    (a, b, c), (_, d, e), (_, _, f) = s
+    cof = [d * f - e * e, c * e - b * f, b * e - c * d,
+           a * f - c * c, b * c - a * e, a * d - b * b]
+    det = a * cof[0] + b * cof[1] + c * cof[2]
+    scale = max(abs(a), abs(d), abs(f), 1e-300)
+    if abs(det) > 1e-9 * scale ** 3:
+        inverse = [[cof[0], cof[1], cof[2]], [cof[1], cof[3], cof[4]], [cof[2], cof[4], cof[5]]]
+        return [sum(inverse[i][j] * rhs[j] for j in range(3)) / det for i in range(3)]
+    return np.linalg.lstsq(np.array(s), np.array(rhs), rcond=None)[0].tolist()

@@ -1,0 +1,99 @@
+"""Shared pieces of the rclpy integration tests: private domains, node processes, bounded waits.
+
+Each test module gets its own ROS_DOMAIN_ID (from the pid and the module) and localhost-only
+discovery, starts the nodes through their installed executables (the path ``ros2 run``
+resolves through the ament index), and waits only with deadlines.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+from dataclasses import dataclass, field
+
+import pytest
+import rclpy
+from ament_index_python.packages import get_package_prefix
+from rclpy.executors import SingleThreadedExecutor
+
+
+def domain_id(salt: int) -> int:
+    """A private ROS domain id in 1..200 for this process and test module."""
+    return (os.getpid() * 7 + salt) % 200 + 1
+
+
+def executable(name: str) -> str:
+    """The installed node executable, as ``ros2 run quad_gait_planner <name>`` finds it."""
+    path = os.path.join(get_package_prefix("quad_gait_planner"), "lib", "quad_gait_planner", name)
+    assert os.access(path, os.X_OK), f"{path} is not an executable"
+    return path
+
+
+def start_node(name: str, domain: int, *ros_args: str) -> subprocess.Popen:
+    """Start an installed node in its own process on ``domain``."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    args = [executable(name)] + (["--ros-args", *ros_args] if ros_args else [])
+    return subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def stop_node(process: subprocess.Popen) -> str:
+    """Stop a node process (SIGINT, then kill) and return what it printed."""
+    if process.poll() is None:
+        process.send_signal(2)
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(timeout=10)
+    return process.stdout.read() if process.stdout else ""
+
+
+@dataclass
+class Client:
+    """An rclpy context, node and executor of the test process, with collected messages."""
+
+    context: rclpy.context.Context
+    node: rclpy.node.Node
+    executor: SingleThreadedExecutor
+    received: dict = field(default_factory=dict)
+
+    def collect(self, message_type, topic: str, depth: int = 1000) -> list:
+        """Subscribe to a topic and return the list its messages are appended to."""
+        bucket = self.received.setdefault(topic, [])
+        self.node.create_subscription(message_type, topic, bucket.append, depth)
+        return bucket
+
+    def wait_for(self, predicate, timeout: float, what: str, process: subprocess.Popen | None = None) -> None:
+        """Spin until predicate() holds; fail with ``what`` after ``timeout`` seconds."""
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if process is not None and process.poll() is not None:
+                pytest.fail(f"node exited with {process.returncode} while waiting for {what}:\n"
+                            f"{stop_node(process)}")
+            remaining = deadline - time.monotonic()
+            if remaining <= 0:
+                log = "" if process is None else "\nnode output:\n" + stop_node(process)[-4000:]
+                pytest.fail(f"timed out after {timeout:.0f} s waiting for {what}{log}")
+            self.executor.spin_once(timeout_sec=min(0.05, remaining))
+
+    def spin_for(self, seconds: float) -> None:
+        """Spin for a fixed time (to see that something does NOT arrive)."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.05)
+
+
+def make_client(domain: int, name: str) -> Client:
+    context = rclpy.context.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node(name, context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    return Client(context, node, executor)
+
+
+def close_client(client: Client) -> None:
+    client.executor.remove_node(client.node)
+    client.node.destroy_node()
+    client.executor.shutdown()
+    rclpy.shutdown(context=client.context)

@@ -1,0 +1,218 @@
+"""The gait NLP (nlp.GaitNlp): sampling density, what the objective really optimises, the
+Kreisselmeier-Steinhauser aggregation being conservative, exactness of its ZMP, warm starts.
+
+The NLPs come from the shared planners (``planning_fixtures``): one build per duration class.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planning_fixtures import COMMANDS, DEFAULT_COMMAND, planner_for, reference_plan, standing
+from quad_gait_planner.gait import cycle_segments, sample_cycle
+from quad_gait_planner.motion import whole_body_motion
+from quad_gait_planner.nlp import EDGES, SEGMENTS_PER_CYCLE, GaitNlp, NlpOptions
+from quad_gait_planner.planner import DURATION_CLASS_RATIO
+from quad_gait_planner.symbolic_model import keypoint_function
+from quad_gait_planner.zmp import zmp_trajectory
+
+ROBOTS = ("default", "solo12")
+
+
+@pytest.fixture(scope="module", params=ROBOTS)
+def name(request) -> str:
+    return request.param
+
+
+@pytest.fixture(scope="module")
+def nlp(name) -> GaitNlp:
+    return planner_for(name).nlp(COMMANDS[name].step_duration)
+
+
+@pytest.fixture(scope="module")
+def solved(name, nlp):
+    """A cold solve of the robot's reference command from standing."""
+    result = nlp.solve(COMMANDS[name], standing(name), planner_for(name).config.nlp.zmp_margin)
+    assert result.success, result.status
+    return result
+
+
+def _ks_bias(nlp: GaitNlp) -> float:
+    """The largest gap [m] between a phase's KS soft minimum of the ZMP rows and their minimum:
+    ln(rows) / sharpness."""
+    counts = np.bincount([index for index, _ in nlp.zmp_layout])
+    return float(np.log(counts.max() * EDGES) / nlp.options.sharpness["zmp"])
+
+
+# --- sampling ------------------------------------------------------------------------------------
+def _phase_rates(nlp: GaitNlp, layout, per: float, T: float) -> np.ndarray:
+    """Samples per second [Hz] in each of the 12 phases for a given per and step duration [s]."""
+    counts = np.bincount([index for index, u in layout if u < 1.0], minlength=SEGMENTS_PER_CYCLE)
+    durations = np.tile([per * T, (1 - per) * T / 2, (1 - per) * T / 2], 4)
+    return counts / durations
+
+
+@pytest.mark.parametrize("duration", (0.25, 1.0))
+def test_constraint_samples_are_at_least_100_hz_in_every_phase(duration) -> None:
+    """For per at both bounds and every step duration the NLP's class covers (its longest one
+    is the worst case), every phase gets >= sample_rate ZMP samples per second."""
+    planner = planner_for("default")
+    nlp = planner.nlp(duration)
+    options = nlp.options
+    assert options.sample_rate >= 100.0
+    assert duration <= nlp.max_step_duration < duration * DURATION_CLASS_RATIO
+    per_low, per_high = options.per_bounds
+    for per in (per_low, per_high, 0.5):
+        for T in (duration, nlp.max_step_duration):
+            rates = _phase_rates(nlp, nlp.zmp_layout, per, T)
+            assert rates.min() >= options.sample_rate - 1e-9, (per, T, rates)
+            kinematic = _phase_rates(nlp, nlp.kinematic_layout, per, T)
+            assert kinematic.min() >= options.kinematic_rate - 1e-9, (per, T, kinematic)
+    # Every segment is sampled from u = 0 on a uniform grid; the cycle's end is the last sample.
+    assert nlp.zmp_layout[-1] == (SEGMENTS_PER_CYCLE - 1, 1.0)
+    for index in range(SEGMENTS_PER_CYCLE):
+        fractions = np.array([u for i, u in nlp.zmp_layout[:-1] if i == index])
+        assert fractions[0] == 0.0
+        np.testing.assert_allclose(np.diff(fractions), 1.0 / len(fractions))
+
+
+# --- the solution ------------------------------------------------------------------------------------
+def test_solution_is_within_bounds_and_margins(name, nlp, solved) -> None:
+    options = nlp.options
+    assert options.per_bounds[0] <= solved.per <= options.per_bounds[1]
+    assert 0.0 <= solved.yh <= options.yh_max
+    assert solved.step_duration == pytest.approx(COMMANDS[name].step_duration)
+    s = solved.warm_start[0][3]
+    # The sampled smallest margin meets the configured one; the KS soft minimum is a lower bound
+    # of it, and not a loose one.
+    assert solved.min_margin >= options.zmp_margin - 1e-9
+    assert s <= solved.min_margin + 1e-9
+    assert solved.min_margin - s <= _ks_bias(nlp) + 1e-6
+    assert nlp.worst_violation(solved, options.zmp_margin) is None
+    for family, slack in solved.constraints.items():
+        if family != "zmp":
+            assert slack.min() >= -1e-6, family
+
+
+def test_nlp_zmp_is_the_exact_multibody_zmp_at_its_samples(name, nlp, solved) -> None:
+    """The ZMP inside the NLP at its constraint samples equals pinocchio's on the same motion."""
+    planner, command, state = planner_for(name), COMMANDS[name], standing(name)
+    planned = nlp.planned_zmp(solved, command, state)
+    segments = cycle_segments(command, state, nlp.sequence, solved.per, solved.yh)
+    keys = [segments[index].keypoints(u) for index, u in nlp.zmp_layout]
+    columns = [np.array([np.array(k[j], dtype=float) for k in keys]) for j in range(6)]
+    time = np.array([float(segments[i].start) + u * float(segments[i].duration) for i, u in nlp.zmp_layout])
+    motion = whole_body_motion(planner.robot, planner.geometries, time, *columns)
+    np.testing.assert_allclose(planned, zmp_trajectory(planner.robot, motion.q, motion.v, motion.a),
+                               rtol=0, atol=1e-9)
+
+
+def test_the_required_margin_does_not_move_the_optimum(name, nlp, solved) -> None:
+    """Plan mode maximises the margin, so a lower requirement (not binding) gives the same gait."""
+    relaxed = nlp.solve(COMMANDS[name], standing(name), 0.0)
+    assert relaxed.success
+    assert relaxed.per == pytest.approx(solved.per, abs=1e-5)
+    assert relaxed.yh == pytest.approx(solved.yh, abs=1e-6)
+
+
+def test_extra_margin_tightens_the_zmp_family(name, nlp, solved) -> None:
+    """extra_margins (used by the re-check) raises every ZMP sample above s + amount."""
+    amount = 0.004
+    margin = planner_for(name).config.nlp.zmp_margin
+    tightened = nlp.solve(COMMANDS[name], standing(name), margin, extra_margins={"zmp": amount})
+    assert tightened.success
+    s = tightened.warm_start[0][3]
+    assert tightened.min_margin >= s + amount - 1e-9
+    assert s == pytest.approx(solved.warm_start[0][3] - amount, abs=2e-3)
+
+
+def test_warm_start_gives_the_same_answer_in_fewer_iterations(name, nlp, solved) -> None:
+    warm = nlp.solve(COMMANDS[name], standing(name), nlp.options.zmp_margin, warm_start=solved.warm_start)
+    assert warm.success
+    assert warm.per == pytest.approx(solved.per, abs=1e-6)
+    assert warm.yh == pytest.approx(solved.yh, abs=1e-6)
+    assert warm.min_margin == pytest.approx(solved.min_margin, abs=1e-7)
+    assert warm.iterations < solved.iterations
+
+
+# --- the objective really maximises ---------------------------------------------------------------
+def _kinematically_feasible(name: str, per: float, yh: float) -> bool:
+    """Reach (with the NLP's margins), knee clearance and joint limits at 1 kHz."""
+    planner, command, state = planner_for(name), COMMANDS[name], standing(name)
+    sampled = sample_cycle(cycle_segments(command, state, planner.config.sequence, per, yh), 0.0, 1000.0)
+    count = len(sampled.time)
+    function = _keypoints(name)
+    outputs = function.map(count)(sampled.body_position.T, sampled.body_velocity.T, sampled.body_acceleration.T,
+                                  sampled.foot_position.reshape(count, 12).T,
+                                  sampled.foot_velocity.reshape(count, 12).T,
+                                  sampled.foot_acceleration.reshape(count, 12).T)
+    _, joints, reach, knee, _, _ = (np.array(out).T for out in outputs)
+    options, robot = planner.config.nlp, planner.robot
+    if not np.all(np.isfinite(joints)):
+        return False
+    knee_angle = reach[:, [k for k in range(12) if k % 3]]
+    return bool(reach.min() >= 0.0 and knee_angle.min() >= options.reach_margin
+                and knee.min() >= options.knee_clearance
+                and np.all(joints >= robot.lower_limit) and np.all(joints <= robot.upper_limit))
+
+
+_KEYPOINTS: dict = {}
+
+
+def _keypoints(name: str):
+    if name not in _KEYPOINTS:
+        planner = planner_for(name)
+        _KEYPOINTS[name] = keypoint_function(planner.robot, planner.geometries)
+    return _KEYPOINTS[name]
+
+
+def test_the_optimum_is_locally_maximal(name, nlp) -> None:
+    """Perturbing (per, yh) by (+-0.02, +-0.005 m) in any direction that stays feasible does not
+    raise the dense (1 kHz) smallest ZMP margin by more than the KS bias: the plan is a local
+    maximiser of the true margin, not just of its sampled soft minimum."""
+    plan = reference_plan(name)
+    planner, command, state = planner_for(name), COMMANDS[name], standing(name)
+    best = planner.evaluate(command, state, plan.per, plan.yh, 1000.0)[3].min()
+    assert best == pytest.approx(plan.recheck_margin, abs=1e-9)
+    bias = _ks_bias(nlp)
+    assert bias < 2e-3
+    low, high = nlp.options.per_bounds
+    checked, gains = 0, {}
+    for d_per in (-0.02, 0.0, 0.02):
+        for d_yh in (-0.005, 0.0, 0.005):
+            per, yh = plan.per + d_per, plan.yh + d_yh
+            if (d_per, d_yh) == (0.0, 0.0) or not (low <= per <= high and 0.0 <= yh <= nlp.options.yh_max):
+                continue
+            if not _kinematically_feasible(name, per, yh):
+                continue
+            gains[(d_per, d_yh)] = planner.evaluate(command, state, per, yh, 1000.0)[3].min() - best
+            checked += 1
+    assert checked >= 3, "too few feasible neighbours to test optimality"
+    assert max(gains.values()) <= bias, gains
+
+
+# --- errors --------------------------------------------------------------------------------------
+def test_bad_nlp_arguments_raise_naming_the_field() -> None:
+    planner = planner_for("default")
+    with pytest.raises(ValueError, match="sequence"):
+        GaitNlp(planner.robot, planner.geometries, "D", 1.0, NlpOptions())
+    with pytest.raises(ValueError, match="mode"):
+        GaitNlp(planner.robot, planner.geometries, "B", 1.0, NlpOptions(), mode="fast")
+    nlp = planner.nlp(DEFAULT_COMMAND.step_duration)
+    with pytest.raises(ValueError, match="step_duration"):
+        nlp.solve(DEFAULT_COMMAND, standing("default"), 0.02,
+                  step_duration_bounds=(1.0, 2 * nlp.max_step_duration))
+
+
+def test_an_infeasible_margin_is_reported_with_the_worst_sample() -> None:
+    """Asking for more margin than any gait has: not a success, and worst_violation names the
+    ZMP family, a segment and a phase fraction, and the shortfall."""
+    planner = planner_for("default")
+    nlp = planner.nlp(DEFAULT_COMMAND.step_duration)
+    best = reference_plan("default").min_margin
+    result = nlp.solve(DEFAULT_COMMAND, standing("default"), best + 0.03,
+                       warm_start=reference_plan("default").warm_start)
+    assert not result.success
+    family, segment, u, amount = nlp.worst_violation(result, best + 0.03)
+    assert family == "zmp" and 0 <= segment < SEGMENTS_PER_CYCLE and 0.0 <= u <= 1.0
+    assert amount > 0.01
