@@ -368,7 +368,9 @@ def test_sample_cycle_matches_keypoints(default_robot, rate, sequence) -> None:
         for column, value in zip(expected, segment.keypoints(u)):
             column.append(_array(value))
         assert (sampled.step[k], sampled.phase[k]) == (segment.step, segment.phase)
-        assert tuple(np.flatnonzero(sampled.stance[k])) == segment.stance_legs()
+        # The landing sample at the cycle's end has all four feet down again.
+        expected_stance = (0, 1, 2, 3) if k == len(sampled.time) - 1 else segment.stance_legs()
+        assert tuple(np.flatnonzero(sampled.stance[k])) == expected_stance
     columns = (sampled.body_position, sampled.body_velocity, sampled.body_acceleration,
                sampled.foot_position, sampled.foot_velocity, sampled.foot_acceleration)
     for name, column, value in zip(KEY_NAMES, columns, expected):
