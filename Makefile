@@ -2,7 +2,7 @@
 #   make venv   - create .venv (python3.11) and install requirements.txt
 #   make build  - colcon build of quad_gait_planner (symlink install) + msg_defs/quad_gait_msgs
 #   make test   - pytest -q test, inside scripts/with_env.sh
-#   make demo   - python -m quad_gait_planner.demo, inside scripts/with_env.sh
+#   make demo   - python -m quad_gait_planner.demo_node, inside scripts/with_env.sh
 #   make clean  - remove build/, install/, log/ (make distclean also removes .venv)
 SHELL := /bin/bash
 .SHELLFLAGS := -eo pipefail -c
@@ -48,7 +48,7 @@ test: build
 	$(WITH_ENV) pytest $(PYTEST_ARGS) test
 
 demo: build
-	$(WITH_ENV) python -m quad_gait_planner.demo
+	$(WITH_ENV) python -m quad_gait_planner.demo_node
 
 clean:
 	rm -rf build install log

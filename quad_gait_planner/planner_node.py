@@ -122,6 +122,7 @@ class PlannerNode(Node):
             plan = GaitPlan(command=command, success=False, sequence=self.settings["sequence"],
                             reason=f"internal error: {error!r}")
         now = self.now()
+        start = 0.0
         if plan.success:
             start = max(now + self.settings["start_delay"], self.execution_end)
             self.execution_end = start + float(plan.motion.time[-1] - plan.motion.time[0])
@@ -135,7 +136,7 @@ class PlannerNode(Node):
                 f"{plan.solve_time * 1000:.0f} ms")
         else:
             self.get_logger().warning(f"command rejected: {plan.reason}")
-        self.plan_pub.publish(gait_plan_msg(plan, msg, now, frame))
+        self.plan_pub.publish(gait_plan_msg(plan, msg, now, frame, start))
 
     def stop(self) -> None:
         """Stop the worker thread."""

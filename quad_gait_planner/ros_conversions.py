@@ -87,10 +87,13 @@ def stance_from_mask(mask) -> np.ndarray:
     return ((values[:, None] >> np.arange(len(LEG_NAMES))) & 1).astype(bool)
 
 
-def gait_plan_msg(plan: GaitPlan, command: StepCommandMsg, stamp: float, frame_id: str) -> GaitPlanMsg:
-    """The GaitPlan message of a plan (or of a rejection: success false with the reason)."""
+def gait_plan_msg(plan: GaitPlan, command: StepCommandMsg, stamp: float, frame_id: str,
+                  execution_start: float = 0.0) -> GaitPlanMsg:
+    """The GaitPlan message of a plan (or of a rejection: success false with the reason);
+    execution_start [s] is its trajectory's header.stamp."""
     message = GaitPlanMsg()
     message.header = Header(stamp=time_msg(stamp), frame_id=frame_id)
+    message.execution_start = time_msg(execution_start)
     message.command = command
     message.success = bool(plan.success)
     message.reason = plan.reason
@@ -110,6 +113,8 @@ def gait_plan_msg(plan: GaitPlan, command: StepCommandMsg, stamp: float, frame_i
         message.planned_zmp_x = plan.zmp[:, 0].tolist()
         message.planned_zmp_y = plan.zmp[:, 1].tolist()
         message.contact_mask = contact_mask(plan.samples.stance)
+        message.foot_positions = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
+                                  for p in plan.samples.foot_position.reshape(-1, 3)]
     return message
 
 

@@ -13,39 +13,14 @@ from dataclasses import dataclass, field
 
 import pytest
 import rclpy
-from ament_index_python.packages import get_package_prefix
 from rclpy.executors import SingleThreadedExecutor
+
+from quad_gait_planner.node_processes import executable, start_node, stop_node  # noqa: F401
 
 
 def domain_id(salt: int) -> int:
     """A private ROS domain id in 1..200 for this process and test module."""
     return (os.getpid() * 7 + salt) % 200 + 1
-
-
-def executable(name: str) -> str:
-    """The installed node executable, as ``ros2 run quad_gait_planner <name>`` finds it."""
-    path = os.path.join(get_package_prefix("quad_gait_planner"), "lib", "quad_gait_planner", name)
-    assert os.access(path, os.X_OK), f"{path} is not an executable"
-    return path
-
-
-def start_node(name: str, domain: int, *ros_args: str) -> subprocess.Popen:
-    """Start an installed node in its own process on ``domain``."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    args = [executable(name)] + (["--ros-args", *ros_args] if ros_args else [])
-    return subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-
-
-def stop_node(process: subprocess.Popen) -> str:
-    """Stop a node process (SIGINT, then kill) and return what it printed."""
-    if process.poll() is None:
-        process.send_signal(2)
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(timeout=10)
-    return process.stdout.read() if process.stdout else ""
 
 
 @dataclass

@@ -88,6 +88,8 @@ def test_gait_plan_fields():
     assert GaitPlan.get_fields_and_field_types() == {
         "header": "std_msgs/Header",
         "command": "quad_gait_msgs/StepCommand",
+        "execution_start": "builtin_interfaces/Time",
+        "foot_positions": "sequence<geometry_msgs/Point>",
         "success": "boolean",
         "reason": "string",
         "sequence": "string",

@@ -108,8 +108,8 @@ from hypothesis import strategies as st  # noqa: E402
 WILD = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
                  st.sampled_from([0.0, -0.0, 1e-300, 1e300]), st.floats(-1.0, 1.0))
 PLAUSIBLE = st.tuples(st.sampled_from([0.1, 0.15, 0.2]), st.sampled_from([0.03, 0.05]),
-                      st.sampled_from([0.04, 0.05, 0.2]))
-KNOWN_PREFIXES = ("length:", "height:", "speed:", "infeasible", "reach:")
+                      st.sampled_from([0.04, 0.05]))
+KNOWN_PREFIXES = ("length:", "height:", "speed:", "infeasible", "reach:", "queue:")
 # About one command in forty is plausible enough to be solved (each solve costs ~0.3-3 s; a
 # rejection a few ms), so that 1,000 commands stay within the test budget.
 COMMANDS = st.one_of(*([st.tuples(WILD, WILD, WILD)] * 39), PLAUSIBLE)

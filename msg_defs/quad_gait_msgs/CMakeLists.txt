@@ -5,11 +5,14 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(builtin_interfaces REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StepCommand.msg"
   "msg/GaitPlan.msg"
-  DEPENDENCIES std_msgs geometry_msgs
+  "msg/ContactState.msg"
+  "msg/PlantStatus.msg"
+  DEPENDENCIES std_msgs geometry_msgs builtin_interfaces
 )
 
 # The ROS 2 Jazzy PyPI wheels export their <pkg>__rosidl_generator_py targets

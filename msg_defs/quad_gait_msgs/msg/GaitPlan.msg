@@ -4,6 +4,7 @@
 
 std_msgs/Header header        # stamp: time the plan was produced; frame_id: world/odom frame of poses and ZMP
 StepCommand command           # the command this plan answers (echoed)
+builtin_interfaces/Time execution_start  # the header.stamp of this plan's JointTrajectory (zero when none)
 
 # Outcome
 bool success                  # true when the planner produced a feasible plan
@@ -26,5 +27,6 @@ float64[] time                # sample times from the start of execution (the tr
 geometry_msgs/Pose[] base_poses   # base pose per sample: position [m], orientation as unit quaternion [-]
 float64[] planned_zmp_x       # planned ZMP x per sample [m]
 float64[] planned_zmp_y       # planned ZMP y per sample [m]
+geometry_msgs/Point[] foot_positions  # 4 per sample (sample-major, legs in leg_names order), world frame [m]
 uint8[] contact_mask          # one byte per sample: bit i set when leg i of leg_names (lf=0, rf=1, lh=2, rh=3) is in stance [-]
 string[] leg_names            # leg order for contact_mask bits: ["lf", "rf", "lh", "rh"]
