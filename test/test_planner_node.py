@@ -16,6 +16,13 @@ DOMAIN = domain_id(11)
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 
 
+class Session(tuple):
+    """The fixture's pieces, with a short repr (hypothesis prints its arguments on failure)."""
+
+    def __repr__(self) -> str:
+        return "<planner node session>"
+
+
 @pytest.fixture(scope="module")
 def session():
     process = start_node("planner", DOMAIN, "-p", "queue_length:=1000")
@@ -27,7 +34,7 @@ def session():
     client.wait_for(lambda: publisher.get_subscription_count() > 0 and
                     client.node.count_publishers("gait_plan") > 0, 120, "the planner node", process)
     try:
-        yield client, process, publisher, plans, trajectories, markers
+        yield Session((client, process, publisher, plans, trajectories, markers))
     finally:
         close_client(client)
         stop_node(process)
@@ -107,8 +114,10 @@ from hypothesis import strategies as st  # noqa: E402
 
 WILD = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
                  st.sampled_from([0.0, -0.0, 1e-300, 1e300]), st.floats(-1.0, 1.0))
-PLAUSIBLE = st.tuples(st.sampled_from([0.1, 0.15, 0.2]), st.sampled_from([0.03, 0.05]),
-                      st.sampled_from([0.04, 0.05]))
+# The plausible command is the default one: chained after itself it stays feasible and each
+# solve is warm (~0.3 s); other valid commands chained at random often need the slow
+# largest-feasible-speed search (seconds each), which other tests cover.
+PLAUSIBLE = st.just((0.2, 0.05, 0.05))
 KNOWN_PREFIXES = ("length:", "height:", "speed:", "infeasible", "reach:", "queue:")
 # About one command in forty is plausible enough to be solved (each solve costs ~0.3-3 s; a
 # rejection a few ms), so that 1,000 commands stay within the test budget.
