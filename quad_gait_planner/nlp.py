@@ -132,6 +132,7 @@ class GaitNlp:
         return layout + [(SEGMENTS_PER_CYCLE - 1, 1.0)]
 
     # --- parameters --------------------------------------------------------------------------
+    # p = [length, height, x, vx, ax, y, vy, ay, z, T, (spare), 12 feet, 12 x EDGES x 3 planes]
     @staticmethod
     def _parameter_count() -> int:
         return 2 + 9 + 12 + SEGMENTS_PER_CYCLE * EDGES * 3

@@ -227,8 +227,10 @@ class Planner:
         joint_q, joint_v = self.robot.joint_q_indices(), self.robot.joint_v_indices()
         q[:, joint_q], v[:, joint_v], a[:, joint_v] = joints, rates, accelerations
         margin = np.empty(count)
-        for step, phase in set(zip(sampled.step.tolist(), sampled.phase.tolist())):
-            chosen = (sampled.step == step) & (sampled.phase == phase)
+        # One polygon per phase and stance set (the cycle's last sample has its foot down again).
+        masks = sampled.stance @ (1 << np.arange(len(LEG_NAMES)))
+        for key in set(zip(sampled.step.tolist(), sampled.phase.tolist(), masks.tolist())):
+            chosen = (sampled.step == key[0]) & (sampled.phase == key[1]) & (masks == key[2])
             first = np.flatnonzero(chosen)[0]
             polygon = SupportPolygon.from_points(
                 sampled.foot_position[first][sampled.stance[first]][:, :2])
