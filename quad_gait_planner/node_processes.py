@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import tempfile
 
 from ament_index_python.packages import get_package_prefix
 
@@ -21,10 +22,27 @@ def executable(name: str) -> str:
 
 
 def start_node(name: str, domain: int, *ros_args: str) -> subprocess.Popen:
-    """Start an installed node on ROS domain ``domain`` with ``--ros-args`` ros_args."""
+    """Start an installed node on ROS domain ``domain`` with ``--ros-args`` ros_args.
+
+    Its output goes to a log file (``process.log_path``), not a pipe: a pipe nobody reads fills
+    up and then blocks the node's logging.
+    """
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
     args = [executable(name)] + (["--ros-args", *ros_args] if ros_args else [])
-    return subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    log = tempfile.NamedTemporaryFile("w", prefix=f"{name}-", suffix=".log", delete=False)
+    with log:
+        process = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, text=True)
+    process.log_path = log.name
+    return process
+
+
+def node_output(process: subprocess.Popen) -> str:
+    """What a node started by start_node has printed so far ("" once it has been stopped)."""
+    try:
+        with open(process.log_path) as log:
+            return log.read()
+    except FileNotFoundError:
+        return ""
 
 
 def stop_node(process: subprocess.Popen, timeout: float = 10.0) -> str:
@@ -36,4 +54,7 @@ def stop_node(process: subprocess.Popen, timeout: float = 10.0) -> str:
         except subprocess.TimeoutExpired:
             process.kill()
             process.wait(timeout=timeout)
-    return process.stdout.read() if process.stdout else ""
+    output = node_output(process)
+    if os.path.exists(process.log_path):
+        os.unlink(process.log_path)
+    return output
