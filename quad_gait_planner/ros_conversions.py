@@ -5,20 +5,26 @@ Frames: every pose, point and polygon is in the world frame (``frame_id`` given 
 """
 from __future__ import annotations
 
+import array
 import math
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import Point, Pose, PoseStamped
-from nav_msgs.msg import Path
+from geometry_msgs.msg import Point, PointStamped, Pose, PoseStamped, Vector3
+from nav_msgs.msg import Odometry, Path
+from quad_gait_msgs.msg import ContactState as ContactStateMsg
 from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
+from quad_gait_msgs.msg import PlantStatus as PlantStatusMsg
 from quad_gait_msgs.msg import StepCommand as StepCommandMsg
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA, Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
 from .gait import StepCommand
 from .planner import GaitPlan
+from .plant_sim import JointTrajectoryTarget, PlantEvent
 from .robot_model import RobotModel
 from .robot_spec import LEG_NAMES
 from .support_polygon import SupportPolygon
@@ -29,13 +35,19 @@ def command_from_msg(msg: StepCommandMsg) -> StepCommand:
     return StepCommand(length=float(msg.length), height=float(msg.height), speed=float(msg.speed))
 
 
-def duration_msg(seconds: float) -> Duration:
-    """A builtin_interfaces/Duration of ``seconds`` >= 0."""
+def _split(seconds: float) -> tuple[int, int]:
+    """(whole seconds, nanoseconds in [0, 1e9)) of ``seconds``."""
     whole = math.floor(seconds)
     nanoseconds = int(round((seconds - whole) * 1e9))
     if nanoseconds >= 1_000_000_000:
         whole, nanoseconds = whole + 1, nanoseconds - 1_000_000_000
-    return Duration(sec=int(whole), nanosec=nanoseconds)
+    return int(whole), nanoseconds
+
+
+def duration_msg(seconds: float) -> Duration:
+    """A builtin_interfaces/Duration of ``seconds`` >= 0."""
+    whole, nanoseconds = _split(seconds)
+    return Duration(sec=whole, nanosec=nanoseconds)
 
 
 def time_msg(seconds: float) -> Time:
@@ -168,3 +180,212 @@ def base_path_msg(plan: GaitPlan, stamp: float, frame_id: str) -> Path:
         path.poses.append(PoseStamped(header=Header(stamp=time_msg(stamp + float(t) - origin),
                                                     frame_id=frame_id), pose=_pose(q[:3], q[3:7])))
     return path
+
+
+# --- the plant's messages ------------------------------------------------------------------
+
+def trajectory_target_from_msg(msg: JointTrajectory, robot: RobotModel) -> JointTrajectoryTarget:
+    """The trajectory to track, columns in the robot's joint order (the message's may be any);
+    time [s] = time_from_start.  Accelerations and effort (the feed-forward torque [N m]) are
+    optional (given for every point or for none; absent accelerations are zero).
+
+    Raises ValueError whose text starts with the offending field: ``joint_names: ...``,
+    ``points: ...`` or ``points[k].<field>: ...``.
+    """
+    names = list(msg.joint_names)
+    wanted = list(robot.joint_names)
+    if len(set(names)) != len(names):
+        repeated = sorted({name for name in names if names.count(name) > 1})
+        raise ValueError(f"joint_names: repeated names {repeated}")
+    if set(names) != set(wanted):
+        raise ValueError(f"joint_names: must be the {len(wanted)} joints of robot {robot.name!r} (any "
+                         f"order); missing {sorted(set(wanted) - set(names))}, unknown "
+                         f"{sorted(set(names) - set(wanted))}")
+    points = msg.points
+    if len(points) < 2:
+        raise ValueError(f"points: need at least 2 points, got {len(points)}")
+    count, width = len(points), len(names)
+    times = np.empty(count)
+    columns = {field: np.zeros((count, width)) for field in ("positions", "velocities", "accelerations",
+                                                               "effort")}
+    optional_given = {}
+    for k, point in enumerate(points):
+        t = seconds_of(point.time_from_start)
+        if not math.isfinite(t) or t < 0.0:
+            raise ValueError(f"points[{k}].time_from_start: must be >= 0, got {t} s")
+        if k and t <= times[k - 1]:
+            raise ValueError(f"points[{k}].time_from_start: {t:.9f} s is not after points[{k - 1}]'s "
+                             f"{times[k - 1]:.9f} s; times must be strictly increasing")
+        times[k] = t
+        for field, values in columns.items():
+            given = len(getattr(point, field))
+            if field in ("accelerations", "effort"):
+                expected = optional_given.setdefault(field, given)
+                if given not in (0, width) or given != expected:
+                    raise ValueError(f"points[{k}].{field}: expected {expected if given != expected else width} "
+                                     f"values (give {width}, one per joint, for every point or none), "
+                                     f"got {given}")
+                if given == 0:
+                    continue
+            elif given != width:
+                raise ValueError(f"points[{k}].{field}: expected {width} values (one per joint), got {given}")
+            row = np.asarray(getattr(point, field), dtype=float)
+            if not np.all(np.isfinite(row)):
+                bad = names[int(np.argmin(np.isfinite(row)))]
+                raise ValueError(f"points[{k}].{field}: non-finite value for joint {bad!r}")
+            values[k] = row
+    efforts = columns["effort"] if optional_given.get("effort") else None
+    return JointTrajectoryTarget(times, tuple(names), columns["positions"], columns["velocities"],
+                                 columns["accelerations"], efforts).for_robot(robot)
+
+
+def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(time [s] from execution_start (N), base configuration N x 7 (position [m], quaternion x
+    y z w), planned stance N x 4 bool in LEG_NAMES order) of a successful GaitPlan.
+
+    Raises ValueError naming the field when the series are missing or of unequal length.
+    """
+    count = len(msg.time)
+    if count < 2:
+        raise ValueError(f"time: need at least 2 samples, got {count}")
+    for field in ("base_poses", "contact_mask"):
+        if len(getattr(msg, field)) != count:
+            raise ValueError(f"{field}: expected {count} samples (one per time), got {len(getattr(msg, field))}")
+    if list(msg.leg_names) not in ([], list(LEG_NAMES)):
+        raise ValueError(f"leg_names: expected {list(LEG_NAMES)}, got {list(msg.leg_names)}")
+    base = np.array([[p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y,
+                      p.orientation.z, p.orientation.w] for p in msg.base_poses])
+    return np.asarray(msg.time, dtype=float), base, stance_from_mask(msg.contact_mask)
+
+
+def _float_list(values) -> array.array:
+    """float64[] field content without the generated setter's per-element checks."""
+    return array.array("d", np.ascontiguousarray(values, dtype=float).tobytes())
+
+
+def _stamp(header: Header, stamp: float, frame_id: str = "") -> None:
+    header.stamp.sec, header.stamp.nanosec = _split(stamp)
+    header.frame_id = frame_id
+
+
+# The sample messages below are published at a high rate: ``into`` (optional) is a message of
+# the same kind to fill and return instead of a new one (a publisher serializes the message
+# when publishing, so one object can be refilled for every sample).
+
+def joint_state_msg(stamp: float, names, position, velocity, effort, into: JointState | None = None) -> JointState:
+    """sensor_msgs/JointState: joint angles [rad], rates [rad/s], torques [N m] per name."""
+    message = JointState() if into is None else into
+    _stamp(message.header, stamp)
+    if len(message.name) != len(names):
+        message.name = list(names)
+    message.position = _float_list(position)
+    message.velocity = _float_list(velocity)
+    message.effort = _float_list(effort)
+    return message
+
+
+def odometry_msg(stamp: float, frame_id: str, child_frame_id: str, q: np.ndarray, v: np.ndarray,
+                 into: Odometry | None = None) -> Odometry:
+    """nav_msgs/Odometry of a free-flyer base: pose from q[:7] (world), twist from v[:6] (linear
+    [m/s] and angular [rad/s] velocity in the base frame, which is child_frame_id's)."""
+    message = Odometry() if into is None else into
+    _stamp(message.header, stamp, frame_id)
+    message.child_frame_id = child_frame_id
+    pose, twist = message.pose.pose, message.twist.twist
+    values = q[:7].tolist()
+    pose.position.x, pose.position.y, pose.position.z = values[:3]
+    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = values[3:]
+    values = v[:6].tolist()
+    twist.linear.x, twist.linear.y, twist.linear.z = values[:3]
+    twist.angular.x, twist.angular.y, twist.angular.z = values[3:]
+    return message
+
+
+def contact_state_msg(stamp: float, frame_id: str, contact, forces: np.ndarray, cop, margin: float,
+                      into: ContactStateMsg | None = None) -> ContactStateMsg:
+    """quad_gait_msgs/ContactState: contact flags, ground forces [N] (4 x 3, world), the centre
+    of pressure (x, y) [m] on the ground (nan: none) and its support margin [m]."""
+    message = ContactStateMsg() if into is None else into
+    _stamp(message.header, stamp, frame_id)
+    if len(message.leg_names) != len(LEG_NAMES):
+        message.leg_names = list(LEG_NAMES)
+    message.in_contact = [bool(c) for c in contact]
+    if len(message.forces) != len(forces):
+        message.forces = [Vector3() for _ in forces]
+    for vector, force in zip(message.forces, np.asarray(forces, dtype=float).tolist()):
+        vector.x, vector.y, vector.z = force
+    x, y = float(cop[0]), float(cop[1])
+    valid = math.isfinite(x) and math.isfinite(y)
+    message.centre_of_pressure_valid = valid
+    point = message.centre_of_pressure
+    point.x, point.y, point.z = (x, y, 0.0) if valid else (0.0, 0.0, 0.0)
+    message.support_margin = float(margin)
+    return message
+
+
+def point_stamped_msg(stamp: float, frame_id: str, x: float, y: float, z: float = 0.0,
+                      into: PointStamped | None = None) -> PointStamped:
+    """geometry_msgs/PointStamped at (x, y, z) [m]."""
+    message = PointStamped() if into is None else into
+    _stamp(message.header, stamp, frame_id)
+    message.point.x, message.point.y, message.point.z = float(x), float(y), float(z)
+    return message
+
+
+def clock_msg(stamp: float) -> Clock:
+    """rosgraph_msgs/Clock at ``stamp`` [s] of simulated time."""
+    return Clock(clock=time_msg(stamp))
+
+
+def route_point(x: float, y: float) -> Point:
+    """A point [m] of the measured CoP route, just above the ground."""
+    return Point(x=float(x), y=float(y), z=0.003)
+
+
+def measured_zmp_markers(stamp: float, frame_id: str, route: list[Point], piece: int,
+                         polygon: np.ndarray) -> MarkerArray:
+    """The measured CoP route's newest piece (``route_point``s, line strip ``piece`` of namespace
+    measured_zmp: the pieces, each starting where the previous one ended, draw the whole route
+    while each message stays small; none when it has fewer than 2 points) and the current contact
+    polygon (k x 2 vertices in order [m], closed line strip; deleted when it has fewer than 2)."""
+    header = Header(stamp=time_msg(stamp), frame_id=frame_id)
+    markers = MarkerArray()
+    if len(route) >= 2:
+        line = Marker(header=header, ns="measured_zmp", id=int(piece), type=Marker.LINE_STRIP,
+                      action=Marker.ADD)
+        line.scale.x, line.color = 0.004, _color(0.1, 0.6, 0.1)
+        line.pose.orientation.w = 1.0
+        line.points = list(route)
+        markers.markers.append(line)
+    outline = Marker(header=header, ns="measured_contact_polygon", id=0, type=Marker.LINE_STRIP,
+                     action=Marker.ADD)
+    outline.scale.x, outline.color = 0.003, _color(0.9, 0.5, 0.0, 0.8)
+    outline.pose.orientation.w = 1.0
+    vertices = np.asarray(polygon).reshape(-1, 2)
+    if len(vertices) >= 2:
+        outline.points = _points(np.vstack([vertices, vertices[:1]]), 0.002)
+    else:
+        outline.action = Marker.DELETE
+    markers.markers.append(outline)
+    return markers
+
+
+def plant_event_text(event: PlantEvent, origin: float = 0.0) -> str:
+    """One PlantStatus.events entry: "kind leg t=...: detail", t [s] from ``origin`` (the
+    trajectory's start), leg "-" for whole-robot events such as a fall."""
+    return f"{event.kind.value} {event.leg_name or '-'} t={event.time - origin:.4f}: {event.detail}"
+
+
+def plant_status_msg(stamp: float, state: str, reason: str, trajectory_stamp: Time, events=(), tips: int = 0,
+                     slips: int = 0, falls: int = 0, min_cop_margin: float = math.nan,
+                     distance: float = 0.0, max_torque: float = 0.0, duration: float = 0.0,
+                     real_time_factor: float = 0.0, event_origin: float = 0.0) -> PlantStatusMsg:
+    """quad_gait_msgs/PlantStatus (see the message for the fields' meaning and units); event
+    times are given from ``event_origin`` [s] (``plant_event_text``)."""
+    message = PlantStatusMsg(state=state, reason=reason, trajectory_stamp=trajectory_stamp,
+                             events=[plant_event_text(e, event_origin) for e in events], tips=int(tips),
+                             slips=int(slips), falls=int(falls), min_cop_margin=float(min_cop_margin),
+                             distance=float(distance), max_torque=float(max_torque),
+                             duration=float(duration), real_time_factor=float(real_time_factor))
+    message.header.stamp = time_msg(stamp)
+    return message

@@ -1,0 +1,237 @@
+"""Benchmark the nodes end to end: step command -> JointTrajectory latency, and the plant's speed.
+
+Starts the installed ``planner`` node (and, unless --no-plant, the ``plant`` with
+real_time:=false, i.e. as fast as it can on simulated time at time_step 0.001 s) as processes on
+a private ROS domain, then publishes StepCommands from this process:
+
+    paced  --count commands, each published only after the previous one's trajectory arrived:
+           the latency is planning plus transport (the first one is the cold start: it solves
+           without a warm start);
+    burst  --burst commands published at once: the later ones wait in the planner's queue, so
+           their latency grows with their place in it.
+
+Latency = time from publishing a command to receiving its JointTrajectory in this process
+(monotonic clock of the subscription callback).  The plant's real-time factor is read from its
+"done" summaries (simulated seconds per wall-clock second of executing the trajectory: its
+feed-forward, the 1 kHz physics and publishing every output at 100 Hz simulated; the summary's
+reason also states the physics alone), first while the planner solves the next commands on the
+same machine, then alone: the planner is stopped and the last trajectory is replayed --replays
+times (a steady-state cycle starts and ends in the same joint angles).
+
+    scripts/with_env.sh python bench/bench_latency.py [--robot default|solo12] [--count 20]
+                                                      [--burst 8] [--no-plant]
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time
+from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from trajectory_msgs.msg import JointTrajectory
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from quad_gait_planner.node_processes import executable  # noqa: E402
+
+COMMANDS = {"default": (0.2, 0.05, 0.05), "solo12": (0.1, 0.03, 0.03)}
+"""(length [m], height [m], speed [m/s]) of every command, per robot."""
+READY_TIMEOUT = 300.0   # [s] the planner's first start on a machine compiles its C code
+ANSWER_TIMEOUT = 120.0  # [s] for one answer
+
+
+class Bench:
+    """The benchmark's node: a command publisher and time-stamped receipts."""
+
+    def __init__(self, domain: int, processes: list[subprocess.Popen]):
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context, domain_id=domain)
+        self.node = rclpy.create_node("bench_latency", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.processes = processes
+        reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+        self.trajectories: list[float] = []   # monotonic receipt times
+        self.messages: list[JointTrajectory] = []
+        self.plans: list[GaitPlan] = []
+        self.status: list[PlantStatus] = []
+        self.node.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)
+        self.node.create_subscription(GaitPlan, "gait_plan", self.plans.append, reliable)
+        self.node.create_subscription(PlantStatus, "plant_status", self.status.append, reliable)
+        self.publisher = self.node.create_publisher(StepCommand, "step_command", reliable)
+
+    def on_trajectory(self, message: JointTrajectory) -> None:
+        self.trajectories.append(time.monotonic())
+        self.messages.append(message)
+
+    def wait(self, predicate, timeout: float, what: str) -> None:
+        deadline = time.monotonic() + timeout
+        while not predicate():
+            if any(p.poll() is not None for p in self.processes):
+                raise RuntimeError(f"a node exited while waiting for {what}")
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def send(self, command: tuple[float, float, float]) -> float:
+        length, height, speed = command
+        sent = time.monotonic()
+        self.publisher.publish(StepCommand(length=length, height=height, speed=speed))
+        return sent
+
+    def close(self) -> None:
+        self.executor.remove_node(self.node)
+        self.node.destroy_node()
+        self.executor.shutdown()
+        rclpy.shutdown(context=self.context)
+
+
+def start(name: str, domain: int, log, *ros_args: str) -> subprocess.Popen:
+    """Start an installed node; its output goes to ``log`` (a pipe nobody reads could fill up)."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    return subprocess.Popen([executable(name), "--ros-args", *ros_args], env=env, stdout=log,
+                            stderr=subprocess.STDOUT)
+
+
+def stop(process: subprocess.Popen) -> None:
+    if process.poll() is None:
+        process.send_signal(2)
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait(timeout=10)
+
+
+def percentiles(values) -> str:
+    values = np.asarray(values) * 1e3
+    return (f"{len(values):>4d} {np.percentile(values, 50):>8.1f} {np.percentile(values, 95):>8.1f} "
+            f"{values.min():>8.1f} {values.max():>8.1f}")
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--robot", default="default", choices=sorted(COMMANDS))
+    parser.add_argument("--count", type=int, default=20, help="paced commands")
+    parser.add_argument("--burst", type=int, default=8, help="commands published at once")
+    parser.add_argument("--no-plant", action="store_true", help="start the planner only")
+    parser.add_argument("--replays", type=int, default=8,
+                        help="trajectories the plant runs alone at the end (the last one, replayed)")
+    args = parser.parse_args()
+    command = COMMANDS[args.robot]
+    total = args.count + args.burst
+    domain = os.getpid() % 100 + 101
+
+    log = tempfile.NamedTemporaryFile("w+", prefix="bench_latency_", suffix=".log", delete=False)
+    processes = [start("planner", domain, log, "-p", f"robot:={args.robot}", "-p", f"queue_length:={total}")]
+    if not args.no_plant:
+        processes.append(start("plant", domain, log, "-p", f"robot:={args.robot}", "-p", "real_time:=false",
+                               "-p", f"queue_length:={total}"))
+    bench = Bench(domain, processes)
+    alone: list = []
+    try:
+        bench.wait(lambda: bench.publisher.get_subscription_count() > 0
+                   and (args.no_plant or bench.node.count_publishers("plant_status") > 0),
+                   READY_TIMEOUT, "the nodes")
+        paced = []
+        for index in range(args.count):
+            before = len(bench.trajectories), len(bench.plans)
+            sent = bench.send(command)
+            bench.wait(lambda: len(bench.plans) > before[1], ANSWER_TIMEOUT, f"the plan of command {index}")
+            if not bench.plans[-1].success:
+                raise RuntimeError(f"command {index} was not planned: {bench.plans[-1].reason}")
+            bench.wait(lambda: len(bench.trajectories) > before[0], ANSWER_TIMEOUT,
+                       f"the trajectory of command {index}")
+            paced.append(bench.trajectories[before[0]] - sent)
+        before = len(bench.trajectories)
+        sent = [bench.send(command) for _ in range(args.burst)]
+        bench.wait(lambda: len(bench.trajectories) >= before + args.burst, ANSWER_TIMEOUT * max(1, args.burst),
+                   "the burst's trajectories")
+        burst = [received - s for received, s in zip(bench.trajectories[before:], sent)]
+        done = []
+        if not args.no_plant:
+            bench.wait(lambda: len([s for s in bench.status if s.state == "done"]) >= total,
+                       ANSWER_TIMEOUT * 4, "the plant's summaries")
+            done = [s for s in bench.status if s.state == "done"]
+        solve = [p.solve_time for p in bench.plans if p.success]
+        if not args.no_plant:
+            alone = replay_alone(bench, processes, args.replays)
+    finally:
+        bench.close()
+        for process in processes:
+            stop(process)
+
+    print(f"Latency: StepCommand published -> JointTrajectory received, robot {args.robot}, command "
+          f"{command} (node output: {log.name})")
+    header = f"{'series':<28} {'n':>4} {'p50 ms':>8} {'p95 ms':>8} {'min ms':>8} {'max ms':>8}"
+    print(header + "\n" + "-" * len(header))
+    print(f"{'paced (first is cold)':<28} {percentiles(paced)}")
+    if len(paced) > 1:
+        print(f"{'paced, warm (2nd on)':<28} {percentiles(paced[1:])}")
+    print(f"{f'burst of {args.burst} (queued)':<28} {percentiles(burst)}")
+    print(f"{'NLP solve (GaitPlan)':<28} {percentiles(solve)}")
+    if done:
+        print(f"\nPlant at 1 kHz, real_time:=false (target: real-time factor >= 20x); whole = feed-forward, "
+              f"physics and publishing at 100 Hz simulated; physics = PlantSimulator.run alone")
+        header = (f"{'series':<30} {'n':>3} {'sim [s]':>7} {'whole p50':>9} {'min':>6} {'max':>6} "
+                  f"{'physics p50':>11} {'walked [m]':>10} {'t/s/f':>5} {'CoP margin':>10}")
+        print(header + "\n" + "-" * len(header))
+        for label, rows in (("with the planner solving", done), ("alone (planner stopped)", alone)):
+            if not rows:
+                continue
+            whole = np.array([s.real_time_factor for s in rows])
+            physics = np.array([physics_factor(s.reason) for s in rows])
+            bad = sum(s.tips + s.slips + s.falls for s in rows)
+            print(f"{label:<30} {len(rows):>3} {rows[0].duration:>7.2f} {np.median(whole):>8.1f}x "
+                  f"{whole.min():>5.1f}x {whole.max():>5.1f}x {np.nanmedian(physics):>10.1f}x "
+                  f"{sum(s.distance for s in rows):>10.3f} {bad:>5d} "
+                  f"{min(s.min_cop_margin for s in rows) * 1000:>7.1f} mm")
+    return 0
+
+
+def physics_factor(reason: str) -> float:
+    """The physics-only real-time factor a fast-mode "done" summary states in its reason."""
+    match = re.search(r"physics alone ran at ([0-9.]+)x", reason)
+    return float(match.group(1)) if match else math.nan
+
+
+def replay_alone(bench: Bench, processes: list, count: int) -> list:
+    """Stop the planner, then send the plant the last planned trajectory (and its plan) ``count``
+    times under fresh stamps: a steady-state cycle starts and ends in the same joint angles, so
+    the robot walks on; returns the plant's summaries of them."""
+    if count <= 0 or not bench.messages:
+        return []
+    stop(processes[0])
+    bench.processes = processes[1:]
+    trajectory = bench.messages[-1]
+    plan = next(p for p in reversed(bench.plans) if p.success and p.execution_start == trajectory.header.stamp)
+    plans = bench.node.create_publisher(GaitPlan, "gait_plan", QoSProfile(depth=100,
+                                        reliability=ReliabilityPolicy.RELIABLE))
+    trajectories = bench.node.create_publisher(JointTrajectory, "joint_trajectory",
+                                               QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE))
+    bench.wait(lambda: plans.get_subscription_count() > 0 and trajectories.get_subscription_count() > 0,
+               ANSWER_TIMEOUT, "the plant's subscriptions")
+    before = len([s for s in bench.status if s.state == "done"])
+    for index in range(count):
+        stamp = Time(sec=10_000 + index)
+        plan.execution_start = trajectory.header.stamp = stamp
+        plans.publish(plan)
+        trajectories.publish(trajectory)
+    bench.wait(lambda: len([s for s in bench.status if s.state == "done"]) >= before + count,
+               ANSWER_TIMEOUT * 2, "the replayed trajectories' summaries")
+    return [s for s in bench.status if s.state == "done"][before:]
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,709 @@
+"""The ``plant`` node: joint trajectories in; the simulated robot's motion, contacts and events out.
+
+Topics (relative, so remappable):
+    joint_trajectory      trajectory_msgs/JointTrajectory   in: what to execute
+    gait_plan             quad_gait_msgs/GaitPlan           in: the contact schedule (and base motion)
+                          of the trajectory whose header.stamp is the plan's execution_start
+    joint_states          sensor_msgs/JointState            out, publish_rate per simulated second
+    odom                  nav_msgs/Odometry                 out, the base (frame_id -> base_frame)
+    contact_state         quad_gait_msgs/ContactState       out: contacts, forces, CoP, its margin
+    measured_zmp          geometry_msgs/PointStamped        out: the CoP (when a foot carries load)
+    measured_zmp_markers  visualization_msgs/MarkerArray    out, marker_rate: the measured CoP route
+                          (line strips, one piece per message, ids counting up) and the
+                          current contact polygon
+    plant_status          quad_gait_msgs/PlantStatus        out: "executing" at a trajectory's start,
+                          one per tip, slip or fall as it happens, one "done" summary per executed
+                          trajectory, "rejected" answers, "idle" when the queue has run empty
+    clock                 rosgraph_msgs/Clock               out when real_time is false (resolves to
+                          /clock in the root namespace)
+
+Every trajectory is validated on arrival (a bad one is answered "rejected", naming the field, and
+nothing runs), then queued; trajectories run back-to-back from where the previous one ended,
+starting from the robot standing at the origin.  real_time: each starts at its header.stamp on
+the node clock (a zero stamp: at once) and a timer steps the physics to the clock, holding the
+last pose between trajectories.  Otherwise a worker thread runs each as soon as it is dequeued,
+as fast as it can, on a simulated clock that starts at 0 and stands still between trajectories.
+
+A trajectory runs against the GaitPlan whose execution_start equals its header.stamp (it waits up
+to plan_timeout for that plan: the planner publishes the plan just after the trajectory).  Without
+one it runs without a contact schedule: no tip checks, and its status reasons say so.  After a
+fall the run ends: every later trajectory is rejected ("fell: ...") until the node is restarted.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+from collections import OrderedDict, deque
+from dataclasses import dataclass, field
+from types import SimpleNamespace
+from typing import NamedTuple, Optional
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Odometry
+from quad_gait_msgs.msg import ContactState as ContactStateMsg
+from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
+from quad_gait_msgs.msg import PlantStatus as PlantStatusMsg
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from .plant_sim import (STATUS_OK, ContactSchedule, EventKind, JointTrajectoryTarget, PlantConfig,
+                        PlantEvent, PlantSimulator, default_gains)
+from .planner_node import with_default_parameters
+from .robot_model import RobotModel, load_robot
+from .ros_conversions import (clock_msg, contact_state_msg, joint_state_msg, measured_zmp_markers,
+                              odometry_msg, plan_schedule_from_msg, plant_event_text, plant_status_msg,
+                              point_stamped_msg, route_point, seconds_of, trajectory_target_from_msg)
+from .ros_parameters import ParameterSpec, declare
+from .support_polygon import SupportPolygon
+
+PARAMETERS = (
+    ParameterSpec("robot", "default", "robot: 'default' (the paper's), 'solo12', or a DH robot .yaml; "
+                                      "must be the planner's"),
+    ParameterSpec("time_step", 0.001, "physics integration step [s]", 1e-4, 0.01),
+    ParameterSpec("real_time", True, "true: run each trajectory at its header.stamp on the node clock; "
+                                     "false: as fast as possible on simulated time, publishing clock"),
+    ParameterSpec("publish_rate", 100.0, "joint_states, odom, contact_state, measured_zmp (and clock) "
+                                         "per simulated second; at most 1 / time_step [Hz]", 1.0, 10000.0),
+    ParameterSpec("marker_rate", 10.0, "measured_zmp_markers per simulated second [Hz]", 0.1, 1000.0),
+    ParameterSpec("feedforward", "plan", "joint feed-forward torque: 'plan' (the trajectory's efforts, "
+                                         "else inverse dynamics along its GaitPlan's whole-body motion, "
+                                         "else online), 'online' (contact-consistent inverse dynamics at "
+                                         "every step; about 4x slower), 'none' (PD only)",
+                  choices=("plan", "online", "none")),
+    ParameterSpec("gain_scale", 1.0, "factor on the robot-scaled PD stiffness kp (kd stays critically "
+                                     "damping) [-]", 0.01, 100.0),
+    ParameterSpec("mu", 0.8, "friction coefficient: a contact force outside its cone is a slip [-]", 0.0, 10.0),
+    ParameterSpec("fall_height_fraction", 0.5, "a fall: the base lower than this fraction of its standing "
+                                               "height [-]", 0.05, 0.95),
+    ParameterSpec("fall_tilt", 0.5, "a fall: the base tilted more than this from the vertical [rad]", 0.01, 3.0),
+    ParameterSpec("plan_timeout", 1.0, "how long a trajectory waits for its gait_plan before it runs "
+                                       "without a contact schedule (wall clock) [s]", 0.0, 60.0),
+    ParameterSpec("queue_length", 16, "trajectories that may wait while one is executed", 1, 1000),
+    ParameterSpec("frame_id", "odom", "world frame of odom, contact_state, measured_zmp and markers"),
+    ParameterSpec("base_frame", "base_link", "child_frame_id of odom (the base)"),
+)
+
+_LEG_WEIGHTS = np.array([1, 2, 4, 8])
+_PROBLEMS = (EventKind.TIP, EventKind.SLIP, EventKind.FALL)
+
+
+# --- the ROS-free part: preparing and accounting one trajectory ------------------------------
+
+@dataclass(frozen=True)
+class PlanSchedule:
+    """What a GaitPlan gives the plant: time [s] from its execution_start (N), base
+    configuration (N x 7: position [m], quaternion x y z w) and planned stance (N x 4 bool)."""
+
+    time: np.ndarray
+    base: np.ndarray
+    stance: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class QueuedTrajectory:
+    """A validated trajectory: target (robot joint order, time [s] from header.stamp), its
+    header.stamp [s] (0: as soon as possible) and message, and when it arrived (monotonic [s])."""
+
+    target: JointTrajectoryTarget
+    stamp: float
+    stamp_msg: Time
+    received: float
+
+
+class Samples(NamedTuple):
+    """Consecutive simulation steps (K rows; PlantReport's per-step fields) and their events."""
+
+    time: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    torque: np.ndarray
+    contact_force: np.ndarray
+    contact: np.ndarray
+    foot_position: np.ndarray
+    cop: np.ndarray
+    events: tuple
+    status: str
+
+
+def base_motion(time: np.ndarray, base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The free-flyer velocity and acceleration (N x 6 each: linear [m/s], angular [rad/s] in the
+    base frame, and their time derivatives) of sampled base configurations (N x 7) by second-order
+    finite differences (a GaitPlan carries poses only)."""
+    position, quaternion = base[:, :3], base[:, 3:7].copy()
+    # q and -q are the same rotation: keep neighbours in one hemisphere before differentiating.
+    for k in range(1, len(quaternion)):
+        if quaternion[k] @ quaternion[k - 1] < 0.0:
+            quaternion[k] = -quaternion[k]
+    order = 2 if len(time) >= 3 else 1
+    world_linear = np.gradient(position, time, axis=0, edge_order=order)
+    rate = np.gradient(quaternion, time, axis=0, edge_order=order)
+    x, y, z, w = quaternion.T
+    # omega_world = 2 (dq/dt) q^* (vector part), with q = (x, y, z, w).
+    dx, dy, dz, dw = rate.T
+    world_angular = 2.0 * np.stack([dx * w - dw * x - (dy * z - dz * y),
+                                    dy * w - dw * y - (dz * x - dx * z),
+                                    dz * w - dw * z - (dx * y - dy * x)], axis=1)
+    rotation = _rotation_matrices(quaternion)
+    velocity = np.concatenate([np.einsum("kji,kj->ki", rotation, world_linear),
+                               np.einsum("kji,kj->ki", rotation, world_angular)], axis=1)
+    return velocity, np.gradient(velocity, time, axis=0, edge_order=order)
+
+
+def _rotation_matrices(quaternion: np.ndarray) -> np.ndarray:
+    """N x 3 x 3 rotation matrices of unit quaternions (x, y, z, w)."""
+    x, y, z, w = (quaternion / np.linalg.norm(quaternion, axis=1, keepdims=True)).T
+    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=1),
+                     np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=1),
+                     np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=1)],
+                    axis=1)
+
+
+def planned_feedforward(robot: RobotModel, target: JointTrajectoryTarget, plan: PlanSchedule,
+                        ground_height: float = 0.0) -> JointTrajectoryTarget:
+    """``target`` with the inverse-dynamics efforts of the whole-body motion it and its plan
+    describe (the plan's base poses, differentiated, with the trajectory's joint motion); plan
+    and target must share their sample times."""
+    count = len(target.time)
+    q = np.tile(robot.q_standing, (count, 1))
+    v, a = np.zeros((count, robot.model.nv)), np.zeros((count, robot.model.nv))
+    joint_v = np.concatenate([robot.leg_v_indices(leg) for leg in range(4)])
+    q[:, :7] = plan.base
+    q[:, robot.joint_q_indices()] = target.positions
+    v[:, :6], a[:, :6] = base_motion(target.time, plan.base)
+    v[:, joint_v], a[:, joint_v] = target.velocities, target.accelerations
+    motion = SimpleNamespace(time=target.time, q=q, v=v, a=a)
+    return JointTrajectoryTarget.from_motion(robot, motion, plan.stance, ground_height)
+
+
+def cop_margins(samples: Samples) -> np.ndarray:
+    """Per step: the CoP's signed distance [m] inside the polygon of the feet in contact (nan
+    without CoP).  Stuck feet do not move, so one polygon serves each run of an unchanged
+    contact set (and each return to it: contacts chatter at liftoff and touchdown)."""
+    margins = np.full(len(samples.time), math.nan)
+    if not len(margins):
+        return margins
+    masks = samples.contact.astype(int) @ _LEG_WEIGHTS
+    starts = np.concatenate([[0], np.flatnonzero(np.diff(masks)) + 1, [len(masks)]])
+    polygons: dict = {}
+    for begin, end in zip(starts[:-1], starts[1:]):
+        legs = samples.contact[begin]
+        rows = begin + np.flatnonzero(np.isfinite(samples.cop[begin:end, 0]))
+        if legs.any() and len(rows):
+            points = samples.foot_position[begin][legs][:, :2]
+            key = (int(masks[begin]), tuple(np.round(points, 4).ravel()))
+            polygon = polygons.get(key)
+            if polygon is None:
+                polygon = polygons[key] = SupportPolygon.from_points(points)
+            margins[rows] = polygon.signed_distance(samples.cop[rows])
+    return margins
+
+
+@dataclass
+class Execution:
+    """One trajectory being executed: its (time-shifted) target and schedule, the targets of
+    every step for stepping from a timer, and the running summary.
+
+    start [s]: simulated time at which the trajectory's first sample is due; the target's and
+    the schedule's times are shifted onto it.
+    """
+
+    queued: QueuedTrajectory
+    target: JointTrajectoryTarget
+    schedule: Optional[ContactSchedule]
+    note: str
+    start: float
+    start_x: float
+    wall_start: float
+    count: int
+    index: int = 0
+    steps: Optional[tuple] = None
+    tips: int = 0
+    slips: int = 0
+    falls: int = 0
+    min_margin: float = math.inf
+    max_torque: float = 0.0
+    events: list = field(default_factory=list)
+    end_x: float = math.nan
+
+    @classmethod
+    def prepare(cls, queued: QueuedTrajectory, plan: Optional[PlanSchedule], plan_note: str,
+                robot: RobotModel, feedforward: str, start: float, start_x: float,
+                config: PlantConfig, wall_start: float) -> "Execution":
+        """Match the plan, choose the feed-forward and shift everything onto ``start`` [s]
+        (start_x [m]: the base's x there; wall_start: monotonic [s], for the real-time factor)."""
+        target, schedule, note = queued.target, None, plan_note
+        if plan is not None:
+            if len(plan.time) != len(target.time) or not np.allclose(plan.time, target.time, atol=1e-6):
+                note = (f"its gait_plan does not match ({len(plan.time)} samples over "
+                        f"[{plan.time[0]:.3f}, {plan.time[-1]:.3f}] s against {len(target.time)} points over "
+                        f"[{target.time[0]:.3f}, {target.time[-1]:.3f}] s): no contact schedule, tips "
+                        "not checked")
+                plan = None
+        if plan is not None:
+            schedule = ContactSchedule(plan.time, plan.stance)
+            if feedforward == "plan" and target.efforts is None:
+                target = planned_feedforward(robot, target, plan, config.ground_height)
+                note = "contact schedule and inverse-dynamics feed-forward of its gait_plan"
+            else:
+                note = "contact schedule of its gait_plan"
+        if feedforward == "online" and target.efforts is not None:
+            target = JointTrajectoryTarget(target.time, target.joint_names, target.positions,
+                                           target.velocities, target.accelerations)
+        offset = start - float(target.time[0])
+        target = JointTrajectoryTarget(target.time + offset, target.joint_names, target.positions,
+                                       target.velocities, target.accelerations, target.efforts)
+        if schedule is not None:
+            schedule = ContactSchedule(schedule.time + offset, schedule.stance)
+        duration = float(target.time[-1] - target.time[0])
+        count = int(math.floor(duration / config.time_step + 1e-9))
+        return cls(queued, target, schedule, note, start, start_x, wall_start, count)
+
+    @property
+    def duration(self) -> float:
+        """Simulated time of the trajectory [s]."""
+        return float(self.target.time[-1] - self.target.time[0])
+
+    def step_targets(self, config: PlantConfig) -> tuple:
+        """(q*, v*, a*, efforts or None, tip stance or None) at the end of every step, as
+        ``PlantSimulator.run`` samples them (for stepping one step at a time)."""
+        if self.steps is None:
+            dt = config.time_step
+            ends = self.start + dt * np.arange(1, self.count + 1)
+            q, v, a, efforts = self.target.sample(ends, config.interpolation)
+            tip = None
+            if self.schedule is not None:
+                middle = ends - 0.5 * dt
+                tip = self.schedule.stance_at(middle) & self.schedule.stance_at(middle + config.tip_grace)
+            self.steps = (q, v, a, efforts, tip)
+        return self.steps
+
+    def absorb(self, samples: Samples) -> np.ndarray:
+        """Add executed steps to the summary; returns their CoP margins [m]."""
+        margins = cop_margins(samples)
+        three = (samples.contact.sum(axis=1) >= 3) & np.isfinite(margins)
+        if three.any():
+            self.min_margin = min(self.min_margin, float(margins[three].min()))
+        if len(samples.torque):
+            self.max_torque = max(self.max_torque, float(np.abs(samples.torque).max()))
+            self.end_x = float(samples.q[-1, 0])
+        for event in samples.events:
+            self.events.append(event)
+            self.tips += event.kind == EventKind.TIP
+            self.slips += event.kind == EventKind.SLIP
+            self.falls += event.kind == EventKind.FALL
+        self.index += len(samples.time)
+        return margins
+
+    def counts(self) -> dict:
+        """The running summary, as PlantStatus fields."""
+        return dict(tips=self.tips, slips=self.slips, falls=self.falls,
+                    min_cop_margin=self.min_margin if math.isfinite(self.min_margin) else math.nan,
+                    distance=0.0 if math.isnan(self.end_x) else self.end_x - self.start_x,
+                    max_torque=self.max_torque)
+
+
+def stack_steps(steps: list) -> Samples:
+    """Samples of consecutive ``PlantStep``s."""
+    events = tuple(event for step in steps for event in step.events)
+    return Samples(np.array([s.time for s in steps]), np.array([s.q for s in steps]),
+                   np.array([s.v for s in steps]), np.array([s.torque for s in steps]),
+                   np.array([s.contact_force for s in steps]), np.array([s.contact for s in steps]),
+                   np.array([s.foot_position for s in steps]), np.array([s.cop for s in steps]),
+                   events, steps[-1].status)
+
+
+def samples_of_report(report) -> Samples:
+    """Samples of a ``PlantReport``."""
+    return Samples(report.time, report.q, report.v, report.torque, report.contact_force, report.contact,
+                   report.foot_position, report.cop, report.events, report.status)
+
+
+# --- the node ------------------------------------------------------------------------------
+
+class PlantNode(Node):
+    """Validates, queues and executes joint trajectories in the simulated plant."""
+
+    def __init__(self) -> None:
+        super().__init__("plant")
+        self.settings = p = declare(self, PARAMETERS)
+        dt = p["time_step"]
+        if p["publish_rate"] * dt > 1.0 + 1e-9:
+            raise ValueError(f"parameter publish_rate: {p['publish_rate']} Hz exceeds the physics rate "
+                             f"1 / time_step = {1.0 / dt:.0f} Hz")
+        self.get_logger().info(f"loading robot {p['robot']!r}")
+        self.robot = load_robot(p["robot"])
+        kp, _ = default_gains(self.robot)
+        self.config = PlantConfig(time_step=dt, kp=(kp * p["gain_scale"]).tolist(),
+                                  feedforward=p["feedforward"] != "none", mu=p["mu"],
+                                  fall_height_fraction=p["fall_height_fraction"], fall_tilt=p["fall_tilt"])
+        self.simulator = PlantSimulator(self.robot, self.config)  # standing at the origin, t = 0
+        self.publish_every = max(1, int(round(1.0 / (p["publish_rate"] * dt))))
+        self.marker_every = max(1, int(round(1.0 / (p["marker_rate"] * dt))))
+        self.joint_q, self.joint_v = self.robot.joint_q_indices(), self.robot.joint_v_indices()
+        # Simulated time is origin + step * dt: real time follows the node clock, fast time starts at 0.
+        self.origin = self.now() if p["real_time"] else 0.0
+        self.step = 0
+        self.queue: deque = deque()
+        self.plans: OrderedDict = OrderedDict()
+        self.condition = threading.Condition()
+        self.stopping = False
+        self.fallen: Optional[str] = None
+        self.execution: Optional[Execution] = None
+        self.route: list = []                       # the CoP route's piece not yet in a marker
+        self.piece = 0                              # its marker id
+        self.polygon: tuple = (None, np.zeros((0, 2)))  # (contacts and feet, contact polygon vertices)
+        self.messages = {kind: kind() for kind in (JointState, Odometry, ContactStateMsg, PointStamped)}
+        self.hold: Optional[tuple] = None
+
+        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        # Fast mode publishes a trajectory's samples in one burst: a deep history keeps a reliable
+        # reader that is a little slower from losing them.
+        depth = 10 if p["real_time"] else 1000
+        self.status_pub = self.create_publisher(PlantStatusMsg, "plant_status", reliable)
+        self.joint_pub = self.create_publisher(JointState, "joint_states", depth)
+        self.odom_pub = self.create_publisher(Odometry, "odom", depth)
+        self.contact_pub = self.create_publisher(ContactStateMsg, "contact_state", depth)
+        self.zmp_pub = self.create_publisher(PointStamped, "measured_zmp", depth)
+        self.marker_pub = self.create_publisher(MarkerArray, "measured_zmp_markers", depth)
+        self.clock_pub = None if p["real_time"] else self.create_publisher(Clock, "clock", depth)
+        self.create_subscription(GaitPlanMsg, "gait_plan", self.on_plan, reliable)
+        self.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)
+        if p["real_time"]:
+            self.worker = None
+            self.create_timer(self.publish_every * dt, self.on_tick)
+        else:
+            self.clock_pub.publish(clock_msg(0.0))
+            self.worker = threading.Thread(target=self.work, name="plant-worker", daemon=True)
+            self.worker.start()
+        self.get_logger().info(f"ready: robot {self.robot.name}, {1.0 / dt:.0f} Hz physics, "
+                               f"{'real time' if p['real_time'] else 'as fast as possible'}, "
+                               f"feed-forward {p['feedforward']}")
+
+    # --- time ------------------------------------------------------------------------------
+    def now(self) -> float:
+        """The node clock [s]."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def sim_time(self) -> float:
+        """The simulator's time [s] (relative to ``origin``)."""
+        return self.step * self.settings["time_step"]
+
+    # --- inputs ----------------------------------------------------------------------------
+    def on_plan(self, msg: GaitPlanMsg) -> None:
+        """Keep the latest successful plans by execution_start."""
+        if not msg.success:
+            return
+        try:
+            plan = PlanSchedule(*plan_schedule_from_msg(msg))
+        except ValueError as error:
+            self.get_logger().warning(f"ignoring a gait_plan: {error}")
+            return
+        with self.condition:
+            key = (msg.execution_start.sec, msg.execution_start.nanosec)
+            self.plans[key] = plan
+            self.plans.move_to_end(key)
+            while len(self.plans) > 4 * self.settings["queue_length"]:
+                self.plans.popitem(last=False)
+            self.condition.notify_all()
+
+    def on_trajectory(self, msg: JointTrajectory) -> None:
+        """Validate and queue a trajectory, or answer "rejected" at once."""
+        stamp = msg.header.stamp
+        try:
+            target = trajectory_target_from_msg(msg, self.robot)
+        except ValueError as error:
+            self.reject(stamp, str(error))
+            return
+        duration, dt = float(target.time[-1] - target.time[0]), self.settings["time_step"]
+        if duration < dt:
+            self.reject(stamp, f"points[{len(target.time) - 1}].time_from_start: the trajectory lasts "
+                               f"{duration:.6f} s, less than one time_step ({dt} s)")
+            return
+        with self.condition:
+            reason = self.fallen
+            if reason is None and len(self.queue) >= self.settings["queue_length"]:
+                reason = (f"queue: full ({self.settings['queue_length']} trajectories waiting); "
+                          "nothing executed")
+            if reason is None:
+                self.queue.append(QueuedTrajectory(target, seconds_of(stamp), stamp, time.monotonic()))
+                self.condition.notify_all()
+        if reason is not None:
+            self.reject(stamp, reason)
+
+    def reject(self, stamp: Time, reason: str) -> None:
+        self.get_logger().warning(f"trajectory rejected: {reason}")
+        self.status_pub.publish(plant_status_msg(self.origin + self.sim_time(), "rejected", reason, stamp))
+
+    def plan_for(self, queued: QueuedTrajectory) -> tuple[Optional[PlanSchedule], str]:
+        """The plan of a trajectory (or None) and a note on why there is none."""
+        key = (queued.stamp_msg.sec, queued.stamp_msg.nanosec)
+        plan = self.plans.get(key)
+        if plan is not None:
+            return plan, ""
+        return None, (f"no gait_plan with execution_start {queued.stamp:.9f} s arrived within "
+                      f"{self.settings['plan_timeout']:.1f} s: no contact schedule, tips not checked")
+
+    def plan_settled(self, queued: QueuedTrajectory) -> bool:
+        """Its plan is here, or waiting for it longer is pointless."""
+        key = (queued.stamp_msg.sec, queued.stamp_msg.nanosec)
+        return key in self.plans or time.monotonic() - queued.received >= self.settings["plan_timeout"]
+
+    # --- execution -------------------------------------------------------------------------
+    def begin(self, queued: QueuedTrajectory) -> Execution:
+        """Prepare a dequeued trajectory at the current simulated time and announce it."""
+        wall_start = time.monotonic()
+        with self.condition:
+            plan, note = self.plan_for(queued)
+        state_x = float(self.simulator.state.q[0])
+        execution = Execution.prepare(queued, plan, note, self.robot, self.settings["feedforward"],
+                                      self.sim_time(), state_x, self.config, wall_start)
+        # Fast mode keeps its own clock: a stamp there only identifies the trajectory.
+        late = (self.origin + execution.start - queued.stamp
+                if self.settings["real_time"] and queued.stamp > 0.0 else 0.0)
+        lateness = f"; started {late:.3f} s after its stamp" if late > 0.01 else ""
+        self.publish_status(execution, "executing", f"{len(queued.target.time)} points, "
+                                                    f"{execution.duration:.3f} s; {execution.note}{lateness}")
+        return execution
+
+    def publish_status(self, execution: Execution, state: str, reason: str, events=()) -> None:
+        """A PlantStatus about ``execution`` with its counts so far."""
+        self.status_pub.publish(plant_status_msg(
+            self.origin + self.sim_time(), state, reason, execution.queued.stamp_msg, events,
+            duration=execution.index * self.settings["time_step"], event_origin=execution.start,
+            **execution.counts()))
+
+    def emit(self, execution: Optional[Execution], samples: Samples, first_step: int) -> None:
+        """Publish the outputs of executed steps (first_step: the global index of the first) and,
+        in time order with them, every tip, slip and fall."""
+        margins = execution.absorb(samples) if execution is not None else cop_margins(samples)
+        problems = deque(e for e in samples.events if e.kind in _PROBLEMS)
+        count = len(samples.time)
+        offset = (-first_step - 1) % self.publish_every
+        marker_offset = (-first_step - 1) % self.marker_every
+        for k in sorted(set(range(offset, count, self.publish_every)) |
+                        set(range(marker_offset, count, self.marker_every))):
+            while problems and problems[0].time <= samples.time[k] + 1e-12:
+                self.publish_event(execution, problems.popleft())
+            self.publish_sample(samples, margins, k, (first_step + k + 1) % self.publish_every == 0,
+                                (first_step + k + 1) % self.marker_every == 0)
+        while problems:
+            self.publish_event(execution, problems.popleft())
+
+    def publish_event(self, execution: Optional[Execution], event: PlantEvent) -> None:
+        """A tip, slip or fall as it happens (state "fell" for a fall), with the running counts."""
+        state = "fell" if event.kind == EventKind.FALL else "executing"
+        if execution is None:
+            self.status_pub.publish(plant_status_msg(
+                self.origin + event.time, state, "while holding between trajectories: " + event.detail,
+                Time(), (event,), falls=int(event.kind == EventKind.FALL)))
+        else:
+            self.publish_status(execution, state, plant_event_text(event, execution.start), (event,))
+
+    def publish_sample(self, samples: Samples, margins: np.ndarray, k: int, sample: bool, marker: bool) -> None:
+        stamp = self.origin + float(samples.time[k])
+        frame, reuse = self.settings["frame_id"], self.messages
+        q, cop = samples.q[k], samples.cop[k]
+        valid = bool(np.isfinite(cop[0]))
+        if sample:
+            if self.clock_pub is not None:
+                self.clock_pub.publish(clock_msg(stamp))
+            self.joint_pub.publish(joint_state_msg(stamp, self.robot.joint_names, q[self.joint_q],
+                                                   samples.v[k][self.joint_v], samples.torque[k],
+                                                   into=reuse[JointState]))
+            self.odom_pub.publish(odometry_msg(stamp, frame, self.settings["base_frame"], q, samples.v[k],
+                                               into=reuse[Odometry]))
+            self.contact_pub.publish(contact_state_msg(stamp, frame, samples.contact[k], samples.contact_force[k],
+                                                       cop, margins[k], into=reuse[ContactStateMsg]))
+            if valid:
+                self.zmp_pub.publish(point_stamped_msg(stamp, frame, cop[0], cop[1], into=reuse[PointStamped]))
+                self.route.append(route_point(cop[0], cop[1]))
+        if marker:
+            legs = samples.contact[k]
+            points = samples.foot_position[k][legs][:, :2]
+            key = (tuple(legs.tolist()), tuple(np.round(points, 4).ravel().tolist()))
+            if self.polygon[0] != key:  # stuck feet do not move: the polygon changes with the contacts
+                vertices = SupportPolygon.from_points(points).vertices if legs.any() else np.zeros((0, 2))
+                self.polygon = (key, vertices)
+            self.marker_pub.publish(measured_zmp_markers(stamp, frame, self.route, self.piece, self.polygon[1]))
+            if len(self.route) >= 2:
+                self.route, self.piece = self.route[-1:], self.piece + 1
+
+    def finish(self, execution: Execution, status: str, reason: str) -> None:
+        """The "done" summary; after a fall the run ends and the queue is rejected."""
+        wall = time.monotonic() - execution.wall_start
+        duration = execution.index * self.settings["time_step"]
+        if status != STATUS_OK:
+            reason = f"{reason}; the run has ended: restart the node to execute trajectories again"
+        elif execution.schedule is None:
+            reason = f"{reason}; {execution.note}"
+        summary = execution.counts()
+        self.status_pub.publish(plant_status_msg(
+            self.origin + self.sim_time(), "done", reason, execution.queued.stamp_msg, execution.events,
+            duration=duration, real_time_factor=duration / wall if wall > 0.0 else math.inf,
+            event_origin=execution.start, **summary))
+        self.get_logger().info(
+            f"done: {duration:.3f} s in {wall:.3f} s ({duration / max(wall, 1e-9):.1f}x real time), walked "
+            f"{summary['distance']:.4f} m, {summary['tips']} tips, {summary['slips']} slips, "
+            f"{summary['falls']} falls, min CoP margin {summary['min_cop_margin'] * 1000:.1f} mm")
+        if status != STATUS_OK:
+            self.end_run("fell: " + reason.removeprefix("fell "))
+        elif not self.queue:
+            self.status_pub.publish(plant_status_msg(self.origin + self.sim_time(), "idle",
+                                                     "queue empty", execution.queued.stamp_msg))
+
+    def end_run(self, reason: str) -> None:
+        """After a fall: reject what waits, and every trajectory from now on, with ``reason``."""
+        with self.condition:
+            self.fallen = reason
+            rejected, self.queue = list(self.queue), deque()
+        for queued in rejected:
+            self.reject(queued.stamp_msg, reason)
+
+    # --- as fast as possible: a worker thread -----------------------------------------------
+    def work(self) -> None:
+        """Run queued trajectories one after another until the node stops."""
+        while True:
+            with self.condition:
+                while not self.stopping and not self.queue:
+                    self.condition.wait()
+                if self.stopping:
+                    return
+                queued = self.queue[0]
+                while not self.stopping and not self.plan_settled(queued):
+                    self.condition.wait(timeout=max(1e-3, queued.received + self.settings["plan_timeout"]
+                                                    - time.monotonic()))
+                if self.stopping:
+                    return
+                self.queue.popleft()
+            try:
+                self.run_fast(queued)
+            except Exception as error:  # noqa: BLE001 - the worker must outlive any one trajectory
+                self.get_logger().error(f"executing a trajectory failed: {error!r}")
+
+    def run_fast(self, queued: QueuedTrajectory) -> None:
+        execution = self.begin(queued)
+        state = self.simulator.state
+        report = self.simulator.run(execution.target, execution.schedule, initial_q=state.q, initial_v=state.v)
+        first, self.step = self.step, self.step + len(report.time)
+        self.emit(execution, samples_of_report(report), first)
+        physics = (f"; the physics alone ran at {report.real_time_factor:.1f}x real time"
+                   if report.wall_time > 0.0 else "")
+        self.finish(execution, report.status, report.reason + physics)
+
+    # --- real time: a timer steps the physics to the node clock ---------------------------
+    def on_tick(self) -> None:
+        """Step the physics up to the node clock (catching up at most a few periods per tick)."""
+        if self.fallen is not None:
+            return
+        dt = self.settings["time_step"]
+        due = int(math.floor((self.now() - self.origin) / dt + 1e-6)) - self.step
+        due = min(due, 4 * self.publish_every)
+        steps, first, execution = [], self.step, self.execution
+        while due > 0:
+            if execution is None:
+                execution = self.execution = self.start_due()
+                if execution is not None:
+                    if steps:
+                        self.emit(None, stack_steps(steps), first)
+                    steps, first = [], self.step
+            if execution is None:
+                steps.append(self.hold_step())
+            else:
+                q, v, a, efforts, tip = execution.step_targets(self.config)
+                k = execution.index + len(steps)
+                steps.append(self.simulator.step(q[k], v[k], a[k], None if tip is None else tip[k],
+                                                 None if efforts is None else efforts[k]))
+            self.step += 1
+            due -= 1
+            status = steps[-1].status
+            if execution is not None and (execution.index + len(steps) >= execution.count or status != STATUS_OK):
+                self.emit(execution, stack_steps(steps), first)
+                steps, first = [], self.step
+                self.end_real_time(execution, status)
+                execution = self.execution = None
+                if self.fallen is not None:
+                    return
+            elif status != STATUS_OK:  # fell while holding
+                self.emit(None, stack_steps(steps), first)
+                self.end_run("fell: while holding the pose between trajectories; the run has ended: "
+                             "restart the node to execute trajectories again")
+                return
+        if steps:
+            self.emit(execution, stack_steps(steps), first)
+
+    def start_due(self) -> Optional[Execution]:
+        """The next trajectory, when its stamp has come and its plan is settled."""
+        now = self.origin + self.sim_time() + 1e-9  # on the step grid, never before the stamp
+        with self.condition:
+            if not self.queue:
+                return None
+            queued = self.queue[0]
+            if queued.stamp > now or not self.plan_settled(queued):
+                return None
+            self.queue.popleft()
+        self.hold = None
+        return self.begin(queued)
+
+    def end_real_time(self, execution: Execution, status: str) -> None:
+        reason = "ran to the end of the trajectory"
+        if status != STATUS_OK:
+            fall = next((e for e in reversed(execution.events) if e.kind == EventKind.FALL), None)
+            reason = (f"fell at t = {fall.time:.4f} s: {fall.detail}" if fall is not None
+                      else "the state became non-finite")
+        self.finish(execution, status, reason)
+        q, _, _, efforts, _ = execution.step_targets(self.config)
+        self.hold = (q[-1].copy(), None if efforts is None else efforts[-1].copy())
+
+    def hold_step(self):
+        """One step holding the last commanded pose (standing, before the first trajectory),
+        with the static feed-forward of the pose (the last efforts of a trajectory that had them)."""
+        if self.hold is None or (self.hold[1] is None and self.config.feedforward):
+            state = self.simulator.state
+            target = state.q[self.joint_q].copy() if self.hold is None else self.hold[0]
+            effort = None
+            if self.config.feedforward:
+                effort = self.simulator.feedforward_torque(state.q, np.zeros(self.robot.model.nv), np.zeros(12),
+                                                           state.contact.tolist())
+            self.hold = (target, effort)
+        target, effort = self.hold
+        zeros = np.zeros(12)
+        return self.simulator.step(target, zeros, zeros, None, effort)
+
+    def stop(self) -> None:
+        """Stop the worker thread."""
+        with self.condition:
+            self.stopping = True
+            self.condition.notify_all()
+        if self.worker is not None:
+            self.worker.join(timeout=5.0)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point of ``ros2 run quad_gait_planner plant``."""
+    rclpy.init(args=with_default_parameters(list(sys.argv if argv is None else argv), "plant"))
+    node = None
+    try:
+        node = PlantNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.stop()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+
+
+if __name__ == "__main__":
+    main()
