@@ -181,7 +181,9 @@ def run(robot_name: str, commands: list, out: Path) -> int:
                   f"{done.min_cop_margin * 1000:>9.1f} mm {done.distance:>10.4f} {done.tips:>3} {done.slips:>4} "
                   f"{done.falls:>4}" + (f"  [{done.state}: {done.reason}]" if bad else ""), flush=True)
         out.mkdir(parents=True, exist_ok=True)
-        client.executor.spin_once(timeout_sec=0.5)
+        settle = time.monotonic() + 2.0  # the last run's samples may still be on their way
+        while time.monotonic() < settle:
+            client.executor.spin_once(timeout_sec=0.05)
         for path in _plot(executed, client.contacts, client.odometry, out, robot_name):
             print(f"wrote {path}")
     finally:

@@ -33,6 +33,9 @@ NUMPY_OPS = SimpleNamespace(sqrt=np.sqrt, atan2=np.arctan2, acos=np.arccos, cos=
                             fmax=np.maximum, fmin=np.minimum)
 """Math functions used by the generic IK expression, numpy flavour (casadi has the same names)."""
 
+ACOS_GUARD = 1e-12
+"""How far inside [-1, 1] the knee's cos(gamma) is clamped (a fully stretched leg is 1e-6 rad off)."""
+
 
 @dataclass(frozen=True)
 class LegGeometry:
@@ -125,8 +128,9 @@ def leg_ik_expression(g: LegGeometry, foot: Any, ops: Any = NUMPY_OPS) -> tuple[
     # What is left is a two-link arm in the (x, z) plane of the haa-rotated frame.
     beta2, beta3 = np.arctan2(g.r2[2], g.r2[0]), np.arctan2(g.r3[2], g.r3[0])
     # Clamped so that an unreachable target still gives finite angles (the nearest reachable
-    # pose): the NLP may probe there, and its reach constraints then lead it back.
-    clamped = ops.fmin(ops.fmax(cos_gamma, -1.0), 1.0)
+    # pose): the NLP may probe there, and its reach constraints then lead it back.  The clamp
+    # stops just short of +-1, where acos' is infinite and would make the NLP's Jacobian NaN.
+    clamped = ops.fmin(ops.fmax(cos_gamma, -1.0 + ACOS_GUARD), 1.0 - ACOS_GUARD)
     phi = g.knee_branch * ops.acos(clamped) - beta2 + beta3
     ex = g.r2[0] + g.r3[0] * ops.cos(phi) + g.r3[2] * ops.sin(phi)
     ez = g.r2[2] + g.r3[2] * ops.cos(phi) - g.r3[0] * ops.sin(phi)

@@ -255,11 +255,13 @@ class GaitNlp:
     def solve(self, command: StepCommand, state: GaitState, margin: float,
               warm_start: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
               step_duration_bounds: tuple[float, float] | None = None,
-              extra_margins: dict[str, float] | None = None) -> NlpResult:
+              extra_margins: dict[str, float] | None = None,
+              initial_guess: np.ndarray | None = None) -> NlpResult:
         """Solve for (per, yh[, T]) from ``state``; margin [m] is the required smallest ZMP margin.
 
         extra_margins: per constraint family, an amount every slack must exceed (in the family's
         unit), used to tighten a family when the dense re-check finds a peak between samples.
+        initial_guess: (per, yh, T, s) for a cold start (default: per 0.6, yh 40 % of its bound).
         """
         lbg = self.lbg.copy()
         for name, amount in (extra_margins or {}).items():
@@ -274,7 +276,8 @@ class GaitNlp:
         ubx = np.array([per_high, self.options.yh_max, t_high, 1.0])
         p = self.parameters(command, state)
         if warm_start is None:
-            x0 = np.array([0.6, 0.4 * self.options.yh_max, t_high, margin])
+            x0 = (np.array([0.6, 0.4 * self.options.yh_max, t_high, margin]) if initial_guess is None
+                  else np.clip(initial_guess, lbx, ubx))
             arguments = {"x0": x0}
         else:
             x0 = np.clip(warm_start[0], lbx, ubx)

@@ -284,17 +284,18 @@ class Planner:
         return (f"{family}: {what} at t = {when:.3f} s (step {segment.step + 1}, "
                 f"phase {segment.phase}{swing}); solver status {result.status}")
 
-    def _max_feasible_speed(self, command: StepCommand, state: GaitState, margin: float) -> Optional[float]:
-        """Largest speed (same length and height) whose gait satisfies every constraint, by
-        minimising the step duration over [T, 3 T] (None if even 3 T fails)."""
+    def _max_feasible_speed(self, command: StepCommand, state: GaitState,
+                            margin: float) -> tuple[Optional[float], Optional[NlpResult]]:
+        """Largest speed (same length and height) whose gait satisfies every sampled constraint,
+        by minimising the step duration over [T, 3 T]; (None, None) if even 3 T fails."""
         upper = min(3.0 * command.step_duration, self.config.max_step_duration)
         if upper <= command.step_duration:
-            return None
+            return None, None
         nlp = self.nlp(upper, mode="speed")
         result = nlp.solve(command, state, margin, step_duration_bounds=(command.step_duration, upper))
-        if not result.success or nlp.worst_violation(result, margin) is not None:
-            return None
-        return command.length / (4.0 * result.step_duration)
+        if nlp.worst_violation(result, margin) is not None:
+            return None, None
+        return command.length / (4.0 * result.step_duration), result
 
     def plan(self, command: StepCommand, state: GaitState, warm_start: Any = None) -> GaitPlan:
         """Plan one cycle from ``state``.  A rejected or infeasible command gives success=False
@@ -316,14 +317,22 @@ class Planner:
             # every sampled constraint; the dense re-check below then decides, as for any solve.
             if nlp.worst_violation(result, margin) is not None:
                 reason = self._describe(nlp, result, margin, command, state)
-                speed = self._max_feasible_speed(command, state, margin)
-                suffix = (f"; the largest feasible speed at this length and height is {speed:.4f} m/s"
-                          if speed is not None else "; no speed down to a third of this one is feasible")
-                return GaitPlan(command=command, success=False, reason="infeasible: " + reason + suffix,
-                                sequence=sequence, per=result.per, yh=result.yh,
-                                step_duration=command.step_duration, solve_time=total_time,
-                                iterations=total_iterations, solver_status=result.status,
-                                max_feasible_speed=speed, start_state=state)
+                speed, fastest = self._max_feasible_speed(command, state, margin)
+                if speed is not None and speed >= command.speed * (1 - 1e-6) and attempt == 0:
+                    # The commanded speed itself is feasible: the plan solve stalled (IPOPT can,
+                    # from a poor start). Solve again from the feasible point the search found.
+                    result = nlp.solve(command, state, margin, None, extra_margins=extra,
+                                       initial_guess=fastest.warm_start[0])
+                    total_time += result.solve_time
+                    total_iterations += result.iterations
+                if nlp.worst_violation(result, margin) is not None:
+                    suffix = (f"; the largest feasible speed at this length and height is {speed:.4f} m/s"
+                              if speed is not None else "; no speed down to a third of this one is feasible")
+                    return GaitPlan(command=command, success=False, reason="infeasible: " + reason + suffix,
+                                    sequence=sequence, per=result.per, yh=result.yh,
+                                    step_duration=command.step_duration, solve_time=total_time,
+                                    iterations=total_iterations, solver_status=result.status,
+                                    max_feasible_speed=speed, start_state=state)
             # The dense re-check: a peak between constraint samples tightens that family's
             # constraint by the amount found, and the NLP is solved again from this solution.
             try:
