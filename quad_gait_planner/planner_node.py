@@ -14,17 +14,13 @@ worker thread so that the subscription keeps accepting (and answering) commands.
 """
 from __future__ import annotations
 
-import sys
 import threading
 from collections import deque
 from dataclasses import replace
 
-import rclpy
-from ament_index_python.packages import get_package_share_directory
 from nav_msgs.msg import Path
 from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
 from quad_gait_msgs.msg import StepCommand as StepCommandMsg
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
@@ -32,7 +28,7 @@ from visualization_msgs.msg import MarkerArray
 
 from .gait import SEQUENCES, GaitState
 from .nlp import NlpOptions
-from .ros_parameters import ParameterSpec, declare
+from .ros_parameters import ParameterSpec, declare, run_node
 from .planner import GaitPlan, Planner, PlannerConfig
 from .ros_conversions import (base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg,
                               zmp_markers)
@@ -146,32 +142,9 @@ class PlannerNode(Node):
         self.worker.join(timeout=5.0)
 
 
-def with_default_parameters(argv: list[str], node_name: str) -> list[str]:
-    """argv plus the installed config/<node_name>.yaml when no parameters file is given."""
-    if "--params-file" in argv:
-        return argv
-    path = f"{get_package_share_directory('quad_gait_planner')}/config/{node_name}.yaml"
-    if "--ros-args" in argv:
-        index = argv.index("--ros-args") + 1
-        return argv[:index] + ["--params-file", path] + argv[index:]
-    return argv + ["--ros-args", "--params-file", path]
-
-
 def main(argv: list[str] | None = None) -> None:
     """Entry point of ``ros2 run quad_gait_planner planner``."""
-    rclpy.init(args=with_default_parameters(list(sys.argv if argv is None else argv), "planner"))
-    node = None
-    try:
-        node = PlannerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.stop()
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+    run_node(PlannerNode, "planner", argv)
 
 
 if __name__ == "__main__":

@@ -32,7 +32,6 @@ fall the run ends: every later trajectory is rejected ("fell: ...") until the no
 from __future__ import annotations
 
 import math
-import sys
 import threading
 import time
 from collections import OrderedDict, deque
@@ -41,14 +40,12 @@ from types import SimpleNamespace
 from typing import NamedTuple, Optional
 
 import numpy as np
-import rclpy
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from quad_gait_msgs.msg import ContactState as ContactStateMsg
 from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
 from quad_gait_msgs.msg import PlantStatus as PlantStatusMsg
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -58,12 +55,11 @@ from visualization_msgs.msg import MarkerArray
 
 from .plant_sim import (STATUS_OK, ContactSchedule, EventKind, JointTrajectoryTarget, PlantConfig,
                         PlantEvent, PlantSimulator, default_gains)
-from .planner_node import with_default_parameters
 from .robot_model import RobotModel, load_robot
 from .ros_conversions import (clock_msg, contact_state_msg, joint_state_msg, measured_zmp_markers,
                               odometry_msg, plan_schedule_from_msg, plant_event_text, plant_status_msg,
                               point_stamped_msg, route_point, seconds_of, trajectory_target_from_msg)
-from .ros_parameters import ParameterSpec, declare
+from .ros_parameters import ParameterSpec, declare, run_node
 from .support_polygon import SupportPolygon
 
 PARAMETERS = (
@@ -690,19 +686,7 @@ class PlantNode(Node):
 
 def main(argv: list[str] | None = None) -> None:
     """Entry point of ``ros2 run quad_gait_planner plant``."""
-    rclpy.init(args=with_default_parameters(list(sys.argv if argv is None else argv), "plant"))
-    node = None
-    try:
-        node = PlantNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.stop()
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
+    run_node(PlantNode, "plant", argv)
 
 
 if __name__ == "__main__":

@@ -1,14 +1,18 @@
-"""Declared, described and bounded ROS parameters (generate_parameter_library's discipline).
+"""What both nodes share at start-up: declared, described and bounded ROS parameters
+(generate_parameter_library's discipline), the default parameters file, and ``main``.
 
-Kept apart from the nodes so that both declare parameters the same way; rclpy enforces the
-ranges, and ``declare`` adds the checks rclpy cannot express (choices).
+rclpy enforces the ranges; ``declare`` adds the checks rclpy cannot express (choices).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Optional
+import sys
+from typing import Any, Callable, Optional
 
+import rclpy
+from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
 
@@ -52,3 +56,32 @@ def declare(node: Node, specs: tuple[ParameterSpec, ...]) -> dict[str, Any]:
             raise ValueError(f"parameter {spec.name}: {value!r} is not one of {list(spec.choices)}")
         values[spec.name] = value
     return values
+
+
+def with_default_parameters(argv: list[str], node_name: str) -> list[str]:
+    """argv plus the installed config/<node_name>.yaml when no parameters file is given."""
+    if "--params-file" in argv:
+        return argv
+    path = f"{get_package_share_directory('quad_gait_planner')}/config/{node_name}.yaml"
+    if "--ros-args" in argv:
+        index = argv.index("--ros-args") + 1
+        return argv[:index] + ["--params-file", path] + argv[index:]
+    return argv + ["--ros-args", "--params-file", path]
+
+
+def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | None = None) -> None:
+    """init, spin and shut down one node (its optional ``stop()`` is called before it is
+    destroyed), with config/<node_name>.yaml as the default parameters."""
+    rclpy.init(args=with_default_parameters(list(sys.argv if argv is None else argv), node_name))
+    node = None
+    try:
+        node = make_node()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            getattr(node, "stop", lambda: None)()
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
