@@ -61,7 +61,7 @@ class NlpOptions:
 
     zmp_margin: float = 0.02
     sample_rate: float = 100.0
-    kinematic_rate: float = 20.0
+    kinematic_rate: float = 50.0
     knee_clearance: float = 0.02
     reach_margin: float = 1e-3
     per_bounds: tuple[float, float] = (0.1, 0.9)

@@ -189,7 +189,7 @@ def test_knee_height_is_the_knee_joint_placement(planner, keypoints_of, dense_ke
 
 
 def test_reach_residuals_hold_along_a_valid_plan(planner, keypoints_of, dense_keypoints) -> None:
-    """At 1 kHz (the NLP samples the kinematic constraints at 20 Hz): every reach residual >= 0,
+    """At 1 kHz (the NLP samples the kinematic constraints at 50 Hz): every reach residual >= 0,
     the knee-angle ones >= the configured reach margin, knees above the clearance, joints within
     limits."""
     _, joints, reach, knee, _, _ = _keypoint_outputs(keypoints_of, dense_keypoints)
