@@ -3,7 +3,8 @@
 Starts both nodes as processes (the plant on simulated time, as fast as it can), sends the
 commands one after another, prints a row per command (solved per and yh, planned and measured
 smallest margin, distance walked, tip/slip/fall events) and writes plots of the planned against
-the measured ZMP over the support polygons, and of the body's path.
+the measured ZMP over the support polygons, and of the body's path.  The run's topics are recorded
+into an MCAP file (``--mcap``, default ``<out>/<robot>/demo.mcap``) that Foxglove opens.
 """
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from .node_processes import start_node, stop_node
+from .recorder_node import DEMO_TOPICS, McapRecorder
 from .robot_model import load_robot
 from .robot_summary import print_summary
 from .ros_conversions import seconds_of, stance_from_mask
@@ -137,7 +139,7 @@ def _plot(plans: list, contacts: list, odometry: list, out: Path, robot_name: st
     return [zmp_path, body_path]
 
 
-def run(robot_name: str, commands: list, out: Path) -> int:
+def run(robot_name: str, commands: list, out: Path, mcap: Path | None = None) -> int:
     """Run the demo for one robot; 0 when every command was walked without tip, slip or fall."""
     robot = load_robot(robot_name)
     print_summary(robot)
@@ -147,9 +149,11 @@ def run(robot_name: str, commands: list, out: Path) -> int:
     processes = [start_node("planner", domain, "-p", f"robot:={robot_name}"),
                  start_node("plant", domain, "-p", f"robot:={robot_name}", "-p", "real_time:=false")]
     client = DemoClient(domain)
+    recorder = McapRecorder(client.node, mcap or out / "demo.mcap", DEMO_TOPICS)
     failures = 0
     try:
-        client.wait(lambda: client.publisher.get_subscription_count() > 0
+        # the recorder's own step_command subscription counts too: wait for the planner's as well
+        client.wait(lambda: client.publisher.get_subscription_count() > 1
                     and client.node.count_publishers("plant_status") > 0, READY_TIMEOUT,
                     "the planner and plant nodes", processes)
         header = (f"{'#':>2} {'length':>7} {'height':>7} {'speed':>6} | {'ok':>3} {'per':>6} {'yh [m]':>7} "
@@ -184,9 +188,12 @@ def run(robot_name: str, commands: list, out: Path) -> int:
         settle = time.monotonic() + 2.0  # the last run's samples may still be on their way
         while time.monotonic() < settle:
             client.executor.spin_once(timeout_sec=0.05)
+        recorder.close()
+        print(f"recorded {recorder.count} messages of {len(DEMO_TOPICS)} topics to {recorder.path.resolve()}")
         for path in _plot(executed, client.contacts, client.odometry, out, robot_name):
             print(f"wrote {path}")
     finally:
+        recorder.close()
         client.close()
         for process in processes:
             stop_node(process)
@@ -198,11 +205,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--robot", default="default", choices=sorted(DEFAULT_COMMANDS) + ["both"])
     parser.add_argument("--commands", type=_parse_commands, help="'length,height,speed;...' [m, m, m/s]")
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="folder for the plots")
+    parser.add_argument("--mcap", type=Path, help="MCAP file of the run's topics [default: <out>/<robot>/demo.mcap]")
     args = parser.parse_args(argv)
     robots = sorted(DEFAULT_COMMANDS) if args.robot == "both" else [args.robot]
     status = 0
     for name in robots:
-        status |= run(name, args.commands or DEFAULT_COMMANDS[name], args.out / name)
+        mcap = args.mcap
+        if mcap is not None and len(robots) > 1:
+            mcap = mcap.with_name(f"{mcap.stem}_{name}{mcap.suffix}")
+        status |= run(name, args.commands or DEFAULT_COMMANDS[name], args.out / name, mcap)
     print(f"\nplots are in {args.out.resolve()}")
     return status
 

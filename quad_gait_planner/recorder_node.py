@@ -1,0 +1,171 @@
+"""Record ROS topics into an MCAP file (ROS 2 profile: CDR messages, ``ros2msg`` schemas), which
+Foxglove Studio and ``ros2 bag`` open.
+
+``McapRecorder(node, path, topics)`` subscribes an existing node to each (topic, type) pair and
+writes every message it receives, as received (serialized CDR, ``raw=True``), with the wall-clock
+receive time as log_time.  Run on its own::
+
+    python -m quad_gait_planner.recorder_node --out run.mcap    # records DEFAULT_TOPICS until SIGINT
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+from ament_index_python.packages import get_package_share_directory
+from geometry_msgs.msg import PointStamped
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+from nav_msgs.msg import Odometry, Path as PathMsg
+from quad_gait_msgs.msg import ContactState, GaitPlan, PlantStatus, StepCommand
+from rclpy.executors import ExternalShutdownException
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from rosidl_parser.definition import AbstractNestedType, NamespacedType
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import JointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+DEMO_TOPICS = [
+    ("step_command", StepCommand), ("gait_plan", GaitPlan), ("joint_trajectory", JointTrajectory),
+    ("zmp_markers", MarkerArray), ("planned_path", PathMsg), ("joint_states", JointState),
+    ("odom", Odometry), ("contact_state", ContactState), ("measured_zmp", PointStamped),
+    ("plant_status", PlantStatus),
+]
+"""The topics of a demo run (planner in and out, and the plant's measurements)."""
+
+DEFAULT_TOPICS = DEMO_TOPICS + [("measured_zmp_markers", MarkerArray), ("clock", Clock)]
+"""Every topic of the planner and plant nodes."""
+
+SEPARATOR = "=" * 80
+
+
+def type_name(message_type) -> str:
+    """'pkg/msg/Type' of a generated message class."""
+    package, interface = message_type.__module__.split(".")[:2]
+    return f"{package}/{interface}/{message_type.__name__}"
+
+
+def _msg_text(package: str, name: str) -> str:
+    path = Path(get_package_share_directory(package)) / "msg" / f"{name}.msg"
+    if not path.is_file():
+        raise FileNotFoundError(f"no message definition {path} for {package}/{name}")
+    return path.read_text()
+
+
+def _dependencies(message_type) -> list:
+    """The message classes the fields of message_type refer to, in field order."""
+    found = []
+    for slot in message_type.SLOT_TYPES:
+        while isinstance(slot, AbstractNestedType):
+            slot = slot.value_type
+        if isinstance(slot, NamespacedType):
+            module = importlib.import_module(".".join(slot.namespaces))
+            found.append(getattr(module, slot.name))
+    return found
+
+
+def message_definition(message_type) -> str:
+    """The concatenated ``ros2msg`` definition of message_type (rosbag2's layout): its own .msg
+    text, then every type it depends on, recursively and once each, as
+    ``====...====\\nMSG: pkg/Type\\n<text>``."""
+    package, _, name = type_name(message_type).split("/")
+    parts, seen = [_msg_text(package, name)], {message_type}
+
+    def add(current) -> None:
+        for dependency in _dependencies(current):
+            if dependency in seen:
+                continue
+            seen.add(dependency)
+            dep_package, _, dep_name = type_name(dependency).split("/")
+            parts.append(f"{SEPARATOR}\nMSG: {dep_package}/{dep_name}\n{_msg_text(dep_package, dep_name)}")
+            add(dependency)
+
+    add(message_type)
+    return "\n".join(part.rstrip("\n") for part in parts) + "\n"
+
+
+class McapRecorder:
+    """Subscribes ``node`` to each (topic, type) and writes what arrives to the MCAP file ``path``.
+
+    The node must be spun by its owner; ``close()`` unsubscribes and finishes the file.
+    """
+
+    def __init__(self, node, path, topics, depth: int = 1000):
+        self.node = node
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.count = 0
+        self._stream = open(self.path, "wb")
+        self._writer = Writer(self._stream, compression=CompressionType.ZSTD)
+        self._writer.start(profile="ros2", library="quad_gait_planner recorder")
+        qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+        schemas, self._subscriptions = {}, []
+        for topic, message_type in topics:
+            name = type_name(message_type)
+            if name not in schemas:
+                schemas[name] = self._writer.register_schema(
+                    name, SchemaEncoding.ROS2, message_definition(message_type).encode())
+            channel = self._writer.register_channel(node.resolve_topic_name(topic), MessageEncoding.CDR,
+                                                    schemas[name])
+            self._subscriptions.append(
+                node.create_subscription(message_type, topic, self._writer_for(channel), qos, raw=True))
+
+    def _writer_for(self, channel: int):
+        sequence = [0]
+
+        def write(data: bytes) -> None:
+            if self._writer is None:
+                return
+            now = time.time_ns()
+            self._writer.add_message(channel, log_time=now, data=data, publish_time=now, sequence=sequence[0])
+            sequence[0] += 1
+            self.count += 1
+
+        return write
+
+    def close(self) -> None:
+        """Stop recording and finish the file (idempotent)."""
+        if self._writer is None:
+            return
+        for subscription in self._subscriptions:
+            self.node.destroy_subscription(subscription)
+        self._subscriptions = []
+        writer, self._writer = self._writer, None
+        writer.finish()
+        self._stream.close()
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv if argv is None else argv)
+    parser = argparse.ArgumentParser(prog="recorder", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", type=Path, default=Path("out/recording.mcap"), help="MCAP file to write")
+    args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    node = recorder = None
+    try:
+        node = rclpy.create_node("recorder")
+        recorder = McapRecorder(node, args.out, DEFAULT_TOPICS)
+        node.get_logger().info(f"recording {len(DEFAULT_TOPICS)} topics to {os.path.abspath(args.out)}")
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if recorder is not None:
+            recorder.close()
+            print(f"wrote {recorder.count} messages to {recorder.path}", flush=True)
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
