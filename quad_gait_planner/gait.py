@@ -30,6 +30,7 @@ import pinocchio as pin
 from .bezier import BezierCurve, quintic_control_points, quintic_eval
 from .robot_model import RobotModel
 from .robot_spec import LEG_NAMES
+from .support_polygon import SupportPolygon
 
 SEQUENCES: dict[str, tuple[str, ...]] = {
     "A": ("lf", "rf", "lh", "rh"),
@@ -295,6 +296,10 @@ class SampledCycle:
     stance: np.ndarray
     step: np.ndarray
     phase: np.ndarray
+
+    def support_polygon(self, k: int) -> SupportPolygon:
+        """The support polygon (ground plane) of the feet in stance at sample k."""
+        return SupportPolygon.from_points(self.foot_position[k][self.stance[k]][:, :2])
 
 
 def sample_cycle(segments: Sequence[Segment], start_time: float, rate: float,

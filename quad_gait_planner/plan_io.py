@@ -11,13 +11,11 @@ from .gait import gait_parameters
 from .planner import GaitPlan
 from .robot_model import RobotModel
 from .robot_spec import LEG_NAMES
-from .support_polygon import SupportPolygon
 
 
 def _polygon_at(plan: GaitPlan, k: int) -> list[list[float]]:
     """Vertices (counter-clockwise, x y [m]) of the support polygon at sample k."""
-    samples = plan.samples
-    return SupportPolygon.from_points(samples.foot_position[k][samples.stance[k]][:, :2]).vertices.tolist()
+    return plan.samples.support_polygon(k).vertices.tolist()
 
 
 def _polygons(plan: GaitPlan) -> list[list[list[float]]]:

@@ -22,9 +22,11 @@ from .motion import WholeBodyMotion
 from .nlp import GaitNlp, NlpOptions, NlpResult
 from .robot_model import RobotModel, load_robot
 from .robot_spec import LEG_NAMES
-from .support_polygon import SupportPolygon
 from .symbolic_model import keypoint_function
 
+
+KNEE_REACH_COLUMNS = [k for k in range(12) if k % 3]
+"""Columns of the 12 reach residuals (3 per leg) that bound the knee: outer and inner reach."""
 
 DURATION_CLASS_BASE = 0.25
 DURATION_CLASS_RATIO = 1.5
@@ -214,7 +216,7 @@ class Planner:
                   sampled.foot_position.reshape(count, 12).T, sampled.foot_velocity.reshape(count, 12).T,
                   sampled.foot_acceleration.reshape(count, 12).T]
         zmp, joints, reach, knee, rates, accelerations = (np.array(out).T for out in self._keypoints(*inputs))
-        unreachable = ~np.all(reach[:, [k for k in range(12) if k % 3]] >= -1e-9, axis=1) | ~np.isfinite(zmp).all(axis=1)
+        unreachable = ~np.all(reach[:, KNEE_REACH_COLUMNS] >= -1e-9, axis=1) | ~np.isfinite(zmp).all(axis=1)
         if unreachable.any():
             sample = int(np.argmax(unreachable))
             legs = [LEG_NAMES[leg] for leg in range(4) if not np.all(reach[sample, 3 * leg + 1:3 * leg + 3] >= -1e-9)]
@@ -231,9 +233,7 @@ class Planner:
         masks = sampled.stance @ (1 << np.arange(len(LEG_NAMES)))
         for key in set(zip(sampled.step.tolist(), sampled.phase.tolist(), masks.tolist())):
             chosen = (sampled.step == key[0]) & (sampled.phase == key[1]) & (masks == key[2])
-            first = np.flatnonzero(chosen)[0]
-            polygon = SupportPolygon.from_points(
-                sampled.foot_position[first][sampled.stance[first]][:, :2])
+            polygon = sampled.support_polygon(int(np.flatnonzero(chosen)[0]))
             margin[chosen] = polygon.signed_distance(zmp[chosen])
         return DenseCycle(sampled, WholeBodyMotion(sampled.time, q, v, a), zmp, margin, reach, knee)
 
@@ -250,7 +250,7 @@ class Planner:
         (family, amount in the family's unit, description), or None."""
         joints = dense.motion.q[:, self.robot.joint_q_indices()]
         excess = np.maximum(self.robot.lower_limit - joints, joints - self.robot.upper_limit)
-        reach = dense.reach[:, [k for k in range(12) if k % 3]] - self.config.nlp.reach_margin
+        reach = dense.reach[:, KNEE_REACH_COLUMNS] - self.config.nlp.reach_margin
         checks = [("joint_limits", excess, "joint {name} exceeds its limit by {amount:.4f} rad"),
                   ("reach", -reach, "a foot is out of reach ({amount:.4g})"),
                   ("knee_clearance", self.config.nlp.knee_clearance - dense.knee,

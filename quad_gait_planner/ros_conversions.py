@@ -27,7 +27,6 @@ from .planner import GaitPlan
 from .plant_sim import JointTrajectoryTarget, PlantEvent
 from .robot_model import RobotModel
 from .robot_spec import LEG_NAMES
-from .support_polygon import SupportPolygon
 
 
 def command_from_msg(msg: StepCommandMsg) -> StepCommand:
@@ -155,7 +154,7 @@ def zmp_markers(plan: GaitPlan, stamp: float, frame_id: str, namespace: str = "p
         if key in seen:
             continue
         seen.add(key)
-        vertices = SupportPolygon.from_points(samples.foot_position[k][samples.stance[k]][:, :2]).vertices
+        vertices = samples.support_polygon(k).vertices
         polygon = Marker(header=header, ns=f"{namespace}_support_polygon", id=index,
                          type=Marker.LINE_STRIP, action=Marker.ADD)
         polygon.scale.x, polygon.color = 0.003, _color(0.1, 0.3, 0.9, 0.6)
