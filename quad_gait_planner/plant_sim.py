@@ -45,7 +45,7 @@ import math
 import time as _time
 from dataclasses import dataclass
 from enum import Enum
-from typing import Any, Optional, Sequence
+from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -646,15 +646,24 @@ class PlantSimulator:
     state at the end of the step, tau = kp (q* - q - dt v+) + kd (v* - v+) + ff, which moves
     dt kd + dt^2 kp onto each unsaturated joint's diagonal of D (pinocchio's armature, on a
     private copy of the model) and keeps stiff gains stable at 1 kHz on light swing legs.
+
+    plant_model (optional): the pinocchio model whose dynamics are integrated, when the real
+    robot is not the one the controller knows (a robustness study's model error: other masses,
+    inertias, centres of mass).  It must have ``robot.model``'s joints and joint placements;
+    the kinematics, the gains, the feed-forward and the slip and fall thresholds stay
+    ``robot``'s, as a controller's would.  Default: ``robot.model``.
     """
 
     def __init__(self, robot: RobotModel, config: PlantConfig = PlantConfig(),
                  q: Optional[np.ndarray] = None, v: Optional[np.ndarray] = None,
-                 time: float = 0.0):
+                 time: float = 0.0, plant_model: Optional[pin.Model] = None):
         self.robot = robot
         self.config = config
         self.model = robot.model                  # kinematics and the feed-forward
-        self._sim_model = pin.Model(robot.model)  # dynamics: its armature carries the implicit PD
+        if plant_model is not None:
+            _check_same_structure(robot.model, plant_model)
+        # dynamics: a private copy, whose armature carries the implicit PD
+        self._sim_model = pin.Model(robot.model if plant_model is None else plant_model)
         self._data = self.model.createData()
         if self.model.nv != 18 or not np.array_equal(
                 np.concatenate([robot.leg_v_indices(leg) for leg in range(4)]), np.arange(6, 18)):
@@ -774,12 +783,14 @@ class PlantSimulator:
         return [self._data.oMf[f].translation.tolist() for f in self._feet_ids]
 
     # --- dynamics pieces -------------------------------------------------------------------
-    def _solve(self, q: np.ndarray, v: np.ndarray, explicit: np.ndarray, mask: int) -> tuple:
+    def _solve(self, q: np.ndarray, v: np.ndarray, explicit: np.ndarray, mask: int,
+               base_force: Optional[np.ndarray] = None) -> tuple:
         """Constrained forward dynamics with the implicit PD, torque saturation and the
         active-set release of pulling contacts.
 
         explicit: the joint torque without its implicit part, kp (q* - q - dt v) + kd (v* - v)
-        + ff.  Returns (q'', contact legs, their forces (flat, 3 per leg), released [(leg,
+        + ff.  base_force [N] (3, world axes, optional): an external force on the base at its
+        root-joint origin.  Returns (q'', contact legs, their forces (flat, 3 per leg), released [(leg,
         the normal force it would have had)], applied joint torque).
         """
         model = self._sim_model
@@ -789,6 +800,10 @@ class PlantSimulator:
         joint_torque = explicit
         tau = np.zeros(model.nv)
         tau[6:] = joint_torque
+        if base_force is not None:
+            # A force f (world) at the root-joint origin does virtual work f . dp = (R^T f) . dv_lin
+            # (the free-flyer's linear velocity is in the base frame) and no moment there.
+            tau[:3] = pin.XYZQUATToSE3(q[:7]).rotation.T @ base_force
         while True:
             model.armature = armature
             if mask:
@@ -909,11 +924,13 @@ class PlantSimulator:
     # --- stepping --------------------------------------------------------------------------
     def _advance(self, target_q: np.ndarray, target_v: np.ndarray, target_a: np.ndarray,
                  planned: Optional[Sequence[bool]], effort: Optional[np.ndarray],
-                 tip_planned: Optional[Sequence[bool]] = None) -> tuple:
+                 tip_planned: Optional[Sequence[bool]] = None,
+                 base_force: Optional[np.ndarray] = None) -> tuple:
         """One step; returns the fields of a PlantStep as a tuple (fresh arrays).
 
         planned: the plan's stance (feed-forward load); tip_planned: the stance a release is
-        a tip against (default: planned)."""
+        a tip against (default: planned); base_force [N] (3, world, optional): an external
+        force on the base over the step."""
         if tip_planned is None:
             tip_planned = planned
         config = self.config
@@ -933,7 +950,7 @@ class PlantSimulator:
                                                     self._contact if planned is None else planned)
 
         # Dynamics with the current contacts; pulling contacts are released.
-        acceleration, legs, lam, released, torque = self._solve(q, v, explicit, self._mask())
+        acceleration, legs, lam, released, torque = self._solve(q, v, explicit, self._mask(), base_force)
         for leg, normal in released:
             self._release(leg)
             events.append(PlantEvent(EventKind.LIFTOFF, t_end, leg,
@@ -1028,7 +1045,8 @@ class PlantSimulator:
 
     def step(self, target_joint_q: np.ndarray, target_joint_v: np.ndarray,
              target_joint_a: np.ndarray, planned_stance: Optional[Sequence[bool]] = None,
-             effort: Optional[np.ndarray] = None) -> PlantStep:
+             effort: Optional[np.ndarray] = None,
+             base_force: Optional[np.ndarray] = None) -> PlantStep:
         """Advance one time step toward the joint targets for the end of the step (12 each,
         robot joint order: [rad], [rad/s], [rad/s^2]).
 
@@ -1037,6 +1055,8 @@ class PlantSimulator:
         and a planned-stance foot that leaves the ground is reported as a tip.
         effort (12, [N m], optional): a feed-forward torque to use instead of the online one
         (either is applied only when ``config.feedforward``).
+        base_force (3, [N], world axes, optional): an external force on the base at its
+        root-joint origin, acting over this step (e.g. a push).
         """
         target_q = _float_array(target_joint_q, "target_joint_q", (12,))
         target_v = _float_array(target_joint_v, "target_joint_v", (12,))
@@ -1049,15 +1069,18 @@ class PlantSimulator:
             planned = [bool(b) for b in planned]
         if effort is not None:
             effort = _float_array(effort, "effort", (12,))
+        if base_force is not None:
+            base_force = _float_array(base_force, "base_force", (3,))
         (t, q, v, torque, forces, contact, feet, cop, events, status) = self._advance(
-            target_q, target_v, target_a, planned, effort)
+            target_q, target_v, target_a, planned, effort, None, base_force)
         return PlantStep(time=t, q=q, v=v, torque=torque, contact_force=forces,
                          contact=np.array(contact), foot_position=np.array(feet),
                          cop=np.array(cop), events=events, status=status)
 
     def run(self, trajectory: JointTrajectoryTarget, schedule: Optional[ContactSchedule] = None,
             initial_q: Optional[np.ndarray] = None,
-            initial_v: Optional[np.ndarray] = None) -> PlantReport:
+            initial_v: Optional[np.ndarray] = None,
+            base_force: Optional[Callable[[float], Sequence[float]]] = None) -> PlantReport:
         """Track ``trajectory`` from its first to its last sample time (or until a fall).
 
         The trajectory is reordered into the robot's joint order by name and interpolated
@@ -1067,7 +1090,9 @@ class PlantSimulator:
         base at rest, the trajectory's first joint rates), then ``reset``'s contact
         projection.  schedule: the plan's stance (sampled at the middle of each step), for
         the online feed-forward's load distribution and for tip events (with
-        ``config.tip_grace``).
+        ``config.tip_grace``).  base_force (optional): the external force [N] (3, world axes)
+        on the base at its root-joint origin as a function of time [s], e.g. a push; it is
+        evaluated at the middle of each step and acts over that step.
         """
         trajectory = trajectory.for_robot(self.robot)
         if schedule is not None and not isinstance(schedule, ContactSchedule):
@@ -1094,6 +1119,11 @@ class PlantSimulator:
             stance = schedule.stance_at(middle)
             planned = stance.tolist()
             tip_planned = (stance & schedule.stance_at(middle + self.config.tip_grace)).tolist()
+        pushes = None
+        if base_force is not None:
+            pushes = [_float_array(base_force(t), "base_force", (3,)) for t in ends - 0.5 * dt]
+            # Steps without force run exactly as without the hook.
+            pushes = [None if not force.any() else force for force in pushes]
 
         nq, nv = self.model.nq, self.model.nv
         out_time = np.empty(count)
@@ -1111,7 +1141,8 @@ class PlantSimulator:
              out_feet[k], out_cop[k], step_events, step_status) = self._advance(
                 target_q[k], target_v[k], target_a[k], None if planned is None else planned[k],
                 None if efforts is None else efforts[k],
-                None if tip_planned is None else tip_planned[k])
+                None if tip_planned is None else tip_planned[k],
+                None if pushes is None else pushes[k])
             if step_events:
                 events.extend(step_events)
             if step_status != STATUS_OK:
@@ -1129,6 +1160,19 @@ class PlantSimulator:
             foot_position=out_feet[:done], cop=out_cop[:done], events=tuple(events),
             status=status, reason=reason, initial_time=t0, initial_q=start.q,
             initial_v=start.v, wall_time=wall)
+
+
+def _check_same_structure(nominal: pin.Model, plant: pin.Model) -> None:
+    """Raise ValueError (field plant_model) unless ``plant`` has ``nominal``'s joints and
+    joint placements: only inertial parameters may differ."""
+    if (plant.nq, plant.nv, plant.njoints) != (nominal.nq, nominal.nv, nominal.njoints):
+        raise ValueError(f"plant_model: expected nq, nv, njoints = {nominal.nq}, {nominal.nv}, "
+                         f"{nominal.njoints}, got {plant.nq}, {plant.nv}, {plant.njoints}")
+    for joint in range(1, nominal.njoints):
+        if (plant.names[joint] != nominal.names[joint] or plant.parents[joint] != nominal.parents[joint]
+                or not plant.jointPlacements[joint].isApprox(nominal.jointPlacements[joint], 1e-12)):
+            raise ValueError(f"plant_model: joint {nominal.names[joint]!r} differs from the "
+                             "robot's (name, parent or placement)")
 
 
 def _rigid_fit(points: Sequence[Sequence[float]],
