@@ -179,6 +179,25 @@ def _weighted_sum(weights: FloatArray, points: Sequence[Any]) -> Any:
     return total
 
 
+def _symbolic_weights(n: int, u: Any, order: int) -> list[Any]:
+    """``bernstein_derivative(n, u, order)`` for one casadi-symbolic u: a weight expression per
+    control point."""
+    m = n - order
+    basis = [math.comb(m, i) * u ** i * (1 - u) ** (m - i) for i in range(m + 1)]
+    differences = np.diff(np.eye(n + 1), n=order, axis=0)
+    return [math.perm(n, order) * _symbolic_sum(differences[:, j], basis) for j in range(n + 1)]
+
+
+def _symbolic_sum(weights: Sequence[Any], points: Sequence[Any]) -> Any:
+    """sum_i weights[i] * points[i] for symbolic weights (zero numeric weights skipped)."""
+    terms = [(float(w) if isinstance(w, (float, np.floating)) else w) * point
+             for w, point in zip(weights, points) if not (isinstance(w, (float, np.floating)) and w == 0.0)]
+    total = terms[0] if terms else 0.0
+    for term in terms[1:]:
+        total = total + term
+    return total
+
+
 def quintic_eval(control_points: Sequence[Any], u: float, duration: Any) -> tuple[Any, Any, Any]:
     """Evaluate a quintic Bezier segment and its time derivatives at one parameter u.
 
@@ -188,7 +207,7 @@ def quintic_eval(control_points: Sequence[Any], u: float, duration: Any) -> tupl
 
     Args:
         control_points: Sequence of 6 points [m] (arrays, floats or casadi expressions).
-        u: Numeric curve parameter in [0, 1] (u = t / duration).
+        u: Curve parameter in [0, 1] (u = t / duration), numeric or a casadi symbol.
         duration: Segment duration [s], > 0 (may be symbolic).
 
     Returns:
@@ -196,15 +215,22 @@ def quintic_eval(control_points: Sequence[Any], u: float, duration: Any) -> tupl
     """
     if len(control_points) != 6:
         raise ValueError(f"control_points must hold 6 points for a quintic, got {len(control_points)}")
-    try:
-        u_value = float(u)
-    except (TypeError, ValueError, RuntimeError) as error:
-        raise ValueError(f"u must be a numeric scalar in [0, 1]: {error}") from error
     if isinstance(duration, (int, float, np.number)):
         _positive_duration(duration)
-    position = _weighted_sum(bernstein_derivative(5, u_value, 0), control_points)
-    velocity = _weighted_sum(bernstein_derivative(5, u_value, 1), control_points) / duration
-    acceleration = _weighted_sum(bernstein_derivative(5, u_value, 2), control_points) / (duration * duration)
+    if type(u).__module__.startswith("casadi"):
+        # A symbolic u (the NLP's parameterised sample instants): symbolic weights.
+        weights = [_symbolic_weights(5, u, order) for order in range(3)]
+        combine = _symbolic_sum
+    else:
+        try:
+            u_value = float(u)
+        except (TypeError, ValueError, RuntimeError) as error:
+            raise ValueError(f"u must be a numeric scalar in [0, 1]: {error}") from error
+        weights = [bernstein_derivative(5, u_value, order) for order in range(3)]
+        combine = _weighted_sum
+    position = combine(weights[0], control_points)
+    velocity = combine(weights[1], control_points) / duration
+    acceleration = combine(weights[2], control_points) / (duration * duration)
     return position, velocity, acceleration
 
 

@@ -27,7 +27,7 @@ from typing import Any, Sequence
 import numpy as np
 import pinocchio as pin
 
-from .bezier import BezierCurve, quintic_control_points, quintic_eval
+from .bezier import quintic_control_points, quintic_eval
 from .robot_model import RobotModel
 from .robot_spec import LEG_NAMES
 from .support_polygon import SupportPolygon
@@ -168,11 +168,20 @@ class Segment:
         return body[0], body[1], body[2], feet_p, feet_v, feet_a
 
 
+_BEZIER_TO_POWER = np.array([[math.comb(5, i) * math.comb(5 - i, j - i) * (-1) ** (j - i) if j >= i else 0
+                              for i in range(6)] for j in range(6)], dtype=float)
+"""Quintic Bezier control points -> coefficients of u^0..u^5 (B_i^5 expanded)."""
+
+
 def _curve(points: list, duration: float, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity, acceleration of a numeric scalar quintic at phase fractions u."""
-    curve = BezierCurve(np.array(points, dtype=float).reshape(6, 1), float(duration))
-    t = np.asarray(u) * float(duration)
-    return curve.position(t)[:, 0], curve.velocity(t)[:, 0], curve.acceleration(t)[:, 0]
+    # In the power basis: the planner's 1 kHz re-check samples every curve of a cycle, and the
+    # validated Bernstein evaluation costs ~10x more per call.
+    coefficients = _BEZIER_TO_POWER @ np.array(points, dtype=float)      # in powers of u
+    powers = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)[:, None] ** np.arange(6)
+    rate = coefficients[1:] * np.arange(1, 6) / float(duration)
+    curvature = rate[1:] * np.arange(1, 5) / float(duration)
+    return powers @ coefficients, powers[:, :5] @ rate, powers[:, :4] @ curvature
 
 
 def segment_keypoints_batch(segment: Segment, u: np.ndarray) -> tuple[np.ndarray, ...]:

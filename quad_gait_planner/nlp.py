@@ -14,9 +14,16 @@ Constraints, at every constraint sample (>= the configured rate, in every phase)
         ZMP of ``symbolic_model``), and s >= margin through its bound;
     joint limits on the IK angles;  reach: ``leg_reach_residuals`` >= a small margin;
     knee clearance: every knee above the ground by the configured clearance.
+The ZMP constraint is semi-infinite (every instant of the cycle), and it is solved as one: by an
+exchange method.  The NLP holds ``zmp_slots`` ZMP samples per phase whose phase fractions are
+parameters; each solve picks them at the lowest margins of the full sample set, solves, checks
+every sample, and moves the slots to where the check finds a sample below the solution's margin,
+until none is.  The NLP's Jacobian then costs ~100 ZMP samples instead of ~900; the answer still
+meets the constraint at every sample.  The kinematic families, cheap and smooth, are aggregated
+per phase (Kreisselmeier-Steinhauser soft minimum) over all of their samples.
 Parameters p: the command (length, height), the start state (body x, y, z with rates), the feet,
-and the support polygons' half-planes, so one compiled NLP serves every command with the same
-sample counts.
+the support polygons' half-planes and the slots' phase fractions, so one compiled NLP serves
+every command with the same sample counts.
 """
 from __future__ import annotations
 
@@ -37,10 +44,14 @@ from .symbolic_model import keypoint_function
 
 SEGMENTS_PER_CYCLE = PHASES_PER_STEP * len(LEG_NAMES)
 EDGES = 4
-"""Half-planes per support polygon (a triangle repeats one edge)."""
+"""Half-planes per support polygon (a triangle adds a spare one, see ``polygon_halfplanes``)."""
+SPARE_EDGE_OFFSET = 10.0
 
 VARIABLES = ("per", "yh", "T", "s")
 CONSTRAINT_FAMILIES = ("zmp", "joint_limits", "reach", "knee_clearance")
+ROWS_PER_SAMPLE = {"zmp": EDGES, "joint_limits": 24, "reach": 12, "knee_clearance": 4}
+"""Check rows per sample of every family (edges, both limits of 12 joints, 3 reach residuals and
+a knee height per leg)."""
 VIOLATION_UNITS = {"zmp": 0.01, "joint_limits": 0.05, "reach": 0.05, "knee_clearance": 0.01}
 """A comparable amount of violation per family [m, rad, -, m] for naming the worst one."""
 
@@ -54,9 +65,10 @@ class NlpOptions:
     joint-limit, reach and knee constraints (smooth, cheap to re-check densely); knee_clearance [m]; reach_margin [-]: on the
     knee's cos(gamma) residuals; per_bounds [-]; yh_max [m]; max_iterations; jit: compile the NLP
     to C (faster solves, slower first build); yh_regularisation [1/m]: weight of yh^2;
-    aggregate: constrain each phase's soft minimum of each family instead of every sample row
-    (conservative, see ``GaitNlp._build``); sharpness: the soft minimum's sharpness per family
-    [1 / the family's unit].
+    zmp_slots: ZMP rows per phase inside the NLP (the exchange method's working set);
+    exchange_rounds: the most solves per call; exchange_tolerance [m]: how far below the NLP's
+    margin a checked sample may fall before the slots move; sharpness: the kinematic soft
+    minimum's sharpness per family [1 / the family's unit].
     """
 
     zmp_margin: float = 0.02
@@ -69,16 +81,19 @@ class NlpOptions:
     max_iterations: int = 60
     jit: bool = True
     yh_regularisation: float = 0.01
-    aggregate: bool = True
+    zmp_slots: int = 8
+    exchange_rounds: int = 6
+    exchange_tolerance: float = 5e-5
     sharpness: dict = field(default_factory=lambda: {
-        "zmp": 4000.0, "joint_limits": 300.0, "reach": 1000.0, "knee_clearance": 4000.0})
+        "joint_limits": 300.0, "reach": 1000.0, "knee_clearance": 4000.0})
 
 
 @dataclass(frozen=True)
 class NlpResult:
     """One solve: success (IPOPT converged to a feasible point), status (IPOPT's return status),
-    per, yh, T [s], s [m] (smallest sampled margin), iterations, solve_time [s], and the primal
-    and dual values for a warm start."""
+    per, yh, T [s], s [m] (smallest sampled margin), iterations, solve_time [s], the warm start
+    for the next solve (primal and dual values and the ZMP slots) and every family's slack rows
+    at every check sample."""
 
     success: bool
     status: str
@@ -88,7 +103,7 @@ class NlpResult:
     min_margin: float
     iterations: int
     solve_time: float
-    warm_start: tuple[np.ndarray, np.ndarray, np.ndarray]
+    warm_start: tuple[np.ndarray, ...]
     constraints: dict[str, np.ndarray]
 
 
@@ -96,7 +111,17 @@ def polygon_halfplanes(feet: np.ndarray, stance: tuple[int, ...]) -> np.ndarray:
     """EDGES x 3 rows (n_x, n_y, offset) of the support polygon of the stance feet [m]."""
     normals, offsets = SupportPolygon.from_points(np.asarray(feet)[list(stance), :2]).edge_halfplanes()
     rows = np.column_stack([normals, offsets])
-    return np.vstack([rows, np.repeat(rows[-1:], EDGES - len(rows), axis=0)])
+    # A triangle's spare row repeats an edge moved 10 m outward: never the nearest edge, and never
+    # an active constraint that duplicates another (which would make the NLP degenerate).
+    spare = rows[-1:] - [0.0, 0.0, SPARE_EDGE_OFFSET]
+    return np.vstack([rows, np.repeat(spare, EDGES - len(rows), axis=0)])
+
+
+def _soft_minimum(rows, sharpness: float):
+    """Kreisselmeier-Steinhauser soft minimum of every column of ``rows`` (as a column): at most
+    ln(rows) / sharpness below the smallest entry, never above it."""
+    low = ca.mmin(rows) if rows.shape[1] == 1 else ca.vertcat(*[ca.mmin(rows[:, k]) for k in range(rows.shape[1])]).T
+    return (low - ca.log(ca.sum1(ca.exp(-sharpness * (rows - ca.repmat(low, rows.shape[0], 1))))) / sharpness).T
 
 
 def _counts(duration_bound: float, rate: float) -> int:
@@ -171,67 +196,61 @@ class GaitNlp:
         return compiled(function) if self.options.jit else function
 
     def _build(self, keypoints: ca.Function) -> None:
-        # Decision variables and parameters.
+        # Decision variables and parameters: the base parameters, then per ZMP slot its phase
+        # fraction u and its edge's half-plane (n_x, n_y, offset).
         w = ca.SX.sym("w", len(VARIABLES))
-        p = ca.SX.sym("p", self._parameter_count())
-        command, state, offset = self._unpack(p)
+        slot_count = SEGMENTS_PER_CYCLE * self.options.zmp_slots
+        p = ca.SX.sym("p", self._parameter_count() + 4 * slot_count)
+        command, state, self._plane_offset = self._unpack(p)
         # In plan mode T is the command's (a parameter), so derivatives need only per and yh.
         step_duration = p[9] if self.mode == "plan" else w[2]
         segments = cycle_segments(command, state, self.sequence, w[0], w[1], step_duration)
-        inputs = ca.Function("inputs", [w, p], [self._keypoint_matrix(segments, self.zmp_layout),
-                                                self._keypoint_matrix(segments, self.kinematic_layout)])
-        planes = ca.vertcat(*[ca.reshape(p[offset + i * EDGES * 3:offset + (i + 1) * EDGES * 3], 3, EDGES).T
-                              for i, _ in self.zmp_layout])
-        plane_function = ca.Function("planes", [p], [planes])
+        slots = ca.reshape(p[self._parameter_count():], 4, slot_count)
+        self._slot_segments = np.repeat(np.arange(SEGMENTS_PER_CYCLE), self.options.zmp_slots)
+        slot_layout = [(int(i), slots[0, k]) for k, i in enumerate(self._slot_segments)]
+        # Separate functions: an MX call evaluates all of a function's outputs.  They take (per,
+        # yh, T) without s, so that the Jacobian's s direction is a structural zero for them and
+        # CasADi does not push it through the ZMP (it drops zero seeds).
+        motion = w[:3]
+        slot_inputs_of = ca.Function("slot_inputs", [motion, p], [self._keypoint_matrix(segments, slot_layout)])
+        kinematic_inputs_of = ca.Function("kinematic_inputs", [motion, p], [
+            self._keypoint_matrix(segments, self.kinematic_layout)])
+        check_inputs_of = ca.Function("check_inputs", [motion, p], [self._keypoint_matrix(segments, self.zmp_layout)])
+        slot_planes_of = ca.Function("slot_planes", [p], [slots[1:, :]])
+        check_planes_of = ca.Function("check_planes", [p], [ca.vertcat(*[
+            ca.reshape(p[self._plane_offset + i * EDGES * 3:self._plane_offset + (i + 1) * EDGES * 3], 3, EDGES).T
+            for i, _ in self.zmp_layout])])
         # Split the key-point function: the ZMP needs rates, the kinematic constraints do not.
         symbols = keypoints.sx_in()
         outputs = keypoints.call(symbols)
         zmp_of = self._compiled(ca.Function("zmp_of_keypoints", symbols, [outputs[0]]))
         kinematics_of = self._compiled(ca.Function("kinematics_of_keypoints", symbols, outputs[1:4]))
 
-        wm, pm = ca.MX.sym("w", len(VARIABLES)), ca.MX.sym("p", self._parameter_count())
-        zmp_inputs, kinematic_inputs = inputs(wm, pm)
-
         def split(matrix):
             return (matrix[0:3, :], matrix[3:6, :], matrix[6:9, :], matrix[9:21, :],
                     matrix[21:33, :], matrix[33:45, :])
 
-        zmp = zmp_of.map(len(self.zmp_layout), "thread", 2)(*split(zmp_inputs))
-        joints, reach, knee = kinematics_of.map(len(self.kinematic_layout), "serial")(*split(kinematic_inputs))
-        plane_matrix = plane_function(pm)                       # (samples * EDGES) x 3
-        zx = ca.reshape(ca.repmat(zmp[0, :], EDGES, 1), -1, 1)
-        zy = ca.reshape(ca.repmat(zmp[1, :], EDGES, 1), -1, 1)
-        # Constraints, by family (TOWR-style), as slacks that are >= 0 when satisfied.
-        rows_per_sample = {"zmp": EDGES, "joint_limits": 24, "reach": 12, "knee_clearance": 4}
-        self._slacks = {
-            "zmp": plane_matrix[:, 0] * zx + plane_matrix[:, 1] * zy - plane_matrix[:, 2],
-            "joint_limits": ca.vertcat(*[ca.vertcat(joints[:, k] - self.robot.lower_limit,
-                                                    self.robot.upper_limit - joints[:, k])
-                                         for k in range(len(self.kinematic_layout))]),
-            "reach": ca.reshape(reach, -1, 1) - np.tile([0.0, self.options.reach_margin,
-                                                         self.options.reach_margin],
-                                                        4 * len(self.kinematic_layout)),
-            "knee_clearance": ca.reshape(knee, -1, 1) - self.options.knee_clearance,
-        }
-        self._rows_per_sample = rows_per_sample
-        rows, self._family_rows = [], {}
-        for name in CONSTRAINT_FAMILIES:
+        wm, pm = ca.MX.sym("w", len(VARIABLES)), ca.MX.sym("p", p.shape[0])
+        # The ZMP family: one row per slot, the ZMP's distance inside the slot's edge, >= s.
+        slot_zmp = zmp_of.map(slot_count, "thread", 2)(*split(slot_inputs_of(wm[:3], pm)))
+        planes = slot_planes_of(pm)
+        rows = [(planes[0, :] * slot_zmp[0, :] + planes[1, :] * slot_zmp[1, :] - planes[2, :]).T - wm[3]]
+        self._family_rows = {"zmp": slice(0, slot_count)}
+        # The kinematic families at every sample of their layout, each phase's rows aggregated by
+        # a Kreisselmeier-Steinhauser soft minimum: a lower bound of the smallest (by at most
+        # ln(rows) / sharpness), so softmin >= 0 keeps every row, with 12 rows per family.
+        kinematic_outputs = kinematics_of.map(len(self.kinematic_layout), "serial")(
+            *split(kinematic_inputs_of(wm[:3], pm)))
+        segment_of_sample = np.array([index for index, _ in self.kinematic_layout])
+        check = {}
+        for name, output in zip(CONSTRAINT_FAMILIES[1:], kinematic_outputs):
+            slack = self._kinematic_slacks(name, output)            # rows x samples
+            check[name] = ca.reshape(slack, -1, 1)
             first = sum(row.shape[0] for row in rows)
-            slack = self._slacks[name] - (wm[3] if name == "zmp" else 0.0)
-            layout = self.zmp_layout if name == "zmp" else self.kinematic_layout
-            segment_of_row = np.repeat([index for index, _ in layout], rows_per_sample[name])
-            if self.options.aggregate:
-                # Kreisselmeier-Steinhauser soft minimum per phase: a lower bound of the smallest
-                # slack (by at most ln(rows) / sharpness), so softmin >= 0 keeps every sample's
-                # constraint, with 12 rows per family instead of thousands.
-                sharpness = self.options.sharpness[name]
-                for segment in range(SEGMENTS_PER_CYCLE):
-                    part = slack[np.flatnonzero(segment_of_row == segment).tolist()]
-                    low = ca.mmin(part)
-                    rows.append(low - ca.log(ca.sum1(ca.exp(-sharpness * (part - low)))) / sharpness)
-            else:
-                rows.append(slack)
-            self._family_rows[name] = slice(first, sum(row.shape[0] for row in rows))
+            for segment in range(SEGMENTS_PER_CYCLE):
+                part = ca.reshape(slack[:, np.flatnonzero(segment_of_sample == segment).tolist()], -1, 1)
+                rows.append(_soft_minimum(part, self.options.sharpness[name]))
+            self._family_rows[name] = slice(first, first + SEGMENTS_PER_CYCLE)
         g = ca.vertcat(*rows)
         # Objective.
         if self.mode == "plan":
@@ -248,12 +267,78 @@ class GaitNlp:
                 "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6}
         self.warm_solver = ca.nlpsol("gait_warm", "ipopt", problem, {"ipopt": warm, "print_time": False, "calc_lam_p": False})
         self.lbg, self.ubg = np.zeros(g.shape[0]), np.full(g.shape[0], np.inf)
-        self._evaluate = ca.Function("slacks", [wm, pm], [self._slacks[n] for n in CONSTRAINT_FAMILIES])
-        self._zmp = ca.Function("zmp", [wm, pm], [zmp])
+
+        # The check: every family's slack rows at every sample of its layout (no slots).
+        check_zmp = zmp_of.map(len(self.zmp_layout), "thread", 2)(*split(check_inputs_of(wm[:3], pm)))
+        planes = check_planes_of(pm)                                    # (samples * EDGES) x 3
+        zx = ca.reshape(ca.repmat(check_zmp[0, :], EDGES, 1), -1, 1)
+        zy = ca.reshape(ca.repmat(check_zmp[1, :], EDGES, 1), -1, 1)
+        check["zmp"] = planes[:, 0] * zx + planes[:, 1] * zy - planes[:, 2]
+        self._evaluate = ca.Function("slacks", [wm, pm], [check[n] for n in CONSTRAINT_FAMILIES])
+        self._zmp = ca.Function("zmp", [wm, pm], [check_zmp])
+        # The samples of every phase, in order of u (the cycle's end sample is the last
+        # phase's): where the exchange looks for each phase's lowest slacks.
+        segment_of_check = np.array([index for index, _ in self.zmp_layout])
+        self._phase_samples = [np.flatnonzero(segment_of_check == i) for i in range(SEGMENTS_PER_CYCLE)]
+
+    def _kinematic_slacks(self, name: str, output):
+        """A kinematic family's slack rows (rows x samples) from its output at the samples: the
+        joints' distances to both limits, the reach residuals past their margins (the knee's two
+        per leg), the knees' heights above the clearance."""
+        if name == "joint_limits":
+            return ca.vertcat(output - self.robot.lower_limit, self.robot.upper_limit - output)
+        if name == "reach":
+            return output - np.tile([0.0, self.options.reach_margin, self.options.reach_margin], 4)
+        return output - self.options.knee_clearance
+
+    # --- the exchange method ---------------------------------------------------------------
+    def _select_slots(self, zmp_rows: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
+        """The ZMP slots as (check sample, edge) pairs, zmp_slots per phase: the lowest local
+        minima over the phase of each edge's margin, each with its neighbouring samples (so the
+        NLP sees where a minimum moves), then the previous slots (so a binding one stays), then
+        the lowest remaining pairs."""
+        margins = zmp_rows.reshape(-1, EDGES)
+        count = self.options.zmp_slots
+        slots = []
+        for segment, samples in enumerate(self._phase_samples):
+            values = margins[samples]                                   # samples x edges
+            ones = np.ones((1, EDGES), bool)
+            inner = np.vstack([ones, values[1:] <= values[:-1]]) & np.vstack([values[:-1] <= values[1:], ones])
+            lowest_minima = np.argsort(np.where(inner, values, np.inf), axis=None)[:count]
+            wanted = [(k + d, e) for k, e in zip(*np.unravel_index(lowest_minima, values.shape))
+                      if inner[k, e] for d in (0, -1, 1)]
+            if previous is not None:
+                wanted += [(int(np.searchsorted(samples, k)), e)
+                           for k, e in previous[segment * count:(segment + 1) * count]]
+            wanted += zip(*np.unravel_index(np.argsort(values, axis=None)[:3 * count], values.shape))
+            chosen = list(dict.fromkeys((int(k), int(e)) for k, e in wanted if 0 <= k < len(samples)))[:count]
+            slots += [(samples[k], e) for k, e in chosen]
+        return np.array(slots, dtype=int)
+
+    def _slot_fractions(self, slots: np.ndarray) -> np.ndarray:
+        """Slots as (u, edge) rows, zmp_slots per phase in phase order: independent of the layout,
+        so that a warm start carries over to the NLP of another duration class."""
+        return np.column_stack([[self.zmp_layout[k][1] for k in slots[:, 0]], slots[:, 1]])
+
+    def _slots_at(self, fractions: np.ndarray) -> np.ndarray:
+        """``_slot_fractions`` back to (check sample, edge) pairs: each u's nearest sample."""
+        count, slots = self.options.zmp_slots, []
+        for k, (u, edge) in enumerate(fractions):
+            samples = self._phase_samples[k // count]
+            nearest = samples[np.argmin(np.abs([self.zmp_layout[i][1] - u for i in samples]))]
+            slots.append((nearest, int(edge)))
+        return np.array(slots, dtype=int)
+
+    def _slot_parameters(self, base: np.ndarray, slots: np.ndarray) -> np.ndarray:
+        """Per slot (u, n_x, n_y, offset): its phase fraction and its edge's half-plane."""
+        segments = np.array([self.zmp_layout[sample][0] for sample, _ in slots])
+        fractions = np.array([self.zmp_layout[sample][1] for sample, _ in slots])
+        first = self._plane_offset + segments * EDGES * 3 + slots[:, 1] * 3
+        return np.column_stack([fractions, base[first[:, None] + np.arange(3)]]).ravel()
 
     # --- solve -----------------------------------------------------------------------------
     def solve(self, command: StepCommand, state: GaitState, margin: float,
-              warm_start: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+              warm_start: tuple[np.ndarray, ...] | None = None,
               step_duration_bounds: tuple[float, float] | None = None,
               extra_margins: dict[str, float] | None = None,
               initial_guess: np.ndarray | None = None) -> NlpResult:
@@ -264,7 +349,8 @@ class GaitNlp:
         initial_guess: (per, yh, T, s) for a cold start (default: per 0.6, yh 40 % of its bound).
         """
         lbg = self.lbg.copy()
-        for name, amount in (extra_margins or {}).items():
+        extra = dict(extra_margins or {})
+        for name, amount in extra.items():
             lbg[self._family_rows[name]] = amount
         per_low, per_high = self.options.per_bounds
         T = command.step_duration
@@ -274,34 +360,52 @@ class GaitNlp:
                              f"{self.max_step_duration:.3f} s")
         lbx = np.array([per_low, 0.0, t_low, margin])
         ubx = np.array([per_high, self.options.yh_max, t_high, 1.0])
-        p = self.parameters(command, state)
-        if warm_start is None:
-            x0 = (np.array([0.6, 0.4 * self.options.yh_max, t_high, margin]) if initial_guess is None
-                  else np.clip(initial_guess, lbx, ubx))
-            arguments = {"x0": x0}
-        else:
-            x0 = np.clip(warm_start[0], lbx, ubx)
-            arguments = {"x0": x0, "lam_x0": warm_start[1], "lam_g0": warm_start[2]}
-        solver = self.solver if warm_start is None else self.warm_solver
+        base = self.parameters(command, state)
         started = time.perf_counter()
-        solution = solver(p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=self.ubg, **arguments)
+        if warm_start is None:
+            x = (np.array([0.6, 0.4 * self.options.yh_max, t_high, margin]) if initial_guess is None
+                 else np.clip(initial_guess, lbx, ubx))
+            duals, slots = None, self._select_slots(self._check(x, base)["zmp"], None)
+        else:
+            # The previous solution's slots with its duals: the same rows, so the duals fit.
+            x, duals, slots = np.clip(warm_start[0], lbx, ubx), warm_start[1:3], self._slots_at(warm_start[3])
+        iterations = 0
+        for _ in range(self.options.exchange_rounds):
+            p = np.concatenate([base, self._slot_parameters(base, slots)])
+            solver = self.solver if duals is None else self.warm_solver
+            arguments = {} if duals is None else {"lam_x0": duals[0], "lam_g0": duals[1]}
+            solution = solver(x0=x, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=self.ubg, **arguments)
+            stats = solver.stats()
+            iterations += int(stats["iter_count"])
+            x = np.clip(np.array(solution["x"]).ravel(), lbx, ubx)
+            duals = (np.array(solution["lam_x"]).ravel(), np.array(solution["lam_g"]).ravel())
+            values = self._check(x, base)
+            # Done when no checked sample falls below the margin s the slots promised.
+            lowest = values["zmp"].min() - extra.get("zmp", 0.0)
+            if lowest >= x[3] - self.options.exchange_tolerance or not stats["success"]:
+                break
+            slots = self._select_slots(values["zmp"], slots)
         elapsed = time.perf_counter() - started
-        stats = solver.stats()
-        x = np.array(solution["x"]).ravel()
-        values = [np.array(v).ravel() for v in self._evaluate(x, p)]
-        families = dict(zip(CONSTRAINT_FAMILIES, values))
-        zmp_rows = families["zmp"]
         return NlpResult(
             success=bool(stats["success"]), status=str(stats["return_status"]),
             per=float(x[0]), yh=float(x[1]), step_duration=float(x[2]),
-            min_margin=float(zmp_rows.reshape(-1, EDGES).min(axis=1).min()),
-            iterations=int(stats["iter_count"]), solve_time=elapsed,
-            warm_start=(x, np.array(solution["lam_x"]).ravel(), np.array(solution["lam_g"]).ravel()),
-            constraints=families)
+            min_margin=float(values["zmp"].reshape(-1, EDGES).min(axis=1).min()),
+            iterations=iterations, solve_time=elapsed,
+            warm_start=(x, duals[0], duals[1], self._slot_fractions(slots)), constraints=values)
+
+    def _full_parameters(self, base: np.ndarray) -> np.ndarray:
+        """``base`` padded with (unused) slot parameters, for the check functions."""
+        return np.concatenate([base, np.zeros(self._evaluate.size1_in(1) - len(base))])
+
+    def _check(self, x: np.ndarray, base: np.ndarray) -> dict[str, np.ndarray]:
+        """Every family's slacks at every sample of its layout for the decision values x."""
+        values = self._evaluate(x, self._full_parameters(base))
+        return {name: np.array(v).ravel() for name, v in zip(CONSTRAINT_FAMILIES, values)}
 
     def planned_zmp(self, result: NlpResult, command: StepCommand, state: GaitState) -> np.ndarray:
         """The symbolic ZMP at the constraint samples (count x 2) [m] for a solution."""
-        return np.array(self._zmp(result.warm_start[0], self.parameters(command, state))).T
+        p = self._full_parameters(self.parameters(command, state))
+        return np.array(self._zmp(result.warm_start[0], p)).T
 
     def worst_violation(self, result: NlpResult, margin: float) -> tuple[str, int, float, float] | None:
         """(family, segment index, phase fraction u, amount) of the most violated per-sample
@@ -314,7 +418,7 @@ class GaitNlp:
                 slack = slack.reshape(-1, EDGES).min(axis=1) - margin
                 per_sample, layout = 1, self.zmp_layout
             else:
-                per_sample, layout = self._rows_per_sample[name], self.kinematic_layout
+                per_sample, layout = ROWS_PER_SAMPLE[name], self.kinematic_layout
             index = int(np.argmin(slack))
             # Families compare by their violation relative to a unit of their own (m, rad, ...).
             if -slack[index] > 1e-6 and (worst is None or -slack[index] / VIOLATION_UNITS[name]

@@ -204,6 +204,21 @@ def test_quintic_eval_with_numpy_points_matches_curve() -> None:
     np.testing.assert_allclose(acceleration, curve.acceleration(0.4 * 1.3), atol=1e-12)
 
 
+def test_quintic_eval_at_a_symbolic_u_matches_curve() -> None:
+    """A casadi-symbolic u (the NLP's parameterised sample instants) gives the curve's values."""
+    rng = np.random.default_rng(9)
+    values = _random_boundary(rng)
+    curve = quintic_from_boundary(*values, 1.3)
+    u = ca.SX.sym("u")
+    function = ca.Function("at_u", [u], list(quintic_eval(list(curve.control_points), u, 1.3)))
+    for value in (0.0, 0.2, 0.55, 1.0):
+        numeric = [np.asarray(out).ravel() for out in function(value)]
+        t = value * 1.3
+        np.testing.assert_allclose(numeric[0], curve.position(t), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(numeric[1], curve.velocity(t), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(numeric[2], curve.acceleration(t), rtol=0, atol=1e-12)
+
+
 _GOOD = [np.zeros(2)] * 6
 
 

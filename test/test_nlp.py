@@ -1,5 +1,5 @@
 """The gait NLP (nlp.GaitNlp): sampling density, what the objective really optimises, the
-Kreisselmeier-Steinhauser aggregation being conservative, exactness of its ZMP, warm starts.
+exchange method meeting the ZMP constraint at every sample, exactness of its ZMP, warm starts.
 
 The NLPs come from the shared planners (``planning_fixtures``): one build per duration class.
 """
@@ -37,11 +37,6 @@ def solved(name, nlp):
     return result
 
 
-def _ks_bias(nlp: GaitNlp) -> float:
-    """The largest gap [m] between a phase's KS soft minimum of the ZMP rows and their minimum:
-    ln(rows) / sharpness."""
-    counts = np.bincount([index for index, _ in nlp.zmp_layout])
-    return float(np.log(counts.max() * EDGES) / nlp.options.sharpness["zmp"])
 
 
 # --- sampling ------------------------------------------------------------------------------------
@@ -83,11 +78,11 @@ def test_solution_is_within_bounds_and_margins(name, nlp, solved) -> None:
     assert 0.0 <= solved.yh <= options.yh_max
     assert solved.step_duration == pytest.approx(COMMANDS[name].step_duration)
     s = solved.warm_start[0][3]
-    # The sampled smallest margin meets the configured one; the KS soft minimum is a lower bound
-    # of it, and not a loose one.
+    # The smallest margin over every check sample meets the configured one, and the exchange
+    # stopped with it within its tolerance of the slots' margin s (and not above: the slots are
+    # check samples too).
     assert solved.min_margin >= options.zmp_margin - 1e-9
-    assert s <= solved.min_margin + 1e-9
-    assert solved.min_margin - s <= _ks_bias(nlp) + 1e-6
+    assert s - options.exchange_tolerance <= solved.min_margin <= s + 1e-7
     assert nlp.worst_violation(solved, options.zmp_margin) is None
     for family, slack in solved.constraints.items():
         if family != "zmp":
@@ -122,7 +117,7 @@ def test_extra_margin_tightens_the_zmp_family(name, nlp, solved) -> None:
     tightened = nlp.solve(COMMANDS[name], standing(name), margin, extra_margins={"zmp": amount})
     assert tightened.success
     s = tightened.warm_start[0][3]
-    assert tightened.min_margin >= s + amount - 1e-9
+    assert tightened.min_margin >= s + amount - nlp.options.exchange_tolerance
     assert s == pytest.approx(solved.warm_start[0][3] - amount, abs=2e-3)
 
 
@@ -168,14 +163,16 @@ def _keypoints(name: str):
 
 def test_the_optimum_is_locally_maximal(name, nlp) -> None:
     """Perturbing (per, yh) by (+-0.02, +-0.005 m) in any direction that stays feasible does not
-    raise the dense (1 kHz) smallest ZMP margin by more than the KS bias: the plan is a local
-    maximiser of the true margin, not just of its sampled soft minimum."""
+    raise the dense (1 kHz) smallest ZMP margin by more than the exchange tolerance and the
+    100 Hz sampling allow: the plan is a local maximiser of the true margin, not just of its
+    sampled one."""
     plan = reference_plan(name)
     planner, command, state = planner_for(name), COMMANDS[name], standing(name)
     best = planner.evaluate(command, state, plan.per, plan.yh, 1000.0)[3].min()
     assert best == pytest.approx(plan.recheck_margin, abs=1e-9)
-    bias = _ks_bias(nlp)
-    assert bias < 2e-3
+    # The NLP maximises the margin at its 100 Hz samples; between them the 1 kHz margin differs
+    # by the sampling, well below 0.2 mm on these smooth routes.
+    bias = nlp.options.exchange_tolerance + 2e-4
     low, high = nlp.options.per_bounds
     checked, gains = 0, {}
     for d_per in (-0.02, 0.0, 0.02):
