@@ -25,6 +25,7 @@ setup(
             "quad-gait = quad_gait_planner.cli:main",
             "planner = quad_gait_planner.planner_node:main",
             "plant = quad_gait_planner.plant_node:main",
+            "viewer = quad_gait_planner.viewer_node:main",
         ],
     },
 )

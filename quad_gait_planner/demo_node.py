@@ -21,7 +21,7 @@ from quad_gait_msgs.msg import ContactState, GaitPlan, PlantStatus, StepCommand
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from .node_processes import start_node, stop_node
+from .node_processes import node_output, start_node, stop_node
 from .recorder_node import DEMO_TOPICS, McapRecorder
 from .robot_model import load_robot
 from .robot_summary import print_summary
@@ -139,15 +139,34 @@ def _plot(plans: list, contacts: list, odometry: list, out: Path, robot_name: st
     return [zmp_path, body_path]
 
 
-def run(robot_name: str, commands: list, out: Path, mcap: Path | None = None) -> int:
-    """Run the demo for one robot; 0 when every command was walked without tip, slip or fall."""
+def _viewer_address(process, timeout: float = 60.0) -> str:
+    """The address the viewer node logs at start."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and process.poll() is None:
+        for line in node_output(process).splitlines():
+            if "live view of robot" in line:
+                return line.rsplit(" at ", 1)[-1]
+        time.sleep(0.1)
+    raise RuntimeError(f"the viewer did not start within {timeout:.0f} s:\n{stop_node(process)[-3000:]}")
+
+
+def run(robot_name: str, commands: list, out: Path, mcap: Path | None = None, view_port: int | None = None) -> int:
+    """Run the demo for one robot; 0 when every command was walked without tip, slip or fall.
+
+    view_port: also start the viewer node there (live 3D view in the browser) with the plant in
+    real time, so that the walk can be watched, and keep it open after the run until Ctrl-C."""
     robot = load_robot(robot_name)
     print_summary(robot)
     domain = os.getpid() % 150 + 30
     print(f"\nstarting planner and plant (robot {robot_name}, ROS domain {domain}; the first start on "
           "a machine compiles the symbolic model to C, about a minute)", flush=True)
+    real_time = "true" if view_port is not None else "false"
     processes = [start_node("planner", domain, "-p", f"robot:={robot_name}"),
-                 start_node("plant", domain, "-p", f"robot:={robot_name}", "-p", "real_time:=false")]
+                 start_node("plant", domain, "-p", f"robot:={robot_name}", "-p", f"real_time:={real_time}")]
+    if view_port is not None:
+        processes.append(start_node("viewer", domain, "-p", f"robot:={robot_name}", "-p", f"port:={view_port}"))
+        print(f"live 3D view: open {_viewer_address(processes[-1])} in a browser (the plant runs in real time)",
+              flush=True)
     client = DemoClient(domain)
     recorder = McapRecorder(client.node, mcap or out / "demo.mcap", DEMO_TOPICS)
     failures = 0
@@ -192,6 +211,13 @@ def run(robot_name: str, commands: list, out: Path, mcap: Path | None = None) ->
         print(f"recorded {recorder.count} messages of {len(DEMO_TOPICS)} topics to {recorder.path.resolve()}")
         for path in _plot(executed, client.contacts, client.odometry, out, robot_name):
             print(f"wrote {path}")
+        if view_port is not None:
+            print("the live view stays open: Ctrl-C to end", flush=True)
+            try:
+                while all(process.poll() is None for process in processes):
+                    time.sleep(0.5)
+            except KeyboardInterrupt:
+                pass
     finally:
         recorder.close()
         client.close()
@@ -206,6 +232,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--commands", type=_parse_commands, help="'length,height,speed;...' [m, m, m/s]")
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="folder for the plots")
     parser.add_argument("--mcap", type=Path, help="MCAP file of the run's topics [default: <out>/<robot>/demo.mcap]")
+    parser.add_argument("--view", nargs="?", type=int, const=8080, metavar="PORT",
+                        help="live 3D view in the browser at http://127.0.0.1:PORT/ (default 8080): the "
+                             "plant runs in real time and the view stays open after the run until Ctrl-C")
     args = parser.parse_args(argv)
     robots = sorted(DEFAULT_COMMANDS) if args.robot == "both" else [args.robot]
     status = 0
@@ -213,7 +242,7 @@ def main(argv: list[str] | None = None) -> int:
         mcap = args.mcap
         if mcap is not None and len(robots) > 1:
             mcap = mcap.with_name(f"{mcap.stem}_{name}{mcap.suffix}")
-        status |= run(name, args.commands or DEFAULT_COMMANDS[name], args.out / name, mcap)
+        status |= run(name, args.commands or DEFAULT_COMMANDS[name], args.out / name, mcap, args.view)
     print(f"\nplots are in {args.out.resolve()}")
     return status
 
