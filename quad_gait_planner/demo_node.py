@@ -30,7 +30,7 @@ from .support_polygon import SupportPolygon
 
 DEFAULT_COMMANDS = {
     "default": [(0.2, 0.05, 0.05), (0.2, 0.05, 0.05), (0.16, 0.04, 0.05), (0.2, 0.06, 0.05)],
-    "solo12": [(0.1, 0.03, 0.03), (0.1, 0.03, 0.03), (0.08, 0.03, 0.03), (0.1, 0.04, 0.03)],
+    "solo12": [(0.1, 0.03, 0.03), (0.1, 0.03, 0.03), (0.08, 0.03, 0.028), (0.1, 0.04, 0.03)],
 }
 """(length [m], height [m], speed [m/s]) of the demo's commands, per robot."""
 

@@ -71,7 +71,7 @@ class NlpOptions:
     minimum's sharpness per family [1 / the family's unit].
     """
 
-    zmp_margin: float = 0.02
+    zmp_margin: float = 0.03
     sample_rate: float = 100.0
     kinematic_rate: float = 50.0
     knee_clearance: float = 0.02
