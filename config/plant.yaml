@@ -17,3 +17,4 @@ plant:
     queue_length: 16          # trajectories that may wait while one is executed
     frame_id: odom            # world frame of odom, contact_state, measured_zmp, markers
     base_frame: base_link     # child_frame_id of odom
+    mcap_path: ""             # record the topics this node publishes to this MCAP file; "" = off

@@ -7,6 +7,9 @@ Topics (relative, so remappable):
     zmp_markers       visualization_msgs/MarkerArray   out: ZMP route, support polygons, COM path
     planned_path      nav_msgs/Path                out: the planned base path
 
+With the parameter mcap_path set, the node records the four topics it publishes into that MCAP file
+(closed when the node stops).
+
 Commands are planned one after another, each from the state where the previous plan ends.
 Commands that arrive while one is being solved wait, in order, in a bounded queue; a command
 that finds the queue full is answered at once with success = false.  Solving happens on a
@@ -28,6 +31,7 @@ from visualization_msgs.msg import MarkerArray
 
 from .gait import SEQUENCES, GaitState
 from .nlp import NlpOptions
+from .recorder_node import MCAP_PATH_PARAMETER, close_recording, record_published
 from .ros_parameters import ParameterSpec, declare, run_node
 from .planner import GaitPlan, Planner, PlannerConfig
 from .ros_conversions import (base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg,
@@ -36,14 +40,17 @@ from .ros_conversions import (base_path_msg, command_from_msg, gait_plan_msg, jo
 PARAMETERS = (
     ParameterSpec("robot", "default", "robot: 'default' (the paper's), 'solo12', or a DH robot .yaml"),
     ParameterSpec("sequence", "B", "leg swing sequence of the paper's fig. 7", choices=tuple(sorted(SEQUENCES))),
-    ParameterSpec("zmp_margin", 0.02, "required ZMP distance inside the support polygon [m]", 0.0, 0.2),
+    ParameterSpec("zmp_margin", 0.03, "required ZMP distance inside the support polygon [m]", 0.0, 0.2),
     ParameterSpec("sample_rate", 100.0, "NLP constraint samples per second in every phase [Hz]", 100.0, 1000.0),
     ParameterSpec("output_rate", 100.0, "trajectory points per second [Hz]", 10.0, 1000.0),
     ParameterSpec("recheck_rate", 1000.0, "dense re-check rate, a multiple of output_rate [Hz]", 100.0, 10000.0),
     ParameterSpec("queue_length", 8, "commands that may wait while one is solved", 1, 1000),
     ParameterSpec("start_delay", 0.5, "from the first trajectory's publication to its start [s]", 0.0, 10.0),
     ParameterSpec("frame_id", "odom", "world frame of markers, paths and poses"),
+    MCAP_PATH_PARAMETER,
 )
+PUBLISHED_TOPICS = (("joint_trajectory", JointTrajectory), ("gait_plan", GaitPlanMsg),
+                    ("zmp_markers", MarkerArray), ("planned_path", Path))
 
 
 class PlannerNode(Node):
@@ -69,6 +76,7 @@ class PlannerNode(Node):
         self.plan_pub = self.create_publisher(GaitPlanMsg, "gait_plan", reliable)
         self.marker_pub = self.create_publisher(MarkerArray, "zmp_markers", reliable)
         self.path_pub = self.create_publisher(Path, "planned_path", reliable)
+        self.recorder = record_published(self, p["mcap_path"], PUBLISHED_TOPICS)
         self.create_subscription(StepCommandMsg, "step_command", self.on_command, reliable)
         self.worker = threading.Thread(target=self.work, name="planner-worker", daemon=True)
         self.worker.start()
@@ -135,11 +143,12 @@ class PlannerNode(Node):
         self.plan_pub.publish(gait_plan_msg(plan, msg, now, frame, start))
 
     def stop(self) -> None:
-        """Stop the worker thread."""
+        """Stop the worker thread, then finish the recording (nothing is published after that)."""
         with self.condition:
             self.stopping = True
             self.condition.notify()
         self.worker.join(timeout=5.0)
+        close_recording(self, self.recorder)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -17,6 +17,9 @@ Topics (relative, so remappable):
     clock                 rosgraph_msgs/Clock               out when real_time is false (resolves to
                           /clock in the root namespace)
 
+With the parameter mcap_path set, the node records the topics it publishes into that MCAP file
+(closed when the node stops).
+
 Every trajectory is validated on arrival (a bad one is answered "rejected", naming the field, and
 nothing runs), then queued; trajectories run back-to-back from where the previous one ended,
 starting from the robot standing at the origin.  real_time: each starts at its header.stamp on
@@ -59,6 +62,7 @@ from .robot_model import RobotModel, load_robot
 from .ros_conversions import (clock_msg, contact_state_msg, joint_state_msg, measured_zmp_markers,
                               odometry_msg, plan_schedule_from_msg, plant_event_text, plant_status_msg,
                               point_stamped_msg, route_point, seconds_of, trajectory_target_from_msg)
+from .recorder_node import MCAP_PATH_PARAMETER, close_recording, record_published
 from .ros_parameters import ParameterSpec, declare, run_node
 from .support_polygon import SupportPolygon
 
@@ -87,6 +91,7 @@ PARAMETERS = (
     ParameterSpec("queue_length", 16, "trajectories that may wait while one is executed", 1, 1000),
     ParameterSpec("frame_id", "odom", "world frame of odom, contact_state, measured_zmp and markers"),
     ParameterSpec("base_frame", "base_link", "child_frame_id of odom (the base)"),
+    MCAP_PATH_PARAMETER,
 )
 
 _LEG_WEIGHTS = np.array([1, 2, 4, 8])
@@ -372,6 +377,10 @@ class PlantNode(Node):
         self.zmp_pub = self.create_publisher(PointStamped, "measured_zmp", depth)
         self.marker_pub = self.create_publisher(MarkerArray, "measured_zmp_markers", depth)
         self.clock_pub = None if p["real_time"] else self.create_publisher(Clock, "clock", depth)
+        published = [("plant_status", PlantStatusMsg), ("joint_states", JointState), ("odom", Odometry),
+                     ("contact_state", ContactStateMsg), ("measured_zmp", PointStamped),
+                     ("measured_zmp_markers", MarkerArray)] + ([] if p["real_time"] else [("clock", Clock)])
+        self.recorder = record_published(self, p["mcap_path"], published)
         self.create_subscription(GaitPlanMsg, "gait_plan", self.on_plan, reliable)
         self.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)
         if p["real_time"]:
@@ -676,12 +685,13 @@ class PlantNode(Node):
         return self.simulator.step(target, zeros, zeros, None, effort)
 
     def stop(self) -> None:
-        """Stop the worker thread."""
+        """Stop the worker thread, then finish the recording (nothing is published after that)."""
         with self.condition:
             self.stopping = True
             self.condition.notify_all()
         if self.worker is not None:
             self.worker.join(timeout=5.0)
+        close_recording(self, self.recorder)
 
 
 def main(argv: list[str] | None = None) -> None:

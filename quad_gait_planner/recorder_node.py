@@ -6,6 +6,9 @@ writes every message it receives, as received (serialized CDR, ``raw=True``), wi
 receive time as log_time.  Run on its own::
 
     python -m quad_gait_planner.recorder_node --out run.mcap    # records DEFAULT_TOPICS until SIGINT
+
+The planner and plant nodes record their own published topics the same way when their parameter
+``mcap_path`` (MCAP_PATH_PARAMETER) is set: ``record_published``.
 """
 from __future__ import annotations
 
@@ -31,6 +34,8 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from .ros_parameters import ParameterSpec
+
 DEMO_TOPICS = [
     ("step_command", StepCommand), ("gait_plan", GaitPlan), ("joint_trajectory", JointTrajectory),
     ("zmp_markers", MarkerArray), ("planned_path", PathMsg), ("joint_states", JointState),
@@ -43,6 +48,11 @@ DEFAULT_TOPICS = DEMO_TOPICS + [("measured_zmp_markers", MarkerArray), ("clock",
 """Every topic of the planner and plant nodes."""
 
 SEPARATOR = "=" * 80
+
+MCAP_PATH_PARAMETER = ParameterSpec(
+    "mcap_path", "", "record the topics this node publishes into this MCAP file (Foxglove opens it; "
+                     "a relative path is from the node's working directory, an existing file is "
+                     "overwritten); empty: no recording")
 
 
 def type_name(message_type) -> str:
@@ -133,12 +143,39 @@ class McapRecorder:
         """Stop recording and finish the file (idempotent)."""
         if self._writer is None:
             return
-        for subscription in self._subscriptions:
-            self.node.destroy_subscription(subscription)
-        self._subscriptions = []
+        # The file is finished first: a node shutting down may have lost its context already, and
+        # then destroying the subscriptions can fail; the file must be complete all the same.
         writer, self._writer = self._writer, None
         writer.finish()
         self._stream.close()
+        for subscription in self._subscriptions:
+            self.node.destroy_subscription(subscription)
+        self._subscriptions = []
+
+
+def record_published(node, path: str, topics) -> McapRecorder | None:
+    """A recorder of ``node``'s own published (topic, type) pairs into the MCAP file ``path``, or
+    None when path is empty (parameter mcap_path).  The node's executor delivers its own messages
+    to these subscriptions; the node closes the recorder when it stops.
+
+    Raises ValueError naming mcap_path when the file cannot be written.
+    """
+    if not path:
+        return None
+    try:
+        recorder = McapRecorder(node, os.path.abspath(os.path.expanduser(path)), topics)
+    except OSError as error:
+        raise ValueError(f"parameter mcap_path: cannot write {path!r}: {error.strerror}") from error
+    node.get_logger().info(f"recording {len(topics)} published topics to {recorder.path}")
+    return recorder
+
+
+def close_recording(node, recorder: McapRecorder | None) -> None:
+    """Finish a node's recording (None: none) and say how much it holds."""
+    if recorder is not None:
+        recorder.close()
+        # print, not the node's logger: after SIGINT the context is gone and rosout would complain
+        print(f"[{node.get_name()}] wrote {recorder.count} messages to {recorder.path}", flush=True)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,0 +1,42 @@
+"""A shortened soak (bench/soak.py): 100 consecutive step commands through the running planner
+and plant nodes, every one answered, planned and executed, and neither node's memory growing.
+
+The full 1,000-command soak is run by hand (docs/soak.md); at 100 commands (about a minute) the
+growth bound is the full soak's target, 20 MB, which a leak of 0.2 MB or more per command still
+breaks.  The mix is seeded and the solves deterministic, so the planner's one-time step (its
+speed-search NLP, built the first time a solve stalls) either happens in every run or in none.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ros_harness import domain_id
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
+
+from soak import GROWTH_TARGET, NODES, run_soak  # noqa: E402
+
+COMMANDS = 100
+
+
+def test_a_short_soak_loses_nothing_and_does_not_grow():
+    result = run_soak(COMMANDS, seed=1, progress=None, domain=domain_id(53))
+    assert len(result.outcome) == COMMANDS
+    assert result.lost == 0, [k for k, outcome in enumerate(result.outcome) if outcome != "executed"]
+    assert result.count("executed") == COMMANDS, sorted(set(result.outcome))
+    done = np.array(result.done)
+    assert done[:, :3].sum() == 0, "no tip, slip or fall"
+    assert done[:, 4].sum() == pytest.approx(0.2 * COMMANDS, rel=0.01), "0.2 m walked per command"
+    assert result.unscheduled == 0, "every trajectory ran against its gait_plan"
+    for name in NODES:
+        assert len(result.rss[name]) == COMMANDS
+        step, after = result.largest_step(name)
+        assert result.growth(name) <= GROWTH_TARGET, (
+            f"{name}: RSS grew {result.growth(name):.1f} MB after the warm-up; its largest rise, "
+            f"{step:.1f} MB after command {after}, is a cache filling if it is most of it "
+            f"(docs/soak.md), a leak if the growth is steady: {result.rss[name]}")
+    assert np.isfinite(result.latency).all()
