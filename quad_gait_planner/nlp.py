@@ -34,7 +34,8 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 
-from .gait import PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand, cycle_segments
+from .gait import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand, cycle_segments,
+                   segment_keypoints_batch)
 from .codegen import compiled
 from .kinematics import LegGeometry
 from .robot_model import RobotModel
@@ -182,6 +183,11 @@ class GaitNlp:
 
     # --- formulation -----------------------------------------------------------------------
     @staticmethod
+    def _phase_fractions(layout) -> list[list[float]]:
+        """The phase fractions u of a layout's samples, phase by phase (the layout's order)."""
+        return [[u for i, u in layout if i == index] for index in range(SEGMENTS_PER_CYCLE)]
+
+    @staticmethod
     def _keypoint_matrix(segments, layout) -> ca.SX:
         """39 x len(layout): body p, v, a then feet p, v, a at every sample, as SX."""
         columns = []
@@ -215,16 +221,13 @@ class GaitNlp:
         slot_inputs_of = ca.Function("slot_inputs", [motion, p], [self._keypoint_matrix(segments, slot_layout)])
         kinematic_inputs_of = ca.Function("kinematic_inputs", [motion, p], [
             self._keypoint_matrix(segments, self.kinematic_layout)])
-        check_inputs_of = ca.Function("check_inputs", [motion, p], [self._keypoint_matrix(segments, self.zmp_layout)])
         slot_planes_of = ca.Function("slot_planes", [p], [slots[1:, :]])
-        check_planes_of = ca.Function("check_planes", [p], [ca.vertcat(*[
-            ca.reshape(p[self._plane_offset + i * EDGES * 3:self._plane_offset + (i + 1) * EDGES * 3], 3, EDGES).T
-            for i, _ in self.zmp_layout])])
         # Split the key-point function: the ZMP needs rates, the kinematic constraints do not.
         symbols = keypoints.sx_in()
         outputs = keypoints.call(symbols)
         zmp_of = self._compiled(ca.Function("zmp_of_keypoints", symbols, [outputs[0]]))
         kinematics_of = self._compiled(ca.Function("kinematics_of_keypoints", symbols, outputs[1:4]))
+        self._zmp_of, self._kinematics_of = zmp_of, kinematics_of
 
         def split(matrix):
             return (matrix[0:3, :], matrix[3:6, :], matrix[6:9, :], matrix[9:21, :],
@@ -242,10 +245,8 @@ class GaitNlp:
         kinematic_outputs = kinematics_of.map(len(self.kinematic_layout), "serial")(
             *split(kinematic_inputs_of(wm[:3], pm)))
         segment_of_sample = np.array([index for index, _ in self.kinematic_layout])
-        check = {}
         for name, output in zip(CONSTRAINT_FAMILIES[1:], kinematic_outputs):
             slack = self._kinematic_slacks(name, output)            # rows x samples
-            check[name] = ca.reshape(slack, -1, 1)
             first = sum(row.shape[0] for row in rows)
             for segment in range(SEGMENTS_PER_CYCLE):
                 part = ca.reshape(slack[:, np.flatnonzero(segment_of_sample == segment).tolist()], -1, 1)
@@ -268,14 +269,6 @@ class GaitNlp:
         self.warm_solver = ca.nlpsol("gait_warm", "ipopt", problem, {"ipopt": warm, "print_time": False, "calc_lam_p": False})
         self.lbg, self.ubg = np.zeros(g.shape[0]), np.full(g.shape[0], np.inf)
 
-        # The check: every family's slack rows at every sample of its layout (no slots).
-        check_zmp = zmp_of.map(len(self.zmp_layout), "thread", 2)(*split(check_inputs_of(wm[:3], pm)))
-        planes = check_planes_of(pm)                                    # (samples * EDGES) x 3
-        zx = ca.reshape(ca.repmat(check_zmp[0, :], EDGES, 1), -1, 1)
-        zy = ca.reshape(ca.repmat(check_zmp[1, :], EDGES, 1), -1, 1)
-        check["zmp"] = planes[:, 0] * zx + planes[:, 1] * zy - planes[:, 2]
-        self._evaluate = ca.Function("slacks", [wm, pm], [check[n] for n in CONSTRAINT_FAMILIES])
-        self._zmp = ca.Function("zmp", [wm, pm], [check_zmp])
         # The samples of every phase, in order of u (the cycle's end sample is the last
         # phase's): where the exchange looks for each phase's lowest slacks.
         segment_of_check = np.array([index for index, _ in self.zmp_layout])
@@ -285,10 +278,12 @@ class GaitNlp:
         """A kinematic family's slack rows (rows x samples) from its output at the samples: the
         joints' distances to both limits, the reach residuals past their margins (the knee's two
         per leg), the knees' heights above the clearance."""
+        # Limits as columns, so that they apply to every sample (numpy or CasADi output).
         if name == "joint_limits":
-            return ca.vertcat(output - self.robot.lower_limit, self.robot.upper_limit - output)
+            rows = [output - self.robot.lower_limit[:, None], self.robot.upper_limit[:, None] - output]
+            return np.vstack(rows) if isinstance(output, np.ndarray) else ca.vertcat(*rows)
         if name == "reach":
-            return output - np.tile([0.0, self.options.reach_margin, self.options.reach_margin], 4)
+            return output - np.tile([0.0, self.options.reach_margin, self.options.reach_margin], 4)[:, None]
         return output - self.options.knee_clearance
 
     # --- the exchange method ---------------------------------------------------------------
@@ -365,7 +360,7 @@ class GaitNlp:
         if warm_start is None:
             x = (np.array([0.6, 0.4 * self.options.yh_max, t_high, margin]) if initial_guess is None
                  else np.clip(initial_guess, lbx, ubx))
-            duals, slots = None, self._select_slots(self._check(x, base)["zmp"], None)
+            duals, slots = None, self._select_slots(self._check(x, command, state, base)["zmp"], None)
         else:
             # The previous solution's slots with its duals: the same rows, so the duals fit.
             x, duals, slots = np.clip(warm_start[0], lbx, ubx), warm_start[1:3], self._slots_at(warm_start[3])
@@ -379,7 +374,7 @@ class GaitNlp:
             iterations += int(stats["iter_count"])
             x = np.clip(np.array(solution["x"]).ravel(), lbx, ubx)
             duals = (np.array(solution["lam_x"]).ravel(), np.array(solution["lam_g"]).ravel())
-            values = self._check(x, base)
+            values = self._check(x, command, state, base)
             # Done when no checked sample falls below the margin s the slots promised.
             lowest = values["zmp"].min() - extra.get("zmp", 0.0)
             if lowest >= x[3] - self.options.exchange_tolerance or not stats["success"]:
@@ -393,19 +388,39 @@ class GaitNlp:
             iterations=iterations, solve_time=elapsed,
             warm_start=(x, duals[0], duals[1], self._slot_fractions(slots)), constraints=values)
 
-    def _full_parameters(self, base: np.ndarray) -> np.ndarray:
-        """``base`` padded with (unused) slot parameters, for the check functions."""
-        return np.concatenate([base, np.zeros(self._evaluate.size1_in(1) - len(base))])
+    # --- the check (numeric: it needs no derivatives, and symbolic samples would cost memory) --
+    def _numeric_segments(self, x: np.ndarray, command: StepCommand, state: GaitState) -> list:
+        return cycle_segments(command, state, self.sequence, float(x[0]), float(x[1]), float(x[2]))
 
-    def _check(self, x: np.ndarray, base: np.ndarray) -> dict[str, np.ndarray]:
-        """Every family's slacks at every sample of its layout for the decision values x."""
-        values = self._evaluate(x, self._full_parameters(base))
-        return {name: np.array(v).ravel() for name, v in zip(CONSTRAINT_FAMILIES, values)}
+    def _inputs_at(self, segments, layout) -> list[np.ndarray]:
+        """The key points at every sample of a layout, as the compiled functions' six inputs."""
+        parts = [segment_keypoints_batch(segment, np.array(fractions))
+                 for segment, fractions in zip(segments, self._phase_fractions(layout))]
+        body_p, body_v, body_a, feet_p, feet_v, feet_a = (np.concatenate(k) for k in zip(*parts))
+        count = len(body_p)
+        return [body_p.T, body_v.T, body_a.T, feet_p.reshape(count, 12).T, feet_v.reshape(count, 12).T,
+                feet_a.reshape(count, 12).T]
+
+    def _check(self, x: np.ndarray, command: StepCommand, state: GaitState,
+               base: np.ndarray) -> dict[str, np.ndarray]:
+        """Every family's slack rows at every sample of its layout for the decision values x, in
+        the order of ``ROWS_PER_SAMPLE`` within each sample."""
+        segments = self._numeric_segments(x, command, state)
+        zmp = np.array(self._zmp_of(*self._inputs_at(segments, self.zmp_layout)))
+        first = self._plane_offset
+        planes = base[first:first + SEGMENTS_PER_CYCLE * EDGES * 3].reshape(SEGMENTS_PER_CYCLE, EDGES, 3)
+        planes = planes[[index for index, _ in self.zmp_layout]]        # samples x edges x 3
+        values = {"zmp": (planes[:, :, 0] * zmp[0, :, None] + planes[:, :, 1] * zmp[1, :, None]
+                          - planes[:, :, 2]).ravel()}
+        outputs = self._kinematics_of(*self._inputs_at(segments, self.kinematic_layout))
+        for name, output in zip(CONSTRAINT_FAMILIES[1:], outputs):
+            values[name] = np.array(self._kinematic_slacks(name, np.array(output))).T.ravel()
+        return values
 
     def planned_zmp(self, result: NlpResult, command: StepCommand, state: GaitState) -> np.ndarray:
         """The symbolic ZMP at the constraint samples (count x 2) [m] for a solution."""
-        p = self._full_parameters(self.parameters(command, state))
-        return np.array(self._zmp(result.warm_start[0], p)).T
+        segments = self._numeric_segments(result.warm_start[0], command, state)
+        return np.array(self._zmp_of(*self._inputs_at(segments, self.zmp_layout)))[:2].T
 
     def worst_violation(self, result: NlpResult, margin: float) -> tuple[str, int, float, float] | None:
         """(family, segment index, phase fraction u, amount) of the most violated per-sample
