@@ -11,7 +11,8 @@ Objective
         toward less sway;  speed mode: minimise T (the fastest gait) subject to s >= margin.
 Constraints, at every constraint sample (>= the configured rate, in every phase)
     zmp: n_e . zmp - o_e >= s for every edge e of the current support polygon (exact multibody
-        ZMP of ``symbolic_model``), and s >= margin through its bound;
+        ZMP of ``symbolic_model``), and s >= margin (a bound in speed mode; checked on the result in
+        plan mode, so that an infeasible command gets its best margin and the shortfall);
     joint limits on the IK angles;  reach: ``leg_reach_residuals`` >= a small margin;
     knee clearance: every knee above the ground by the configured clearance.
 The ZMP constraint is semi-infinite (every instant of the cycle), and it is solved as one: by an
@@ -353,7 +354,11 @@ class GaitNlp:
         if t_high > self.max_step_duration * (1 + 1e-12):
             raise ValueError(f"step_duration: {t_high:.3f} s exceeds this NLP's sampling bound "
                              f"{self.max_step_duration:.3f} s")
-        lbx = np.array([per_low, 0.0, t_low, margin])
+        # In plan mode s is not bounded by the margin: the NLP then finds the best margin even
+        # where it is below the required one, and worst_violation says by how much the best gait
+        # falls short (instead of wherever IPOPT stops on an infeasible problem).  Above the
+        # margin the optimum is the same, since s is maximised.
+        lbx = np.array([per_low, 0.0, t_low, margin if self.mode == "speed" else min(margin, 0.0)])
         ubx = np.array([per_high, self.options.yh_max, t_high, 1.0])
         base = self.parameters(command, state)
         started = time.perf_counter()

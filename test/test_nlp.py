@@ -202,14 +202,15 @@ def test_bad_nlp_arguments_raise_naming_the_field() -> None:
 
 
 def test_an_infeasible_margin_is_reported_with_the_worst_sample() -> None:
-    """Asking for more margin than any gait has: not a success, and worst_violation names the
-    ZMP family, a segment and a phase fraction, and the shortfall."""
+    """Asking for 3 cm more margin than the best gait has: the plan-mode NLP still finds that best
+    gait (s is checked on the result, not bounded by the margin), and worst_violation names the
+    ZMP family, a segment and a phase fraction, and a shortfall of those 3 cm."""
     planner = planner_for("default")
     nlp = planner.nlp(DEFAULT_COMMAND.step_duration)
     best = reference_plan("default").min_margin
     result = nlp.solve(DEFAULT_COMMAND, standing("default"), best + 0.03,
                        warm_start=reference_plan("default").warm_start)
-    assert not result.success
+    assert result.min_margin == pytest.approx(best, abs=1e-4)
     family, segment, u, amount = nlp.worst_violation(result, best + 0.03)
     assert family == "zmp" and 0 <= segment < SEGMENTS_PER_CYCLE and 0.0 <= u <= 1.0
-    assert amount > 0.01
+    assert amount == pytest.approx(0.03, abs=1e-4)
