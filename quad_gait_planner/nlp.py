@@ -16,14 +16,15 @@ Constraints, at every constraint sample (>= the configured rate, in every phase)
     joint limits on the IK angles;  reach: ``leg_reach_residuals`` >= a small margin;
     knee clearance: every knee above the ground by the configured clearance.
 The ZMP constraint is semi-infinite (every instant of the cycle), and it is solved as one: by an
-exchange method.  The NLP holds ``zmp_slots`` ZMP samples per phase whose phase fractions are
-parameters; each solve picks them at the lowest margins of the full sample set, solves, checks
-every sample, and moves the slots to where the check finds a sample below the solution's margin,
+exchange method.  The NLP holds ``zmp_slots`` ZMP rows per phase, each a sample instant and a
+polygon edge whose phase fraction and half-plane are parameters; each solve picks them at the
+lowest margins of the full sample set, solves, checks every sample (numerically, with the same
+compiled ZMP), and moves the rows to where the check finds a sample below the solution's margin,
 until none is.  The NLP's Jacobian then costs ~100 ZMP samples instead of ~900; the answer still
 meets the constraint at every sample.  The kinematic families, cheap and smooth, are aggregated
 per phase (Kreisselmeier-Steinhauser soft minimum) over all of their samples.
 Parameters p: the command (length, height), the start state (body x, y, z with rates), the feet,
-the support polygons' half-planes and the slots' phase fractions, so one compiled NLP serves
+the support polygons' half-planes and the ZMP rows (phase fraction, half-plane), so one NLP serves
 every command with the same sample counts.
 """
 from __future__ import annotations
