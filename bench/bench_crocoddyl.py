@@ -39,7 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from quad_gait_planner.gait import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.plant_node import (Execution, PlanSchedule, planned_feedforward,  # noqa: E402
+from quad_gait_planner.execution import (Execution, PlanSchedule, planned_feedforward,  # noqa: E402
                                           samples_of_report, cop_margins)
 from quad_gait_planner.plant_sim import (ContactSchedule, JointTrajectoryTarget,  # noqa: E402
                                          PlantConfig, PlantSimulator)
