@@ -237,7 +237,7 @@ class GaitNlp:
 
         wm, pm = ca.MX.sym("w", len(VARIABLES)), ca.MX.sym("p", p.shape[0])
         # The ZMP family: one row per slot, the ZMP's distance inside the slot's edge, >= s.
-        slot_zmp = zmp_of.map(slot_count, "thread", 2)(*split(slot_inputs_of(wm[:3], pm)))
+        slot_zmp = zmp_of.map(slot_count, "serial")(*split(slot_inputs_of(wm[:3], pm)))
         planes = slot_planes_of(pm)
         rows = [(planes[0, :] * slot_zmp[0, :] + planes[1, :] * slot_zmp[1, :] - planes[2, :]).T - wm[3]]
         self._family_rows = {"zmp": slice(0, slot_count)}
