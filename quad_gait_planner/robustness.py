@@ -20,11 +20,11 @@ from typing import Optional
 import numpy as np
 import pinocchio as pin
 
+from .execution import cop_margins, samples_of_report
 from .plant_sim import (STATUS_OK, ContactSchedule, EventKind, JointTrajectoryTarget, PlantConfig,
                         PlantSimulator)
 from .planner import GaitPlan
 from .robot_model import RobotModel
-from .support_polygon import SupportPolygon
 
 ROOT_JOINT = 1
 """pinocchio joint id of the free-flyer: the inertia on it is the body's."""
@@ -201,19 +201,15 @@ def run_trial(robot: RobotModel, prepared: PreparedPlan, error: Optional[ModelEr
     if problems:
         e = problems[0]
         first = f"{e.kind.value} {e.leg_name or ''} at {e.time:.3f} s".replace("  ", " ")
-    three = report.contact.sum(axis=1) >= 3
-    margins = [_cop_margin(report, k) for k in np.flatnonzero(three)[::10]]
+    # The plant node's own account of the CoP margin, over the steps with three or four feet down.
+    margins = cop_margins(samples_of_report(report))
+    margins = margins[(report.contact.sum(axis=1) >= 3) & np.isfinite(margins)]
     return TrialResult(success=not problems and report.status == STATUS_OK,
                        tips=counts[EventKind.TIP], slips=counts[EventKind.SLIP],
                        falls=counts[EventKind.FALL] + int(report.status not in (STATUS_OK, "fell")),
                        status=report.status, reason=report.reason, first=first,
-                       min_cop_margin=min(margins) if margins else math.nan,
+                       min_cop_margin=float(margins.min()) if len(margins) else math.nan,
                        walked=float(report.q[-1, 0] - report.initial_q[0]))
-
-
-def _cop_margin(report, k: int) -> float:
-    feet = report.foot_position[k][report.contact[k]][:, :2]
-    return float(SupportPolygon.from_points(feet).signed_distance(report.cop[k]))
 
 
 # --- a sweep's bookkeeping -----------------------------------------------------------------
