@@ -120,11 +120,11 @@ def polygon_halfplanes(feet: np.ndarray, stance: tuple[int, ...]) -> np.ndarray:
     return np.vstack([rows, np.repeat(spare, EDGES - len(rows), axis=0)])
 
 
-def _soft_minimum(rows, sharpness: float):
-    """Kreisselmeier-Steinhauser soft minimum of every column of ``rows`` (as a column): at most
-    ln(rows) / sharpness below the smallest entry, never above it."""
-    low = ca.mmin(rows) if rows.shape[1] == 1 else ca.vertcat(*[ca.mmin(rows[:, k]) for k in range(rows.shape[1])]).T
-    return (low - ca.log(ca.sum1(ca.exp(-sharpness * (rows - ca.repmat(low, rows.shape[0], 1))))) / sharpness).T
+def _soft_minimum(column, sharpness: float):
+    """Kreisselmeier-Steinhauser soft minimum of a column: at most ln(rows) / sharpness below its
+    smallest entry, never above it."""
+    low = ca.mmin(column)
+    return low - ca.log(ca.sum1(ca.exp(-sharpness * (column - low)))) / sharpness
 
 
 def _counts(duration_bound: float, rate: float) -> int:
@@ -185,9 +185,11 @@ class GaitNlp:
 
     # --- formulation -----------------------------------------------------------------------
     @staticmethod
-    def _phase_fractions(layout) -> list[list[float]]:
-        """The phase fractions u of a layout's samples, phase by phase (the layout's order)."""
-        return [[u for i, u in layout if i == index] for index in range(SEGMENTS_PER_CYCLE)]
+    def _phase_samples_of(layout) -> list[np.ndarray]:
+        """Per phase, the indices of a layout's samples in it, in order of u (the cycle's end
+        sample is the last phase's)."""
+        segment = np.array([index for index, _ in layout])
+        return [np.flatnonzero(segment == index) for index in range(SEGMENTS_PER_CYCLE)]
 
     @staticmethod
     def _keypoint_matrix(segments, layout) -> ca.SX:
@@ -214,8 +216,8 @@ class GaitNlp:
         step_duration = p[9] if self.mode == "plan" else w[2]
         segments = cycle_segments(command, state, self.sequence, w[0], w[1], step_duration)
         slots = ca.reshape(p[self._parameter_count():], 4, slot_count)
-        self._slot_segments = np.repeat(np.arange(SEGMENTS_PER_CYCLE), self.options.zmp_slots)
-        slot_layout = [(int(i), slots[0, k]) for k, i in enumerate(self._slot_segments)]
+        slot_segments = np.repeat(np.arange(SEGMENTS_PER_CYCLE), self.options.zmp_slots)
+        slot_layout = [(int(i), slots[0, k]) for k, i in enumerate(slot_segments)]
         # Separate functions: an MX call evaluates all of a function's outputs.  They take (per,
         # yh, T) without s, so that the Jacobian's s direction is a structural zero for them and
         # CasADi does not push it through the ZMP (it drops zero seeds).
@@ -246,12 +248,11 @@ class GaitNlp:
         # ln(rows) / sharpness), so softmin >= 0 keeps every row, with 12 rows per family.
         kinematic_outputs = kinematics_of.map(len(self.kinematic_layout), "serial")(
             *split(kinematic_inputs_of(wm[:3], pm)))
-        segment_of_sample = np.array([index for index, _ in self.kinematic_layout])
         for name, output in zip(CONSTRAINT_FAMILIES[1:], kinematic_outputs):
             slack = self._kinematic_slacks(name, output)            # rows x samples
             first = sum(row.shape[0] for row in rows)
-            for segment in range(SEGMENTS_PER_CYCLE):
-                part = ca.reshape(slack[:, np.flatnonzero(segment_of_sample == segment).tolist()], -1, 1)
+            for samples in self._phase_samples_of(self.kinematic_layout):
+                part = ca.reshape(slack[:, samples.tolist()], -1, 1)
                 rows.append(_soft_minimum(part, self.options.sharpness[name]))
             self._family_rows[name] = slice(first, first + SEGMENTS_PER_CYCLE)
         g = ca.vertcat(*rows)
@@ -271,10 +272,8 @@ class GaitNlp:
         self.warm_solver = ca.nlpsol("gait_warm", "ipopt", problem, {"ipopt": warm, "print_time": False, "calc_lam_p": False})
         self.lbg, self.ubg = np.zeros(g.shape[0]), np.full(g.shape[0], np.inf)
 
-        # The samples of every phase, in order of u (the cycle's end sample is the last
-        # phase's): where the exchange looks for each phase's lowest slacks.
-        segment_of_check = np.array([index for index, _ in self.zmp_layout])
-        self._phase_samples = [np.flatnonzero(segment_of_check == i) for i in range(SEGMENTS_PER_CYCLE)]
+        # Where the exchange looks for each phase's lowest margins.
+        self._phase_samples = self._phase_samples_of(self.zmp_layout)
 
     def _kinematic_slacks(self, name: str, output):
         """A kinematic family's slack rows (rows x samples) from its output at the samples: the
@@ -400,8 +399,8 @@ class GaitNlp:
 
     def _inputs_at(self, segments, layout) -> list[np.ndarray]:
         """The key points at every sample of a layout, as the compiled functions' six inputs."""
-        parts = [segment_keypoints_batch(segment, np.array(fractions))
-                 for segment, fractions in zip(segments, self._phase_fractions(layout))]
+        parts = [segment_keypoints_batch(segment, np.array([layout[k][1] for k in samples]))
+                 for segment, samples in zip(segments, self._phase_samples_of(layout))]
         body_p, body_v, body_a, feet_p, feet_v, feet_a = (np.concatenate(k) for k in zip(*parts))
         count = len(body_p)
         return [body_p.T, body_v.T, body_a.T, feet_p.reshape(count, 12).T, feet_v.reshape(count, 12).T,
