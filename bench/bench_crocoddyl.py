@@ -39,8 +39,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from quad_gait_planner.gait import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.execution import (Execution, PlanSchedule, planned_feedforward,  # noqa: E402
-                                          samples_of_report, cop_margins)
+from quad_gait_planner.execution import Execution, PlanSchedule, planned_feedforward  # noqa: E402
 from quad_gait_planner.plant_sim import (ContactSchedule, JointTrajectoryTarget,  # noqa: E402
                                          PlantConfig, PlantSimulator)
 from quad_gait_planner.planner import Planner, PlannerConfig  # noqa: E402
@@ -141,13 +140,12 @@ def execute(robot, target: JointTrajectoryTarget, schedule: ContactSchedule, ini
     config = PlantConfig()
     report = PlantSimulator(robot, config).run(target, schedule, initial_q=initial_q,
                                                initial_v=np.zeros(robot.model.nv))
-    samples = samples_of_report(report)
     execution = Execution(queued=None, target=target, schedule=schedule, note="", start=0.0,
                           start_x=float(report.initial_q[0]), wall_start=0.0, count=len(report.time))
-    execution.absorb(samples)
+    margins = execution.absorb(report)
     counts = execution.counts()
     counts["status"] = report.status
-    return counts, report, cop_margins(samples)
+    return counts, report, margins
 
 
 def our_side(args, runs: int, cycle: float) -> tuple[list, dict]:

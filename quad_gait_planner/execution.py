@@ -41,7 +41,8 @@ class QueuedTrajectory:
 
 
 class Samples(NamedTuple):
-    """Consecutive simulation steps (K rows; PlantReport's per-step fields) and their events."""
+    """Consecutive simulation steps (K rows; PlantReport's per-step fields) and their events.
+    A ``PlantReport`` has these fields too, so it serves wherever Samples are read."""
 
     time: np.ndarray
     q: np.ndarray
@@ -241,8 +242,3 @@ def stack_steps(steps: list) -> Samples:
                    np.array([s.foot_position for s in steps]), np.array([s.cop for s in steps]),
                    events, steps[-1].status)
 
-
-def samples_of_report(report) -> Samples:
-    """Samples of a ``PlantReport``."""
-    return Samples(report.time, report.q, report.v, report.torque, report.contact_force, report.contact,
-                   report.foot_position, report.cop, report.events, report.status)

@@ -54,8 +54,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from .execution import (Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins,
-                        samples_of_report, stack_steps)
+from .execution import Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins, stack_steps
 from .plant_sim import STATUS_OK, EventKind, PlantConfig, PlantEvent, PlantSimulator, default_gains
 from .robot_model import load_robot
 from .ros_conversions import (clock_msg, contact_state_msg, joint_state_msg, measured_zmp_markers,
@@ -367,7 +366,7 @@ class PlantNode(Node):
         state = self.simulator.state
         report = self.simulator.run(execution.target, execution.schedule, initial_q=state.q, initial_v=state.v)
         first, self.step = self.step, self.step + len(report.time)
-        self.emit(execution, samples_of_report(report), first)
+        self.emit(execution, report, first)
         physics = (f"; the physics alone ran at {report.real_time_factor:.1f}x real time"
                    if report.wall_time > 0.0 else "")
         self.finish(execution, report.status, report.reason + physics)

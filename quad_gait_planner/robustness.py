@@ -20,7 +20,7 @@ from typing import Optional
 import numpy as np
 import pinocchio as pin
 
-from .execution import cop_margins, samples_of_report
+from .execution import cop_margins
 from .plant_sim import (STATUS_OK, ContactSchedule, EventKind, JointTrajectoryTarget, PlantConfig,
                         PlantSimulator)
 from .planner import GaitPlan
@@ -202,7 +202,7 @@ def run_trial(robot: RobotModel, prepared: PreparedPlan, error: Optional[ModelEr
         e = problems[0]
         first = f"{e.kind.value} {e.leg_name or ''} at {e.time:.3f} s".replace("  ", " ")
     # The plant node's own account of the CoP margin, over the steps with three or four feet down.
-    margins = cop_margins(samples_of_report(report))
+    margins = cop_margins(report)
     margins = margins[(report.contact.sum(axis=1) >= 3) & np.isfinite(margins)]
     return TrialResult(success=not problems and report.status == STATUS_OK,
                        tips=counts[EventKind.TIP], slips=counts[EventKind.SLIP],
