@@ -23,6 +23,8 @@ compiled ZMP), and moves the rows to where the check finds a sample below the so
 until none is.  The NLP's Jacobian then costs ~100 ZMP samples instead of ~900; the answer still
 meets the constraint at every sample.  The kinematic families, cheap and smooth, are aggregated
 per phase (Kreisselmeier-Steinhauser soft minimum) over all of their samples.
+Solver: CasADi's SQP method (limited-memory BFGS, DAQP for the dense QPs), with IPOPT solving a
+round again where SQP stops short.
 Parameters p: the command (length, height), the start state (body x, y, z with rates), the feet,
 the support polygons' half-planes and the ZMP rows (phase fraction, half-plane), so one NLP serves
 every command with the same sample counts.
@@ -38,6 +40,7 @@ import numpy as np
 
 from .gait import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand, cycle_segments,
                    segment_keypoints_batch)
+from .batch_eval import BatchFunction
 from .codegen import compiled
 from .kinematics import LegGeometry
 from .robot_model import RobotModel
@@ -93,7 +96,7 @@ class NlpOptions:
 
 @dataclass(frozen=True)
 class NlpResult:
-    """One solve: success (IPOPT converged to a feasible point), status (IPOPT's return status),
+    """One solve: success (the solver converged to a feasible point), status (its return status),
     per, yh, T [s], s [m] (smallest sampled margin), iterations, solve_time [s], the warm start
     for the next solve (primal and dual values and the ZMP slots) and every family's slack rows
     at every check sample."""
@@ -231,7 +234,8 @@ class GaitNlp:
         outputs = keypoints.call(symbols)
         zmp_of = self._compiled(ca.Function("zmp_of_keypoints", symbols, [outputs[0]]))
         kinematics_of = self._compiled(ca.Function("kinematics_of_keypoints", symbols, outputs[1:4]))
-        self._zmp_of, self._kinematics_of = zmp_of, kinematics_of
+        # The check evaluates them at every sample, on numpy arrays.
+        self._zmp_batch, self._kinematics_batch = BatchFunction(zmp_of), BatchFunction(kinematics_of)
 
         def split(matrix):
             return (matrix[0:3, :], matrix[3:6, :], matrix[6:9, :], matrix[9:21, :],
@@ -261,10 +265,21 @@ class GaitNlp:
             objective = -wm[3] + self.options.yh_regularisation * wm[1] ** 2
         else:
             objective = wm[2]
+        problem = {"x": wm, "p": pm, "f": objective, "g": g}
+        # SQP first: with 4 variables and ~130 rows, IPOPT spends ~1.2 ms of every iteration in
+        # its own machinery (MUMPS on the KKT system), as long as the NLP's functions take; an
+        # SQP step is one small dense QP (DAQP, tens of microseconds).  Elastic mode relaxes a
+        # linearisation that has no feasible step instead of failing.  Where SQP stops short,
+        # IPOPT solves the round from the same start (``_solve_round``).
+        sqp = {"qpsol": "daqp", "hessian_approximation": "limited-memory",
+               "max_iter": self.options.max_iterations, "tol_pr": 1e-9, "tol_du": 1e-7,
+               "elastic_mode": True, "qpsol_options": {"error_on_fail": False},
+               "print_header": False, "print_iteration": False, "print_status": False,
+               "print_time": False, "calc_lam_p": False}
+        self.sqp_solver = ca.nlpsol("gait_sqp", "sqpmethod", problem, sqp)
         ipopt = {"max_iter": self.options.max_iterations, "tol": 1e-8, "acceptable_tol": 1e-6,
                  "sb": "yes", "print_level": 0, "mu_strategy": "adaptive",
                  "hessian_approximation": "limited-memory"}
-        problem = {"x": wm, "p": pm, "f": objective, "g": g}
         self.solver = ca.nlpsol("gait", "ipopt", problem, {"ipopt": ipopt, "print_time": False, "calc_lam_p": False})
         # A warm start (previous primal and dual values) wants a small initial barrier parameter.
         warm = {**ipopt, "warm_start_init_point": "yes", "mu_init": 1e-5,
@@ -367,16 +382,16 @@ class GaitNlp:
                  else np.clip(initial_guess, lbx, ubx))
             duals, slots = None, self._select_slots(self._check(x, command, state, base)["zmp"], None)
         else:
-            # The previous solution's slots with its duals: the same rows, so the duals fit.
-            x, duals, slots = np.clip(warm_start[0], lbx, ubx), warm_start[1:3], self._slots_at(warm_start[3])
+            # The previous solution and its duals; the slots are picked at this command's lowest
+            # margins at that point first (a new command moves the minima), then the previous
+            # ones: that saves about one exchange round of a changed command.
+            x, duals = np.clip(warm_start[0], lbx, ubx), warm_start[1:3]
+            slots = self._select_slots(self._check(x, command, state, base)["zmp"], self._slots_at(warm_start[3]))
         iterations = 0
         for _ in range(self.options.exchange_rounds):
             p = np.concatenate([base, self._slot_parameters(base, slots)])
-            solver = self.solver if duals is None else self.warm_solver
-            arguments = {} if duals is None else {"lam_x0": duals[0], "lam_g0": duals[1]}
-            solution = solver(x0=x, p=p, lbx=lbx, ubx=ubx, lbg=lbg, ubg=self.ubg, **arguments)
-            stats = solver.stats()
-            iterations += int(stats["iter_count"])
+            solution, stats, count = self._solve_round(x, p, lbx, ubx, lbg, duals)
+            iterations += count
             x = np.clip(np.array(solution["x"]).ravel(), lbx, ubx)
             duals = (np.array(solution["lam_x"]).ravel(), np.array(solution["lam_g"]).ravel())
             values = self._check(x, command, state, base)
@@ -392,6 +407,22 @@ class GaitNlp:
             min_margin=float(values["zmp"].reshape(-1, EDGES).min(axis=1).min()),
             iterations=iterations, solve_time=elapsed,
             warm_start=(x, duals[0], duals[1], self._slot_fractions(slots)), constraints=values)
+
+    def _solve_round(self, x, p, lbx, ubx, lbg, duals) -> tuple[dict, dict, int]:
+        """One solve with the ZMP rows fixed: SQP, then IPOPT from the same start where SQP
+        does not converge (its line search can stall on this minimax problem, a few percent of
+        cold solves); (solution, the last solver's stats, iterations of both)."""
+        arguments = {} if duals is None else {"lam_x0": duals[0], "lam_g0": duals[1]}
+        bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": self.ubg}
+        solution = self.sqp_solver(x0=x, p=p, **bounds, **arguments)
+        stats = self.sqp_solver.stats()
+        iterations = int(stats["iter_count"])
+        if not stats["success"]:
+            ipopt = self.solver if duals is None else self.warm_solver
+            solution = ipopt(x0=x, p=p, **bounds, **arguments)
+            stats = ipopt.stats()
+            iterations += int(stats["iter_count"])
+        return solution, stats, iterations
 
     # --- the check (numeric: it needs no derivatives, and symbolic samples would cost memory) --
     def _numeric_segments(self, x: np.ndarray, command: StepCommand, state: GaitState) -> list:
@@ -411,21 +442,21 @@ class GaitNlp:
         """Every family's slack rows at every sample of its layout for the decision values x, in
         the order of ``ROWS_PER_SAMPLE`` within each sample."""
         segments = self._numeric_segments(x, command, state)
-        zmp = np.array(self._zmp_of(*self._inputs_at(segments, self.zmp_layout)))
+        zmp = self._zmp_batch(*self._inputs_at(segments, self.zmp_layout))[0]
         first = self._plane_offset
         planes = base[first:first + SEGMENTS_PER_CYCLE * EDGES * 3].reshape(SEGMENTS_PER_CYCLE, EDGES, 3)
         planes = planes[[index for index, _ in self.zmp_layout]]        # samples x edges x 3
         values = {"zmp": (planes[:, :, 0] * zmp[0, :, None] + planes[:, :, 1] * zmp[1, :, None]
                           - planes[:, :, 2]).ravel()}
-        outputs = self._kinematics_of(*self._inputs_at(segments, self.kinematic_layout))
+        outputs = self._kinematics_batch(*self._inputs_at(segments, self.kinematic_layout))
         for name, output in zip(CONSTRAINT_FAMILIES[1:], outputs):
-            values[name] = np.array(self._kinematic_slacks(name, np.array(output))).T.ravel()
+            values[name] = self._kinematic_slacks(name, output).T.ravel()
         return values
 
     def planned_zmp(self, result: NlpResult, command: StepCommand, state: GaitState) -> np.ndarray:
         """The symbolic ZMP at the constraint samples (count x 2) [m] for a solution."""
         segments = self._numeric_segments(result.warm_start[0], command, state)
-        return np.array(self._zmp_of(*self._inputs_at(segments, self.zmp_layout)))[:2].T
+        return self._zmp_batch(*self._inputs_at(segments, self.zmp_layout))[0][:2].T
 
     def worst_violation(self, result: NlpResult, margin: float) -> tuple[str, int, float, float] | None:
         """(family, segment index, phase fraction u, amount) of the most violated per-sample

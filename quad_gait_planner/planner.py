@@ -16,6 +16,7 @@ import pinocchio as pin
 
 from .gait import (SEQUENCES, GaitState, SampledCycle, StepCommand, cycle_segments, end_state,
                    sample_cycle)
+from .batch_eval import BatchFunction
 from .codegen import compiled
 from .kinematics import UnreachableError, leg_geometries, leg_reach_residuals
 from .motion import WholeBodyMotion
@@ -131,7 +132,7 @@ class Planner:
         self.geometries = leg_geometries(self.robot)
         self._nlps: dict[tuple, GaitNlp] = {}
         # The dense re-check evaluates the same symbolic model as the NLP, compiled.
-        self._keypoints = compiled(keypoint_function(self.robot, self.geometries), directions=())
+        self._keypoints = BatchFunction(compiled(keypoint_function(self.robot, self.geometries), directions=()))
         standing = GaitState.standing(self.robot)
         self.max_length = self._largest(lambda v: self._reachable(StepCommand(v, 0.01, 0.1), standing), 1.0)
 
@@ -215,7 +216,7 @@ class Planner:
         inputs = [sampled.body_position.T, sampled.body_velocity.T, sampled.body_acceleration.T,
                   sampled.foot_position.reshape(count, 12).T, sampled.foot_velocity.reshape(count, 12).T,
                   sampled.foot_acceleration.reshape(count, 12).T]
-        zmp, joints, reach, knee, rates, accelerations = (np.array(out).T for out in self._keypoints(*inputs))
+        zmp, joints, reach, knee, rates, accelerations = (out.T for out in self._keypoints(*inputs))
         unreachable = ~np.all(reach[:, KNEE_REACH_COLUMNS] >= -1e-9, axis=1) | ~np.isfinite(zmp).all(axis=1)
         if unreachable.any():
             sample = int(np.argmax(unreachable))

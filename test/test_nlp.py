@@ -130,6 +130,24 @@ def test_warm_start_gives_the_same_answer_in_fewer_iterations(name, nlp, solved)
     assert warm.iterations < solved.iterations
 
 
+def test_sqp_and_ipopt_find_the_same_optimum_of_the_same_rows(name, nlp, solved) -> None:
+    """The SQP solver (DAQP subproblems) that serves first and IPOPT, its fallback, solve the
+    same NLP (the solution's ZMP rows fixed) from the same cold start to the same point."""
+    command, state = COMMANDS[name], standing(name)
+    base = nlp.parameters(command, state)
+    p = np.concatenate([base, nlp._slot_parameters(base, nlp._slots_at(solved.warm_start[3]))])
+    T, margin = command.step_duration, nlp.options.zmp_margin
+    (per_low, per_high), yh_max = nlp.options.per_bounds, nlp.options.yh_max
+    bounds = {"lbx": [per_low, 0.0, T, 0.0], "ubx": [per_high, yh_max, T, 1.0], "lbg": nlp.lbg, "ubg": nlp.ubg}
+    start = [0.6, 0.4 * yh_max, T, margin]
+    sqp = np.array(nlp.sqp_solver(x0=start, p=p, **bounds)["x"]).ravel()
+    assert nlp.sqp_solver.stats()["success"]
+    ipopt = np.array(nlp.solver(x0=start, p=p, **bounds)["x"]).ravel()
+    assert nlp.solver.stats()["success"]
+    assert sqp == pytest.approx(ipopt, abs=1e-5)
+    assert sqp[3] == pytest.approx(solved.warm_start[0][3], abs=1e-6)
+
+
 # --- the objective really maximises ---------------------------------------------------------------
 def _kinematically_feasible(name: str, per: float, yh: float) -> bool:
     """Reach (with the NLP's margins), knee clearance and joint limits at 1 kHz."""
