@@ -6,7 +6,8 @@ a private ROS domain, then publishes StepCommands from this process:
 
     paced  --count commands, each published only after the previous one's trajectory arrived:
            the latency is planning plus transport (the first one is the cold start: it solves
-           without a warm start);
+           without a warm start); first the robot's command repeated, then --varied commands
+           drawn (seeded) from VARIED, so that every solve starts from another command's answer;
     burst  --burst commands published at once: the later ones wait in the planner's queue, so
            their latency grows with their place in it.
 
@@ -18,7 +19,7 @@ reason also states the physics alone), first while the planner solves the next c
 same machine, then alone: the planner is stopped and the last trajectory is replayed --replays
 times (a steady-state cycle starts and ends in the same joint angles).
 
-    scripts/with_env.sh python bench/bench_latency.py [--robot default|solo12] [--count 20]
+    scripts/with_env.sh python bench/bench_latency.py [--robot default|solo12] [--count 20] [--varied 20]
                                                       [--burst 8] [--no-plant]
 """
 from __future__ import annotations
@@ -46,7 +47,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from quad_gait_planner.node_processes import executable  # noqa: E402
 
 COMMANDS = {"default": (0.2, 0.05, 0.05), "solo12": (0.1, 0.03, 0.03)}
-"""(length [m], height [m], speed [m/s]) of every command, per robot."""
+"""(length [m], height [m], speed [m/s]) of the repeated commands, per robot."""
+VARIED = {"default": {"length": (0.18, 0.2), "height": (0.04, 0.05, 0.06), "speed": (0.045, 0.05)},
+          "solo12": {"length": (0.09, 0.1), "height": (0.025, 0.03, 0.035), "speed": (0.027, 0.03)}}
+"""Per robot, the values the varied commands draw each field from (all feasible combinations)."""
 READY_TIMEOUT = 300.0   # [s] the planner's first start on a machine compiles its C code
 ANSWER_TIMEOUT = 120.0  # [s] for one answer
 
@@ -123,14 +127,18 @@ def percentiles(values) -> str:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--robot", default="default", choices=sorted(COMMANDS))
-    parser.add_argument("--count", type=int, default=20, help="paced commands")
+    parser.add_argument("--count", type=int, default=20, help="paced commands, repeated")
+    parser.add_argument("--varied", type=int, default=20, help="paced commands, drawn from VARIED")
     parser.add_argument("--burst", type=int, default=8, help="commands published at once")
     parser.add_argument("--no-plant", action="store_true", help="start the planner only")
     parser.add_argument("--replays", type=int, default=8,
                         help="trajectories the plant runs alone at the end (the last one, replayed)")
     args = parser.parse_args()
     command = COMMANDS[args.robot]
-    total = args.count + args.burst
+    rng = np.random.default_rng(0)
+    varied = [tuple(float(rng.choice(VARIED[args.robot][key])) for key in ("length", "height", "speed"))
+              for _ in range(args.varied)]
+    total = args.count + args.varied + args.burst
     domain = os.getpid() % 100 + 101
 
     log = tempfile.NamedTemporaryFile("w+", prefix="bench_latency_", suffix=".log", delete=False)
@@ -144,16 +152,8 @@ def main() -> int:
         bench.wait(lambda: bench.publisher.get_subscription_count() > 0
                    and (args.no_plant or bench.node.count_publishers("plant_status") > 0),
                    READY_TIMEOUT, "the nodes")
-        paced = []
-        for index in range(args.count):
-            before = len(bench.trajectories), len(bench.plans)
-            sent = bench.send(command)
-            bench.wait(lambda: len(bench.plans) > before[1], ANSWER_TIMEOUT, f"the plan of command {index}")
-            if not bench.plans[-1].success:
-                raise RuntimeError(f"command {index} was not planned: {bench.plans[-1].reason}")
-            bench.wait(lambda: len(bench.trajectories) > before[0], ANSWER_TIMEOUT,
-                       f"the trajectory of command {index}")
-            paced.append(bench.trajectories[before[0]] - sent)
+        paced = paced_latencies(bench, [command] * args.count)
+        paced_varied = paced_latencies(bench, varied)
         before = len(bench.trajectories)
         sent = [bench.send(command) for _ in range(args.burst)]
         bench.wait(lambda: len(bench.trajectories) >= before + args.burst, ANSWER_TIMEOUT * max(1, args.burst),
@@ -179,6 +179,8 @@ def main() -> int:
     print(f"{'paced (first is cold)':<28} {percentiles(paced)}")
     if len(paced) > 1:
         print(f"{'paced, warm (2nd on)':<28} {percentiles(paced[1:])}")
+    if paced_varied:
+        print(f"{'paced, varied':<28} {percentiles(paced_varied)}")
     print(f"{f'burst of {args.burst} (queued)':<28} {percentiles(burst)}")
     print(f"{'NLP solve (GaitPlan)':<28} {percentiles(solve)}")
     if done:
@@ -198,6 +200,21 @@ def main() -> int:
                   f"{sum(s.distance for s in rows):>10.3f} {bad:>5d} "
                   f"{min(s.min_cop_margin for s in rows) * 1000:>7.1f} mm")
     return 0
+
+
+def paced_latencies(bench: Bench, commands: list[tuple[float, float, float]]) -> list[float]:
+    """Publish each command once the previous one's trajectory has arrived; the latencies [s]."""
+    latencies = []
+    for index, command in enumerate(commands):
+        before = len(bench.trajectories), len(bench.plans)
+        sent = bench.send(command)
+        bench.wait(lambda: len(bench.plans) > before[1], ANSWER_TIMEOUT, f"the plan of command {index}")
+        if not bench.plans[-1].success:
+            raise RuntimeError(f"command {index} {command} was not planned: {bench.plans[-1].reason}")
+        bench.wait(lambda: len(bench.trajectories) > before[0], ANSWER_TIMEOUT,
+                   f"the trajectory of command {index}")
+        latencies.append(bench.trajectories[before[0]] - sent)
+    return latencies
 
 
 def physics_factor(reason: str) -> float:

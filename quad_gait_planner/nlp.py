@@ -52,6 +52,8 @@ SEGMENTS_PER_CYCLE = PHASES_PER_STEP * len(LEG_NAMES)
 EDGES = 4
 """Half-planes per support polygon (a triangle adds a spare one, see ``polygon_halfplanes``)."""
 SPARE_EDGE_OFFSET = 10.0
+PLAN_MARGIN_FLOOR = -1.0
+"""[m] Lower bound of s in plan mode: far below any margin a gait can have, so never binding."""
 
 VARIABLES = ("per", "yh", "T", "s")
 CONSTRAINT_FAMILIES = ("zmp", "joint_limits", "reach", "knee_clearance")
@@ -371,22 +373,38 @@ class GaitNlp:
                              f"{self.max_step_duration:.3f} s")
         # In plan mode s is not bounded by the margin: the NLP then finds the best margin even
         # where it is below the required one, and worst_violation says by how much the best gait
-        # falls short (instead of wherever IPOPT stops on an infeasible problem).  Above the
+        # falls short (instead of wherever the solver stops on an infeasible problem).  Above the
         # margin the optimum is the same, since s is maximised.
-        lbx = np.array([per_low, 0.0, t_low, margin if self.mode == "speed" else min(margin, 0.0)])
+        lbx = np.array([per_low, 0.0, t_low, margin if self.mode == "speed" else PLAN_MARGIN_FLOOR])
         ubx = np.array([per_high, self.options.yh_max, t_high, 1.0])
         base = self.parameters(command, state)
         started = time.perf_counter()
+        cold = (np.array([0.6, 0.4 * self.options.yh_max, t_high, margin]) if initial_guess is None
+                else np.clip(initial_guess, lbx, ubx))
         if warm_start is None:
-            x = (np.array([0.6, 0.4 * self.options.yh_max, t_high, margin]) if initial_guess is None
-                 else np.clip(initial_guess, lbx, ubx))
-            duals, slots = None, self._select_slots(self._check(x, command, state, base)["zmp"], None)
+            x, duals, previous = cold, None, None
         else:
             # The previous solution and its duals; the slots are picked at this command's lowest
             # margins at that point first (a new command moves the minima), then the previous
             # ones: that saves about one exchange round of a changed command.
-            x, duals = np.clip(warm_start[0], lbx, ubx), warm_start[1:3]
-            slots = self._select_slots(self._check(x, command, state, base)["zmp"], self._slots_at(warm_start[3]))
+            x, duals, previous = np.clip(warm_start[0], lbx, ubx), warm_start[1:3], self._slots_at(warm_start[3])
+        values = self._check(x, command, state, base)
+        if warm_start is not None and self._kinematic_violation(values) > 0.0:
+            # The previous answer breaks this command's kinematic limits (a longer stride, say):
+            # SQP's first linearisation there can have no feasible step, so start cold unless
+            # that is worse.
+            cold_values = self._check(cold, command, state, base)
+            if self._kinematic_violation(cold_values) < self._kinematic_violation(values):
+                x, duals, values = cold, None, cold_values
+        zmp_rows = values["zmp"]
+        slots = self._select_slots(zmp_rows, previous)
+        if duals is not None:
+            duals = (duals[0], self._moved_duals(duals[1], previous, slots))
+        if self.mode == "plan":
+            # s starts at the lowest margin there, so every ZMP row holds at the start: the
+            # first linearisation always has a feasible step (from another command's answer the
+            # old s is usually above this command's margins).
+            x[3] = np.clip(zmp_rows.min() - extra.get("zmp", 0.0), lbx[3], ubx[3])
         iterations = 0
         for _ in range(self.options.exchange_rounds):
             p = np.concatenate([base, self._slot_parameters(base, slots)])
@@ -399,7 +417,8 @@ class GaitNlp:
             lowest = values["zmp"].min() - extra.get("zmp", 0.0)
             if lowest >= x[3] - self.options.exchange_tolerance or not stats["success"]:
                 break
-            slots = self._select_slots(values["zmp"], slots)
+            moved = self._select_slots(values["zmp"], slots)
+            duals, slots = (duals[0], self._moved_duals(duals[1], slots, moved)), moved
         elapsed = time.perf_counter() - started
         return NlpResult(
             success=bool(stats["success"]), status=str(stats["return_status"]),
@@ -407,6 +426,21 @@ class GaitNlp:
             min_margin=float(values["zmp"].reshape(-1, EDGES).min(axis=1).min()),
             iterations=iterations, solve_time=elapsed,
             warm_start=(x, duals[0], duals[1], self._slot_fractions(slots)), constraints=values)
+
+    def _moved_duals(self, lam_g: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+        """The constraint duals for ZMP rows moved from slots ``old`` to ``new``: a (sample, edge)
+        pair kept keeps its multiplier, a new one starts at 0.  Without this a multiplier stays
+        with its row index while the row itself moves, and SQP spends iterations undoing that."""
+        count = len(new)
+        kept = {(int(k), int(e)): lam_g[i] for i, (k, e) in enumerate(old)}
+        zmp = np.array([kept.get((int(k), int(e)), 0.0) for k, e in new])
+        return np.concatenate([zmp, lam_g[count:]])
+
+    @staticmethod
+    def _kinematic_violation(values: dict[str, np.ndarray]) -> float:
+        """The largest violation of a kinematic family's rows, in units of VIOLATION_UNITS (0 when
+        none is violated)."""
+        return max(0.0, *(-values[name].min() / VIOLATION_UNITS[name] for name in CONSTRAINT_FAMILIES[1:]))
 
     def _solve_round(self, x, p, lbx, ubx, lbg, duals) -> tuple[dict, dict, int]:
         """One solve with the ZMP rows fixed: SQP, then IPOPT from the same start where SQP

@@ -187,15 +187,17 @@ class SupportPolygon:
         """
         points, is_single = _query_points(point_or_points)
         following = np.roll(self.vertices, -1, axis=0)
-        outside = -_distance_to_edges(points, self.vertices, following)
         if self.vertices.shape[0] >= 3:
             normals, offsets = self.edge_halfplanes()
             # Inside a convex polygon the nearest boundary point is a perpendicular foot on an edge,
-            # so the smallest half-plane distance is the exact distance there.
-            inside = np.min(points @ normals.T - offsets, axis=1)
-            result = np.where(inside >= 0.0, inside, outside)
+            # so the smallest half-plane distance is the exact distance there; only the points
+            # outside need the distance to the edges.
+            result = np.min(points @ normals.T - offsets, axis=1)
+            outside = result < 0.0
+            if outside.any():
+                result[outside] = -_distance_to_edges(points[outside], self.vertices, following)
         else:
-            result = outside
+            result = -_distance_to_edges(points, self.vertices, following)
         return float(result[0]) if is_single else result
 
     def contains(self, point_or_points: ArrayLike, tolerance: float = 1e-12) -> bool | NDArray[np.bool_]:
