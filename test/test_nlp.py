@@ -131,7 +131,7 @@ def test_warm_start_gives_the_same_answer_in_fewer_iterations(name, nlp, solved)
 
 
 def test_sqp_and_ipopt_find_the_same_optimum_of_the_same_rows(name, nlp, solved) -> None:
-    """The SQP solver (qpOASES subproblems) that serves first and IPOPT, its fallback, solve the
+    """The SQP solver (DAQP subproblems) that serves first and IPOPT, its fallback, solve the
     same NLP (the solution's ZMP rows fixed) from the same cold start to the same point."""
     command, state = COMMANDS[name], standing(name)
     base = nlp.parameters(command, state)
