@@ -270,12 +270,13 @@ class GaitNlp:
         problem = {"x": wm, "p": pm, "f": objective, "g": g}
         # SQP first: with 4 variables and ~130 rows, IPOPT spends ~1.2 ms of every iteration in
         # its own machinery (MUMPS on the KKT system), as long as the NLP's functions take; an
-        # SQP step is one small dense QP (DAQP, tens of microseconds).  Elastic mode relaxes a
-        # linearisation that has no feasible step instead of failing.  Where SQP stops short,
-        # IPOPT solves the round from the same start (``_solve_round``).
+        # SQP step is one small dense QP (DAQP, tens of microseconds).  DAQP, through CasADi, does
+        # not report a QP without a feasible step (it returns a useless one), so ``solve`` starts
+        # where the linearisation has one: s at the lowest margin, kinematic rows met.  Where SQP
+        # stops short anyway, IPOPT solves the round from the same start (``_solve_round``).
         sqp = {"qpsol": "daqp", "hessian_approximation": "limited-memory",
                "max_iter": self.options.max_iterations, "tol_pr": 1e-9, "tol_du": 1e-7,
-               "elastic_mode": True, "qpsol_options": {"error_on_fail": False},
+               "qpsol_options": {"error_on_fail": False},
                "print_header": False, "print_iteration": False, "print_status": False,
                "print_time": False, "calc_lam_p": False}
         self.sqp_solver = ca.nlpsol("gait_sqp", "sqpmethod", problem, sqp)
