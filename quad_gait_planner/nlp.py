@@ -411,9 +411,12 @@ class GaitNlp:
             p = np.concatenate([base, self._slot_parameters(base, slots)])
             solution, stats, count = self._solve_round(x, p, lbx, ubx, lbg, duals)
             iterations += count
-            x = np.clip(np.array(solution["x"]).ravel(), lbx, ubx)
+            solved = np.clip(np.array(solution["x"]).ravel(), lbx, ubx)
             duals = (np.array(solution["lam_x"]).ravel(), np.array(solution["lam_g"]).ravel())
-            values = self._check(x, command, state, base)
+            # The check depends on (per, yh, T) alone: a repeated command's solve stays put.
+            if not np.array_equal(solved[:3], x[:3]):
+                values = self._check(solved, command, state, base)
+            x = solved
             # Done when no checked sample falls below the margin s the slots promised.
             lowest = values["zmp"].min() - extra.get("zmp", 0.0)
             if lowest >= x[3] - self.options.exchange_tolerance or not stats["success"]:
