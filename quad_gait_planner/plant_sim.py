@@ -344,24 +344,25 @@ def motion_feedforward(robot: RobotModel, q: np.ndarray, v: np.ndarray, a: np.nd
     stance feet by ``distribute_wrench``.  Suitable as a trajectory's ``efforts``."""
     model, data = robot.model, robot.model.createData()
     feet = robot.foot_frame_ids
-    count = len(q)
-    torques = np.empty((count, 12))
-    for k in range(count):
-        tau_full = pin.rnea(model, data, q[k], v[k], a[k])
-        torques[k] = tau_full[6:]
-        legs = [leg for leg in range(4) if stance[k, leg]]
+    torques = np.empty((len(q), 12))
+    for q_k, v_k, a_k, stance_k, torque in zip(q, v, a, np.asarray(stance, dtype=bool).tolist(), torques):
+        tau_full = pin.rnea(model, data, q_k, v_k, a_k)
+        torque[:] = tau_full[6:]
+        legs = [leg for leg in range(4) if stance_k[leg]]
         if not legs:
             continue
-        pin.computeJointJacobians(model, data, q[k])
+        pin.computeJointJacobians(model, data, q_k)
         placement = data.oMi[1]
         rotation = placement.rotation
         jacobians = [pin.getFrameJacobian(model, data, feet[leg], _LWA)[:3, 6:] for leg in legs]
-        points = [data.oMf[feet[leg]].translation.tolist() for leg in legs]
+        # getFrameJacobian has placed the feet's frames; updateFramePlacement returns one for less
+        # than data.oMf[frame] costs.
+        points = [pin.updateFramePlacement(model, data, feet[leg]).translation.tolist() for leg in legs]
         forces = distribute_wrench((rotation @ tau_full[:3]).tolist(),
                                    (rotation @ tau_full[3:6]).tolist(),
                                    placement.translation.tolist(), points, ground_height, floor)
         for jacobian, force in zip(jacobians, forces):
-            torques[k] -= jacobian.T @ np.asarray(force)
+            torque -= jacobian.T @ np.asarray(force)
     return torques
 
 
@@ -631,6 +632,7 @@ class _ContactSet:
     models: Any
     datas: Any
     data: pin.Data
+    force_index: np.ndarray  # where the legs' forces (3 each) go in a flat 4 x 3 force array
 
 
 class PlantSimulator:
@@ -761,7 +763,8 @@ class PlantSimulator:
                 datas.append(constraint.createData())
             data = self._sim_model.createData()
             pin.initConstraintDynamics(self._sim_model, data, models, datas)
-            entry = _ContactSet(legs, models, datas, data)
+            force_index = np.array([3 * leg + i for leg in legs for i in range(3)])
+            entry = _ContactSet(legs, models, datas, data, force_index)
             self._sets[mask] = entry
         return entry
 
@@ -779,8 +782,10 @@ class PlantSimulator:
         self._slipping[leg] = False
 
     def _foot_positions(self, q: np.ndarray) -> list[list[float]]:
-        pin.framesForwardKinematics(self.model, self._data, q)
-        return [self._data.oMf[f].translation.tolist() for f in self._feet_ids]
+        # Only the feet's placements (framesForwardKinematics would place every frame of the model).
+        model, data = self.model, self._data
+        pin.forwardKinematics(model, data, q)
+        return [pin.updateFramePlacement(model, data, f).translation.tolist() for f in self._feet_ids]
 
     # --- dynamics pieces -------------------------------------------------------------------
     def _solve(self, q: np.ndarray, v: np.ndarray, explicit: np.ndarray, mask: int,
@@ -790,8 +795,9 @@ class PlantSimulator:
 
         explicit: the joint torque without its implicit part, kp (q* - q - dt v) + kd (v* - v)
         + ff.  base_force [N] (3, world axes, optional): an external force on the base at its
-        root-joint origin.  Returns (q'', contact legs, their forces (flat, 3 per leg), released [(leg,
-        the normal force it would have had)], applied joint torque).
+        root-joint origin.  Returns (q'', contact legs, their forces (flat, 3 per leg), where those go in
+        a flat 4 x 3 force array, released [(leg, the normal force it would have had)], applied joint
+        torque).
         """
         model = self._sim_model
         released: list[tuple[int, float]] = []
@@ -818,10 +824,10 @@ class PlantSimulator:
                     released.append((leg, float(normals[worst])))
                     mask &= ~(1 << leg)
                     continue
-                legs = entry.legs
+                legs, force_index = entry.legs, entry.force_index
             else:
                 acceleration = pin.aba(model, self._data, q, v, tau)
-                legs, lam = (), np.zeros(0)
+                legs, lam, force_index = (), np.zeros(0), None
             applied = joint_torque - implicit * acceleration[6:]
             over = np.abs(applied) > self.effort_limit
             if over.any():
@@ -832,7 +838,7 @@ class PlantSimulator:
                 joint_torque = np.where(over, np.sign(applied) * self.effort_limit, joint_torque)
                 tau[6:] = joint_torque
                 continue
-            return acceleration, legs, lam, released, applied
+            return acceleration, legs, lam, force_index, released, applied
 
     def _impact(self, q: np.ndarray, v: np.ndarray, mask: int,
                 landing: int) -> tuple[np.ndarray, list[tuple[int, float]]]:
@@ -893,7 +899,7 @@ class PlantSimulator:
             block = pin.getFrameJacobian(model, data, frame, _LWA)[:3, 6 + 3 * leg:9 + 3 * leg]
             drift = pin.getFrameClassicalAcceleration(model, data, frame, _LWA).linear
             blocks.append(block)
-            points.append(data.oMf[frame].translation.tolist())   # placed by getFrameJacobian
+            points.append(pin.updateFramePlacement(model, data, frame).translation.tolist())
             targets.append((-(block @ joint_acceleration[3 * leg:3 * leg + 3] + drift)).tolist())
         levers = [[p[i] - origin[i] for i in range(3)] for p in points]
         linear, angular = _rigid_fit(levers, targets)
@@ -950,7 +956,8 @@ class PlantSimulator:
                                                     self._contact if planned is None else planned)
 
         # Dynamics with the current contacts; pulling contacts are released.
-        acceleration, legs, lam, released, torque = self._solve(q, v, explicit, self._mask(), base_force)
+        acceleration, legs, lam, force_index, released, torque = self._solve(q, v, explicit, self._mask(),
+                                                                             base_force)
         for leg, normal in released:
             self._release(leg)
             events.append(PlantEvent(EventKind.LIFTOFF, t_end, leg,
@@ -961,11 +968,11 @@ class PlantSimulator:
                                          "the plan has it in stance", normal))
 
         # Contact forces, friction-cone check (onset only) and centre of pressure.
-        forces = np.zeros((4, 3))
+        forces = np.zeros(12)
         cop = [math.nan, math.nan]
         if legs:
             flat = lam.tolist()
-            forces[list(legs)] = lam.reshape(-1, 3)
+            forces[force_index] = lam
             total = moment_x = moment_y = 0.0
             mu, slip_force = config.mu, self._slip_force
             for index, leg in enumerate(legs):
@@ -1026,7 +1033,7 @@ class PlantSimulator:
                     self._fallen = True
                     events.append(PlantEvent(EventKind.FALL, t_end, None, *fall))
             status = STATUS_FELL if self._fallen else STATUS_OK
-        return (t_end, q_next, v_next, torque, forces, list(self._contact), feet, cop,
+        return (t_end, q_next, v_next, torque, forces.reshape(4, 3), list(self._contact), feet, cop,
                 tuple(events), status)
 
     def _fall_check(self, q: np.ndarray) -> Optional[tuple[str, float]]:
@@ -1112,7 +1119,9 @@ class PlantSimulator:
 
         count = int(math.floor((t1 - t0) / dt + 1e-9))
         ends = t0 + dt * np.arange(1, count + 1)
-        target_q, target_v, target_a, efforts = trajectory.sample(ends, self.config.interpolation)
+        # Per-step rows as a list of views: indexing a 2-D array at every step costs more.
+        target_q, target_v, target_a, efforts = (None if values is None else list(values) for values in
+                                                 trajectory.sample(ends, self.config.interpolation))
         planned = tip_planned = None
         if schedule is not None:
             middle = ends - 0.5 * dt

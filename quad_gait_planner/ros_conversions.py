@@ -60,12 +60,38 @@ def seconds_of(stamp) -> float:
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
-def _pose(position: np.ndarray, quaternion: np.ndarray) -> Pose:
-    pose = Pose()
-    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
-    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
-     pose.orientation.w) = (float(v) for v in quaternion)
+def _split_all(seconds: np.ndarray) -> tuple[list[int], list[int]]:
+    """``_split`` of every entry: (whole seconds, nanoseconds) lists."""
+    whole = np.floor(seconds)
+    nanoseconds = np.rint((seconds - whole) * 1e9)  # rint rounds half to even, as round() does
+    carry = nanoseconds >= 1e9
+    whole[carry] += 1.0
+    nanoseconds[carry] -= 1e9
+    return whole.astype(np.int64).tolist(), nanoseconds.astype(np.int64).tolist()
+
+
+def _float_list(values) -> array.array:
+    """float64[] field content without the generated setter's per-element checks."""
+    return array.array("d", np.ascontiguousarray(values, dtype=float).tobytes())
+
+
+def _float_rows(matrix: np.ndarray) -> list[array.array]:
+    """The rows of an N x M matrix as float64[] field contents (see _float_list)."""
+    flat, width = _float_list(matrix), matrix.shape[1]
+    return [flat[k:k + width] for k in range(0, len(flat), width)]
+
+
+def _set_pose(pose: Pose, x: float, y: float, z: float, qx: float, qy: float, qz: float, qw: float) -> Pose:
+    """Fill ``pose`` in place (message constructors build every default sub-message anyway)."""
+    position, orientation = pose.position, pose.orientation
+    position.x, position.y, position.z = x, y, z
+    orientation.x, orientation.y, orientation.z, orientation.w = qx, qy, qz, qw
     return pose
+
+
+def _poses(q: np.ndarray) -> list[Pose]:
+    """A Pose per row of q (position, then quaternion x y z w in q[:, :7])."""
+    return [_set_pose(Pose(), *row) for row in q[:, :7].tolist()]
 
 
 def joint_trajectory_msg(plan: GaitPlan, robot: RobotModel, start: float, frame_id: str) -> JointTrajectory:
@@ -74,15 +100,16 @@ def joint_trajectory_msg(plan: GaitPlan, robot: RobotModel, start: float, frame_
     message = JointTrajectory()
     message.header = Header(stamp=time_msg(start), frame_id=frame_id)
     message.joint_names = list(robot.joint_names)
-    q_index, v_index = robot.joint_q_indices(), robot.joint_v_indices()
-    motion, origin = plan.motion, float(plan.motion.time[0])
-    for k in range(len(motion.time)):
+    v_index, motion = robot.joint_v_indices(), plan.motion
+    rows = zip(_float_rows(motion.q[:, robot.joint_q_indices()]), _float_rows(motion.v[:, v_index]),
+               _float_rows(motion.a[:, v_index]), *_split_all(motion.time - motion.time[0]))
+    points = []
+    for positions, velocities, accelerations, sec, nanosec in rows:
         point = JointTrajectoryPoint()
-        point.positions = motion.q[k, q_index].tolist()
-        point.velocities = motion.v[k, v_index].tolist()
-        point.accelerations = motion.a[k, v_index].tolist()
-        point.time_from_start = duration_msg(float(motion.time[k]) - origin)
-        message.points.append(point)
+        point.positions, point.velocities, point.accelerations = positions, velocities, accelerations
+        point.time_from_start.sec, point.time_from_start.nanosec = sec, nanosec
+        points.append(point)
+    message.points = points
     return message
 
 
@@ -94,7 +121,7 @@ def contact_mask(stance: np.ndarray) -> list[int]:
 
 def stance_from_mask(mask) -> np.ndarray:
     """Inverse of contact_mask: N x 4 booleans."""
-    values = np.asarray(list(mask), dtype=int)
+    values = np.array(mask, dtype=int)
     return ((values[:, None] >> np.arange(len(LEG_NAMES))) & 1).astype(bool)
 
 
@@ -119,13 +146,12 @@ def gait_plan_msg(plan: GaitPlan, command: StepCommandMsg, stamp: float, frame_i
     message.leg_names = list(LEG_NAMES)
     if plan.success:
         motion = plan.motion
-        message.time = (motion.time - motion.time[0]).tolist()
-        message.base_poses = [_pose(q[:3], q[3:7]) for q in motion.q]
-        message.planned_zmp_x = plan.zmp[:, 0].tolist()
-        message.planned_zmp_y = plan.zmp[:, 1].tolist()
-        message.contact_mask = contact_mask(plan.samples.stance)
-        message.foot_positions = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))
-                                  for p in plan.samples.foot_position.reshape(-1, 3)]
+        message.time = _float_list(motion.time - motion.time[0])
+        message.base_poses = _poses(motion.q)
+        message.planned_zmp_x = _float_list(plan.zmp[:, 0])
+        message.planned_zmp_y = _float_list(plan.zmp[:, 1])
+        message.contact_mask = array.array("B", contact_mask(plan.samples.stance))
+        message.foot_positions = _points(plan.samples.foot_position.reshape(-1, 3))
     return message
 
 
@@ -133,8 +159,11 @@ def _color(r: float, g: float, b: float, a: float = 1.0) -> ColorRGBA:
     return ColorRGBA(r=r, g=g, b=b, a=a)
 
 
-def _points(xy: np.ndarray, z: float = 0.0) -> list[Point]:
-    return [Point(x=float(p[0]), y=float(p[1]), z=z) for p in xy]
+def _points(points: np.ndarray, z: float | None = None) -> list[Point]:
+    """A Point per row (x, y, and z from the row or, when given, ``z``)."""
+    if z is not None:
+        return [Point(x=x, y=y, z=z) for x, y in np.asarray(points, dtype=float)[:, :2].tolist()]
+    return [Point(x=x, y=y, z=z) for x, y, z in np.asarray(points, dtype=float)[:, :3].tolist()]
 
 
 def zmp_markers(plan: GaitPlan, stamp: float, frame_id: str, namespace: str = "planned") -> MarkerArray:
@@ -149,8 +178,7 @@ def zmp_markers(plan: GaitPlan, stamp: float, frame_id: str, namespace: str = "p
     markers.markers.append(route)
     samples = plan.samples
     seen, index = set(), 0
-    for k in range(len(samples.time)):
-        key = (int(samples.step[k]), int(samples.phase[k]))
+    for k, key in enumerate(zip(samples.step.tolist(), samples.phase.tolist())):
         if key in seen:
             continue
         seen.add(key)
@@ -174,10 +202,16 @@ def base_path_msg(plan: GaitPlan, stamp: float, frame_id: str) -> Path:
     """The planned base path as nav_msgs/Path (one pose per output sample)."""
     header = Header(stamp=time_msg(stamp), frame_id=frame_id)
     path = Path(header=header)
-    origin = float(plan.motion.time[0])
-    for q, t in zip(plan.motion.q, plan.motion.time):
-        path.poses.append(PoseStamped(header=Header(stamp=time_msg(stamp + float(t) - origin),
-                                                    frame_id=frame_id), pose=_pose(q[:3], q[3:7])))
+    motion = plan.motion
+    poses = []
+    stamps = _split_all(stamp + motion.time - float(motion.time[0]))
+    for row, sec, nanosec in zip(motion.q[:, :7].tolist(), *stamps):
+        stamped = PoseStamped()
+        stamped.header.stamp.sec, stamped.header.stamp.nanosec = sec, nanosec
+        stamped.header.frame_id = frame_id
+        _set_pose(stamped.pose, *row)
+        poses.append(stamped)
+    path.poses = poses
     return path
 
 
@@ -203,10 +237,51 @@ def trajectory_target_from_msg(msg: JointTrajectory, robot: RobotModel) -> Joint
     points = msg.points
     if len(points) < 2:
         raise ValueError(f"points: need at least 2 points, got {len(points)}")
+    # The common case in bulk (this runs on the node's executor thread while the simulation runs
+    # on another, so per-element Python work here slows the simulation down); a trajectory it
+    # does not accept is walked point by point to name the first offending field.
+    columns = _regular_columns(points, len(names))
+    if columns is None:
+        columns = _checked_columns(points, names)
+    times, positions, velocities, accelerations, efforts = columns
+    return JointTrajectoryTarget(times, tuple(names), positions, velocities, accelerations,
+                                 efforts).for_robot(robot)
+
+
+_POINT_FIELDS = ("positions", "velocities", "accelerations", "effort")
+
+
+def _regular_columns(points, width: int) -> tuple | None:
+    """(times, positions, velocities, accelerations, efforts or None) of points whose times are
+    finite, >= 0 and strictly increasing and whose fields all have ``width`` finite values
+    (accelerations and effort: or none, in every point); None for any other points."""
+    times = np.array([seconds_of(point.time_from_start) for point in points])
+    if not (np.all(np.isfinite(times)) and times[0] >= 0.0 and np.all(np.diff(times) > 0.0)):
+        return None
+    columns = []
+    for field in _POINT_FIELDS:
+        rows = [getattr(point, field) for point in points]
+        sizes = set(map(len, rows))
+        if sizes == {0} and field in ("accelerations", "effort"):
+            columns.append(np.zeros((len(points), width)) if field == "accelerations" else None)
+            continue
+        if sizes != {width}:
+            return None
+        # float64[] fields hold array.array('d') (the generated setters convert anything else),
+        # whose buffers join without a Python float per value.
+        values = np.frombuffer(b"".join(rows), dtype=float).reshape(len(points), width)
+        if not np.all(np.isfinite(values)):
+            return None
+        columns.append(values)
+    return (times, *columns)
+
+
+def _checked_columns(points, names: list[str]) -> tuple:
+    """_regular_columns' result, point by point; raises ValueError naming the first offending
+    point and field."""
     count, width = len(points), len(names)
     times = np.empty(count)
-    columns = {field: np.zeros((count, width)) for field in ("positions", "velocities", "accelerations",
-                                                               "effort")}
+    columns = {field: np.zeros((count, width)) for field in _POINT_FIELDS}
     optional_given = {}
     for k, point in enumerate(points):
         t = seconds_of(point.time_from_start)
@@ -234,8 +309,7 @@ def trajectory_target_from_msg(msg: JointTrajectory, robot: RobotModel) -> Joint
                 raise ValueError(f"points[{k}].{field}: non-finite value for joint {bad!r}")
             values[k] = row
     efforts = columns["effort"] if optional_given.get("effort") else None
-    return JointTrajectoryTarget(times, tuple(names), columns["positions"], columns["velocities"],
-                                 columns["accelerations"], efforts).for_robot(robot)
+    return times, columns["positions"], columns["velocities"], columns["accelerations"], efforts
 
 
 def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -255,11 +329,6 @@ def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np
     base = np.array([[p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y,
                       p.orientation.z, p.orientation.w] for p in msg.base_poses])
     return np.asarray(msg.time, dtype=float), base, stance_from_mask(msg.contact_mask)
-
-
-def _float_list(values) -> array.array:
-    """float64[] field content without the generated setter's per-element checks."""
-    return array.array("d", np.ascontiguousarray(values, dtype=float).tobytes())
 
 
 def _stamp(header: Header, stamp: float, frame_id: str = "") -> None:
