@@ -212,7 +212,7 @@ def our_side(args, runs: int, cycle: float) -> tuple[list, dict]:
     counts["planned_peak_torque"] = float(np.abs(trajectory.efforts).max())
     counts["planned_zmp_margin"] = float(plan.recheck_margin)
     row = Row(label, 4 * command.step_duration, cold,
-              f"cold plan(); warm {spread(warm)} ms; IPOPT alone {spread(solver_times)} ms; "
+              f"cold plan(); warm {spread(warm)} ms; the NLP solve alone {spread(solver_times)} ms; "
               f"per {plan.per:.3f}, yh {1e3 * plan.yh:.1f} mm", counts, report, margins, robot)
     return [row], info
 
@@ -356,9 +356,13 @@ def main() -> int:
     median_ours = statistics.median(ours[0].solve)
     median_croc = statistics.median(rows[1].solve)
     ok = all(r.metrics["tips"] == r.metrics["slips"] == r.metrics["falls"] == 0 for r in ours)
-    speedup = median_croc / median_ours
-    verdict = (f"target: >= {TARGET_SPEEDUP:.0f}x faster than crocoddyl's solve with no tip, slip or "
-               f"fall: {speedup:.1f}x, {'no' if ok else 'with'} tip/slip/fall -> "
+    # The issue compares the two over the same cycle: crocoddyl's own where ours plans it, else
+    # ours (crocoddyl solved again, stretched to it).
+    same_cycle = rows[3] if matched is not None else rows[1]
+    speedup = statistics.median(same_cycle.solve) / median_ours
+    verdict = (f"target: >= {TARGET_SPEEDUP:.0f}x faster than crocoddyl's solve over the same cycle "
+               f"({same_cycle.cycle:.2f} s) with no tip, slip or fall: {speedup:.1f}x, "
+               f"{'no' if ok else 'with'} tip/slip/fall -> "
                f"{'met' if ok and speedup >= TARGET_SPEEDUP else 'NOT met'}")
     print()
     for row in rows:
@@ -370,8 +374,7 @@ def main() -> int:
           f"{info['start_pose_difference']:.2e}")
     print(f"  {verdict}")
     if matched is not None:
-        print(f"  at our cycle: crocoddyl's solve / our plan() = "
-              f"{statistics.median(rows[3].solve) / median_ours:.1f}x")
+        print(f"  crocoddyl's solve at its own cycle / our plan() at ours = {median_croc / median_ours:.1f}x")
 
     plot(rows, args.figure, PlannerConfig().nlp.zmp_margin)
     summary = {"table": text, "verdict": verdict, "ours": info,

@@ -13,8 +13,8 @@ class is built first, untimed.  Then, per command,
           call so that its speed-search NLP is built too;
     plan+ the same, over the successful commands only (no speed search).
 
-Reported per (robot, mode): n, p50 and p95 of the wall time [ms], mean IPOPT iterations, and
-how many commands succeeded.
+Reported per (robot, mode): n, p50 and p95 of the wall time [ms], mean solver iterations (SQP,
+plus IPOPT's where it took over), and how many commands succeeded.
 
     scripts/with_env.sh python bench/bench_planner.py [--quick] [--robot default|solo12|both]
 """

@@ -314,13 +314,13 @@ class Planner:
             result = nlp.solve(command, state, margin, warm_start, extra_margins=extra)
             total_time += result.solve_time
             total_iterations += result.iterations
-            # IPOPT may stop short (iteration limit, restoration failure) at a point that meets
+            # The solver may stop short (iteration limit, a stalled line search) at a point that meets
             # every sampled constraint; the dense re-check below then decides, as for any solve.
             if nlp.worst_violation(result, margin) is not None:
                 reason = self._describe(nlp, result, margin, command, state)
                 speed, fastest = self._max_feasible_speed(command, state, margin)
                 if speed is not None and speed >= command.speed * (1 - 1e-6) and attempt == 0:
-                    # The commanded speed itself is feasible: the plan solve stalled (IPOPT can,
+                    # The commanded speed itself is feasible: the plan solve stalled (the solver can,
                     # from a poor start). Solve again from the feasible point the search found.
                     result = nlp.solve(command, state, margin, None, extra_margins=extra,
                                        initial_guess=fastest.warm_start[0])
