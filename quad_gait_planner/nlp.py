@@ -448,8 +448,8 @@ class GaitNlp:
 
     def _solve_round(self, x, p, lbx, ubx, lbg, duals) -> tuple[dict, dict, int]:
         """One solve with the ZMP rows fixed: SQP, then IPOPT from the same start where SQP
-        does not converge (its line search can stall on this minimax problem, a few percent of
-        cold solves); (solution, the last solver's stats, iterations of both)."""
+        does not converge (its line search can stall on this minimax problem from a poor start);
+        (solution, the last solver's stats, iterations of both)."""
         arguments = {} if duals is None else {"lam_x0": duals[0], "lam_g0": duals[1]}
         bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": self.ubg}
         solution = self.sqp_solver(x0=x, p=p, **bounds, **arguments)
