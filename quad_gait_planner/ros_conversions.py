@@ -359,10 +359,8 @@ def odometry_msg(stamp: float, frame_id: str, child_frame_id: str, q: np.ndarray
     message = Odometry() if into is None else into
     _stamp(message.header, stamp, frame_id)
     message.child_frame_id = child_frame_id
-    pose, twist = message.pose.pose, message.twist.twist
-    values = q[:7].tolist()
-    pose.position.x, pose.position.y, pose.position.z = values[:3]
-    pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w = values[3:]
+    _set_pose(message.pose.pose, *q[:7].tolist())
+    twist = message.twist.twist
     values = v[:6].tolist()
     twist.linear.x, twist.linear.y, twist.linear.z = values[:3]
     twist.angular.x, twist.angular.y, twist.angular.z = values[3:]
