@@ -431,7 +431,8 @@ class GaitNlp:
             iterations=iterations, solve_time=elapsed,
             warm_start=(x, duals[0], duals[1], self._slot_fractions(slots)), constraints=values)
 
-    def _moved_duals(self, lam_g: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    @staticmethod
+    def _moved_duals(lam_g: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
         """The constraint duals for ZMP rows moved from slots ``old`` to ``new``: a (sample, edge)
         pair kept keeps its multiplier, a new one starts at 0.  Without this a multiplier stays
         with its row index while the row itself moves, and SQP spends iterations undoing that."""
