@@ -173,14 +173,16 @@ _BEZIER_TO_POWER = np.array([[math.comb(5, i) * math.comb(5 - i, j - i) * (-1) *
 """Quintic Bezier control points -> coefficients of u^0..u^5 (B_i^5 expanded)."""
 
 
-def _curve(points: list, duration: float, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Position, velocity, acceleration of a numeric scalar quintic at phase fractions u."""
+def _curves(points: list, duration: float, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity, acceleration (m x c each) of c numeric scalar quintics of one duration
+    [s], given as c lists of 6 control points, at phase fractions u (m)."""
     # In the power basis: the planner's 1 kHz re-check samples every curve of a cycle, and the
-    # validated Bernstein evaluation costs ~10x more per call.
-    coefficients = _BEZIER_TO_POWER @ np.array(points, dtype=float)      # in powers of u
+    # validated Bernstein evaluation costs ~10x more per call.  Curves sharing u and duration
+    # share one power table: the per-call overhead of numpy is most of the cost here.
+    coefficients = _BEZIER_TO_POWER @ np.array(points, dtype=float).T     # 6 x c, powers of u
     powers = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)[:, None] ** np.arange(6)
-    rate = coefficients[1:] * np.arange(1, 6) / float(duration)
-    curvature = rate[1:] * np.arange(1, 5) / float(duration)
+    rate = coefficients[1:] * (np.arange(1, 6) / float(duration))[:, None]
+    curvature = rate[1:] * (np.arange(1, 5) / float(duration))[:, None]
     return powers @ coefficients, powers[:, :5] @ rate, powers[:, :4] @ curvature
 
 
@@ -192,19 +194,26 @@ def segment_keypoints_batch(segment: Segment, u: np.ndarray) -> tuple[np.ndarray
     u = np.asarray(u, dtype=float)
     count = len(u)
     body = np.zeros((3, count, 3))
-    x = _curve(segment.body_x, segment.body_x_duration, segment.body_u0 + u * segment.body_du)
-    y = (_curve(segment.body_y, segment.duration, u) if segment.phase == 1
-         else (np.full(count, float(segment.body_y[-1])), np.zeros(count), np.zeros(count)))
+    x = _curves([segment.body_x], segment.body_x_duration, segment.body_u0 + u * segment.body_du)
+    # The curves on the phase's own time: the body's y in phase 1, the swing foot's x and z after.
+    own = ([segment.body_y] if segment.phase == 1 else []) + (
+        [segment.swing_x, segment.swing_z] if segment.swing_leg is not None else [])
+    curves = _curves(own, segment.duration, u) if own else None
     for k in range(3):
-        body[k, :, 0], body[k, :, 1] = x[k], y[k]
+        body[k, :, 0] = x[k][:, 0]
+    if segment.phase == 1:
+        for k in range(3):
+            body[k, :, 1] = curves[k][:, 0]
+    else:
+        body[0, :, 1] = float(segment.body_y[-1])
     body[0, :, 2] = float(segment.body_z)
     feet = np.zeros((3, count, len(LEG_NAMES), 3))
     feet[0] = np.array(segment.feet, dtype=float)[None]
     if segment.swing_leg is not None:
-        fx = _curve(segment.swing_x, segment.duration, u)
-        fz = _curve(segment.swing_z, segment.duration, u)
+        first = 1 if segment.phase == 1 else 0
         for k in range(3):
-            feet[k, :, segment.swing_leg, 0], feet[k, :, segment.swing_leg, 2] = fx[k], fz[k]
+            feet[k, :, segment.swing_leg, 0] = curves[k][:, first]
+            feet[k, :, segment.swing_leg, 2] = curves[k][:, first + 1]
         feet[0, :, segment.swing_leg, 1] = float(segment.swing_y)
     return body[0], body[1], body[2], feet[0], feet[1], feet[2]
 

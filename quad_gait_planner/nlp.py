@@ -292,6 +292,17 @@ class GaitNlp:
 
         # Where the exchange looks for each phase's lowest margins.
         self._phase_samples = self._phase_samples_of(self.zmp_layout)
+        self._zmp_segments = np.array([index for index, _ in self.zmp_layout])
+        self._zmp_fractions = np.array([u for _, u in self.zmp_layout])
+        # The check's samples per segment: the ZMP layout's fractions, then the kinematic one's;
+        # _check_order sorts the samples so evaluated into the ZMP layout, then the kinematic one.
+        kinematic_samples = self._phase_samples_of(self.kinematic_layout)
+        self._check_fractions = [np.concatenate([[self.zmp_layout[k][1] for k in zmp],
+                                                 [self.kinematic_layout[k][1] for k in kinematic]])
+                                 for zmp, kinematic in zip(self._phase_samples, kinematic_samples)]
+        layout_of = np.concatenate([np.repeat([0, 1], [len(zmp), len(kinematic)])
+                                    for zmp, kinematic in zip(self._phase_samples, kinematic_samples)])
+        self._check_order = np.argsort(layout_of, kind="stable")
 
     def _kinematic_slacks(self, name: str, output):
         """A kinematic family's slack rows (rows x samples) from its output at the samples: the
@@ -332,21 +343,20 @@ class GaitNlp:
     def _slot_fractions(self, slots: np.ndarray) -> np.ndarray:
         """Slots as (u, edge) rows, zmp_slots per phase in phase order: independent of the layout,
         so that a warm start carries over to the NLP of another duration class."""
-        return np.column_stack([[self.zmp_layout[k][1] for k in slots[:, 0]], slots[:, 1]])
+        return np.column_stack([self._zmp_fractions[slots[:, 0]], slots[:, 1]])
 
     def _slots_at(self, fractions: np.ndarray) -> np.ndarray:
         """``_slot_fractions`` back to (check sample, edge) pairs: each u's nearest sample."""
         count, slots = self.options.zmp_slots, []
         for k, (u, edge) in enumerate(fractions):
             samples = self._phase_samples[k // count]
-            nearest = samples[np.argmin(np.abs([self.zmp_layout[i][1] - u for i in samples]))]
+            nearest = samples[np.argmin(np.abs(self._zmp_fractions[samples] - u))]
             slots.append((nearest, int(edge)))
         return np.array(slots, dtype=int)
 
     def _slot_parameters(self, base: np.ndarray, slots: np.ndarray) -> np.ndarray:
         """Per slot (u, n_x, n_y, offset): its phase fraction and its edge's half-plane."""
-        segments = np.array([self.zmp_layout[sample][0] for sample, _ in slots])
-        fractions = np.array([self.zmp_layout[sample][1] for sample, _ in slots])
+        segments, fractions = self._zmp_segments[slots[:, 0]], self._zmp_fractions[slots[:, 0]]
         first = self._plane_offset + segments * EDGES * 3 + slots[:, 1] * 3
         return np.column_stack([fractions, base[first[:, None] + np.arange(3)]]).ravel()
 
@@ -467,35 +477,42 @@ class GaitNlp:
     def _numeric_segments(self, x: np.ndarray, command: StepCommand, state: GaitState) -> list:
         return cycle_segments(command, state, self.sequence, float(x[0]), float(x[1]), float(x[2]))
 
-    def _inputs_at(self, segments, layout) -> list[np.ndarray]:
-        """The key points at every sample of a layout, as the compiled functions' six inputs."""
-        parts = [segment_keypoints_batch(segment, np.array([layout[k][1] for k in samples]))
-                 for segment, samples in zip(segments, self._phase_samples_of(layout))]
-        body_p, body_v, body_a, feet_p, feet_v, feet_a = (np.concatenate(k) for k in zip(*parts))
-        count = len(body_p)
-        return [body_p.T, body_v.T, body_a.T, feet_p.reshape(count, 12).T, feet_v.reshape(count, 12).T,
-                feet_a.reshape(count, 12).T]
+    def _check_inputs(self, segments) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """The key points at every sample of the ZMP and the kinematic layouts, each as the
+        compiled functions' six inputs (one sample per column)."""
+        # Per segment, both layouts' fractions in one evaluation: numpy's per-call overhead is
+        # most of what evaluating a segment costs.
+        parts = [segment_keypoints_batch(segment, u) for segment, u in zip(segments, self._check_fractions)]
+        keys = [np.concatenate(k) for k in zip(*parts)]                   # samples in segment order
+        zmp_count = len(self.zmp_layout)
+        inputs = []
+        for chosen in (self._check_order[:zmp_count], self._check_order[zmp_count:]):
+            body_p, body_v, body_a, feet_p, feet_v, feet_a = (k[chosen] for k in keys)
+            count = len(chosen)
+            inputs.append([body_p.T, body_v.T, body_a.T, feet_p.reshape(count, 12).T,
+                           feet_v.reshape(count, 12).T, feet_a.reshape(count, 12).T])
+        return inputs[0], inputs[1]
 
     def _check(self, x: np.ndarray, command: StepCommand, state: GaitState,
                base: np.ndarray) -> dict[str, np.ndarray]:
         """Every family's slack rows at every sample of its layout for the decision values x, in
         the order of ``ROWS_PER_SAMPLE`` within each sample."""
-        segments = self._numeric_segments(x, command, state)
-        zmp = self._zmp_batch(*self._inputs_at(segments, self.zmp_layout))[0]
+        zmp_inputs, kinematic_inputs = self._check_inputs(self._numeric_segments(x, command, state))
+        zmp = self._zmp_batch(*zmp_inputs)[0]
         first = self._plane_offset
         planes = base[first:first + SEGMENTS_PER_CYCLE * EDGES * 3].reshape(SEGMENTS_PER_CYCLE, EDGES, 3)
-        planes = planes[[index for index, _ in self.zmp_layout]]        # samples x edges x 3
+        planes = planes[self._zmp_segments]                               # samples x edges x 3
         values = {"zmp": (planes[:, :, 0] * zmp[0, :, None] + planes[:, :, 1] * zmp[1, :, None]
                           - planes[:, :, 2]).ravel()}
-        outputs = self._kinematics_batch(*self._inputs_at(segments, self.kinematic_layout))
+        outputs = self._kinematics_batch(*kinematic_inputs)
         for name, output in zip(CONSTRAINT_FAMILIES[1:], outputs):
             values[name] = self._kinematic_slacks(name, output).T.ravel()
         return values
 
     def planned_zmp(self, result: NlpResult, command: StepCommand, state: GaitState) -> np.ndarray:
         """The symbolic ZMP at the constraint samples (count x 2) [m] for a solution."""
-        segments = self._numeric_segments(result.warm_start[0], command, state)
-        return self._zmp_batch(*self._inputs_at(segments, self.zmp_layout))[0][:2].T
+        zmp_inputs, _ = self._check_inputs(self._numeric_segments(result.warm_start[0], command, state))
+        return self._zmp_batch(*zmp_inputs)[0][:2].T
 
     def worst_violation(self, result: NlpResult, margin: float) -> tuple[str, int, float, float] | None:
         """(family, segment index, phase fraction u, amount) of the most violated per-sample

@@ -11,6 +11,7 @@ A degenerate polygon has no interior, so every point's signed distance is <= 0
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -107,6 +108,11 @@ class SupportPolygon:
                 )
         vertices.flags.writeable = False
         object.__setattr__(self, "vertices", vertices)
+        # Kept: the planner asks a polygon for its half-planes at every solve.
+        halfplanes = _edge_halfplanes(vertices)
+        for array in halfplanes:
+            array.flags.writeable = False
+        object.__setattr__(self, "_halfplanes", halfplanes)
 
     @classmethod
     def from_points(cls, points: ArrayLike) -> SupportPolygon:
@@ -118,6 +124,14 @@ class SupportPolygon:
         distinct point gives a point.
         """
         array = _finite_points(points, "points")
+        # A gait cycle's dozen polygons are asked for many times per plan (every solve, every
+        # check), and building one costs ~0.2 ms of numpy calls: recent hulls are kept by their
+        # points' bytes.  Sharing is safe, since a SupportPolygon is immutable.
+        return _cached_hull(cls, array.shape[0], array.tobytes())
+
+    @classmethod
+    def _hull(cls, array: FloatArray) -> SupportPolygon:
+        """Andrew's monotone chain on finite points (n, 2)."""
         # np.unique sorts rows lexicographically (x, then y), which monotone chain needs, and drops
         # exact duplicates.
         ordered = np.unique(array, axis=0)
@@ -169,7 +183,7 @@ class SupportPolygon:
         line's two sides plus one cap at each end (4 rows), a point gives the
         four axis-aligned sides through it (4 rows, h = -max(|dx|, |dy|)).
         """
-        return _edge_halfplanes(self.vertices)
+        return self._halfplanes
 
     def signed_distance(self, point_or_points: ArrayLike) -> float | FloatArray:
         """Return the signed distance [m] from ground point(s) (x, y) [m], world frame, to the polygon.
@@ -210,6 +224,11 @@ class SupportPolygon:
             raise ValueError(f"tolerance must be finite and >= 0 [m], got {tolerance!r}")
         distance = self.signed_distance(point_or_points)
         return bool(distance >= -tolerance) if np.ndim(distance) == 0 else distance >= -tolerance
+
+
+@lru_cache(maxsize=512)
+def _cached_hull(cls: type, count: int, points: bytes) -> SupportPolygon:
+    return cls._hull(np.frombuffer(points, dtype=float).reshape(count, 2))
 
 
 def _edge_halfplanes(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:

@@ -77,6 +77,23 @@ def test_hull_ignores_order_duplicates_and_collinear_points() -> None:
         np.testing.assert_array_equal(hull.vertices, reference.vertices)
 
 
+def test_hulls_are_kept_by_value_not_by_array() -> None:
+    """from_points keeps recent hulls: one built from an array edited in place afterwards must
+    not be handed out for the array's new points, and an edited array must get its own hull."""
+    points = np.array(UNIT_SQUARE, dtype=float)
+    square = SupportPolygon.from_points(points)
+    points[2] = (3.0, 3.0)                       # the same array object, now other points
+    stretched = SupportPolygon.from_points(points)
+    assert square.area == pytest.approx(1.0)
+    assert stretched.area == pytest.approx(SupportPolygon(np.array(
+        [(0.0, 0.0), (1.0, 0.0), (3.0, 3.0), (0.0, 1.0)])).area)
+    np.testing.assert_array_equal(SupportPolygon.from_points(UNIT_SQUARE).vertices, square.vertices)
+    with pytest.raises(ValueError):
+        square.vertices[0, 0] = 5.0              # what is shared cannot be edited
+    with pytest.raises(ValueError):
+        square.edge_halfplanes()[0][0, 0] = 5.0
+
+
 def test_halfplanes_are_unit_inward_and_match_inside_distance() -> None:
     rng = np.random.default_rng(1)
     stance_feet = [(0.3, -0.2), (0.35, 0.15), (-0.3, 0.2), (-0.25, -0.18)]
