@@ -55,6 +55,9 @@ SPARE_EDGE_OFFSET = 10.0
 PLAN_MARGIN_FLOOR = -1.0
 """[m] Lower bound of s in plan mode: far below any margin a gait can have, so never binding."""
 
+ACTIVE_TOLERANCE = 1e-5
+"""[m, -] How close to its bound a constraint counts as active for a carried multiplier."""
+
 VARIABLES = ("per", "yh", "T", "s")
 CONSTRAINT_FAMILIES = ("zmp", "joint_limits", "reach", "knee_clearance")
 ROWS_PER_SAMPLE = {"zmp": EDGES, "joint_limits": 24, "reach": 12, "knee_clearance": 4}
@@ -416,6 +419,8 @@ class GaitNlp:
             # first linearisation always has a feasible step (from another command's answer the
             # old s is usually above this command's margins).
             x[3] = np.clip(zmp_rows.min() - extra.get("zmp", 0.0), lbx[3], ubx[3])
+        if duals is not None:
+            duals = self._complementary_duals(duals, x, lbx, ubx, lbg, values, slots)
         iterations = 0
         for _ in range(self.options.exchange_rounds):
             p = np.concatenate([base, self._slot_parameters(base, slots)])
@@ -450,6 +455,36 @@ class GaitNlp:
         kept = {(int(k), int(e)): lam_g[i] for i, (k, e) in enumerate(old)}
         zmp = np.array([kept.get((int(k), int(e)), 0.0) for k, e in new])
         return np.concatenate([zmp, lam_g[count:]])
+
+    def _kinematic_rows(self, values: dict[str, np.ndarray]) -> np.ndarray:
+        """The NLP's kinematic rows (a soft minimum per family and phase, in g's order) from the
+        check's slack rows: the numeric twin of the symbolic rows in ``_build``."""
+        rows = []
+        for name in CONSTRAINT_FAMILIES[1:]:
+            slack = values[name].reshape(len(self.kinematic_layout), ROWS_PER_SAMPLE[name])
+            sharpness = self.options.sharpness[name]
+            for samples in self._phase_samples_of(self.kinematic_layout):
+                part = slack[samples].ravel()
+                low = part.min()
+                rows.append(low - np.log(np.sum(np.exp(-sharpness * (part - low)))) / sharpness)
+        return np.array(rows)
+
+    def _complementary_duals(self, duals: tuple[np.ndarray, np.ndarray], x: np.ndarray,
+                             lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray,
+                             values: dict[str, np.ndarray], slots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Carried multipliers, with those of the constraints not active at the start set to 0.
+
+        CasADi's SQP tests convergence by primal feasibility and stationarity alone, without
+        complementarity: started with another solve's multipliers on rows that are no longer
+        active here, it can stop at its very start (0 iterations) at a point that is not optimal
+        (measured: 17 mm of margin short of the optimum).  A multiplier is kept only where its
+        bound or row is within ``ACTIVE_TOLERANCE`` of active at the start point.
+        """
+        lam_x, lam_g = duals
+        at_bound = (x - lbx <= ACTIVE_TOLERANCE) | (ubx - x <= ACTIVE_TOLERANCE)
+        zmp = values["zmp"][slots[:, 0] * EDGES + slots[:, 1]] - x[3]
+        slack = np.concatenate([zmp, self._kinematic_rows(values)]) - lbg
+        return np.where(at_bound, lam_x, 0.0), np.where(slack <= ACTIVE_TOLERANCE, lam_g, 0.0)
 
     @staticmethod
     def _kinematic_violation(values: dict[str, np.ndarray]) -> float:

@@ -10,7 +10,8 @@ Topics (relative, so remappable):
 With the parameter mcap_path set, the node records the four topics it publishes into that MCAP file
 (closed when the node stops).
 
-Commands are planned one after another, each from the state where the previous plan ends.
+Commands are planned one after another, each from the state where the previous plan ends, and
+each solve starts from the remembered answer nearest to its command (``warm_starts``).
 Commands that arrive while one is being solved wait, in order, in a bounded queue; a command
 that finds the queue full is answered at once with success = false.  Solving happens on a
 worker thread so that the subscription keeps accepting (and answering) commands.
@@ -34,6 +35,7 @@ from .nlp import NlpOptions
 from .recorder_node import MCAP_PATH_PARAMETER, close_recording, record_published
 from .ros_parameters import ParameterSpec, declare, run_node
 from .planner import GaitPlan, Planner, PlannerConfig
+from .warm_starts import WarmStartMemory
 from .ros_conversions import (base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg,
                               zmp_markers)
 
@@ -66,7 +68,7 @@ class PlannerNode(Node):
         self.get_logger().info(f"loading robot {p['robot']!r} (the first run on a machine compiles C code)")
         self.planner = Planner(config)
         self.state = GaitState.standing(self.planner.robot)
-        self.warm_start = None
+        self.warm_starts = WarmStartMemory()
         self.execution_end = 0.0          # [s] node clock: where the next trajectory may start
         self.queue: deque = deque()
         self.condition = threading.Condition()
@@ -120,7 +122,7 @@ class PlannerNode(Node):
         frame = self.settings["frame_id"]
         command = command_from_msg(msg)
         try:
-            plan = self.planner.plan(command, self.state, self.warm_start)
+            plan = self.planner.plan(command, self.state, self.warm_starts.for_command(command))
         except Exception as error:  # noqa: BLE001 - the node must answer and keep serving
             self.get_logger().error(f"planning failed unexpectedly: {error!r}")
             plan = GaitPlan(command=command, success=False, sequence=self.settings["sequence"],
@@ -133,7 +135,8 @@ class PlannerNode(Node):
             self.trajectory_pub.publish(joint_trajectory_msg(plan, self.planner.robot, start, frame))
             self.marker_pub.publish(zmp_markers(plan, now, frame))
             self.path_pub.publish(base_path_msg(plan, start, frame))
-            self.state, self.warm_start = plan.end_state, plan.warm_start
+            self.state = plan.end_state
+            self.warm_starts.remember(plan.command, plan.warm_start)
             self.get_logger().info(
                 f"planned length {command.length} m, height {command.height} m, speed {command.speed} m/s: "
                 f"per {plan.per:.3f}, yh {plan.yh:.4f} m, margin {plan.recheck_margin * 1000:.1f} mm, "

@@ -121,6 +121,20 @@ def test_extra_margin_tightens_the_zmp_family(name, nlp, solved) -> None:
     assert s == pytest.approx(solved.warm_start[0][3] - amount, abs=2e-3)
 
 
+def test_the_checks_rows_are_the_nlps_rows(name, nlp, solved) -> None:
+    """The numeric rows the solve derives from its check (ZMP slots and the kinematic soft
+    minima, used to tell which carried multipliers are still active) equal the NLP's g."""
+    command, state = COMMANDS[name], standing(name)
+    x, base = solved.warm_start[0], nlp.parameters(command, state)
+    values = nlp._check(x, command, state, base)
+    slots = nlp._select_slots(values["zmp"], None)
+    _, g = nlp.sqp_solver.get_function("nlp_fg")(x, np.concatenate([base, nlp._slot_parameters(base, slots)]))
+    g = np.array(g).ravel()
+    count = len(slots)
+    np.testing.assert_allclose(g[:count], values["zmp"][slots[:, 0] * EDGES + slots[:, 1]] - x[3], atol=1e-12)
+    np.testing.assert_allclose(g[count:], nlp._kinematic_rows(values), atol=1e-10)
+
+
 def test_warm_start_gives_the_same_answer_in_fewer_iterations(name, nlp, solved) -> None:
     warm = nlp.solve(COMMANDS[name], standing(name), nlp.options.zmp_margin, warm_start=solved.warm_start)
     assert warm.success

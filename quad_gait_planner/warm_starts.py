@@ -1,0 +1,78 @@
+"""Warm starts remembered by command: each solve starts from the best answer planned so far.
+
+The gait NLP's solution (per, yh) depends mostly on the command (length, height, step duration)
+and little on the start state, which changes from cycle to cycle.  Starting SQP from the last
+plan's answer costs 4-7 iterations when the command changed and 0-2 when it did not, so:
+
+- a command planned before starts from its own last answer (with its duals and ZMP rows);
+- a new command inside the range of the remembered ones starts from (per, yh) predicted by a
+  least-squares fit, affine in (length, height, step duration), over the remembered answers, with
+  the duals and ZMP rows of the nearest remembered command;
+- otherwise it starts from the nearest remembered command's answer.
+
+Data only: the caller keeps one memory per robot and sequence and passes the warm start to
+``Planner.plan``.  The most recently planned ``capacity`` commands are kept.
+"""
+from __future__ import annotations
+
+from collections import OrderedDict
+from typing import Any, Optional
+
+import numpy as np
+
+from .gait import StepCommand
+
+FIT_MINIMUM = 4
+"""Remembered commands needed for the affine fit (it has 4 coefficients per output)."""
+
+
+def _features(command: StepCommand) -> np.ndarray:
+    return np.array([command.length, command.height, command.step_duration])
+
+
+class WarmStartMemory:
+    """The warm starts of the last ``capacity`` distinct commands planned."""
+
+    def __init__(self, capacity: int = 64):
+        if capacity < 1:
+            raise ValueError(f"capacity: must be at least 1, got {capacity}")
+        self.capacity = capacity
+        self._answers: OrderedDict[tuple[float, float, float], Any] = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._answers)
+
+    def remember(self, command: StepCommand, warm_start: Any) -> None:
+        """Keep a successful plan's warm start for its command (replacing an older one)."""
+        key = tuple(_features(command))
+        self._answers[key] = warm_start
+        self._answers.move_to_end(key)
+        if len(self._answers) > self.capacity:
+            self._answers.popitem(last=False)
+
+    def for_command(self, command: StepCommand) -> Optional[Any]:
+        """The warm start for a command (None while nothing is remembered, and for a command
+        that the planner will reject anyway: a field not a positive finite number)."""
+        try:
+            fields = np.array([command.length, command.height, command.speed], dtype=float)
+        except (TypeError, ValueError):
+            return None
+        if not self._answers or not np.all(np.isfinite(fields) & (fields > 0.0)):
+            return None
+        wanted = _features(command)
+        keys = np.array(list(self._answers))
+        # Relative differences: the fields' scales differ by 10-100x.
+        distance = np.sum(((keys - wanted) / wanted) ** 2, axis=1)
+        nearest = self._answers[tuple(keys[int(np.argmin(distance))])]
+        if distance.min() == 0.0 or len(keys) < FIT_MINIMUM:
+            return nearest
+        if np.any(wanted < keys.min(axis=0)) or np.any(wanted > keys.max(axis=0)):
+            return nearest                   # no extrapolation: a fit is only trusted inside
+        design = np.column_stack([np.ones(len(keys)), keys / wanted])
+        if np.linalg.matrix_rank(design) < design.shape[1]:
+            return nearest                   # the remembered commands do not span the fit
+        answers = np.array([answer[0][:2] for answer in self._answers.values()])
+        coefficients, *_ = np.linalg.lstsq(design, answers, rcond=None)
+        x = np.array(nearest[0], dtype=float)
+        x[:2] = np.ones(design.shape[1]) @ coefficients     # the fit at the command itself
+        return (x, *nearest[1:])

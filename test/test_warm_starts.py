@@ -1,0 +1,122 @@
+"""WarmStartMemory: which remembered answer a command's solve starts from."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from quad_gait_planner.gait import GaitState, StepCommand
+from quad_gait_planner.warm_starts import WarmStartMemory
+
+from planning_fixtures import planner_for
+
+
+def _answer(per: float, yh: float, tag: str) -> tuple:
+    """A warm start shaped like the NLP's: (x, lam_x, lam_g, slots); tag marks its duals."""
+    return (np.array([per, yh, 1.0, 0.05]), np.zeros(4), tag, np.zeros((2, 2)))
+
+
+def _affine(command: StepCommand) -> tuple[float, float]:
+    """An answer exactly affine in (length, height, step duration), for the fit to reproduce."""
+    return (0.2 + 2.0 * command.length - 1.0 * command.height + 0.1 * command.step_duration,
+            0.05 + 0.3 * command.length + 0.2 * command.height - 0.01 * command.step_duration)
+
+
+GRID = [StepCommand(length, height, speed) for length in (0.18, 0.2) for height in (0.04, 0.06)
+        for speed in (0.045, 0.05)]
+
+
+def _nearest(command: StepCommand) -> StepCommand:
+    """The grid command of the smallest relative distance in (length, height, step duration)."""
+    def distance(other: StepCommand) -> float:
+        return sum(((a - b) / b) ** 2 for a, b in zip((other.length, other.height, other.step_duration),
+                                                     (command.length, command.height, command.step_duration)))
+    return min(GRID, key=distance)
+
+
+def _filled() -> WarmStartMemory:
+    memory = WarmStartMemory()
+    for command in GRID:
+        memory.remember(command, _answer(*_affine(command), tag=f"{command}"))
+    return memory
+
+
+def test_nothing_remembered_or_a_bad_command_gives_no_warm_start() -> None:
+    assert WarmStartMemory().for_command(StepCommand(0.2, 0.05, 0.05)) is None
+    memory = _filled()
+    for bad in (StepCommand(math.nan, 0.05, 0.05), StepCommand(0.2, -0.05, 0.05),
+                StepCommand(0.2, 0.05, 0.0), StepCommand(0.2, math.inf, 0.05)):
+        assert memory.for_command(bad) is None
+
+
+def test_a_command_planned_before_starts_from_its_own_answer() -> None:
+    memory = _filled()
+    for command in GRID:
+        assert memory.for_command(command)[2] == f"{command}"
+    newer = _answer(0.5, 0.1, "newer")
+    memory.remember(GRID[0], newer)
+    assert memory.for_command(GRID[0]) is newer
+    assert len(memory) == len(GRID)
+
+
+def test_a_new_command_inside_the_range_starts_from_the_fit() -> None:
+    memory = _filled()
+    inside = StepCommand(0.19, 0.05, 0.047)
+    start = memory.for_command(inside)
+    np.testing.assert_allclose(start[0][:2], _affine(inside), atol=1e-12)
+    # Duals and ZMP rows come from the nearest remembered command.
+    assert start[2] == f"{_nearest(inside)}"
+
+
+def test_a_new_command_outside_the_range_starts_from_the_nearest_answer() -> None:
+    memory = _filled()
+    outside = StepCommand(0.25, 0.05, 0.05)                    # longer than any remembered
+    start = memory.for_command(outside)
+    assert start[2] == f"{_nearest(outside)}"
+    np.testing.assert_allclose(start[0][:2], _affine(_nearest(outside)), atol=1e-12)
+
+
+def test_too_few_or_degenerate_commands_give_the_nearest_answer() -> None:
+    memory = WarmStartMemory()
+    same_height = [StepCommand(length, 0.05, speed) for length in (0.18, 0.2) for speed in (0.045, 0.05)]
+    for command in same_height:                 # four commands, but one height: no fit possible
+        memory.remember(command, _answer(*_affine(command), tag=f"{command}"))
+    start = memory.for_command(StepCommand(0.19, 0.05, 0.047))
+    assert start[2] in {f"{c}" for c in same_height}
+    np.testing.assert_allclose(start[0][:2], _affine(next(c for c in same_height if f"{c}" == start[2])))
+
+
+def test_capacity_keeps_the_most_recent_commands() -> None:
+    memory = WarmStartMemory(capacity=2)
+    for k, command in enumerate(GRID[:3]):
+        memory.remember(command, _answer(0.5, 0.1, f"{k}"))
+    assert len(memory) == 2
+    assert memory.for_command(GRID[0])[2] != "0"               # the oldest was dropped
+    with pytest.raises(ValueError, match="capacity"):
+        WarmStartMemory(capacity=0)
+
+
+def test_planning_from_the_memory_reaches_the_cold_solution() -> None:
+    """Against the planner: a command revisited after another one starts from its own answer,
+    takes no more SQP iterations than from the other command's answer, and reaches the cold
+    solve's gait.  (Before multipliers were checked for complementarity, this start stopped at
+    0 iterations, 11 mm of margin short of the optimum.)"""
+    planner = planner_for("default")
+    first, other = StepCommand(0.2, 0.05, 0.05), StepCommand(0.18, 0.05, 0.05)
+    memory = WarmStartMemory()
+    state = GaitState.standing(planner.robot)
+    for command in (first, other):
+        plan = planner.plan(command, state, memory.for_command(command))
+        assert plan.success, plan.reason
+        memory.remember(plan.command, plan.warm_start)
+        state = plan.end_state
+    again = planner.plan(first, state, memory.for_command(first))
+    from_other = planner.plan(first, state, plan.warm_start)
+    cold = planner.plan(first, state)
+    assert again.success and from_other.success and cold.success
+    assert again.iterations <= from_other.iterations
+    for warm in (again, from_other):
+        assert warm.per == pytest.approx(cold.per, abs=1e-5)
+        assert warm.yh == pytest.approx(cold.yh, abs=1e-6)
+        assert warm.recheck_margin == pytest.approx(cold.recheck_margin, abs=1e-7)
