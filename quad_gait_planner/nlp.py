@@ -277,8 +277,12 @@ class GaitNlp:
         # not report a QP without a feasible step (it returns a useless one), so ``solve`` starts
         # where the linearisation has one: s at the lowest margin, kinematic rows met.  Where SQP
         # stops short anyway, IPOPT solves the round from the same start (``_solve_round``).
+        # Tolerances: 1e-7 m (or rad) of infeasibility is a tenth of the dense re-check's 1e-6
+        # threshold.  Against tol_pr 1e-9 and tol_du 1e-7, the margins of 30 varied commands per
+        # robot moved by < 5e-7 m, and solves took 0.6 iterations fewer (the last ones only
+        # polished the multipliers).
         sqp = {"qpsol": "daqp", "hessian_approximation": "limited-memory",
-               "max_iter": self.options.max_iterations, "tol_pr": 1e-9, "tol_du": 1e-7,
+               "max_iter": self.options.max_iterations, "tol_pr": 1e-7, "tol_du": 1e-5,
                "qpsol_options": {"error_on_fail": False},
                "print_header": False, "print_iteration": False, "print_status": False,
                "print_time": False, "calc_lam_p": False}
