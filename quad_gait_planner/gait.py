@@ -173,48 +173,59 @@ _BEZIER_TO_POWER = np.array([[math.comb(5, i) * math.comb(5 - i, j - i) * (-1) *
 """Quintic Bezier control points -> coefficients of u^0..u^5 (B_i^5 expanded)."""
 
 
-def _curves(points: list, duration: float, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Position, velocity, acceleration (m x c each) of c numeric scalar quintics of one duration
-    [s], given as c lists of 6 control points, at phase fractions u (m)."""
-    # In the power basis: the planner's 1 kHz re-check samples every curve of a cycle, and the
-    # validated Bernstein evaluation costs ~10x more per call.  Curves sharing u and duration
-    # share one power table: the per-call overhead of numpy is most of the cost here.
-    coefficients = _BEZIER_TO_POWER @ np.array(points, dtype=float).T     # 6 x c, powers of u
-    powers = np.clip(np.asarray(u, dtype=float), 0.0, 1.0)[:, None] ** np.arange(6)
-    rate = coefficients[1:] * (np.arange(1, 6) / float(duration))[:, None]
-    curvature = rate[1:] * (np.arange(1, 5) / float(duration))[:, None]
-    return powers @ coefficients, powers[:, :5] @ rate, powers[:, :4] @ curvature
+def cycle_keypoints_batch(segments: Sequence[Segment], index: np.ndarray,
+                          u: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``Segment.keypoints`` for samples of many numeric segments at once: sample k is segment
+    ``index[k]`` at phase fraction ``u[k]``.  Returns body p, v, a (m x 3) and feet p, v, a
+    (m x 4 x 3).
 
-
-def segment_keypoints_batch(segment: Segment, u: np.ndarray) -> tuple[np.ndarray, ...]:
-    """``Segment.keypoints`` for many phase fractions at once (numeric segments only).
-
-    Returns body p, v, a (m x 3) and feet p, v, a (m x 4 x 3).
+    In the power basis, by Horner's rule: the planner's checks evaluate whole cycles many times
+    per plan, and the validated Bernstein evaluation costs ~10x more.  Every segment's curves
+    are stacked and each sample picks its segment's row, so a whole cycle costs a few numpy
+    calls instead of a few per segment.  A phase without a y curve or without a swing foot gets
+    a constant curve (its rates come out as exact zeros).
     """
-    u = np.asarray(u, dtype=float)
-    count = len(u)
-    body = np.zeros((3, count, 3))
-    x = _curves([segment.body_x], segment.body_x_duration, segment.body_u0 + u * segment.body_du)
-    # The curves on the phase's own time: the body's y in phase 1, the swing foot's x and z after.
-    own = ([segment.body_y] if segment.phase == 1 else []) + (
-        [segment.swing_x, segment.swing_z] if segment.swing_leg is not None else [])
-    curves = _curves(own, segment.duration, u) if own else None
-    for k in range(3):
-        body[k, :, 0] = x[k][:, 0]
-    if segment.phase == 1:
-        for k in range(3):
-            body[k, :, 1] = curves[k][:, 0]
-    else:
-        body[0, :, 1] = float(segment.body_y[-1])
-    body[0, :, 2] = float(segment.body_z)
-    feet = np.zeros((3, count, len(LEG_NAMES), 3))
-    feet[0] = np.array(segment.feet, dtype=float)[None]
-    if segment.swing_leg is not None:
-        first = 1 if segment.phase == 1 else 0
-        for k in range(3):
-            feet[k, :, segment.swing_leg, 0] = curves[k][:, first]
-            feet[k, :, segment.swing_leg, 2] = curves[k][:, first + 1]
-        feet[0, :, segment.swing_leg, 1] = float(segment.swing_y)
+    index, u = np.asarray(index, dtype=int), np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
+    curves = np.array([[s.body_x, s.body_y if s.phase == 1 else [0.0] * 6,
+                        *([s.swing_x, s.swing_z] if s.swing_leg is not None else [[0.0] * 6] * 2)]
+                       for s in segments], dtype=float)                   # segments x 4 x 6
+    coefficients = curves @ _BEZIER_TO_POWER.T                            # in powers of u
+    # A constant y is set in the power basis itself: converted, its rates would be round-off,
+    # not the exact zeros of a body that does not move sideways while a leg swings.
+    for k, segment in enumerate(segments):
+        if segment.phase != 1:
+            coefficients[k, 1, 0] = float(segment.body_y[-1])
+    durations = np.array([[float(s.body_x_duration)] + [float(s.duration)] * 3 for s in segments])
+    body_u0 = np.array([float(s.body_u0) for s in segments])
+    body_du = np.array([float(s.body_du) for s in segments])
+    # Per sample: the body x curve's own fraction, then the phase's fraction for y, swing x, z.
+    fractions = np.stack([np.clip(body_u0[index] + u * body_du[index], 0.0, 1.0), u, u, u], axis=1)
+    # Horner's rule on the position's, velocity's and acceleration's polynomials (no powers).
+    results = []
+    for order, scale in enumerate((1.0, durations, durations ** 2)):
+        polynomial = coefficients[:, :, order:] * np.array(
+            [math.perm(i, order) for i in range(order, 6)], dtype=float)
+        chosen = polynomial[index]                                       # m x 4 x (6 - order)
+        value = chosen[:, :, -1]
+        for i in range(chosen.shape[2] - 2, -1, -1):
+            value = value * fractions + chosen[:, :, i]
+        results.append(value / (scale[index] if order else 1.0))
+    position, velocity, acceleration = results
+    m = len(u)
+    body = np.zeros((3, m, 3))
+    for k, values in enumerate((position, velocity, acceleration)):
+        body[k, :, :2] = values[:, :2]
+    body[0, :, 2] = np.array([float(s.body_z) for s in segments])[index]
+    feet = np.zeros((3, m, len(LEG_NAMES), 3))
+    feet[0] = np.array([s.feet for s in segments], dtype=float)[index]
+    swing_leg = np.array([-1 if s.swing_leg is None else s.swing_leg for s in segments])[index]
+    swing_y = np.array([float(s.swing_y) if s.swing_leg is not None else 0.0 for s in segments])[index]
+    rows = np.flatnonzero(swing_leg >= 0)
+    legs = swing_leg[rows]
+    for k, values in enumerate((position, velocity, acceleration)):
+        feet[k, rows, legs, 0] = values[rows, 2]
+        feet[k, rows, legs, 2] = values[rows, 3]
+    feet[0, rows, legs, 1] = swing_y[rows]
     return body[0], body[1], body[2], feet[0], feet[1], feet[2]
 
 
@@ -333,16 +344,17 @@ def sample_cycle(segments: Sequence[Segment], start_time: float, rate: float,
     if include_end:
         times = np.append(times, total)
     starts = np.array([float(s.start) for s in segments])
+    durations = np.array([float(s.duration) for s in segments])
     owner = np.minimum(np.searchsorted(starts, times + 1e-12, side="right") - 1, len(segments) - 1)
-    parts: list[tuple] = []
+    u = np.clip((times - starts[owner]) / durations[owner], 0.0, 1.0)
+    keys = cycle_keypoints_batch(segments, owner, u)
+    stance_of = np.zeros((len(segments), len(LEG_NAMES)), dtype=bool)
     for index, segment in enumerate(segments):
-        chosen = owner == index
-        u = np.clip((times[chosen] - float(segment.start)) / float(segment.duration), 0.0, 1.0)
-        keys = segment_keypoints_batch(segment, u)
-        stance = np.zeros((len(u), len(LEG_NAMES)), dtype=bool)
-        stance[:, list(segment.stance_legs())] = True
-        if segment.phase == PHASES_PER_STEP:  # the swing foot is down again at the phase's end
-            stance[u >= 1.0 - 1e-9, segment.swing_leg] = True
-        parts.append((*keys, stance, np.full(len(u), segment.step), np.full(len(u), segment.phase)))
-    columns = [np.concatenate([part[k] for part in parts]) for k in range(9)]
+        stance_of[index, list(segment.stance_legs())] = True
+    stance = stance_of[owner]
+    phase = np.array([segment.phase for segment in segments])[owner]
+    swing_leg = np.array([-1 if s.swing_leg is None else s.swing_leg for s in segments])[owner]
+    landed = np.flatnonzero((phase == PHASES_PER_STEP) & (u >= 1.0 - 1e-9) & (swing_leg >= 0))
+    stance[landed, swing_leg[landed]] = True        # the swing foot is down again at the phase's end
+    columns = [*keys, stance, np.array([segment.step for segment in segments])[owner], phase]
     return SampledCycle(start_time + times, *columns)

@@ -38,8 +38,8 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 
-from .gait import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand, cycle_segments,
-                   segment_keypoints_batch)
+from .gait import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand, cycle_keypoints_batch,
+                   cycle_segments)
 from .batch_eval import BatchFunction
 from .codegen import compiled
 from .kinematics import LegGeometry
@@ -301,15 +301,9 @@ class GaitNlp:
         self._phase_samples = self._phase_samples_of(self.zmp_layout)
         self._zmp_segments = np.array([index for index, _ in self.zmp_layout])
         self._zmp_fractions = np.array([u for _, u in self.zmp_layout])
-        # The check's samples per segment: the ZMP layout's fractions, then the kinematic one's;
-        # _check_order sorts the samples so evaluated into the ZMP layout, then the kinematic one.
-        kinematic_samples = self._phase_samples_of(self.kinematic_layout)
-        self._check_fractions = [np.concatenate([[self.zmp_layout[k][1] for k in zmp],
-                                                 [self.kinematic_layout[k][1] for k in kinematic]])
-                                 for zmp, kinematic in zip(self._phase_samples, kinematic_samples)]
-        layout_of = np.concatenate([np.repeat([0, 1], [len(zmp), len(kinematic)])
-                                    for zmp, kinematic in zip(self._phase_samples, kinematic_samples)])
-        self._check_order = np.argsort(layout_of, kind="stable")
+        # The check's samples: the ZMP layout's, then the kinematic one's (segment, u).
+        self._check_segments = np.array([index for index, _ in self.zmp_layout + self.kinematic_layout])
+        self._check_fractions = np.array([u for _, u in self.zmp_layout + self.kinematic_layout])
 
     def _kinematic_slacks(self, name: str, output):
         """A kinematic family's slack rows (rows x samples) from its output at the samples: the
@@ -519,15 +513,12 @@ class GaitNlp:
     def _check_inputs(self, segments) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """The key points at every sample of the ZMP and the kinematic layouts, each as the
         compiled functions' six inputs (one sample per column)."""
-        # Per segment, both layouts' fractions in one evaluation: numpy's per-call overhead is
-        # most of what evaluating a segment costs.
-        parts = [segment_keypoints_batch(segment, u) for segment, u in zip(segments, self._check_fractions)]
-        keys = [np.concatenate(k) for k in zip(*parts)]                   # samples in segment order
+        keys = cycle_keypoints_batch(segments, self._check_segments, self._check_fractions)
         zmp_count = len(self.zmp_layout)
         inputs = []
-        for chosen in (self._check_order[:zmp_count], self._check_order[zmp_count:]):
+        for chosen in (slice(0, zmp_count), slice(zmp_count, None)):
             body_p, body_v, body_a, feet_p, feet_v, feet_a = (k[chosen] for k in keys)
-            count = len(chosen)
+            count = len(body_p)
             inputs.append([body_p.T, body_v.T, body_a.T, feet_p.reshape(count, 12).T,
                            feet_v.reshape(count, 12).T, feet_a.reshape(count, 12).T])
         return inputs[0], inputs[1]

@@ -11,7 +11,7 @@ import pytest
 
 from quad_gait_planner.gait import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand,
                                     cycle_segments, end_state, gait_parameters, leg_side,
-                                    sample_cycle, segment_keypoints_batch)
+                                    sample_cycle, cycle_keypoints_batch)
 from quad_gait_planner.robot_spec import LEG_NAMES
 from quad_gait_planner.support_polygon import SupportPolygon
 
@@ -377,16 +377,20 @@ def test_sample_cycle_matches_keypoints(default_robot, rate, sequence) -> None:
         np.testing.assert_allclose(column, np.array(value), rtol=0, atol=TOL, err_msg=name)
 
 
-def test_segment_keypoints_batch_matches_keypoints(start) -> None:
+def test_cycle_keypoints_batch_matches_keypoints(start) -> None:
+    """The vectorised evaluation (every segment's samples in one call, in any order) against the
+    validated per-sample Bernstein evaluation of each segment."""
     rng = np.random.default_rng(3)
     for sequence in sorted(SEQUENCES):
-        for segment in cycle_segments(COMMANDS[1], start, sequence, 0.3, 0.08):
-            u = np.concatenate([[0.0, 1.0], rng.uniform(0.0, 1.0, 7)])
-            batch = segment_keypoints_batch(segment, u)
-            assert batch[0].shape == (len(u), 3) and batch[3].shape == (len(u), 4, 3)
-            for k, uk in enumerate(u):
-                assert_keys_equal(segment.keypoints(float(uk)), [column[k] for column in batch],
-                                  where=f"segment {segment.step}/{segment.phase} u = {uk:.3f}")
+        segments = cycle_segments(COMMANDS[1], start, sequence, 0.3, 0.08)
+        index = np.concatenate([np.repeat(np.arange(len(segments)), 2), rng.integers(0, len(segments), 60)])
+        u = np.concatenate([np.tile([0.0, 1.0], len(segments)), rng.uniform(0.0, 1.0, 60)])
+        batch = cycle_keypoints_batch(segments, index, u)
+        assert batch[0].shape == (len(u), 3) and batch[3].shape == (len(u), 4, 3)
+        for k, (i, uk) in enumerate(zip(index, u)):
+            segment = segments[i]
+            assert_keys_equal(segment.keypoints(float(uk)), [column[k] for column in batch],
+                              where=f"segment {segment.step}/{segment.phase} u = {uk:.3f}")
 
 
 def test_sample_cycle_on_an_off_grid_cycle(start) -> None:
