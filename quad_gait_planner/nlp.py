@@ -301,6 +301,8 @@ class GaitNlp:
         self._phase_samples = self._phase_samples_of(self.zmp_layout)
         self._zmp_segments = np.array([index for index, _ in self.zmp_layout])
         self._zmp_fractions = np.array([u for _, u in self.zmp_layout])
+        self._kinematic_phase_starts = np.array([samples[0] for samples in
+                                                 self._phase_samples_of(self.kinematic_layout)])
         # The check's samples: the ZMP layout's, then the kinematic one's (segment, u).
         self._check_segments = np.array([index for index, _ in self.zmp_layout + self.kinematic_layout])
         self._check_fractions = np.array([u for _, u in self.zmp_layout + self.kinematic_layout])
@@ -349,10 +351,10 @@ class GaitNlp:
     def _slots_at(self, fractions: np.ndarray) -> np.ndarray:
         """``_slot_fractions`` back to (check sample, edge) pairs: each u's nearest sample."""
         count, slots = self.options.zmp_slots, []
-        for k, (u, edge) in enumerate(fractions):
-            samples = self._phase_samples[k // count]
-            nearest = samples[np.argmin(np.abs(self._zmp_fractions[samples] - u))]
-            slots.append((nearest, int(edge)))
+        for phase, samples in enumerate(self._phase_samples):
+            wanted = fractions[phase * count:(phase + 1) * count]
+            nearest = np.argmin(np.abs(self._zmp_fractions[samples][None, :] - wanted[:, :1]), axis=1)
+            slots += zip(samples[nearest], wanted[:, 1].astype(int))
         return np.array(slots, dtype=int)
 
     def _slot_parameters(self, base: np.ndarray, slots: np.ndarray) -> np.ndarray:
@@ -459,13 +461,14 @@ class GaitNlp:
         check's slack rows: the numeric twin of the symbolic rows in ``_build``."""
         rows = []
         for name in CONSTRAINT_FAMILIES[1:]:
-            slack = values[name].reshape(len(self.kinematic_layout), ROWS_PER_SAMPLE[name])
+            # A phase's samples are consecutive in the layout, so its slacks are one run of the
+            # (sample-major) rows.
+            slack, starts = values[name], self._kinematic_phase_starts * ROWS_PER_SAMPLE[name]
             sharpness = self.options.sharpness[name]
-            for samples in self._phase_samples_of(self.kinematic_layout):
-                part = slack[samples].ravel()
-                low = part.min()
-                rows.append(low - np.log(np.sum(np.exp(-sharpness * (part - low)))) / sharpness)
-        return np.array(rows)
+            low = np.minimum.reduceat(slack, starts)
+            spread = slack - np.repeat(low, np.diff(np.append(starts, len(slack))))
+            rows.append(low - np.log(np.add.reduceat(np.exp(-sharpness * spread), starts)) / sharpness)
+        return np.concatenate(rows)
 
     def _complementary_duals(self, duals: tuple[np.ndarray, np.ndarray], x: np.ndarray,
                              lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray,
