@@ -90,16 +90,18 @@ class SupportPolygon:
         k = vertices.shape[0]
         if k == 2 and np.array_equal(vertices[0], vertices[1]):
             raise ValueError("vertices must be distinct")
+        halfplanes = None
         if k >= 3:
-            following = np.roll(vertices, -1, axis=0)
-            preceding = np.roll(vertices, 1, axis=0)
-            turns = [_cross(preceding[i], vertices[i], following[i]) for i in range(k)]
+            incoming = vertices - np.roll(vertices, 1, axis=0)
+            outgoing = np.roll(vertices, -1, axis=0) - vertices
+            turns = incoming[:, 0] * outgoing[:, 1] - incoming[:, 1] * outgoing[:, 0]
             # Strict left turns alone would admit a self-intersecting star; every vertex on the
             # inner side of every edge is what makes the polygon convex. Turns first: a repeated
             # vertex gives a zero turn and a zero-length edge that has no normal.
-            convex = min(turns) > 0.0
+            convex = turns.min() > 0.0
             if convex:
-                normals, offsets = _edge_halfplanes(vertices)
+                halfplanes = _edge_halfplanes(vertices)
+                normals, offsets = halfplanes
                 convex = bool(np.min(vertices @ normals.T - offsets) >= -_CONVEXITY_TOLERANCE)
             if not convex:
                 raise ValueError(
@@ -109,7 +111,7 @@ class SupportPolygon:
         vertices.flags.writeable = False
         object.__setattr__(self, "vertices", vertices)
         # Kept: the planner asks a polygon for its half-planes at every solve.
-        halfplanes = _edge_halfplanes(vertices)
+        halfplanes = halfplanes or _edge_halfplanes(vertices)
         for array in halfplanes:
             array.flags.writeable = False
         object.__setattr__(self, "_halfplanes", halfplanes)
@@ -132,9 +134,9 @@ class SupportPolygon:
     @classmethod
     def _hull(cls, array: FloatArray) -> SupportPolygon:
         """Andrew's monotone chain on finite points (n, 2)."""
-        # np.unique sorts rows lexicographically (x, then y), which monotone chain needs, and drops
-        # exact duplicates.
-        ordered = np.unique(array, axis=0)
+        # Sorted lexicographically (x, then y), which monotone chain needs, exact duplicates dropped.
+        ordered = array[np.lexsort((array[:, 1], array[:, 0]))]
+        ordered = ordered[np.append(True, np.any(ordered[1:] != ordered[:-1], axis=1))]
         if ordered.shape[0] <= 2:
             return cls(ordered)
         lower = _half_hull(ordered)
