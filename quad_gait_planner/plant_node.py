@@ -57,9 +57,9 @@ from visualization_msgs.msg import MarkerArray
 from .execution import Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins, stack_steps
 from .plant_sim import STATUS_OK, EventKind, PlantConfig, PlantEvent, PlantSimulator, default_gains
 from .robot_model import load_robot
-from .ros_conversions import (clock_msg, contact_state_msg, joint_state_msg, measured_zmp_markers,
-                              odometry_msg, plan_schedule_from_msg, plant_event_text, plant_status_msg,
-                              point_stamped_msg, route_point, seconds_of, trajectory_target_from_msg)
+from .ros_conversions import (MeasuredZmpMarkers, PlantSampleMessages, clock_msg, plan_schedule_from_msg,
+                              plant_event_text, plant_status_msg, route_point, seconds_of, split_stamps,
+                              trajectory_target_from_msg)
 from .recorder_node import MCAP_PATH_PARAMETER, close_recording, record_published
 from .ros_parameters import ParameterSpec, declare, run_node
 from .support_polygon import SupportPolygon
@@ -129,7 +129,9 @@ class PlantNode(Node):
         self.route: list = []                       # the CoP route's piece not yet in a marker
         self.piece = 0                              # its marker id
         self.polygon: tuple = (None, np.zeros((0, 2)))  # (contacts and feet, contact polygon vertices)
-        self.messages = {kind: kind() for kind in (JointState, Odometry, ContactStateMsg, PointStamped)}
+        # Reused for every published sample (see PlantSampleMessages) and marker.
+        self.messages = PlantSampleMessages(self.robot.joint_names, p["frame_id"], p["base_frame"])
+        self.markers = MeasuredZmpMarkers(p["frame_id"])
         self.hold: Optional[tuple] = None
 
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -261,12 +263,24 @@ class PlantNode(Node):
         count = len(samples.time)
         offset = (-first_step - 1) % self.publish_every
         marker_offset = (-first_step - 1) % self.marker_every
-        for k in sorted(set(range(offset, count, self.publish_every)) |
-                        set(range(marker_offset, count, self.marker_every))):
-            while problems and problems[0].time <= samples.time[k] + 1e-12:
-                self.publish_event(execution, problems.popleft())
-            self.publish_sample(samples, margins, k, (first_step + k + 1) % self.publish_every == 0,
-                                (first_step + k + 1) % self.marker_every == 0)
+        rows = sorted(set(range(offset, count, self.publish_every)) |
+                      set(range(marker_offset, count, self.marker_every)))
+        if rows:
+            # The published rows' values as Python lists, one numpy call per field for all of
+            # them (per sample, numpy indexing and conversions would cost more than filling).
+            index = np.array(rows)
+            q, v = samples.q[index], samples.v[index]
+            values = zip(rows, samples.time[index].tolist(), *split_stamps(self.origin + samples.time[index]),
+                         q[:, self.joint_q].tolist(), v[:, self.joint_v].tolist(),
+                         samples.torque[index].tolist(), q[:, :7].tolist(), v[:, :6].tolist(),
+                         samples.contact[index].tolist(),
+                         samples.contact_force[index].reshape(len(rows), 12).tolist(),
+                         samples.cop[index].tolist(), margins[index].tolist())
+            for k, time_k, *sample in values:
+                while problems and problems[0].time <= time_k + 1e-12:
+                    self.publish_event(execution, problems.popleft())
+                self.publish_sample(samples, k, sample, (first_step + k + 1) % self.publish_every == 0,
+                                    (first_step + k + 1) % self.marker_every == 0)
         while problems:
             self.publish_event(execution, problems.popleft())
 
@@ -280,24 +294,23 @@ class PlantNode(Node):
         else:
             self.publish_status(execution, state, plant_event_text(event, execution.start), (event,))
 
-    def publish_sample(self, samples: Samples, margins: np.ndarray, k: int, sample: bool, marker: bool) -> None:
-        stamp = self.origin + float(samples.time[k])
-        frame, reuse = self.settings["frame_id"], self.messages
-        q, cop = samples.q[k], samples.cop[k]
-        valid = bool(np.isfinite(cop[0]))
+    def publish_sample(self, samples: Samples, k: int, values: list, sample: bool, marker: bool) -> None:
+        """Publish step k's outputs (values: its stamp's sec and nanosec, then the rest of
+        ``PlantSampleMessages.fill``'s arguments): the sample topics when ``sample``, the
+        markers when ``marker``."""
+        sec, nanosec, *_ = values
+        cop_x, cop_y = values[-2]
         if sample:
+            messages = self.messages
+            messages.fill(*values)
             if self.clock_pub is not None:
-                self.clock_pub.publish(clock_msg(stamp))
-            self.joint_pub.publish(joint_state_msg(stamp, self.robot.joint_names, q[self.joint_q],
-                                                   samples.v[k][self.joint_v], samples.torque[k],
-                                                   into=reuse[JointState]))
-            self.odom_pub.publish(odometry_msg(stamp, frame, self.settings["base_frame"], q, samples.v[k],
-                                               into=reuse[Odometry]))
-            self.contact_pub.publish(contact_state_msg(stamp, frame, samples.contact[k], samples.contact_force[k],
-                                                       cop, margins[k], into=reuse[ContactStateMsg]))
-            if valid:
-                self.zmp_pub.publish(point_stamped_msg(stamp, frame, cop[0], cop[1], into=reuse[PointStamped]))
-                self.route.append(route_point(cop[0], cop[1]))
+                self.clock_pub.publish(messages.clock)
+            self.joint_pub.publish(messages.joint_state)
+            self.odom_pub.publish(messages.odometry)
+            self.contact_pub.publish(messages.contact_state)
+            if math.isfinite(cop_x):
+                self.zmp_pub.publish(messages.zmp)
+                self.route.append(route_point(cop_x, cop_y))
         if marker:
             legs = samples.contact[k]
             points = samples.foot_position[k][legs][:, :2]
@@ -305,7 +318,8 @@ class PlantNode(Node):
             if self.polygon[0] != key:  # stuck feet do not move: the polygon changes with the contacts
                 vertices = SupportPolygon.from_points(points).vertices if legs.any() else np.zeros((0, 2))
                 self.polygon = (key, vertices)
-            self.marker_pub.publish(measured_zmp_markers(stamp, frame, self.route, self.piece, self.polygon[1]))
+            stamp = self.origin + float(samples.time[k])
+            self.marker_pub.publish(self.markers.message(stamp, self.route, self.piece, self.polygon[1]))
             if len(self.route) >= 2:
                 self.route, self.piece = self.route[-1:], self.piece + 1
 

@@ -682,6 +682,8 @@ class PlantSimulator:
         self._bare_armature = np.array(robot.model.armature, dtype=float)
         self._pd_armature = self._bare_armature.copy()
         self._pd_armature[6:] += self._implicit
+        self._armature = None  # the armature array last set on _sim_model (set only on change)
+        self._tau = np.zeros(self.model.nv)  # generalized force buffer of _solve (no base force)
         self._iq = robot.joint_q_indices()
         self._feet_ids = tuple(robot.foot_frame_ids)
         self._foot_joint = tuple(self.model.frames[f].parentJoint for f in self._feet_ids)
@@ -728,21 +730,22 @@ class PlantSimulator:
         self._fallen = False
         self._slipping = [False] * 4
         self._contact = [False] * 4
+        self._contact_mask = 0      # self._contact as a bitmask (bit i: leg i), kept in step with it
         self._anchor = [[0.0, 0.0, 0.0] for _ in range(4)]
+        self._anchor_epoch = 0      # counts anchor changes (run() snapshots the anchors per epoch)
         feet = self._foot_positions(q)
         for leg in range(4):
             if feet[leg][2] <= self.config.ground_height + self.config.contact_tolerance:
                 self._add_contact(leg, feet[leg])
         if any(self._contact):
             self._v, _ = self._impact(self._q, self._v, self._mask(), 0)
-        self._feet_z = [foot[2] for foot in feet]
+        self._feet = feet           # foot positions at the current state (touchdown: the crossing)
         return self.state
 
     # --- contact bookkeeping ---------------------------------------------------------------
     def _mask(self) -> int:
         """Bitmask of the contact set (bit i: leg i)."""
-        c = self._contact
-        return int(c[0]) | int(c[1]) << 1 | int(c[2]) << 2 | int(c[3]) << 3
+        return self._contact_mask
 
     def _contact_set(self, mask: int) -> _ContactSet:
         entry = self._sets.get(mask)
@@ -771,7 +774,9 @@ class PlantSimulator:
     def _add_contact(self, leg: int, foot: Sequence[float]) -> None:
         point = [float(foot[0]), float(foot[1]), self.config.ground_height]
         self._contact[leg] = True
+        self._contact_mask |= 1 << leg
         self._anchor[leg] = point
+        self._anchor_epoch += 1
         # Cached contact sets holding this leg must see its new anchor.
         for mask, entry in self._sets.items():
             if mask >> leg & 1:
@@ -779,6 +784,7 @@ class PlantSimulator:
 
     def _release(self, leg: int) -> None:
         self._contact[leg] = False
+        self._contact_mask &= ~(1 << leg)
         self._slipping[leg] = False
 
     def _foot_positions(self, q: np.ndarray) -> list[list[float]]:
@@ -795,42 +801,46 @@ class PlantSimulator:
 
         explicit: the joint torque without its implicit part, kp (q* - q - dt v) + kd (v* - v)
         + ff.  base_force [N] (3, world axes, optional): an external force on the base at its
-        root-joint origin.  Returns (q'', contact legs, their forces (flat, 3 per leg), where those go in
-        a flat 4 x 3 force array, released [(leg, the normal force it would have had)], applied joint
-        torque).
+        root-joint origin.  Returns (q'', the mask of the contact legs solved with, their forces
+        as a flat list (3 per leg, legs in ascending order), released [(leg, the normal force it
+        would have had)], applied joint torque).
         """
         model = self._sim_model
         released: list[tuple[int, float]] = []
         implicit = self._implicit
         armature = self._pd_armature
         joint_torque = explicit
-        tau = np.zeros(model.nv)
+        tau = self._tau if base_force is None else np.zeros(model.nv)  # (its base rows stay zero)
         tau[6:] = joint_torque
         if base_force is not None:
             # A force f (world) at the root-joint origin does virtual work f . dp = (R^T f) . dv_lin
             # (the free-flyer's linear velocity is in the base frame) and no moment there.
             tau[:3] = pin.XYZQUATToSE3(q[:7]).rotation.T @ base_force
         while True:
-            model.armature = armature
+            if self._armature is not armature:  # setting it copies 18 numbers into the model
+                model.armature = self._armature = armature
             if mask:
-                entry = self._contact_set(mask)
+                entry = self._sets.get(mask) or self._contact_set(mask)
                 acceleration = pin.constraintDynamics(model, entry.data, q, v, tau,
                                                       entry.models, entry.datas)
-                lam = entry.data.lambda_c
-                normals = lam[2::3]
-                worst = int(normals.argmin())
-                if normals[worst] < 0.0:
-                    leg = entry.legs[worst]
-                    released.append((leg, float(normals[worst])))
-                    mask &= ~(1 << leg)
-                    continue
-                legs, force_index = entry.legs, entry.force_index
+                lam = entry.data.lambda_c  # a view of pinocchio's buffer: read it before the next solve
+                flat = lam.tolist()
+                # Python's min of 4 floats is cheaper than numpy's; it is below zero whenever
+                # numpy's argmin (which stops at a nan) would release, so numpy decides then.
+                if min(flat[2::3]) < 0.0:
+                    normals = lam[2::3]
+                    worst = int(normals.argmin())
+                    if normals[worst] < 0.0:
+                        leg = entry.legs[worst]
+                        released.append((leg, float(normals[worst])))
+                        mask &= ~(1 << leg)
+                        continue
             else:
                 acceleration = pin.aba(model, self._data, q, v, tau)
-                legs, lam, force_index = (), np.zeros(0), None
+                flat = []
             applied = joint_torque - implicit * acceleration[6:]
             over = np.abs(applied) > self.effort_limit
-            if over.any():
+            if any(over.tolist()):  # (a list of 12 bools: cheaper than ndarray.any)
                 # Hold saturated joints at their limit (no implicit PD on them) and re-solve.
                 implicit = np.where(over, 0.0, implicit)
                 armature = self._bare_armature.copy()
@@ -838,7 +848,7 @@ class PlantSimulator:
                 joint_torque = np.where(over, np.sign(applied) * self.effort_limit, joint_torque)
                 tau[6:] = joint_torque
                 continue
-            return acceleration, legs, lam, force_index, released, applied
+            return acceleration, mask, flat, released, applied
 
     def _impact(self, q: np.ndarray, v: np.ndarray, mask: int,
                 landing: int) -> tuple[np.ndarray, list[tuple[int, float]]]:
@@ -851,7 +861,7 @@ class PlantSimulator:
         check).  Returns (v after, dropped [(leg, impulse N s)]).
         """
         model = self._sim_model
-        model.armature = self._bare_armature  # an impact meets the bare inertia: no PD term
+        model.armature = self._armature = self._bare_armature  # an impact meets the bare inertia: no PD term
         dropped: list[tuple[int, float]] = []
         while mask:
             entry = self._contact_set(mask)
@@ -928,11 +938,22 @@ class PlantSimulator:
         return torque
 
     # --- stepping --------------------------------------------------------------------------
+    # A step is split in two so that ``run`` stays cheap per step (about 4000 steps per
+    # simulated second at 1 kHz, where every Python-level operation counts): ``_advance``
+    # does what the next step depends on (dynamics, contact releases and touchdowns,
+    # integration, the fall check) and returns the solved contact forces raw;
+    # ``_contact_outputs`` turns the forces of any number of steps into their 4 x 3 layout,
+    # the centre of pressure and the slip events (nothing the dynamics reads), for all of
+    # a run's steps at once.  ``step`` calls both for one step.
     def _advance(self, target_q: np.ndarray, target_v: np.ndarray, target_a: np.ndarray,
                  planned: Optional[Sequence[bool]], effort: Optional[np.ndarray],
                  tip_planned: Optional[Sequence[bool]] = None,
                  base_force: Optional[np.ndarray] = None) -> tuple:
-        """One step; returns the fields of a PlantStep as a tuple (fresh arrays).
+        """One step without its contact outputs.  Returns (time, q, v, torque (fresh arrays),
+        the mask of the contact legs solved with, their forces (flat list, 3 per leg in
+        ascending leg order), foot positions (4 x 3 lists), the events before the step's slip
+        events (liftoffs and tips), those after them (touchdowns, a fall), status); see
+        ``_contact_outputs`` for the rest of a PlantStep.
 
         planned: the plan's stance (feed-forward load); tip_planned: the stance a release is
         a tip against (default: planned); base_force [N] (3, world, optional): an external
@@ -943,7 +964,8 @@ class PlantSimulator:
         dt = self._dt
         q, v = self._q, self._v
         t_end = self._time + dt
-        events: list[PlantEvent] = []
+        early: list[PlantEvent] = []
+        late: list[PlantEvent] = []
 
         # Torque: implicit PD toward the targets at the end of the step, plus feed-forward.
         joint_v = v[6:]
@@ -956,40 +978,16 @@ class PlantSimulator:
                                                     self._contact if planned is None else planned)
 
         # Dynamics with the current contacts; pulling contacts are released.
-        acceleration, legs, lam, force_index, released, torque = self._solve(q, v, explicit, self._mask(),
-                                                                             base_force)
+        acceleration, solved, flat, released, torque = self._solve(q, v, explicit, self._contact_mask,
+                                                                   base_force)
         for leg, normal in released:
             self._release(leg)
-            events.append(PlantEvent(EventKind.LIFTOFF, t_end, leg,
-                                     f"normal force would be {normal:.4g} N", normal))
+            early.append(PlantEvent(EventKind.LIFTOFF, t_end, leg,
+                                    f"normal force would be {normal:.4g} N", normal))
             if tip_planned is not None and tip_planned[leg]:
-                events.append(PlantEvent(EventKind.TIP, t_end, leg,
-                                         f"released (normal force would be {normal:.4g} N) while "
-                                         "the plan has it in stance", normal))
-
-        # Contact forces, friction-cone check (onset only) and centre of pressure.
-        forces = np.zeros(12)
-        cop = [math.nan, math.nan]
-        if legs:
-            flat = lam.tolist()
-            forces[force_index] = lam
-            total = moment_x = moment_y = 0.0
-            mu, slip_force = config.mu, self._slip_force
-            for index, leg in enumerate(legs):
-                fx, fy, fz = flat[3 * index:3 * index + 3]
-                anchor = self._anchor[leg]
-                total += fz
-                moment_x += fz * anchor[0]
-                moment_y += fz * anchor[1]
-                outside = fx * fx + fy * fy > (mu * fz + slip_force) ** 2
-                if outside and not self._slipping[leg]:
-                    ratio = math.hypot(fx, fy) / fz if fz > 0.0 else math.inf
-                    events.append(PlantEvent(EventKind.SLIP, t_end, leg,
-                                             f"|f_t| = {math.hypot(fx, fy):.4g} N > mu f_n = "
-                                             f"{mu * fz:.4g} N", ratio))
-                self._slipping[leg] = outside
-            if total > 0.0:
-                cop = [moment_x / total, moment_y / total]
+                early.append(PlantEvent(EventKind.TIP, t_end, leg,
+                                        f"released (normal force would be {normal:.4g} N) while "
+                                        "the plan has it in stance", normal))
 
         # Semi-implicit Euler on the manifold.
         v_next = v + dt * acceleration
@@ -998,43 +996,105 @@ class PlantSimulator:
         # Touchdown: a free foot that crosses the ground moving down (or sinks more than the
         # contact tolerance into it) becomes a contact, and an impact stops it.  Requiring the
         # crossing keeps a foot just released at ground level from landing again at once.
-        feet = self._foot_positions(q_next)
-        ground, tolerance = config.ground_height, config.contact_tolerance
-        landing = [leg for leg in range(4) if not self._contact[leg] and feet[leg][2] <= ground
-                   and (self._feet_z[leg] > ground or feet[leg][2] < ground - tolerance)]
-        if landing:
-            pin.forwardKinematics(self.model, self._data, q_next, v_next)
-            down = [(leg, float(pin.getFrameVelocity(self.model, self._data, self._feet_ids[leg],
-                                                     _LWA).linear[2])) for leg in landing]
-            down = [(leg, speed) for leg, speed in down if speed < 0.0]
-            if down:
-                landing_mask = 0
-                for leg, _ in down:
-                    self._add_contact(leg, feet[leg])
-                    landing_mask |= 1 << leg
-                v_next, dropped = self._impact(q_next, v_next, self._mask(), landing_mask)
-                dropped_legs = {leg for leg, _ in dropped}
-                for leg in dropped_legs:
-                    self._release(leg)
-                for leg, speed in down:
-                    if leg not in dropped_legs:
-                        events.append(PlantEvent(EventKind.TOUCHDOWN, t_end, leg,
-                                                 f"at ({feet[leg][0]:.4f}, {feet[leg][1]:.4f}) m, "
-                                                 f"vertical speed {speed:.4g} m/s", speed))
-        self._feet_z = [foot[2] for foot in feet]
+        model, data = self.model, self._data  # (_foot_positions, inlined)
+        pin.forwardKinematics(model, data, q_next)
+        feet = [pin.updateFramePlacement(model, data, f).translation.tolist() for f in self._feet_ids]
+        if self._contact_mask != 15:  # (with four contacts no foot is free)
+            ground, tolerance = config.ground_height, config.contact_tolerance
+            before, contact = self._feet, self._contact
+            landing = [leg for leg in range(4) if not contact[leg] and feet[leg][2] <= ground
+                       and (before[leg][2] > ground or feet[leg][2] < ground - tolerance)]
+            if landing:
+                pin.forwardKinematics(self.model, self._data, q_next, v_next)
+                down = [(leg, float(pin.getFrameVelocity(self.model, self._data, self._feet_ids[leg],
+                                                         _LWA).linear[2])) for leg in landing]
+                down = [(leg, speed) for leg, speed in down if speed < 0.0]
+                if down:
+                    landing_mask = 0
+                    for leg, _ in down:
+                        self._add_contact(leg, feet[leg])
+                        landing_mask |= 1 << leg
+                    v_next, dropped = self._impact(q_next, v_next, self._contact_mask, landing_mask)
+                    dropped_legs = {leg for leg, _ in dropped}
+                    for leg in dropped_legs:
+                        self._release(leg)
+                    for leg, speed in down:
+                        if leg not in dropped_legs:
+                            late.append(PlantEvent(EventKind.TOUCHDOWN, t_end, leg,
+                                                   f"at ({feet[leg][0]:.4f}, {feet[leg][1]:.4f}) m, "
+                                                   f"vertical speed {speed:.4g} m/s", speed))
+        self._feet = feet
         self._q, self._v, self._time = q_next, v_next, t_end
 
-        if not math.isfinite(float(v_next.sum())):
+        if not math.isfinite(v_next.sum()):
             status = STATUS_DIVERGED
         else:
             if not self._fallen:
                 fall = self._fall_check(q_next)
                 if fall is not None:
                     self._fallen = True
-                    events.append(PlantEvent(EventKind.FALL, t_end, None, *fall))
+                    late.append(PlantEvent(EventKind.FALL, t_end, None, *fall))
             status = STATUS_FELL if self._fallen else STATUS_OK
-        return (t_end, q_next, v_next, torque, forces.reshape(4, 3), list(self._contact), feet, cop,
-                tuple(events), status)
+        return t_end, q_next, v_next, torque, solved, flat, feet, early, late, status
+
+    def _contact_outputs(self, times: Sequence[float], solved: Sequence[int], flat: Sequence[float],
+                         anchors: np.ndarray) -> tuple:
+        """The contact outputs of K consecutive steps that started from the current
+        ``_slipping`` (and the slipping state after the last, which is stored).
+
+        times (K) [s]: the steps' ends; solved (K): each step's mask of solved contact legs;
+        flat: their forces, step after step (as ``_advance`` returns them, 3 per solved leg);
+        anchors (K x 4 x 2) [m]: the contact anchors (x, y) during each step (a solved leg's
+        anchor does not change within its step).  Returns (contact forces K x 4 x 3 [N], zero
+        for legs not solved with; centre of pressure K x 2 [m], nan without normal force; slip
+        events [(step index, event)] in step and then leg order).  The sums run leg by leg from
+        0.0, as a loop over the contact legs would add them (the absent legs add exact zeros).
+        """
+        count = len(solved)
+        masks = np.asarray(solved, dtype=np.int64).reshape(count)
+        inset = ((masks[:, None] >> np.arange(4)) & 1) == 1
+        values = np.asarray(flat, dtype=float)
+        width = 3 * inset.sum(axis=1)
+        first = np.cumsum(width) - width  # where each step's forces start in ``values``
+        forces = np.zeros((count, 12))
+        for mask in np.unique(masks).tolist():
+            if mask:
+                rows = np.flatnonzero(masks == mask)
+                index = [3 * leg + i for leg in range(4) if mask >> leg & 1 for i in range(3)]
+                forces[rows[:, None], index] = values[first[rows][:, None] + np.arange(len(index))]
+        forces = forces.reshape(count, 4, 3)
+        fx, fy, fz = forces[:, :, 0], forces[:, :, 1], forces[:, :, 2]
+        anchors = np.asarray(anchors, dtype=float).reshape(count, 4, 2)
+        total, moment_x, moment_y = np.zeros(count), np.zeros(count), np.zeros(count)
+        for leg in range(4):
+            total = total + fz[:, leg]
+            moment_x = moment_x + fz[:, leg] * anchors[:, leg, 0]
+            moment_y = moment_y + fz[:, leg] * anchors[:, leg, 1]
+        cop = np.full((count, 2), math.nan)
+        valid = (masks != 0) & (total > 0.0)
+        cop[valid, 0] = moment_x[valid] / total[valid]
+        cop[valid, 1] = moment_y[valid] / total[valid]
+
+        # Friction cone, onset only.  A leg not solved with is free or was released in its
+        # step, so it is not slipping after it.
+        mu = self.config.mu
+        bound = mu * fz + self._slip_force
+        outside = inset & (fx * fx + fy * fy > bound * bound)
+        before = np.vstack([np.array(self._slipping, dtype=bool)[None], outside[:-1]])
+        slips = []
+        for k, leg in zip(*(rows.tolist() for rows in np.nonzero(outside & ~before))):
+            x, y, z = forces[k, leg].tolist()
+            tangential = math.hypot(x, y)
+            slips.append((k, PlantEvent(EventKind.SLIP, times[k], leg,
+                                        f"|f_t| = {tangential:.4g} N > mu f_n = {mu * z:.4g} N",
+                                        tangential / z if z > 0.0 else math.inf)))
+        if count:
+            self._slipping = outside[-1].tolist()
+        return forces, cop, slips
+
+    def _anchors_xy(self) -> list[list[float]]:
+        """The current contact anchors' (x, y) [m] (4 x 2; stale values for free feet)."""
+        return [anchor[:2] for anchor in self._anchor]
 
     def _fall_check(self, q: np.ndarray) -> Optional[tuple[str, float]]:
         """(detail, value) of a fall at q, or None."""
@@ -1078,11 +1138,13 @@ class PlantSimulator:
             effort = _float_array(effort, "effort", (12,))
         if base_force is not None:
             base_force = _float_array(base_force, "base_force", (3,))
-        (t, q, v, torque, forces, contact, feet, cop, events, status) = self._advance(
+        (t, q, v, torque, solved, flat, feet, early, late, status) = self._advance(
             target_q, target_v, target_a, planned, effort, None, base_force)
-        return PlantStep(time=t, q=q, v=v, torque=torque, contact_force=forces,
-                         contact=np.array(contact), foot_position=np.array(feet),
-                         cop=np.array(cop), events=events, status=status)
+        forces, cop, slips = self._contact_outputs([t], [solved], flat, [self._anchors_xy()])
+        return PlantStep(time=t, q=q, v=v, torque=torque, contact_force=forces[0],
+                         contact=np.array(self._contact), foot_position=np.array(feet),
+                         cop=cop[0], events=tuple(early + [event for _, event in slips] + late),
+                         status=status)
 
     def run(self, trajectory: JointTrajectoryTarget, schedule: Optional[ContactSchedule] = None,
             initial_q: Optional[np.ndarray] = None,
@@ -1135,40 +1197,66 @@ class PlantSimulator:
             pushes = [None if not force.any() else force for force in pushes]
 
         nq, nv = self.model.nq, self.model.nv
-        out_time = np.empty(count)
-        out_q, out_v = np.empty((count, nq)), np.empty((count, nv))
-        out_torque = np.empty((count, 12))
-        out_force = np.empty((count, 4, 3))
-        out_contact = np.empty((count, 4), dtype=bool)
-        out_feet = np.empty((count, 4, 3))
-        out_cop = np.empty((count, 2))
-        events: list[PlantEvent] = []
+        none = [None] * count
+        planned, efforts = none if planned is None else planned, none if efforts is None else efforts
+        tip_planned, pushes = none if tip_planned is None else tip_planned, none if pushes is None else pushes
+        # Per step, appended to lists and stacked once at the end (cheaper than writing rows into
+        # arrays at every step).  Only numbers and arrays are kept, in a few flat lists: a list or
+        # tuple kept per step would be one more object for the cyclic garbage collector to scan,
+        # and 4000 of them per simulated second make its collections cost more than they save.
+        times, qs, vs, torques, solved, contact = [], [], [], [], [], []
+        forces_flat, feet_flat = [], []   # the solved contact forces and the foot positions, in step order
+        # The contact anchors during each step: a snapshot per anchor change (touchdowns are rare).
+        snapshots, snapshot_of_step, epoch = [], [], None
+        events: list[tuple[int, list, list]] = []  # (step, its events before its slips, after them)
         status, reason, done = STATUS_OK, "ran to the end of the trajectory", count
+        advance = self._advance
         wall = _time.perf_counter()
         for k in range(count):
-            (out_time[k], out_q[k], out_v[k], out_torque[k], out_force[k], out_contact[k],
-             out_feet[k], out_cop[k], step_events, step_status) = self._advance(
-                target_q[k], target_v[k], target_a[k], None if planned is None else planned[k],
-                None if efforts is None else efforts[k],
-                None if tip_planned is None else tip_planned[k],
-                None if pushes is None else pushes[k])
-            if step_events:
-                events.extend(step_events)
+            (t, q, v, torque, solved_k, flat, feet, early, late, step_status) = advance(
+                target_q[k], target_v[k], target_a[k], planned[k], efforts[k], tip_planned[k], pushes[k])
+            times.append(t)
+            qs.append(q)
+            vs.append(v)
+            torques.append(torque)
+            solved.append(solved_k)
+            forces_flat += flat
+            for foot in feet:
+                feet_flat += foot
+            contact.append(self._contact_mask)
+            if self._anchor_epoch != epoch:
+                epoch = self._anchor_epoch
+                snapshots.append(self._anchors_xy())
+            snapshot_of_step.append(len(snapshots) - 1)
+            if early or late:
+                events.append((k, early, late))
             if step_status != STATUS_OK:
                 done, status = k + 1, step_status
                 if step_status == STATUS_FELL:
-                    why = next((e.detail for e in step_events if e.kind == EventKind.FALL), "")
-                    reason = f"fell at t = {out_time[k]:.4f} s: {why}"
+                    why = next((e.detail for e in late if e.kind == EventKind.FALL), "")
+                    reason = f"fell at t = {t:.4f} s: {why}"
                 else:
-                    reason = f"the state became non-finite at t = {out_time[k]:.4f} s"
+                    reason = f"the state became non-finite at t = {t:.4f} s"
                 break
-        wall = _time.perf_counter() - wall
-        return PlantReport(
-            time=out_time[:done], q=out_q[:done], v=out_v[:done], torque=out_torque[:done],
-            contact_force=out_force[:done], contact=out_contact[:done],
-            foot_position=out_feet[:done], cop=out_cop[:done], events=tuple(events),
+        anchors = np.array(snapshots).reshape(-1, 4, 2)[snapshot_of_step]
+        forces, cop, slips = self._contact_outputs(times, solved, forces_flat, anchors)
+        # Events in time order, within a step as they happen: releases (liftoff, tip), slips,
+        # touchdowns, a fall.
+        by_step: dict[int, list] = {}
+        for k, early, late in events:
+            by_step[k] = [early, [], late]
+        for k, slip in slips:
+            by_step.setdefault(k, [[], [], []])[1].append(slip)
+        ordered = tuple(event for k in sorted(by_step) for part in by_step[k] for event in part)
+        masks = np.array(contact, dtype=np.int64).reshape(done)
+        report = PlantReport(
+            time=np.array(times, dtype=float).reshape(done), q=np.array(qs).reshape(done, nq),
+            v=np.array(vs).reshape(done, nv), torque=np.array(torques).reshape(done, 12),
+            contact_force=forces, contact=((masks[:, None] >> np.arange(4)) & 1) == 1,
+            foot_position=np.array(feet_flat, dtype=float).reshape(done, 4, 3), cop=cop, events=ordered,
             status=status, reason=reason, initial_time=t0, initial_q=start.q,
-            initial_v=start.v, wall_time=wall)
+            initial_v=start.v, wall_time=_time.perf_counter() - wall)
+        return report
 
 
 def _check_same_structure(nominal: pin.Model, plant: pin.Model) -> None:

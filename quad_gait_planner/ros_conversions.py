@@ -398,6 +398,73 @@ def point_stamped_msg(stamp: float, frame_id: str, x: float, y: float, z: float 
     return message
 
 
+class PlantSampleMessages:
+    """The plant's per-sample messages, one reusable object per topic (a publisher serializes
+    a message when it publishes it, so one object can be refilled for every sample): clock,
+    joint_states, odom, contact_state and measured_zmp, with the same content as ``clock_msg``,
+    ``joint_state_msg``, ``odometry_msg``, ``contact_state_msg`` and ``point_stamped_msg``.
+
+    ``fill`` takes plain Python values (the node converts a run's outputs to lists in bulk), so
+    that a sample costs field assignments only; what never changes (names, frames, the four
+    force vectors) is set once here.
+    """
+
+    def __init__(self, joint_names, frame_id: str, child_frame_id: str):
+        self.clock = Clock()
+        self.joint_state = JointState()
+        self.joint_state.name = list(joint_names)
+        self.odometry = Odometry()
+        self.odometry.header.frame_id = frame_id
+        self.odometry.child_frame_id = child_frame_id
+        self.contact_state = ContactStateMsg()
+        self.contact_state.header.frame_id = frame_id
+        self.contact_state.leg_names = list(LEG_NAMES)
+        self.contact_state.forces = [Vector3() for _ in LEG_NAMES]
+        self.zmp = PointStamped()
+        self.zmp.header.frame_id = frame_id
+        # The sub-messages filled at every sample, looked up once.
+        self._stamps = (self.clock.clock, self.joint_state.header.stamp, self.odometry.header.stamp,
+                        self.contact_state.header.stamp, self.zmp.header.stamp)
+        pose, twist = self.odometry.pose.pose, self.odometry.twist.twist
+        self._pose = (pose.position, pose.orientation)
+        self._twist = (twist.linear, twist.angular)
+
+    def fill(self, sec: int, nanosec: int, position: list, velocity: list, effort: list, pose: list,
+             twist: list, contact: list, forces: list, cop: list, margin: float) -> None:
+        """One sample: stamp (sec, nanosec, as ``_split``), joint angles [rad], rates [rad/s],
+        torques [N m] (12 lists each, the names' order), base pose (7: position [m], quaternion
+        x y z w), base twist (6: linear [m/s], angular [rad/s], base frame), contact flags (4
+        bools), ground forces (12: x y z per leg [N], world), centre of pressure (x, y) [m]
+        (nan: none) and its support margin [m].  The zmp message is filled with the centre of
+        pressure whether or not it is valid (the node publishes it only when it is)."""
+        for stamp in self._stamps:
+            stamp.sec, stamp.nanosec = sec, nanosec
+        joint_state = self.joint_state
+        joint_state.position, joint_state.velocity, joint_state.effort = position, velocity, effort
+        point, orientation = self._pose
+        point.x, point.y, point.z, orientation.x, orientation.y, orientation.z, orientation.w = pose
+        linear, angular = self._twist
+        linear.x, linear.y, linear.z, angular.x, angular.y, angular.z = twist
+        message = self.contact_state
+        message.in_contact = contact
+        for vector, i in zip(message.forces, range(0, 12, 3)):
+            vector.x, vector.y, vector.z = forces[i:i + 3]
+        x, y = cop
+        valid = math.isfinite(x) and math.isfinite(y)
+        message.centre_of_pressure_valid = valid
+        centre = message.centre_of_pressure
+        centre.x, centre.y, centre.z = (x, y, 0.0) if valid else (0.0, 0.0, 0.0)
+        message.support_margin = margin
+        zmp = self.zmp.point
+        zmp.x, zmp.y, zmp.z = x, y, 0.0
+
+
+def split_stamps(seconds: np.ndarray) -> tuple[list[int], list[int]]:
+    """(whole seconds, nanoseconds) lists of stamps [s], each as a Time message's fields would
+    hold it (``time_msg``), computed for all at once."""
+    return _split_all(np.array(seconds, dtype=float))
+
+
 def clock_msg(stamp: float) -> Clock:
     """rosgraph_msgs/Clock at ``stamp`` [s] of simulated time."""
     return Clock(clock=time_msg(stamp))
@@ -414,26 +481,44 @@ def measured_zmp_markers(stamp: float, frame_id: str, route: list[Point], piece:
     measured_zmp: the pieces, each starting where the previous one ended, draw the whole route
     while each message stays small; none when it has fewer than 2 points) and the current contact
     polygon (k x 2 vertices in order [m], closed line strip; deleted when it has fewer than 2)."""
-    header = Header(stamp=time_msg(stamp), frame_id=frame_id)
-    markers = MarkerArray()
-    if len(route) >= 2:
-        line = Marker(header=header, ns="measured_zmp", id=int(piece), type=Marker.LINE_STRIP,
-                      action=Marker.ADD)
-        line.scale.x, line.color = 0.004, _color(0.1, 0.6, 0.1)
-        line.pose.orientation.w = 1.0
-        line.points = list(route)
-        markers.markers.append(line)
-    outline = Marker(header=header, ns="measured_contact_polygon", id=0, type=Marker.LINE_STRIP,
-                     action=Marker.ADD)
-    outline.scale.x, outline.color = 0.003, _color(0.9, 0.5, 0.0, 0.8)
-    outline.pose.orientation.w = 1.0
-    vertices = np.asarray(polygon).reshape(-1, 2)
-    if len(vertices) >= 2:
-        outline.points = _points(np.vstack([vertices, vertices[:1]]), 0.002)
-    else:
-        outline.action = Marker.DELETE
-    markers.markers.append(outline)
-    return markers
+    return MeasuredZmpMarkers(frame_id).message(stamp, route, piece, polygon)
+
+
+class MeasuredZmpMarkers:
+    """``measured_zmp_markers`` with its two Marker objects made once and refilled for every
+    message (a Marker builds about twenty default sub-messages when constructed)."""
+
+    def __init__(self, frame_id: str):
+        self.line = Marker(ns="measured_zmp", type=Marker.LINE_STRIP, action=Marker.ADD)
+        self.line.scale.x, self.line.color = 0.004, _color(0.1, 0.6, 0.1)
+        self.outline = Marker(ns="measured_contact_polygon", id=0, type=Marker.LINE_STRIP)
+        self.outline.scale.x, self.outline.color = 0.003, _color(0.9, 0.5, 0.0, 0.8)
+        for marker in (self.line, self.outline):
+            marker.header.frame_id = frame_id
+            marker.pose.orientation.w = 1.0
+
+    def message(self, stamp: float, route: list[Point], piece: int, polygon: np.ndarray) -> MarkerArray:
+        """The MarkerArray (see ``measured_zmp_markers``); it holds this object's markers, so it is
+        valid until the next call."""
+        sec, nanosec = _split(stamp)
+        markers = MarkerArray()
+        if len(route) >= 2:
+            line = self.line
+            line.header.stamp.sec, line.header.stamp.nanosec = sec, nanosec
+            line.id = int(piece)
+            line.points = list(route)
+            markers.markers.append(line)
+        outline = self.outline
+        outline.header.stamp.sec, outline.header.stamp.nanosec = sec, nanosec
+        vertices = np.asarray(polygon).reshape(-1, 2)
+        if len(vertices) >= 2:
+            outline.action = Marker.ADD
+            outline.points = _points(np.vstack([vertices, vertices[:1]]), 0.002)
+        else:
+            outline.action = Marker.DELETE
+            outline.points = []
+        markers.markers.append(outline)
+        return markers
 
 
 def plant_event_text(event: PlantEvent, origin: float = 0.0) -> str:
