@@ -202,11 +202,18 @@ class GaitNlp:
     @staticmethod
     def _keypoint_matrix(segments, layout) -> ca.SX:
         """39 x len(layout): body p, v, a then feet p, v, a at every sample, as SX."""
+        # Each segment's key points are built once at a symbolic fraction u and substituted per
+        # sample (in C++): evaluating the Bezier curves in Python at every sample's u, one SX
+        # operation per Python call, took 2.6 s of the NLP's 3 s build.
+        u = ca.SX.sym("u")
+        at_u: dict[int, ca.SX] = {}
         columns = []
-        for index, u in layout:
-            body_p, body_v, body_a, feet_p, feet_v, feet_a = segments[index].keypoints(u)
-            columns.append(ca.vertcat(*body_p, *body_v, *body_a, *[c for f in feet_p for c in f],
-                                      *[c for f in feet_v for c in f], *[c for f in feet_a for c in f]))
+        for index, fraction in layout:
+            if index not in at_u:
+                body_p, body_v, body_a, feet_p, feet_v, feet_a = segments[index].keypoints(u)
+                at_u[index] = ca.vertcat(*body_p, *body_v, *body_a, *[c for f in feet_p for c in f],
+                                         *[c for f in feet_v for c in f], *[c for f in feet_a for c in f])
+            columns.append(ca.substitute(at_u[index], u, fraction))
         return ca.horzcat(*columns)
 
     def _compiled(self, function: ca.Function) -> ca.Function:
