@@ -1,8 +1,9 @@
 """Benchmark the nodes end to end: step command -> JointTrajectory latency, and the plant's speed.
 
 Starts the installed ``planner`` node (and, unless --no-plant, the ``plant`` with
-real_time:=false, i.e. as fast as it can on simulated time at time_step 0.001 s) as processes on
-a private ROS domain, then publishes StepCommands from this process:
+real_time:=false, i.e. as fast as it can on simulated time at time_step 0.001 s, or with
+--real-time-plant in its default real-time mode, as deployed) as processes on a private ROS
+domain, then publishes StepCommands from this process:
 
     paced  --count commands, each published only after the previous one's trajectory arrived:
            the latency is planning plus transport (the first one is the cold start: it solves
@@ -17,10 +18,12 @@ Latency = time from publishing a command to receiving its JointTrajectory in thi
 feed-forward, the 1 kHz physics and publishing every output at 100 Hz simulated; the summary's
 reason also states the physics alone), first while the planner solves the next commands on the
 same machine, then alone: the planner is stopped and the last trajectory is replayed --replays
-times (a steady-state cycle starts and ends in the same joint angles).
+times (a steady-state cycle starts and ends in the same joint angles).  A real-time plant
+executes the trajectories at their stamps, long after the latencies are measured: it is only
+load beside the planner, and no real-time factor is reported for it.
 
     scripts/with_env.sh python bench/bench_latency.py [--robot default|solo12] [--count 20] [--varied 20]
-                                                      [--burst 8] [--no-plant]
+                                                      [--burst 8] [--no-plant | --real-time-plant]
 """
 from __future__ import annotations
 
@@ -130,7 +133,10 @@ def main() -> int:
     parser.add_argument("--count", type=int, default=20, help="paced commands, repeated")
     parser.add_argument("--varied", type=int, default=20, help="paced commands, drawn from VARIED")
     parser.add_argument("--burst", type=int, default=8, help="commands published at once")
-    parser.add_argument("--no-plant", action="store_true", help="start the planner only")
+    plant = parser.add_mutually_exclusive_group()
+    plant.add_argument("--no-plant", action="store_true", help="start the planner only")
+    plant.add_argument("--real-time-plant", action="store_true",
+                       help="the plant in its default real-time mode (latency only)")
     parser.add_argument("--replays", type=int, default=8,
                         help="trajectories the plant runs alone at the end (the last one, replayed)")
     args = parser.parse_args()
@@ -139,13 +145,15 @@ def main() -> int:
     varied = [tuple(float(rng.choice(VARIED[args.robot][key])) for key in ("length", "height", "speed"))
               for _ in range(args.varied)]
     total = args.count + args.varied + args.burst
+    fast_plant = not (args.no_plant or args.real_time_plant)
     domain = os.getpid() % 100 + 101
 
     log = tempfile.NamedTemporaryFile("w+", prefix="bench_latency_", suffix=".log", delete=False)
     processes = [start("planner", domain, log, "-p", f"robot:={args.robot}", "-p", f"queue_length:={total}")]
     if not args.no_plant:
-        processes.append(start("plant", domain, log, "-p", f"robot:={args.robot}", "-p", "real_time:=false",
-                               "-p", f"queue_length:={total}"))
+        processes.append(start("plant", domain, log, "-p", f"robot:={args.robot}",
+                               "-p", f"real_time:={'false' if fast_plant else 'true'}",
+                               "-p", f"queue_length:={total + args.replays}"))
     bench = Bench(domain, processes)
     alone: list = []
     try:
@@ -160,20 +168,22 @@ def main() -> int:
                    "the burst's trajectories")
         burst = [received - s for received, s in zip(bench.trajectories[before:], sent)]
         done = []
-        if not args.no_plant:
+        if fast_plant:
             bench.wait(lambda: len([s for s in bench.status if s.state == "done"]) >= total,
                        ANSWER_TIMEOUT * 4, "the plant's summaries")
             done = [s for s in bench.status if s.state == "done"]
         solve = [p.solve_time for p in bench.plans if p.success]
-        if not args.no_plant:
+        if fast_plant:
             alone = replay_alone(bench, processes, args.replays)
     finally:
         bench.close()
         for process in processes:
             stop(process)
 
+    beside = ("planner alone" if args.no_plant else
+              "beside the real-time plant" if args.real_time_plant else "beside the fast-mode plant")
     print(f"Latency: StepCommand published -> JointTrajectory received, robot {args.robot}, command "
-          f"{command} (node output: {log.name})")
+          f"{command}, {beside} (node output: {log.name})")
     header = f"{'series':<28} {'n':>4} {'p50 ms':>8} {'p95 ms':>8} {'min ms':>8} {'max ms':>8}"
     print(header + "\n" + "-" * len(header))
     print(f"{'paced (first is cold)':<28} {percentiles(paced)}")
@@ -181,11 +191,12 @@ def main() -> int:
         print(f"{'paced, warm (2nd on)':<28} {percentiles(paced[1:])}")
     if paced_varied:
         print(f"{'paced, varied':<28} {percentiles(paced_varied)}")
-    print(f"{f'burst of {args.burst} (queued)':<28} {percentiles(burst)}")
+    if burst:
+        print(f"{f'burst of {args.burst} (queued)':<28} {percentiles(burst)}")
     print(f"{'NLP solve (GaitPlan)':<28} {percentiles(solve)}")
     if done:
-        print(f"\nPlant at 1 kHz, real_time:=false (target: real-time factor >= 20x); whole = feed-forward, "
-              f"physics and publishing at 100 Hz simulated; physics = PlantSimulator.run alone")
+        print("\nPlant at 1 kHz, real_time:=false (target: real-time factor >= 20x); whole = feed-forward, "
+              "physics and publishing at 100 Hz simulated; physics = PlantSimulator.run alone")
         header = (f"{'series':<30} {'n':>3} {'sim [s]':>7} {'whole p50':>9} {'min':>6} {'max':>6} "
                   f"{'physics p50':>11} {'walked [m]':>10} {'t/s/f':>5} {'CoP margin':>10}")
         print(header + "\n" + "-" * len(header))

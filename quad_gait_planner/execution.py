@@ -232,13 +232,3 @@ class Execution:
                     distance=0.0 if math.isnan(self.end_x) else self.end_x - self.start_x,
                     max_torque=self.max_torque)
 
-
-def stack_steps(steps: list) -> Samples:
-    """Samples of consecutive ``PlantStep``s."""
-    events = tuple(event for step in steps for event in step.events)
-    return Samples(np.array([s.time for s in steps]), np.array([s.q for s in steps]),
-                   np.array([s.v for s in steps]), np.array([s.torque for s in steps]),
-                   np.array([s.contact_force for s in steps]), np.array([s.contact for s in steps]),
-                   np.array([s.foot_position for s in steps]), np.array([s.cop for s in steps]),
-                   events, steps[-1].status)
-

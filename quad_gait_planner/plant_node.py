@@ -54,7 +54,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from .execution import Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins, stack_steps
+from .execution import Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins
 from .plant_sim import STATUS_OK, EventKind, PlantConfig, PlantEvent, PlantSimulator, default_gains
 from .robot_model import load_robot
 from .ros_conversions import (MeasuredZmpMarkers, PlantSampleMessages, clock_msg, plan_schedule_from_msg,
@@ -387,44 +387,48 @@ class PlantNode(Node):
 
     # --- real time: a timer steps the physics to the node clock ---------------------------
     def on_tick(self) -> None:
-        """Step the physics up to the node clock (catching up at most a few periods per tick)."""
+        """Step the physics up to the node clock (catching up at most a few periods per tick),
+        in runs of steps (``PlantSimulator.steps``): holding until the next trajectory's stamp,
+        or executing until its end."""
         if self.fallen is not None:
             return
         dt = self.settings["time_step"]
         due = int(math.floor((self.now() - self.origin) / dt + 1e-6)) - self.step
         due = min(due, 4 * self.publish_every)
-        steps, first, execution = [], self.step, self.execution
         while due > 0:
+            if self.execution is None:
+                self.execution = self.start_due()
+            execution = self.execution
             if execution is None:
-                execution = self.execution = self.start_due()
-                if execution is not None:
-                    if steps:
-                        self.emit(None, stack_steps(steps), first)
-                    steps, first = [], self.step
-            if execution is None:
-                steps.append(self.hold_step())
+                report = self.hold_steps(min(due, self.steps_before_next_stamp()))
             else:
                 q, v, a, efforts, tip = execution.step_targets(self.config)
-                k = execution.index + len(steps)
-                steps.append(self.simulator.step(q[k], v[k], a[k], None if tip is None else tip[k],
-                                                 None if efforts is None else efforts[k]))
-            self.step += 1
-            due -= 1
-            status = steps[-1].status
-            if execution is not None and (execution.index + len(steps) >= execution.count or status != STATUS_OK):
-                self.emit(execution, stack_steps(steps), first)
-                steps, first = [], self.step
-                self.end_real_time(execution, status)
-                execution = self.execution = None
+                chosen = slice(execution.index, min(execution.index + due, execution.count))
+                report = self.simulator.steps(q[chosen], v[chosen], a[chosen],
+                                              None if tip is None else tip[chosen],
+                                              None if efforts is None else efforts[chosen])
+            first = self.step
+            self.step += len(report.time)
+            due -= len(report.time)
+            self.emit(execution, report, first)
+            if execution is not None and (execution.index >= execution.count or report.status != STATUS_OK):
+                self.end_real_time(execution, report.status)
+                self.execution = None
                 if self.fallen is not None:
                     return
-            elif status != STATUS_OK:  # fell while holding
-                self.emit(None, stack_steps(steps), first)
+            elif report.status != STATUS_OK:  # fell while holding
                 self.end_run("fell: while holding the pose between trajectories; the run has ended: "
                              "restart the node to execute trajectories again")
                 return
-        if steps:
-            self.emit(execution, stack_steps(steps), first)
+
+    def steps_before_next_stamp(self) -> int:
+        """Steps to hold before the queued trajectory's stamp comes (at least 1; a large number
+        when none is queued): ``start_due`` is asked again then."""
+        with self.condition:
+            stamp = self.queue[0].stamp if self.queue else math.inf
+        dt = self.settings["time_step"]
+        remaining = (stamp - self.origin - 1e-9) / dt - self.step
+        return max(1, int(math.ceil(remaining))) if math.isfinite(remaining) else 1 << 30
 
     def start_due(self) -> Optional[Execution]:
         """The next trajectory, when its stamp has come and its plan is settled."""
@@ -449,9 +453,10 @@ class PlantNode(Node):
         q, _, _, efforts, _ = execution.step_targets(self.config)
         self.hold = (q[-1].copy(), None if efforts is None else efforts[-1].copy())
 
-    def hold_step(self):
-        """One step holding the last commanded pose (standing, before the first trajectory),
-        with the static feed-forward of the pose (the last efforts of a trajectory that had them)."""
+    def hold_steps(self, count: int):
+        """``count`` steps holding the last commanded pose (standing, before the first
+        trajectory), with the static feed-forward of the pose (the last efforts of a trajectory
+        that had them)."""
         if self.hold is None or (self.hold[1] is None and self.config.feedforward):
             state = self.simulator.state
             target = state.q[self.joint_q].copy() if self.hold is None else self.hold[0]
@@ -461,8 +466,9 @@ class PlantNode(Node):
                                                            state.contact.tolist())
             self.hold = (target, effort)
         target, effort = self.hold
-        zeros = np.zeros(12)
-        return self.simulator.step(target, zeros, zeros, None, effort)
+        zeros = np.zeros((count, 12))
+        return self.simulator.steps(np.tile(target, (count, 1)), zeros, zeros, None,
+                                    None if effort is None else np.tile(effort, (count, 1)))
 
     def stop(self) -> None:
         """Stop the worker thread, then finish the recording (nothing is published after that)."""

@@ -1126,25 +1126,43 @@ class PlantSimulator:
         root-joint origin, acting over this step (e.g. a push).
         """
         target_q = _float_array(target_joint_q, "target_joint_q", (12,))
-        target_v = _float_array(target_joint_v, "target_joint_v", (12,))
-        target_a = _float_array(target_joint_a, "target_joint_a", (12,))
-        planned = None
-        if planned_stance is not None:
-            planned = np.asarray(planned_stance)
-            if planned.shape != (4,):
-                raise ValueError(f"planned_stance: expected 4 booleans, got shape {planned.shape}")
-            planned = [bool(b) for b in planned]
-        if effort is not None:
-            effort = _float_array(effort, "effort", (12,))
+        if planned_stance is not None and np.shape(planned_stance) != (4,):
+            raise ValueError(f"planned_stance: expected 4 booleans, got shape {np.shape(planned_stance)}")
         if base_force is not None:
             base_force = _float_array(base_force, "base_force", (3,))
-        (t, q, v, torque, solved, flat, feet, early, late, status) = self._advance(
-            target_q, target_v, target_a, planned, effort, None, base_force)
-        forces, cop, slips = self._contact_outputs([t], [solved], flat, [self._anchors_xy()])
-        return PlantStep(time=t, q=q, v=v, torque=torque, contact_force=forces[0],
-                         contact=np.array(self._contact), foot_position=np.array(feet),
-                         cop=cop[0], events=tuple(early + [event for _, event in slips] + late),
-                         status=status)
+        report = self.steps(target_q[None], np.asarray(target_joint_v, dtype=float)[None],
+                            np.asarray(target_joint_a, dtype=float)[None],
+                            None if planned_stance is None else [planned_stance],
+                            None if effort is None else np.asarray(effort, dtype=float)[None],
+                            None if base_force is None else base_force[None])
+        return PlantStep(time=float(report.time[0]), q=report.q[0], v=report.v[0], torque=report.torque[0],
+                         contact_force=report.contact_force[0], contact=report.contact[0],
+                         foot_position=report.foot_position[0], cop=report.cop[0], events=report.events,
+                         status=report.status)
+
+    def steps(self, target_joint_q: np.ndarray, target_joint_v: np.ndarray, target_joint_a: np.ndarray,
+              planned_stance: Optional[np.ndarray] = None, effort: Optional[np.ndarray] = None,
+              base_force: Optional[np.ndarray] = None) -> PlantReport:
+        """``step`` for K consecutive steps at once, from the current state: K x 12 targets,
+        planned_stance K x 4, effort K x 12 and base_force K x 3 (each optional); the report of
+        the steps taken (fewer than K after a fall).  A real-time loop that advances several
+        steps per tick calls this: per step, ``step`` costs several times more."""
+        target_q = _float_array(target_joint_q, "target_joint_q", (None, 12))
+        count = len(target_q)
+        target_v = _float_array(target_joint_v, "target_joint_v", (count, 12))
+        target_a = _float_array(target_joint_a, "target_joint_a", (count, 12))
+        planned = None
+        if planned_stance is not None:
+            stance = np.asarray(planned_stance)
+            if stance.shape != (count, 4):
+                raise ValueError(f"planned_stance: expected {count} x 4 booleans, got shape {stance.shape}")
+            planned = stance.astype(bool).tolist()
+        efforts = None if effort is None else list(_float_array(effort, "effort", (count, 12)))
+        pushes = None
+        if base_force is not None:
+            pushes = list(_float_array(base_force, "base_force", (count, 3)))
+        return self._run_steps(list(target_q), list(target_v), list(target_a), planned, efforts, planned,
+                               pushes, self._time, self.state)
 
     def run(self, trajectory: JointTrajectoryTarget, schedule: Optional[ContactSchedule] = None,
             initial_q: Optional[np.ndarray] = None,
@@ -1196,6 +1214,14 @@ class PlantSimulator:
             # Steps without force run exactly as without the hook.
             pushes = [None if not force.any() else force for force in pushes]
 
+        return self._run_steps(target_q, target_v, target_a, planned, efforts, tip_planned, pushes, t0, start)
+
+    def _run_steps(self, target_q: list, target_v: list, target_a: list, planned: Optional[list],
+                   efforts: Optional[list], tip_planned: Optional[list], pushes: Optional[list],
+                   t0: float, start: PlantState) -> PlantReport:
+        """The steps of ``run`` and ``steps``: per step one row of each list (None: not given)
+        from the current state (``start``, at time t0); stops after a fall."""
+        count = len(target_q)
         nq, nv = self.model.nq, self.model.nv
         none = [None] * count
         planned, efforts = none if planned is None else planned, none if efforts is None else efforts
