@@ -201,7 +201,7 @@ class GaitNlp:
 
     @staticmethod
     def _keypoint_matrix(segments, layout) -> ca.SX:
-        """39 x len(layout): body p, v, a then feet p, v, a at every sample, as SX."""
+        """45 x len(layout): body p, v, a then feet p, v, a at every sample, as SX."""
         # Each segment's key points are built once at a symbolic fraction u and substituted per
         # sample (in C++): evaluating the Bezier curves in Python at every sample's u, one SX
         # operation per Python call, took 2.6 s of the NLP's 3 s build.
@@ -479,7 +479,8 @@ class GaitNlp:
 
     def _complementary_duals(self, duals: tuple[np.ndarray, np.ndarray], x: np.ndarray,
                              lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray,
-                             values: dict[str, np.ndarray], slots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                             values: dict[str, np.ndarray],
+                             slots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Carried multipliers, with those of the constraints not active at the start set to 0.
 
         CasADi's SQP tests convergence by primal feasibility and stationarity alone, without

@@ -111,7 +111,8 @@ class SupportPolygon:
         vertices.flags.writeable = False
         object.__setattr__(self, "vertices", vertices)
         # Kept: the planner asks a polygon for its half-planes at every solve.
-        halfplanes = halfplanes or _edge_halfplanes(vertices)
+        if halfplanes is None:
+            halfplanes = _edge_halfplanes(vertices)
         for array in halfplanes:
             array.flags.writeable = False
         object.__setattr__(self, "_halfplanes", halfplanes)
