@@ -23,7 +23,7 @@ executes the trajectories at their stamps, long after the latencies are measured
 load beside the planner, and no real-time factor is reported for it.
 
     scripts/with_env.sh python bench/bench_latency.py [--robot default|solo12] [--count 20] [--varied 20]
-                                                      [--burst 8] [--no-plant | --real-time-plant]
+                                                      [--burst 8] [--no-plant | --real-time-plant] [--plot PATH]
 """
 from __future__ import annotations
 
@@ -139,6 +139,7 @@ def main() -> int:
                        help="the plant in its default real-time mode (latency only)")
     parser.add_argument("--replays", type=int, default=8,
                         help="trajectories the plant runs alone at the end (the last one, replayed)")
+    parser.add_argument("--plot", type=Path, help="write the per-command latencies as a figure (PNG)")
     args = parser.parse_args()
     command = COMMANDS[args.robot]
     rng = np.random.default_rng(0)
@@ -194,6 +195,10 @@ def main() -> int:
     if burst:
         print(f"{f'burst of {args.burst} (queued)':<28} {percentiles(burst)}")
     print(f"{'NLP solve (GaitPlan)':<28} {percentiles(solve)}")
+    if args.plot:
+        plot_latencies(args.plot, f"robot {args.robot}, {beside}", [command] * args.count + varied,
+                       paced + paced_varied, solve[:len(paced) + len(paced_varied)])
+        print(f"wrote {args.plot}")
     if done:
         print("\nPlant at 1 kHz, real_time:=false (target: real-time factor >= 20x); whole = feed-forward, "
               "physics and publishing at 100 Hz simulated; physics = PlantSimulator.run alone")
@@ -211,6 +216,30 @@ def main() -> int:
                   f"{sum(s.distance for s in rows):>10.3f} {bad:>5d} "
                   f"{min(s.min_cop_margin for s in rows) * 1000:>7.1f} mm")
     return 0
+
+
+def plot_latencies(out: Path, title: str, commands: list, latencies: list[float], solves: list[float]) -> None:
+    """Latency and NLP solve time per paced command [ms] against the 50 ms target, commands not
+    sent before marked (they start from a fit over remembered answers, not their own)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    index = np.arange(len(latencies))
+    first = np.array([command not in commands[:k] for k, command in enumerate(commands)])
+    figure, axis = plt.subplots(figsize=(9, 4))
+    axis.bar(index, np.asarray(latencies) * 1e3, color="tab:blue", label="command -> trajectory")
+    axis.bar(index, np.asarray(solves) * 1e3, color="tab:orange", width=0.5, label="of it: NLP solve")
+    axis.plot(index[first], np.asarray(latencies)[first] * 1e3, "kv", label="first time sent")
+    axis.axhline(50.0, color="tab:red", linestyle="--", label="target p95 50 ms")
+    axis.set_yscale("log")
+    axis.set_xlabel("paced command (repeated, then varied)")
+    axis.set_ylabel("[ms]")
+    axis.set_title(f"Latency per command, {title}")
+    axis.legend(fontsize=8)
+    figure.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(out, dpi=110)
+    plt.close(figure)
 
 
 def paced_latencies(bench: Bench, commands: list[tuple[float, float, float]]) -> list[float]:
