@@ -55,6 +55,8 @@ SPARE_EDGE_OFFSET = 10.0
 PLAN_MARGIN_FLOOR = -1.0
 """[m] Lower bound of s in plan mode: far below any margin a gait can have, so never binding."""
 
+POSITION_ROWS = [0, 1, 2, *range(9, 21)]
+"""Rows of a key-point column (body p, v, a, then feet p, v, a) that hold positions."""
 ACTIVE_TOLERANCE = 1e-5
 """[m, -] How close to its bound a constraint counts as active for a carried multiplier."""
 
@@ -238,14 +240,16 @@ class GaitNlp:
         # CasADi does not push it through the ZMP (it drops zero seeds).
         motion = w[:3]
         slot_inputs_of = ca.Function("slot_inputs", [motion, p], [self._keypoint_matrix(segments, slot_layout)])
+        # The kinematic families depend on the positions alone (rows 0-2 body, 9-20 feet).
         kinematic_inputs_of = ca.Function("kinematic_inputs", [motion, p], [
-            self._keypoint_matrix(segments, self.kinematic_layout)])
+            self._keypoint_matrix(segments, self.kinematic_layout)[POSITION_ROWS, :]])
         slot_planes_of = ca.Function("slot_planes", [p], [slots[1:, :]])
         # Split the key-point function: the ZMP needs rates, the kinematic constraints do not.
         symbols = keypoints.sx_in()
         outputs = keypoints.call(symbols)
         zmp_of = self._compiled(ca.Function("zmp_of_keypoints", symbols, [outputs[0]]))
-        kinematics_of = self._compiled(ca.Function("kinematics_of_keypoints", symbols, outputs[1:4]))
+        kinematics_of = self._compiled(ca.Function("kinematics_of_positions", [symbols[0], symbols[3]],
+                                                   outputs[1:4]))
         # The check evaluates them at every sample, on numpy arrays.
         self._zmp_batch, self._kinematics_batch = BatchFunction(zmp_of), BatchFunction(kinematics_of)
 
@@ -262,8 +266,9 @@ class GaitNlp:
         # The kinematic families at every sample of their layout, each phase's rows aggregated by
         # a Kreisselmeier-Steinhauser soft minimum: a lower bound of the smallest (by at most
         # ln(rows) / sharpness), so softmin >= 0 keeps every row, with 12 rows per family.
-        kinematic_outputs = kinematics_of.map(len(self.kinematic_layout), "serial")(
-            *split(kinematic_inputs_of(wm[:3], pm)))
+        positions = kinematic_inputs_of(wm[:3], pm)
+        kinematic_outputs = kinematics_of.map(len(self.kinematic_layout), "serial")(positions[:3, :],
+                                                                                    positions[3:, :])
         for name, output in zip(CONSTRAINT_FAMILIES[1:], kinematic_outputs):
             slack = self._kinematic_slacks(name, output)            # rows x samples
             first = sum(row.shape[0] for row in rows)
@@ -545,7 +550,7 @@ class GaitNlp:
         planes = planes[self._zmp_segments]                               # samples x edges x 3
         values = {"zmp": (planes[:, :, 0] * zmp[0, :, None] + planes[:, :, 1] * zmp[1, :, None]
                           - planes[:, :, 2]).ravel()}
-        outputs = self._kinematics_batch(*kinematic_inputs)
+        outputs = self._kinematics_batch(kinematic_inputs[0], kinematic_inputs[3])
         for name, output in zip(CONSTRAINT_FAMILIES[1:], outputs):
             values[name] = self._kinematic_slacks(name, output).T.ravel()
         return values
