@@ -10,5 +10,6 @@ planner:
     recheck_rate: 1000.0      # dense re-check of every solution [Hz] (a multiple of output_rate)
     queue_length: 8           # commands that may wait while one is being solved
     start_delay: 0.5          # from publishing the first trajectory to its execution start [s]
+    prepare_step_duration: 1.0 # build this step duration's NLP at start-up (its class: 0.84-1.27 s) [s]; 0 = none
     frame_id: odom            # world frame of markers, paths and poses
     mcap_path: ""             # record the topics this node publishes to this MCAP file; "" = off

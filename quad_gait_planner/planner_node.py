@@ -48,6 +48,8 @@ PARAMETERS = (
     ParameterSpec("recheck_rate", 1000.0, "dense re-check rate, a multiple of output_rate [Hz]", 100.0, 10000.0),
     ParameterSpec("queue_length", 8, "commands that may wait while one is solved", 1, 1000),
     ParameterSpec("start_delay", 0.5, "from the first trajectory's publication to its start [s]", 0.0, 10.0),
+    ParameterSpec("prepare_step_duration", 1.0, "build at start-up the NLP whose class covers this step "
+                  "duration, so its first command does not wait ~0.7 s for it [s]; 0 = none", 0.0, 10.0),
     ParameterSpec("frame_id", "odom", "world frame of markers, paths and poses"),
     MCAP_PATH_PARAMETER,
 )
@@ -67,6 +69,8 @@ class PlannerNode(Node):
                                nlp=replace(NlpOptions(), zmp_margin=p["zmp_margin"], sample_rate=p["sample_rate"]))
         self.get_logger().info(f"loading robot {p['robot']!r} (the first run on a machine compiles C code)")
         self.planner = Planner(config)
+        if p["prepare_step_duration"] > 0.0:
+            self.planner.nlp(p["prepare_step_duration"])
         self.state = GaitState.standing(self.planner.robot)
         self.warm_starts = WarmStartMemory()
         self.execution_end = 0.0          # [s] node clock: where the next trajectory may start
