@@ -60,8 +60,9 @@ def seconds_of(stamp) -> float:
     return float(stamp.sec) + 1e-9 * float(stamp.nanosec)
 
 
-def _split_all(seconds: np.ndarray) -> tuple[list[int], list[int]]:
-    """``_split`` of every entry: (whole seconds, nanoseconds) lists."""
+def split_stamps(seconds: np.ndarray) -> tuple[list[int], list[int]]:
+    """``_split`` of every entry of a float array [s]: (whole seconds, nanoseconds) lists, each
+    as a Time message's fields would hold it (``time_msg``)."""
     whole = np.floor(seconds)
     nanoseconds = np.rint((seconds - whole) * 1e9)  # rint rounds half to even, as round() does
     carry = nanoseconds >= 1e9
@@ -102,7 +103,7 @@ def joint_trajectory_msg(plan: GaitPlan, robot: RobotModel, start: float, frame_
     message.joint_names = list(robot.joint_names)
     v_index, motion = robot.joint_v_indices(), plan.motion
     rows = zip(_float_rows(motion.q[:, robot.joint_q_indices()]), _float_rows(motion.v[:, v_index]),
-               _float_rows(motion.a[:, v_index]), *_split_all(motion.time - motion.time[0]))
+               _float_rows(motion.a[:, v_index]), *split_stamps(motion.time - motion.time[0]))
     points = []
     for positions, velocities, accelerations, sec, nanosec in rows:
         point = JointTrajectoryPoint()
@@ -204,7 +205,7 @@ def base_path_msg(plan: GaitPlan, stamp: float, frame_id: str) -> Path:
     path = Path(header=header)
     motion = plan.motion
     poses = []
-    stamps = _split_all(stamp + motion.time - float(motion.time[0]))
+    stamps = split_stamps(stamp + motion.time - float(motion.time[0]))
     for row, sec, nanosec in zip(motion.q[:, :7].tolist(), *stamps):
         stamped = PoseStamped()
         stamped.header.stamp.sec, stamped.header.stamp.nanosec = sec, nanosec
@@ -331,78 +332,12 @@ def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np
     return np.asarray(msg.time, dtype=float), base, stance_from_mask(msg.contact_mask)
 
 
-def _stamp(header: Header, stamp: float, frame_id: str = "") -> None:
-    header.stamp.sec, header.stamp.nanosec = _split(stamp)
-    header.frame_id = frame_id
-
-
-# The sample messages below are published at a high rate: ``into`` (optional) is a message of
-# the same kind to fill and return instead of a new one (a publisher serializes the message
-# when publishing, so one object can be refilled for every sample).
-
-def joint_state_msg(stamp: float, names, position, velocity, effort, into: JointState | None = None) -> JointState:
-    """sensor_msgs/JointState: joint angles [rad], rates [rad/s], torques [N m] per name."""
-    message = JointState() if into is None else into
-    _stamp(message.header, stamp)
-    if len(message.name) != len(names):
-        message.name = list(names)
-    message.position = _float_list(position)
-    message.velocity = _float_list(velocity)
-    message.effort = _float_list(effort)
-    return message
-
-
-def odometry_msg(stamp: float, frame_id: str, child_frame_id: str, q: np.ndarray, v: np.ndarray,
-                 into: Odometry | None = None) -> Odometry:
-    """nav_msgs/Odometry of a free-flyer base: pose from q[:7] (world), twist from v[:6] (linear
-    [m/s] and angular [rad/s] velocity in the base frame, which is child_frame_id's)."""
-    message = Odometry() if into is None else into
-    _stamp(message.header, stamp, frame_id)
-    message.child_frame_id = child_frame_id
-    _set_pose(message.pose.pose, *q[:7].tolist())
-    twist = message.twist.twist
-    values = v[:6].tolist()
-    twist.linear.x, twist.linear.y, twist.linear.z = values[:3]
-    twist.angular.x, twist.angular.y, twist.angular.z = values[3:]
-    return message
-
-
-def contact_state_msg(stamp: float, frame_id: str, contact, forces: np.ndarray, cop, margin: float,
-                      into: ContactStateMsg | None = None) -> ContactStateMsg:
-    """quad_gait_msgs/ContactState: contact flags, ground forces [N] (4 x 3, world), the centre
-    of pressure (x, y) [m] on the ground (nan: none) and its support margin [m]."""
-    message = ContactStateMsg() if into is None else into
-    _stamp(message.header, stamp, frame_id)
-    if len(message.leg_names) != len(LEG_NAMES):
-        message.leg_names = list(LEG_NAMES)
-    message.in_contact = [bool(c) for c in contact]
-    if len(message.forces) != len(forces):
-        message.forces = [Vector3() for _ in forces]
-    for vector, force in zip(message.forces, np.asarray(forces, dtype=float).tolist()):
-        vector.x, vector.y, vector.z = force
-    x, y = float(cop[0]), float(cop[1])
-    valid = math.isfinite(x) and math.isfinite(y)
-    message.centre_of_pressure_valid = valid
-    point = message.centre_of_pressure
-    point.x, point.y, point.z = (x, y, 0.0) if valid else (0.0, 0.0, 0.0)
-    message.support_margin = float(margin)
-    return message
-
-
-def point_stamped_msg(stamp: float, frame_id: str, x: float, y: float, z: float = 0.0,
-                      into: PointStamped | None = None) -> PointStamped:
-    """geometry_msgs/PointStamped at (x, y, z) [m]."""
-    message = PointStamped() if into is None else into
-    _stamp(message.header, stamp, frame_id)
-    message.point.x, message.point.y, message.point.z = float(x), float(y), float(z)
-    return message
-
-
 class PlantSampleMessages:
     """The plant's per-sample messages, one reusable object per topic (a publisher serializes
-    a message when it publishes it, so one object can be refilled for every sample): clock,
-    joint_states, odom, contact_state and measured_zmp, with the same content as ``clock_msg``,
-    ``joint_state_msg``, ``odometry_msg``, ``contact_state_msg`` and ``point_stamped_msg``.
+    a message when it publishes it, so one object can be refilled for every sample): clock
+    (rosgraph_msgs/Clock), joint_states (sensor_msgs/JointState), odom (nav_msgs/Odometry of the
+    free-flyer base: pose in the world, twist in the base frame), contact_state
+    (quad_gait_msgs/ContactState) and measured_zmp (geometry_msgs/PointStamped).
 
     ``fill`` takes plain Python values (the node converts a run's outputs to lists in bulk), so
     that a sample costs field assignments only; what never changes (names, frames, the four
@@ -459,12 +394,6 @@ class PlantSampleMessages:
         zmp.x, zmp.y, zmp.z = x, y, 0.0
 
 
-def split_stamps(seconds: np.ndarray) -> tuple[list[int], list[int]]:
-    """(whole seconds, nanoseconds) lists of stamps [s], each as a Time message's fields would
-    hold it (``time_msg``), computed for all at once."""
-    return _split_all(np.array(seconds, dtype=float))
-
-
 def clock_msg(stamp: float) -> Clock:
     """rosgraph_msgs/Clock at ``stamp`` [s] of simulated time."""
     return Clock(clock=time_msg(stamp))
@@ -475,18 +404,13 @@ def route_point(x: float, y: float) -> Point:
     return Point(x=float(x), y=float(y), z=0.003)
 
 
-def measured_zmp_markers(stamp: float, frame_id: str, route: list[Point], piece: int,
-                         polygon: np.ndarray) -> MarkerArray:
-    """The measured CoP route's newest piece (``route_point``s, line strip ``piece`` of namespace
-    measured_zmp: the pieces, each starting where the previous one ended, draw the whole route
-    while each message stays small; none when it has fewer than 2 points) and the current contact
-    polygon (k x 2 vertices in order [m], closed line strip; deleted when it has fewer than 2)."""
-    return MeasuredZmpMarkers(frame_id).message(stamp, route, piece, polygon)
-
-
 class MeasuredZmpMarkers:
-    """``measured_zmp_markers`` with its two Marker objects made once and refilled for every
-    message (a Marker builds about twenty default sub-messages when constructed)."""
+    """measured_zmp_markers: the measured CoP route's newest piece (``route_point``s, line strip
+    ``piece`` of namespace measured_zmp: the pieces, each starting where the previous one ended,
+    draw the whole route while each message stays small; none when it has fewer than 2 points)
+    and the current contact polygon (k x 2 vertices in order [m], closed line strip; deleted when
+    it has fewer than 2).  Its two Marker objects are made once and refilled for every message
+    (a Marker builds about twenty default sub-messages when constructed)."""
 
     def __init__(self, frame_id: str):
         self.line = Marker(ns="measured_zmp", type=Marker.LINE_STRIP, action=Marker.ADD)
@@ -498,8 +422,8 @@ class MeasuredZmpMarkers:
             marker.pose.orientation.w = 1.0
 
     def message(self, stamp: float, route: list[Point], piece: int, polygon: np.ndarray) -> MarkerArray:
-        """The MarkerArray (see ``measured_zmp_markers``); it holds this object's markers, so it is
-        valid until the next call."""
+        """The MarkerArray at ``stamp`` [s]; it holds this object's markers, so it is valid until
+        the next call."""
         sec, nanosec = _split(stamp)
         markers = MarkerArray()
         if len(route) >= 2:

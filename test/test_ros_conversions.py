@@ -38,11 +38,11 @@ def robot():
     return load_robot("default")
 
 
-def test_split_all_is_split_of_every_entry():
+def test_split_stamps_is_split_of_every_entry():
     rng = np.random.default_rng(3)
     values = np.concatenate([rng.uniform(0.0, 1e4, 2000), [0.0, 0.9999999995, 1.9999999996, 2.5e-10, 7.0,
                                                              12.5 + 5e-10, 1e-9 * 1.5, 1e-9 * 2.5]])
-    whole, nanoseconds = rc._split_all(values)
+    whole, nanoseconds = rc.split_stamps(values)
     assert list(zip(whole, nanoseconds)) == [rc._split(float(v)) for v in values]
     assert all(0 <= n < 1_000_000_000 for n in nanoseconds)
 
