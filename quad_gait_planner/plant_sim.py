@@ -632,7 +632,6 @@ class _ContactSet:
     models: Any
     datas: Any
     data: pin.Data
-    force_index: np.ndarray  # where the legs' forces (3 each) go in a flat 4 x 3 force array
 
 
 class PlantSimulator:
@@ -738,15 +737,11 @@ class PlantSimulator:
             if feet[leg][2] <= self.config.ground_height + self.config.contact_tolerance:
                 self._add_contact(leg, feet[leg])
         if any(self._contact):
-            self._v, _ = self._impact(self._q, self._v, self._mask(), 0)
+            self._v, _ = self._impact(self._q, self._v, self._contact_mask, 0)
         self._feet = feet           # foot positions at the current state (touchdown: the crossing)
         return self.state
 
     # --- contact bookkeeping ---------------------------------------------------------------
-    def _mask(self) -> int:
-        """Bitmask of the contact set (bit i: leg i)."""
-        return self._contact_mask
-
     def _contact_set(self, mask: int) -> _ContactSet:
         entry = self._sets.get(mask)
         if entry is None:
@@ -766,8 +761,7 @@ class PlantSimulator:
                 datas.append(constraint.createData())
             data = self._sim_model.createData()
             pin.initConstraintDynamics(self._sim_model, data, models, datas)
-            force_index = np.array([3 * leg + i for leg in legs for i in range(3)])
-            entry = _ContactSet(legs, models, datas, data, force_index)
+            entry = _ContactSet(legs, models, datas, data)
             self._sets[mask] = entry
         return entry
 
@@ -820,7 +814,7 @@ class PlantSimulator:
             if self._armature is not armature:  # setting it copies 18 numbers into the model
                 model.armature = self._armature = armature
             if mask:
-                entry = self._sets.get(mask) or self._contact_set(mask)
+                entry = self._contact_set(mask)
                 acceleration = pin.constraintDynamics(model, entry.data, q, v, tau,
                                                       entry.models, entry.datas)
                 lam = entry.data.lambda_c  # a view of pinocchio's buffer: read it before the next solve
@@ -944,7 +938,7 @@ class PlantSimulator:
     # integration, the fall check) and returns the solved contact forces raw;
     # ``_contact_outputs`` turns the forces of any number of steps into their 4 x 3 layout,
     # the centre of pressure and the slip events (nothing the dynamics reads), for all of
-    # a run's steps at once.  ``step`` calls both for one step.
+    # a run's steps at once.  ``_run_steps`` calls the first per step and the second once.
     def _advance(self, target_q: np.ndarray, target_v: np.ndarray, target_a: np.ndarray,
                  planned: Optional[Sequence[bool]], effort: Optional[np.ndarray],
                  tip_planned: Optional[Sequence[bool]] = None,
@@ -996,9 +990,7 @@ class PlantSimulator:
         # Touchdown: a free foot that crosses the ground moving down (or sinks more than the
         # contact tolerance into it) becomes a contact, and an impact stops it.  Requiring the
         # crossing keeps a foot just released at ground level from landing again at once.
-        model, data = self.model, self._data  # (_foot_positions, inlined)
-        pin.forwardKinematics(model, data, q_next)
-        feet = [pin.updateFramePlacement(model, data, f).translation.tolist() for f in self._feet_ids]
+        feet = self._foot_positions(q_next)
         if self._contact_mask != 15:  # (with four contacts no foot is free)
             ground, tolerance = config.ground_height, config.contact_tolerance
             before, contact = self._feet, self._contact
