@@ -298,7 +298,6 @@ class PlantNode(Node):
         """Publish step k's outputs (values: its stamp's sec and nanosec, then the rest of
         ``PlantSampleMessages.fill``'s arguments): the sample topics when ``sample``, the
         markers when ``marker``."""
-        sec, nanosec, *_ = values
         cop_x, cop_y = values[-2]
         if sample:
             messages = self.messages
