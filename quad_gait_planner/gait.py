@@ -229,6 +229,15 @@ def cycle_keypoints_batch(segments: Sequence[Segment], index: np.ndarray,
     return body[0], body[1], body[2], feet[0], feet[1], feet[2]
 
 
+def keypoint_columns(body_p: np.ndarray, body_v: np.ndarray, body_a: np.ndarray, feet_p: np.ndarray,
+                     feet_v: np.ndarray, feet_a: np.ndarray) -> list[np.ndarray]:
+    """Key points of m samples (body m x 3, feet m x 4 x 3) as the symbolic model's six inputs,
+    one sample per column (3 x m for the body, 12 x m for the feet)."""
+    count = len(body_p)
+    return [body_p.T, body_v.T, body_a.T, feet_p.reshape(count, 12).T, feet_v.reshape(count, 12).T,
+            feet_a.reshape(count, 12).T]
+
+
 def gait_parameters(command: StepCommand, per: float, yh: float, previous_yh: float) -> GaitParameters:
     """The table-2 values of the first step of a cycle for given free parameters (numbers)."""
     step_duration = command.step_duration

@@ -39,7 +39,7 @@ import casadi as ca
 import numpy as np
 
 from .gait import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand, cycle_keypoints_batch,
-                   cycle_segments)
+                   cycle_segments, keypoint_columns)
 from .batch_eval import BatchFunction
 from .codegen import compiled
 from .kinematics import LegGeometry
@@ -531,13 +531,8 @@ class GaitNlp:
         compiled functions' six inputs (one sample per column)."""
         keys = cycle_keypoints_batch(segments, self._check_segments, self._check_fractions)
         zmp_count = len(self.zmp_layout)
-        inputs = []
-        for chosen in (slice(0, zmp_count), slice(zmp_count, None)):
-            body_p, body_v, body_a, feet_p, feet_v, feet_a = (k[chosen] for k in keys)
-            count = len(body_p)
-            inputs.append([body_p.T, body_v.T, body_a.T, feet_p.reshape(count, 12).T,
-                           feet_v.reshape(count, 12).T, feet_a.reshape(count, 12).T])
-        return inputs[0], inputs[1]
+        return (keypoint_columns(*(k[:zmp_count] for k in keys)),
+                keypoint_columns(*(k[zmp_count:] for k in keys)))
 
     def _check(self, x: np.ndarray, command: StepCommand, state: GaitState,
                base: np.ndarray) -> dict[str, np.ndarray]:

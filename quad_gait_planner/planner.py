@@ -15,7 +15,7 @@ import numpy as np
 import pinocchio as pin
 
 from .gait import (SEQUENCES, GaitState, SampledCycle, StepCommand, cycle_segments, end_state,
-                   sample_cycle)
+                   keypoint_columns, sample_cycle)
 from .batch_eval import BatchFunction
 from .codegen import compiled
 from .kinematics import UnreachableError, leg_geometries, leg_reach_residuals
@@ -213,9 +213,8 @@ class Planner:
         sampled = sample_cycle(cycle_segments(command, state, self.config.sequence, per, yh),
                                state.time, rate)
         count = len(sampled.time)
-        inputs = [sampled.body_position.T, sampled.body_velocity.T, sampled.body_acceleration.T,
-                  sampled.foot_position.reshape(count, 12).T, sampled.foot_velocity.reshape(count, 12).T,
-                  sampled.foot_acceleration.reshape(count, 12).T]
+        inputs = keypoint_columns(sampled.body_position, sampled.body_velocity, sampled.body_acceleration,
+                                  sampled.foot_position, sampled.foot_velocity, sampled.foot_acceleration)
         zmp, joints, reach, knee, rates, accelerations = (out.T for out in self._keypoints(*inputs))
         unreachable = ~np.all(reach[:, KNEE_REACH_COLUMNS] >= -1e-9, axis=1) | ~np.isfinite(zmp).all(axis=1)
         if unreachable.any():
