@@ -46,6 +46,7 @@ COMMAND = (0.2, 0.05, 0.05)  # length [m], height [m], speed [m/s]: the default 
 READY_TIMEOUT = 300.0        # [s] the planner's first start on a machine compiles its C code
 WALK_TIMEOUT = 120.0         # [s] one command planned, executed and shown
 PAGE_TIMEOUT = 30.0          # [s] chromium up, the page loaded and connected
+SETTLE_TIMEOUT = 10.0        # [s] for the page to stop changing after the notice is dismissed
 WIDTH, HEIGHT = 1280, 800    # [px] the browser's viewport
 STATUS = (r"base x = (-?\d+\.\d+) m, y = (-?\d+\.\d+) m, z = (-?\d+\.\d+) m.*?"
           r"points: planned zmp (\d+), measured zmp (\d+), body path (\d+)")
@@ -226,8 +227,16 @@ def test_the_browser_shows_the_robot_walking(stack, tmp_path):
         # Dismiss viser's "software WebGL" notice, then look at what was rendered.
         browser.evaluate("document.querySelectorAll('.mantine-Notification-closeButton')"
                          ".forEach(button => button.click())")
+        # The notice's closing fade washes the whole canvas out for a moment (its length varies):
+        # look once two screenshots a quarter second apart are the same.
         time.sleep(1.0)
         image = browser.screenshot()
+        deadline = time.monotonic() + SETTLE_TIMEOUT
+        while time.monotonic() < deadline:
+            time.sleep(0.25)
+            previous, image = image, browser.screenshot()
+            if np.array_equal(previous, image):
+                break
         shot = os.environ.get("QUAD_GAIT_VIEWER_SCREENSHOT", str(tmp_path / "viewer.png"))
         Image.fromarray(image).save(shot)
         assert image.shape == (HEIGHT, WIDTH, 3)
