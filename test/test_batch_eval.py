@@ -5,7 +5,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from quad_gait_planner.batch_eval import BatchFunction
+from quad_gait_planner.batch_eval import MIN_CHUNK, BatchFunction
 
 
 def _function() -> ca.Function:
@@ -43,3 +43,15 @@ def test_wrong_inputs_are_rejected_naming_the_input() -> None:
     matrix = ca.SX.sym("m", 2, 2)
     with pytest.raises(ValueError, match="input 0 must be a dense column"):
         BatchFunction(ca.Function("g", [matrix], [matrix[0, 0]]))
+
+
+def test_a_batch_split_over_threads_equals_the_ordinary_call() -> None:
+    function, rng = _function(), np.random.default_rng(1)
+    split = BatchFunction(function, chunks=3)
+    for count in (1, 2 * MIN_CHUNK - 1, 2 * MIN_CHUNK, 3 * MIN_CHUNK + 5):   # some too small to split
+        x, y = rng.normal(size=(3, count)), rng.normal(size=(2, count))
+        expected = [np.array(out).reshape(-1, count) for out in function(x, y)]
+        for e, g in zip(expected, split(x, y)):
+            np.testing.assert_array_equal(g, e)
+    assert {chunk for chunk, _ in split._buffers} == {0, 1, 2}    # the large batches were split
+
