@@ -35,6 +35,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -70,7 +71,10 @@ class Bench:
         self.processes = processes
         reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.trajectories: list[float] = []   # monotonic receipt times
-        self.messages: list[JointTrajectory] = []
+        # Only the last few trajectories are kept (the replays need the last one): holding every
+        # one, ~100,000 Python objects by the end, made this process's own full garbage
+        # collections pause its callbacks by tens of ms, which then counted as latency.
+        self.messages: deque[JointTrajectory] = deque(maxlen=8)
         self.plans: list[GaitPlan] = []
         self.status: list[PlantStatus] = []
         self.node.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)

@@ -6,6 +6,7 @@ rclpy enforces the ranges; ``declare`` adds the checks rclpy cannot express (cho
 from __future__ import annotations
 
 from dataclasses import dataclass
+import gc
 import sys
 from typing import Any, Callable, Optional
 
@@ -76,6 +77,10 @@ def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | No
     node = None
     try:
         node = make_node()
+        # What start-up built (robot model, compiled functions, NLPs, message types) lives as long
+        # as the node: frozen, the collector's full passes no longer scan it.  Unfrozen, such a
+        # pass took ~25 ms, in 2 of 20 plans, in the middle of answering a command.
+        gc.freeze()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
