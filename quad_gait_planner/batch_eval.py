@@ -7,9 +7,10 @@ so here the function is mapped over the sample count and evaluated through one, 
 sample per column of every input and output.
 
 A FunctionBuffer evaluates without holding Python's GIL, so a large batch is split into
-``chunks`` parts evaluated at once on as many threads: the 1 kHz re-check of a 4 s cycle (4,001
-samples) takes 25-40 % less time on these 2-core machines when the other core is free, and
-about the same (within 5 %) when a busy process holds it.
+``chunks`` parts evaluated at once on as many threads: on these 2-core machines the 1 kHz
+re-check of a 4 s cycle (4,001 samples) took 4.9-6.5 ms instead of 8.1-11.2 ms in 8 of 10 runs
+(in the other two a single thread was already as fast), and about as long as on one thread
+(within 5 %) while a busy process held the other core.
 """
 from __future__ import annotations
 
