@@ -22,6 +22,10 @@ times (a steady-state cycle starts and ends in the same joint angles).  A real-t
 executes the trajectories at their stamps, long after the latencies are measured: it is only
 load beside the planner, and no real-time factor is reported for it.
 
+This machine's speed varies by up to 2x from one period to the next, so the run also times a
+fixed workload before the nodes start and after they stop (the speed probe: the compiled
+key-point model at the 4,001 samples of a 4 s cycle, on one thread): compare runs by it.
+
     scripts/with_env.sh python bench/bench_latency.py [--robot default|solo12] [--count 20] [--varied 20]
                                                       [--burst 8] [--no-plant | --real-time-plant] [--plot PATH]
 """
@@ -48,7 +52,14 @@ from trajectory_msgs.msg import JointTrajectory
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from quad_gait_planner.batch_eval import BatchFunction  # noqa: E402
+from quad_gait_planner.codegen import compiled  # noqa: E402
+from quad_gait_planner.gait import GaitState, cycle_segments, keypoint_columns, sample_cycle  # noqa: E402
+from quad_gait_planner.gait import StepCommand as GaitCommand  # noqa: E402
+from quad_gait_planner.kinematics import leg_geometries  # noqa: E402
 from quad_gait_planner.node_processes import executable  # noqa: E402
+from quad_gait_planner.robot_model import load_robot  # noqa: E402
+from quad_gait_planner.symbolic_model import keypoint_function  # noqa: E402
 
 COMMANDS = {"default": (0.2, 0.05, 0.05), "solo12": (0.1, 0.03, 0.03)}
 """(length [m], height [m], speed [m/s]) of the repeated commands, per robot."""
@@ -125,6 +136,24 @@ def stop(process: subprocess.Popen) -> None:
             process.wait(timeout=10)
 
 
+def speed_probe() -> float:
+    """Median time [ms] of a fixed workload: the default robot's compiled key-point model at the
+    4,001 samples of the (0.2, 0.05, 0.05) cycle at 1 kHz, on one thread (~5 ms in this machine's
+    fast periods)."""
+    robot = load_robot("default")
+    model = BatchFunction(compiled(keypoint_function(robot, leg_geometries(robot)), directions=()), chunks=1)
+    sampled = sample_cycle(cycle_segments(GaitCommand(0.2, 0.05, 0.05), GaitState.standing(robot), "B",
+                                          0.58, 0.11), 0.0, 1000.0)
+    inputs = keypoint_columns(sampled.body_position, sampled.body_velocity, sampled.body_acceleration,
+                              sampled.foot_position, sampled.foot_velocity, sampled.foot_acceleration)
+    times = []
+    for _ in range(31):
+        started = time.perf_counter()
+        model(*inputs)
+        times.append(time.perf_counter() - started)
+    return float(np.median(times[1:])) * 1e3
+
+
 def percentiles(values) -> str:
     values = np.asarray(values) * 1e3
     return (f"{len(values):>4d} {np.percentile(values, 50):>8.1f} {np.percentile(values, 95):>8.1f} "
@@ -153,6 +182,7 @@ def main() -> int:
     fast_plant = not (args.no_plant or args.real_time_plant)
     domain = os.getpid() % 100 + 101
 
+    probe_before = speed_probe()
     log = tempfile.NamedTemporaryFile("w+", prefix="bench_latency_", suffix=".log", delete=False)
     processes = [start("planner", domain, log, "-p", f"robot:={args.robot}", "-p", f"queue_length:={total}")]
     if not args.no_plant:
@@ -185,6 +215,7 @@ def main() -> int:
         for process in processes:
             stop(process)
 
+    probe_after = speed_probe()
     beside = ("planner alone" if args.no_plant else
               "beside the real-time plant" if args.real_time_plant else "beside the fast-mode plant")
     print(f"Latency: StepCommand published -> JointTrajectory received, robot {args.robot}, command "
@@ -199,6 +230,8 @@ def main() -> int:
     if burst:
         print(f"{f'burst of {args.burst} (queued)':<28} {percentiles(burst)}")
     print(f"{'NLP solve (GaitPlan)':<28} {percentiles(solve)}")
+    print(f"speed probe before / after: {probe_before:.1f} / {probe_after:.1f} ms (~5 ms in this "
+          "machine's fast periods, up to ~11 ms in its slow ones)")
     if args.plot:
         plot_latencies(args.plot, f"robot {args.robot}, {beside}", [command] * args.count + varied,
                        paced + paced_varied, solve[:len(paced) + len(paced_varied)])
