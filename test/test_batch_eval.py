@@ -54,4 +54,3 @@ def test_a_batch_split_over_threads_equals_the_ordinary_call() -> None:
         for e, g in zip(expected, split(x, y)):
             np.testing.assert_array_equal(g, e)
     assert {chunk for chunk, _ in split._buffers} == {0, 1, 2}    # the large batches were split
-
