@@ -11,7 +11,11 @@ plan's answer costs 4-7 iterations when the command changed and 0-2 when it did 
 - otherwise it starts from the nearest remembered command's answer.
 
 Data only: the caller keeps one memory per robot and sequence and passes the warm start to
-``Planner.plan``.  The most recently planned ``capacity`` commands are kept.
+``Planner.plan``.  The most recently planned ``capacity`` commands are kept.  A warm start may
+end in the certificate of the problem it answers (``nlp.SolvedProblem``, with the answer's slack
+rows, ~0.2-0.7 MB); only the ``certified`` most recent ones keep it, since a certificate serves
+only a command repeated from a state like the one it was planned from, which is where the last
+few plans ended.
 """
 from __future__ import annotations
 
@@ -22,6 +26,8 @@ import numpy as np
 
 from .gait import StepCommand
 
+CERTIFIED = 4
+"""Remembered warm starts, the most recent, that keep their certificate (a 5th entry)."""
 FIT_MINIMUM = 4
 """Remembered commands needed for the affine fit (it has 4 coefficients per output)."""
 
@@ -49,6 +55,9 @@ class WarmStartMemory:
         self._answers.move_to_end(key)
         if len(self._answers) > self.capacity:
             self._answers.popitem(last=False)
+        if len(self._answers) > CERTIFIED:
+            older = list(self._answers)[-CERTIFIED - 1]
+            self._answers[older] = self._answers[older][:4]
 
     def for_command(self, command: StepCommand) -> Optional[Any]:
         """The warm start for a command (None while nothing is remembered, and for a command
