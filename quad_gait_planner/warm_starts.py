@@ -13,9 +13,9 @@ plan's answer costs 4-7 iterations when the command changed and 0-2 when it did 
 Data only: the caller keeps one memory per robot and sequence and passes the warm start to
 ``Planner.plan``.  The most recently planned ``capacity`` commands are kept.  A warm start may
 end in the certificate of the problem it answers (``nlp.SolvedProblem``, with the answer's slack
-rows, ~0.2-0.7 MB); only the ``certified`` most recent ones keep it, since a certificate serves
-only a command repeated from a state like the one it was planned from, which is where the last
-few plans ended.
+rows: 0.18 MB for a 1 s step, more for longer ones); only the CERTIFIED most recent ones keep
+it, since a certificate serves only a command repeated from a state like the one it was planned
+from, and the states to come are like those the last few plans ended in.
 """
 from __future__ import annotations
 
