@@ -25,7 +25,7 @@ def _plan(args: argparse.Namespace) -> int:
     state, warm_start, plans = GaitState.standing(planner.robot), None, []
     command = StepCommand(args.length, args.height, args.speed)
     for cycle in range(args.cycles):
-        plan = planner.plan(command, state, warm_start)
+        plan = planner.plan(command, state, warm_start, previous=plans[-1] if plans else None)
         plans.append(plan)
         if not plan.success:
             print(f"cycle {cycle + 1}: rejected: {plan.reason}")

@@ -104,7 +104,7 @@ class NlpOptions:
 @dataclass(frozen=True)
 class SolvedProblem:
     """What a warm start certifies: the NLP (``nlp``, compared by identity) and the problem
-    (``key``, see ``GaitNlp._problem_key``) it is the answer of, with that answer's success,
+    (``key``, see ``problem_key``) it is the answer of, with that answer's success,
     status, smallest sampled margin [m] and slack rows."""
 
     nlp: object
@@ -132,6 +132,21 @@ class NlpResult:
     solve_time: float
     warm_start: tuple[np.ndarray, ...]
     constraints: dict[str, np.ndarray]
+
+
+def problem_key(command: StepCommand, state: GaitState, margin: float, extra: dict[str, float],
+                step_duration_bounds: tuple[float, float]) -> tuple:
+    """Everything a solve's answer depends on besides the NLP, with the robot's place on the
+    ground taken out: margins to the support polygons and the legs' kinematics are relative, so
+    a command repeated from the state its own cycle ended in (the feet and the body moved on by
+    a stride) is the same problem.  Rounded to 1e-9 (floating-point sums of strides differ in
+    the last digits)."""
+    body = np.asarray(state.body_position, dtype=float)
+    feet = np.asarray(state.feet, dtype=float) - [body[0], body[1], 0.0]
+    numbers = np.concatenate([[command.length, command.height, command.step_duration, body[2], margin],
+                              step_duration_bounds, np.asarray(state.body_velocity, dtype=float),
+                              np.asarray(state.body_acceleration, dtype=float), feet.ravel()])
+    return tuple(np.round(numbers, 9).tolist()), tuple(sorted(extra.items()))
 
 
 def polygon_halfplanes(feet: np.ndarray, stance: tuple[int, ...]) -> np.ndarray:
@@ -419,7 +434,7 @@ class GaitNlp:
         lbx = np.array([per_low, 0.0, t_low, margin if self.mode == "speed" else PLAN_MARGIN_FLOOR])
         ubx = np.array([per_high, self.options.yh_max, t_high, 1.0])
         started = time.perf_counter()
-        key = self._problem_key(command, state, margin, extra, (t_low, t_high))
+        key = problem_key(command, state, margin, extra, (t_low, t_high))
         solved = warm_start[4] if warm_start is not None and len(warm_start) > 4 else None
         if solved is not None and solved.nlp is self._identity and solved.key == key:
             # The warm start is this very problem's answer (a command repeated from the state its
@@ -483,21 +498,6 @@ class GaitNlp:
             success=success, status=status, per=float(x[0]), yh=float(x[1]), step_duration=float(x[2]),
             min_margin=min_margin, iterations=iterations, solve_time=elapsed,
             warm_start=(x, duals[0], duals[1], self._slot_fractions(slots), answered), constraints=values)
-
-    @staticmethod
-    def _problem_key(command: StepCommand, state: GaitState, margin: float, extra: dict[str, float],
-                     step_duration_bounds: tuple[float, float]) -> tuple:
-        """Everything a solve's answer depends on, with the robot's place on the ground taken
-        out: margins to the support polygons and the legs' kinematics are relative, so a command
-        repeated from the state its own cycle ended in (the feet and the body moved on by a
-        stride) is the same problem.  Rounded to 1e-9 (floating-point sums of strides differ
-        in the last digits)."""
-        body = np.asarray(state.body_position, dtype=float)
-        feet = np.asarray(state.feet, dtype=float) - [body[0], body[1], 0.0]
-        numbers = np.concatenate([[command.length, command.height, command.step_duration, body[2], margin],
-                                  step_duration_bounds, np.asarray(state.body_velocity, dtype=float),
-                                  np.asarray(state.body_acceleration, dtype=float), feet.ravel()])
-        return tuple(np.round(numbers, 9).tolist()), tuple(sorted(extra.items()))
 
     @staticmethod
     def _moved_duals(lam_g: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import numbers
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Optional
 
 import numpy as np
@@ -20,7 +20,7 @@ from .batch_eval import BatchFunction
 from .codegen import compiled
 from .kinematics import UnreachableError, leg_geometries, leg_reach_residuals
 from .motion import WholeBodyMotion
-from .nlp import GaitNlp, NlpOptions, NlpResult
+from .nlp import GaitNlp, NlpOptions, NlpResult, problem_key
 from .robot_model import RobotModel, load_robot
 from .robot_spec import LEG_NAMES
 from .symbolic_model import keypoint_function
@@ -245,6 +245,11 @@ class Planner:
         dense = self._dense(command, state, per, yh, rate)
         return dense.samples, dense.motion, dense.zmp, dense.margin
 
+    def _problem(self, command: StepCommand, state: GaitState) -> tuple:
+        """What a plan depends on besides this planner, its place on the ground taken out."""
+        bounds = (command.step_duration, command.step_duration)
+        return problem_key(command, state, self.config.nlp.zmp_margin, {}, bounds)
+
     def _recheck(self, dense: DenseCycle) -> tuple[str, float, str] | None:
         """The worst joint-limit, reach, knee or swing-clearance violation at dense samples, as
         (family, amount in the family's unit, description), or None."""
@@ -297,15 +302,25 @@ class Planner:
             return None, None
         return command.length / (4.0 * result.step_duration), result
 
-    def plan(self, command: StepCommand, state: GaitState, warm_start: Any = None) -> GaitPlan:
+    def plan(self, command: StepCommand, state: GaitState, warm_start: Any = None,
+             previous: GaitPlan | None = None) -> GaitPlan:
         """Plan one cycle from ``state``.  A rejected or infeasible command gives success=False
-        with the reason; nothing is raised for bad input."""
+        with the reason; nothing is raised for bad input.
+
+        previous: a plan this planner made.  Where it is this very problem (the same command
+        from a start state that differs only by where on the ground the robot stands: a robot
+        walking on with one command), the answer is that plan moved on, without a solve or a
+        re-check: the NLP, the re-check and the joint motion are all invariant under it.
+        """
         sequence = self.config.sequence
         try:
             command = self.validate(command, state)
         except CommandError as error:
             return GaitPlan(command=command, success=False, reason=str(error), sequence=sequence)
         margin = self.config.nlp.zmp_margin
+        if previous is not None and previous.success and previous.command == command and (
+                self._problem(command, previous.start_state) == self._problem(command, state)):
+            return _moved_on(previous, state)
         extra: dict[str, float] = {}
         nlp = self.nlp(command.step_duration)
         total_time, total_iterations = 0.0, 0
@@ -367,6 +382,28 @@ class Planner:
             zmp=dense.zmp[keep], margin=dense.margin[keep], start_state=state,
             end_state=end_state(command, state, sequence, result.per, result.yh),
             warm_start=result.warm_start)
+
+
+def _moved_on(plan: GaitPlan, state: GaitState) -> GaitPlan:
+    """``plan`` started from ``state`` instead of its own start state: every position moved by the
+    difference of the two body positions on the ground, every time by that of the two starts."""
+    shift = np.asarray(state.body_position[:2], dtype=float) - np.asarray(plan.start_state.body_position[:2])
+    delay = state.time - plan.start_state.time
+    on_ground = np.append(shift, 0.0)
+
+    def moved(points: np.ndarray) -> np.ndarray:
+        return points + on_ground
+
+    samples = replace(plan.samples, time=plan.samples.time + delay, body_position=moved(plan.samples.body_position),
+                      foot_position=moved(plan.samples.foot_position))
+    q = plan.motion.q.copy()
+    q[:, :2] += shift                                   # the free flyer's x and y
+    end = plan.end_state
+    return replace(plan, solve_time=0.0, iterations=0, samples=samples,
+                   motion=WholeBodyMotion(plan.motion.time + delay, q, plan.motion.v, plan.motion.a),
+                   zmp=plan.zmp + shift, start_state=state,
+                   end_state=replace(end, body_position=moved(end.body_position), feet=moved(end.feet),
+                                     time=end.time + delay))
 
 
 def _subsample(sampled: SampledCycle, keep: np.ndarray) -> SampledCycle:

@@ -11,7 +11,8 @@ With the parameter mcap_path set, the node records the four topics it publishes 
 (closed when the node stops).
 
 Commands are planned one after another, each from the state where the previous plan ends, and
-each solve starts from the remembered answer nearest to its command (``warm_starts``).
+each solve starts from the remembered answer nearest to its command (``warm_starts``); a command
+repeated from where its own cycle ended is the previous plan moved on (``Planner.plan``).
 Commands that arrive while one is being solved wait, in order, in a bounded queue; a command
 that finds the queue full is answered at once with success = false.  Solving happens on a
 worker thread so that the subscription keeps accepting (and answering) commands.
@@ -73,6 +74,7 @@ class PlannerNode(Node):
             self.planner.nlp(p["prepare_step_duration"])
         self.state = GaitState.standing(self.planner.robot)
         self.warm_starts = WarmStartMemory()
+        self.last_plan: GaitPlan | None = None   # the last successful plan (its end is self.state)
         self.execution_end = 0.0          # [s] node clock: where the next trajectory may start
         self.queue: deque = deque()
         self.condition = threading.Condition()
@@ -126,7 +128,8 @@ class PlannerNode(Node):
         frame = self.settings["frame_id"]
         command = command_from_msg(msg)
         try:
-            plan = self.planner.plan(command, self.state, self.warm_starts.for_command(command))
+            plan = self.planner.plan(command, self.state, self.warm_starts.for_command(command),
+                                     previous=self.last_plan)
         except Exception as error:  # noqa: BLE001 - the node must answer and keep serving
             self.get_logger().error(f"planning failed unexpectedly: {error!r}")
             plan = GaitPlan(command=command, success=False, sequence=self.settings["sequence"],
@@ -139,7 +142,7 @@ class PlannerNode(Node):
             self.trajectory_pub.publish(joint_trajectory_msg(plan, self.planner.robot, start, frame))
             self.marker_pub.publish(zmp_markers(plan, now, frame))
             self.path_pub.publish(base_path_msg(plan, start, frame))
-            self.state = plan.end_state
+            self.state, self.last_plan = plan.end_state, plan
             self.warm_starts.remember(plan.command, plan.warm_start)
             self.get_logger().info(
                 f"planned length {command.length} m, height {command.height} m, speed {command.speed} m/s: "

@@ -5,6 +5,7 @@ bad commands rejected before any solve, configuration errors, and the three sequ
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 import re
 
 import numpy as np
@@ -12,7 +13,8 @@ import pytest
 
 from planning_fixtures import (COMMANDS, DEFAULT_COMMAND, INFEASIBLE_COMMAND, chained_plans,
                                planner_for, reference_plan, standing, support_margins)
-from quad_gait_planner.gait import SEQUENCES, StepCommand, cycle_segments, end_state, sample_cycle
+from quad_gait_planner.gait import (SEQUENCES, SampledCycle, StepCommand, cycle_segments, end_state,
+                                    sample_cycle)
 from quad_gait_planner.motion import whole_body_motion
 from quad_gait_planner.plan_io import plan_to_dict
 from quad_gait_planner.planner import CommandError, Planner, PlannerConfig
@@ -326,3 +328,46 @@ def test_sequence_comparison(sequence_plans, capsys) -> None:
         if table[other]["success"]:
             # With comparable offsets, more shifts mean more sideways travel.
             assert table["B"]["travel"] < table[other]["travel"]
+
+
+# --- a command repeated from where its own cycle ended ------------------------------------------
+def _assert_same_plan(moved, planned) -> None:
+    """Every field of two plans equal: numbers within TOL, arrays elementwise."""
+    for name in ("success", "reason", "sequence", "command", "step_duration", "max_feasible_speed"):
+        assert getattr(moved, name) == getattr(planned, name), name
+    for name in ("per", "yh", "min_margin", "recheck_margin"):
+        assert getattr(moved, name) == pytest.approx(getattr(planned, name), abs=TOL), name
+    for name in SampledCycle.__dataclass_fields__:
+        np.testing.assert_allclose(getattr(moved.samples, name), getattr(planned.samples, name), rtol=0, atol=TOL)
+    for name in ("time", "q", "v", "a"):
+        np.testing.assert_allclose(getattr(moved.motion, name), getattr(planned.motion, name), rtol=0, atol=TOL)
+    np.testing.assert_allclose(moved.zmp, planned.zmp, rtol=0, atol=TOL)
+    np.testing.assert_allclose(moved.margin, planned.margin, rtol=0, atol=TOL)
+    for name in ("body_position", "body_velocity", "body_acceleration", "feet", "time"):
+        np.testing.assert_allclose(getattr(moved.end_state, name), getattr(planned.end_state, name), rtol=0, atol=TOL)
+
+
+@pytest.mark.parametrize("robot", ("default", "solo12"))
+def test_a_repeated_command_from_where_its_cycle_ended_is_the_previous_plan_moved_on(robot) -> None:
+    """Given the previous plan, the third cycle of a walk is that plan moved on by a stride, and
+    it equals the third cycle planned (solved and re-checked at 1 kHz) from scratch."""
+    planner, command = planner_for(robot), COMMANDS[robot]
+    _, second = chained_plans(robot, cycles=2)
+    moved = planner.plan(command, second.end_state, second.warm_start, previous=second)
+    planned = planner.plan(command, second.end_state, second.warm_start)
+    assert moved.solve_time == 0.0 and planned.solve_time > 0.0
+    _assert_same_plan(moved, planned)
+    assert moved.start_state is second.end_state
+
+
+def test_a_previous_plan_of_another_problem_is_not_moved_on() -> None:
+    """Another command, or the same one from a state that is not the previous start moved on,
+    is planned (solved and re-checked) as without the previous plan."""
+    planner, command = planner_for("default"), DEFAULT_COMMAND
+    _, second = chained_plans("default", cycles=2)
+    other = StepCommand(command.length, command.height * 0.9, command.speed)
+    pushed = replace(second.end_state, body_velocity=second.end_state.body_velocity + [0.01, 0.0, 0.0])
+    for next_command, state in ((other, second.end_state), (command, pushed)):
+        with_previous = planner.plan(next_command, state, second.warm_start, previous=second)
+        assert with_previous.solve_time > 0.0
+        _assert_same_plan(with_previous, planner.plan(next_command, state, second.warm_start))
