@@ -102,25 +102,11 @@ class NlpOptions:
 
 
 @dataclass(frozen=True)
-class SolvedProblem:
-    """What a warm start certifies: the NLP (``nlp``, compared by identity) and the problem
-    (``key``, see ``problem_key``) it is the answer of, with that answer's success,
-    status, smallest sampled margin [m] and slack rows."""
-
-    nlp: object
-    key: tuple
-    success: bool
-    status: str
-    min_margin: float
-    constraints: dict
-
-
-@dataclass(frozen=True)
 class NlpResult:
     """One solve: success (the solver converged to a feasible point), status (its return status),
     per, yh, T [s], s [m] (smallest sampled margin), iterations, solve_time [s], the warm start
-    for the next solve (primal and dual values, the ZMP slots and the SolvedProblem it answers)
-    and every family's slack rows at every check sample."""
+    for the next solve (primal and dual values and the ZMP slots) and every family's slack rows
+    at every check sample."""
 
     success: bool
     status: str
@@ -132,21 +118,6 @@ class NlpResult:
     solve_time: float
     warm_start: tuple[np.ndarray, ...]
     constraints: dict[str, np.ndarray]
-
-
-def problem_key(command: StepCommand, state: GaitState, margin: float, extra: dict[str, float],
-                step_duration_bounds: tuple[float, float]) -> tuple:
-    """Everything a solve's answer depends on besides the NLP, with the robot's place on the
-    ground taken out: margins to the support polygons and the legs' kinematics are relative, so
-    a command repeated from the state its own cycle ended in (the feet and the body moved on by
-    a stride) is the same problem.  Rounded to 1e-9 (floating-point sums of strides differ in
-    the last digits)."""
-    body = np.asarray(state.body_position, dtype=float)
-    feet = np.asarray(state.feet, dtype=float) - [body[0], body[1], 0.0]
-    numbers = np.concatenate([[command.length, command.height, command.step_duration, body[2], margin],
-                              step_duration_bounds, np.asarray(state.body_velocity, dtype=float),
-                              np.asarray(state.body_acceleration, dtype=float), feet.ravel()])
-    return tuple(np.round(numbers, 9).tolist()), tuple(sorted(extra.items()))
 
 
 def polygon_halfplanes(feet: np.ndarray, stance: tuple[int, ...]) -> np.ndarray:
@@ -181,7 +152,6 @@ class GaitNlp:
             raise ValueError(f"mode: expected 'plan' or 'speed', got {mode!r}")
         self.robot, self.sequence, self.options, self.mode = robot, sequence, options, mode
         self.max_step_duration = max_step_duration
-        self._identity = object()      # what this NLP's certificates (SolvedProblem.nlp) name
         per_low, per_high = options.per_bounds
         # Sample counts fixed by the longest phase durations any allowed (per, T) can give, so
         # every phase is sampled at least at the configured rate.
@@ -433,18 +403,8 @@ class GaitNlp:
         # margin the optimum is the same, since s is maximised.
         lbx = np.array([per_low, 0.0, t_low, margin if self.mode == "speed" else PLAN_MARGIN_FLOOR])
         ubx = np.array([per_high, self.options.yh_max, t_high, 1.0])
-        started = time.perf_counter()
-        key = problem_key(command, state, margin, extra, (t_low, t_high))
-        solved = warm_start[4] if warm_start is not None and len(warm_start) > 4 else None
-        if solved is not None and solved.nlp is self._identity and solved.key == key:
-            # The warm start is this very problem's answer (a command repeated from the state its
-            # own cycle ended in): a solve would take 0 iterations to the same point.
-            x = np.asarray(warm_start[0], dtype=float)
-            return NlpResult(success=solved.success, status=solved.status, per=float(x[0]), yh=float(x[1]),
-                             step_duration=float(x[2]), min_margin=solved.min_margin, iterations=0,
-                             solve_time=time.perf_counter() - started, warm_start=warm_start,
-                             constraints=solved.constraints)
         base = self.parameters(command, state)
+        started = time.perf_counter()
         cold = (np.array([0.6, 0.4 * self.options.yh_max, t_high, margin]) if initial_guess is None
                 else np.clip(initial_guess, lbx, ubx))
         if warm_start is None:
@@ -491,13 +451,12 @@ class GaitNlp:
             moved = self._select_slots(values["zmp"], slots)
             duals, slots = (duals[0], self._moved_duals(duals[1], slots, moved)), moved
         elapsed = time.perf_counter() - started
-        success, status = bool(stats["success"]), str(stats["return_status"])
-        min_margin = float(values["zmp"].reshape(-1, EDGES).min(axis=1).min())
-        answered = SolvedProblem(self._identity, key, success, status, min_margin, values)
         return NlpResult(
-            success=success, status=status, per=float(x[0]), yh=float(x[1]), step_duration=float(x[2]),
-            min_margin=min_margin, iterations=iterations, solve_time=elapsed,
-            warm_start=(x, duals[0], duals[1], self._slot_fractions(slots), answered), constraints=values)
+            success=bool(stats["success"]), status=str(stats["return_status"]),
+            per=float(x[0]), yh=float(x[1]), step_duration=float(x[2]),
+            min_margin=float(values["zmp"].reshape(-1, EDGES).min(axis=1).min()),
+            iterations=iterations, solve_time=elapsed,
+            warm_start=(x, duals[0], duals[1], self._slot_fractions(slots)), constraints=values)
 
     @staticmethod
     def _moved_duals(lam_g: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ from .batch_eval import BatchFunction
 from .codegen import compiled
 from .kinematics import UnreachableError, leg_geometries, leg_reach_residuals
 from .motion import WholeBodyMotion
-from .nlp import GaitNlp, NlpOptions, NlpResult, problem_key
+from .nlp import GaitNlp, NlpOptions, NlpResult
 from .robot_model import RobotModel, load_robot
 from .robot_spec import LEG_NAMES
 from .symbolic_model import keypoint_function
@@ -245,11 +245,6 @@ class Planner:
         dense = self._dense(command, state, per, yh, rate)
         return dense.samples, dense.motion, dense.zmp, dense.margin
 
-    def _problem(self, command: StepCommand, state: GaitState) -> tuple:
-        """What a plan depends on besides this planner, its place on the ground taken out."""
-        bounds = (command.step_duration, command.step_duration)
-        return problem_key(command, state, self.config.nlp.zmp_margin, {}, bounds)
-
     def _recheck(self, dense: DenseCycle) -> tuple[str, float, str] | None:
         """The worst joint-limit, reach, knee or swing-clearance violation at dense samples, as
         (family, amount in the family's unit, description), or None."""
@@ -318,8 +313,8 @@ class Planner:
         except CommandError as error:
             return GaitPlan(command=command, success=False, reason=str(error), sequence=sequence)
         margin = self.config.nlp.zmp_margin
-        if previous is not None and previous.success and previous.command == command and (
-                self._problem(command, previous.start_state) == self._problem(command, state)):
+        if (previous is not None and previous.success and previous.command == command
+                and _relative_start(previous.start_state) == _relative_start(state)):
             return _moved_on(previous, state)
         extra: dict[str, float] = {}
         nlp = self.nlp(command.step_duration)
@@ -382,6 +377,16 @@ class Planner:
             zmp=dense.zmp[keep], margin=dense.margin[keep], start_state=state,
             end_state=end_state(command, state, sequence, result.per, result.yh),
             warm_start=result.warm_start)
+
+
+def _relative_start(state: GaitState) -> tuple:
+    """What of a start state a plan depends on: all of it but the robot's place on the ground
+    (margins to the support polygons and the legs' kinematics are relative), rounded to 1e-9 m
+    (floating-point sums of strides differ in the last digits)."""
+    body = np.asarray(state.body_position, dtype=float)
+    feet = np.asarray(state.feet, dtype=float) - [body[0], body[1], 0.0]
+    numbers = np.concatenate([[body[2]], state.body_velocity, state.body_acceleration, feet.ravel()])
+    return tuple(np.round(numbers, 9).tolist())
 
 
 def _moved_on(plan: GaitPlan, state: GaitState) -> GaitPlan:

@@ -11,11 +11,7 @@ plan's answer costs 4-7 iterations when the command changed and 0-2 when it did 
 - otherwise it starts from the nearest remembered command's answer.
 
 Data only: the caller keeps one memory per robot and sequence and passes the warm start to
-``Planner.plan``.  The most recently planned ``capacity`` commands are kept.  A warm start may
-end in the certificate of the problem it answers (``nlp.SolvedProblem``, with the answer's slack
-rows: 0.18 MB for a 1 s step, more for longer ones); only the CERTIFIED most recent ones keep
-it, since a certificate serves only a command repeated from a state like the one it was planned
-from, and the states to come are like those the last few plans ended in.
+``Planner.plan``.  The most recently planned ``capacity`` commands are kept.
 """
 from __future__ import annotations
 
@@ -26,8 +22,6 @@ import numpy as np
 
 from .gait import StepCommand
 
-CERTIFIED = 4
-"""Remembered warm starts, the most recent, that keep their certificate (a 5th entry)."""
 FIT_MINIMUM = 4
 """Remembered commands needed for the affine fit (it has 4 coefficients per output)."""
 
@@ -55,9 +49,6 @@ class WarmStartMemory:
         self._answers.move_to_end(key)
         if len(self._answers) > self.capacity:
             self._answers.popitem(last=False)
-        if len(self._answers) > CERTIFIED:
-            older = list(self._answers)[-CERTIFIED - 1]
-            self._answers[older] = self._answers[older][:4]
 
     def for_command(self, command: StepCommand) -> Optional[Any]:
         """The warm start for a command (None while nothing is remembered, and for a command

@@ -5,8 +5,6 @@ The NLPs come from the shared planners (``planning_fixtures``): one build per du
 """
 from __future__ import annotations
 
-from dataclasses import replace
-
 import numpy as np
 import pytest
 
@@ -248,49 +246,3 @@ def test_an_infeasible_margin_is_reported_with_the_worst_sample() -> None:
     family, segment, u, amount = nlp.worst_violation(result, best + 0.03)
     assert family == "zmp" and 0 <= segment < SEGMENTS_PER_CYCLE and 0.0 <= u <= 1.0
     assert amount == pytest.approx(0.03, abs=1e-4)
-
-
-# --- answers certified for their problem --------------------------------------------------------
-def _steady_states(name):
-    """Two consecutive start states of the reference command walking on: the second is the first
-    moved on by a stride (the command repeated from where its own cycle ended)."""
-    planner, command = planner_for(name), COMMANDS[name]
-    first = planner.plan(command, standing(name))
-    second = planner.plan(command, first.end_state, first.warm_start)
-    return second.start_state, second.end_state, second.warm_start
-
-
-def test_a_command_repeated_from_where_its_cycle_ended_is_answered_by_its_certificate(name, nlp) -> None:
-    """The same problem, translated by a stride: the certified answer is returned without a solve,
-    and it is what a solve from the same start (certificate removed) finds."""
-    _, moved_on, certified = _steady_states(name)
-    margin = planner_for(name).config.nlp.zmp_margin
-    answered = nlp.solve(COMMANDS[name], moved_on, margin, certified)
-    assert answered.warm_start is certified and answered.iterations == 0
-    solved = nlp.solve(COMMANDS[name], moved_on, margin, certified[:4])
-    assert solved.iterations == 0 and solved.success == answered.success
-    assert answered.per == solved.per and answered.yh == solved.yh
-    assert answered.min_margin == pytest.approx(solved.min_margin, abs=1e-12)
-    for family, rows in solved.constraints.items():
-        np.testing.assert_allclose(answered.constraints[family], rows, rtol=0, atol=1e-9)
-
-
-def test_a_certificate_answers_only_its_own_problem(name, nlp) -> None:
-    """A certificate whose rows are marked (all NaN) shows whether it was used: it is for the
-    same NLP, command, start state (up to the stride), margin and tightening only."""
-    _, moved_on, certified = _steady_states(name)
-    marked = replace(certified[4], constraints={f: np.full_like(r, np.nan) for f, r in certified[4].constraints.items()})
-    warm = (*certified[:4], marked)
-    command, margin = COMMANDS[name], planner_for(name).config.nlp.zmp_margin
-
-    def used(result) -> bool:
-        return bool(np.isnan(result.constraints["zmp"]).all())
-
-    assert used(nlp.solve(command, moved_on, margin, warm))
-    assert not used(nlp.solve(command, moved_on, margin + 0.001, warm))
-    assert not used(nlp.solve(command, moved_on, margin, warm, extra_margins={"reach": 0.001}))
-    assert not used(nlp.solve(replace(command, height=command.height * 0.9), moved_on, margin, warm))
-    pushed = replace(moved_on, body_velocity=moved_on.body_velocity + [0.01, 0.0, 0.0])
-    assert not used(nlp.solve(command, pushed, margin, warm))
-    other = GaitNlp(nlp.robot, planner_for(name).geometries, nlp.sequence, nlp.max_step_duration, nlp.options)
-    assert not used(other.solve(command, moved_on, margin, warm))

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from quad_gait_planner.gait import GaitState, StepCommand
-from quad_gait_planner.warm_starts import CERTIFIED, WarmStartMemory
+from quad_gait_planner.warm_starts import WarmStartMemory
 
 from planning_fixtures import planner_for
 
@@ -120,15 +120,3 @@ def test_planning_from_the_memory_reaches_the_cold_solution() -> None:
         assert warm.per == pytest.approx(cold.per, abs=1e-5)
         assert warm.yh == pytest.approx(cold.yh, abs=1e-6)
         assert warm.recheck_margin == pytest.approx(cold.recheck_margin, abs=1e-7)
-
-
-def test_only_the_most_recent_answers_keep_their_certificate() -> None:
-    """A 5th entry (the certificate of the solved problem) is dropped from all but the last
-    CERTIFIED remembered answers; the rest of every answer is kept."""
-    memory = WarmStartMemory()
-    for k, command in enumerate(GRID):
-        memory.remember(command, (*_answer(0.5, 0.1, f"{k}"), f"certificate {k}"))
-    kept = [memory.for_command(command) for command in GRID]
-    assert [len(answer) for answer in kept] == [4] * (len(GRID) - CERTIFIED) + [5] * CERTIFIED
-    assert [answer[2] for answer in kept] == [f"{k}" for k in range(len(GRID))]
-    assert [answer[4] for answer in kept[-CERTIFIED:]] == [f"certificate {k}" for k in range(len(GRID) - CERTIFIED, len(GRID))]
