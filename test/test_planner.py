@@ -5,8 +5,8 @@ bad commands rejected before any solve, configuration errors, and the three sequ
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 import re
+from dataclasses import replace
 
 import numpy as np
 import pytest
