@@ -312,10 +312,10 @@ class Planner:
             command = self.validate(command, state)
         except CommandError as error:
             return GaitPlan(command=command, success=False, reason=str(error), sequence=sequence)
-        margin = self.config.nlp.zmp_margin
         if (previous is not None and previous.success and previous.command == command
                 and _relative_start(previous.start_state) == _relative_start(state)):
             return _moved_on(previous, state)
+        margin = self.config.nlp.zmp_margin
         extra: dict[str, float] = {}
         nlp = self.nlp(command.step_duration)
         total_time, total_iterations = 0.0, 0
