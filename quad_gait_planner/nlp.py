@@ -311,6 +311,14 @@ class GaitNlp:
 
         # Where the exchange looks for each phase's lowest margins.
         self._phase_samples = self._phase_samples_of(self.zmp_layout)
+        # The same as a phases x samples grid of sample indices (a phase's samples are
+        # consecutive), the shorter phases padded with the index one past the last sample.
+        self._phase_starts = np.array([samples[0] for samples in self._phase_samples])
+        longest = max(len(samples) for samples in self._phase_samples)
+        self._phase_lengths = np.array([len(samples) for samples in self._phase_samples])
+        self._phase_valid = np.arange(longest)[None, :] < self._phase_lengths[:, None]
+        self._phase_grid = np.where(self._phase_valid, self._phase_starts[:, None] + np.arange(longest),
+                                    len(self.zmp_layout))
         self._zmp_segments = np.array([index for index, _ in self.zmp_layout])
         self._zmp_fractions = np.array([u for _, u in self.zmp_layout])
         self._kinematic_phase_starts = np.array([samples[0] for samples in
@@ -337,23 +345,40 @@ class GaitNlp:
         minima over the phase of each edge's margin, each with its neighbouring samples (so the
         NLP sees where a minimum moves), then the previous slots (so a binding one stays), then
         the lowest remaining pairs."""
-        margins = zmp_rows.reshape(-1, EDGES)
-        count = self.options.zmp_slots
-        slots = []
-        for segment, samples in enumerate(self._phase_samples):
-            values = margins[samples]                                   # samples x edges
-            ones = np.ones((1, EDGES), bool)
-            inner = np.vstack([ones, values[1:] <= values[:-1]]) & np.vstack([values[:-1] <= values[1:], ones])
-            lowest_minima = np.argsort(np.where(inner, values, np.inf), axis=None)[:count]
-            wanted = [(k + d, e) for k, e in zip(*np.unravel_index(lowest_minima, values.shape))
-                      if inner[k, e] for d in (0, -1, 1)]
-            if previous is not None:
-                wanted += [(int(np.searchsorted(samples, k)), e)
-                           for k, e in previous[segment * count:(segment + 1) * count]]
-            wanted += zip(*np.unravel_index(np.argsort(values, axis=None)[:3 * count], values.shape))
-            chosen = list(dict.fromkeys((int(k), int(e)) for k, e in wanted if 0 <= k < len(samples)))[:count]
-            slots += [(samples[k], e) for k, e in chosen]
-        return np.array(slots, dtype=int)
+        # Every phase at once: phases x samples x edges, the shorter phases padded with +inf
+        # (a 16-phase Python loop of small numpy calls cost ~1.5 ms a call).
+        count, grid, valid = self.options.zmp_slots, self._phase_grid, self._phase_valid
+        values = np.vstack([zmp_rows.reshape(-1, EDGES), np.full((1, EDGES), np.inf)])[grid]
+        phases = grid.shape[0]
+        inner = valid[:, :, None].repeat(EDGES, axis=2)
+        inner[:, 1:] &= values[:, 1:] <= values[:, :-1]
+        inner[:, :-1] &= values[:, :-1] <= values[:, 1:]
+        # Candidates as codes sample * EDGES + edge within the phase, in order of preference.
+        lowest_minima = np.argsort(np.where(inner, values, np.inf).reshape(phases, -1), axis=1,
+                                   kind="stable")[:, :count]
+        is_minimum = np.take_along_axis(inner.reshape(phases, -1), lowest_minima, axis=1)
+        sample, edge = np.divmod(lowest_minima, EDGES)
+        neighbours = np.stack([sample, sample - 1, sample + 1], axis=2)              # (0, -1, +1)
+        around = np.where(is_minimum[:, :, None], neighbours * EDGES + edge[:, :, None], -1)
+        candidates = [around.reshape(phases, -1)]
+        if previous is not None:
+            local = previous[:, 0].reshape(phases, count) - self._phase_starts[:, None]
+            candidates.append(local * EDGES + previous[:, 1].reshape(phases, count))
+        candidates.append(np.argsort(values.reshape(phases, -1), axis=1, kind="stable")[:, :3 * count])
+        codes = np.concatenate(candidates, axis=1)
+        # Only the phase's own samples (a neighbour past its ends, the padding, are not).
+        codes = np.where((codes >= 0) & (codes < self._phase_lengths[:, None] * EDGES), codes, -1)
+        # Each code's first occurrence, the invalid ones (-1) dropped; then the first `count`.
+        order = np.argsort(codes, axis=1, kind="stable")
+        ordered = np.take_along_axis(codes, order, axis=1)
+        first = np.ones(ordered.shape, bool)
+        first[:, 1:] = ordered[:, 1:] != ordered[:, :-1]
+        keep = np.zeros(codes.shape, bool)
+        np.put_along_axis(keep, order, first & (ordered >= 0), axis=1)
+        keep &= np.cumsum(keep, axis=1) <= count
+        rows, columns = np.nonzero(keep)                 # row-major: phase order, then preference
+        sample, edge = np.divmod(codes[rows, columns], EDGES)
+        return np.column_stack([self._phase_starts[rows] + sample, edge])
 
     def _slot_fractions(self, slots: np.ndarray) -> np.ndarray:
         """Slots as (u, edge) rows, zmp_slots per phase in phase order: independent of the layout,

@@ -88,15 +88,31 @@ class GaitPlan:
 
 @dataclass(frozen=True)
 class DenseCycle:
-    """A cycle evaluated densely: samples, joint motion, exact ZMP (N x 2) [m], its margin (N)
-    [m], reach residuals (N x 12) and knee heights (N x 4) [m]."""
+    """A cycle evaluated densely: samples, the 12 joints' angles, rates and accelerations
+    (N x 12 each) [rad, rad/s, rad/s^2], exact ZMP (N x 2) [m], its margin (N) [m], reach
+    residuals (N x 12) and knee heights (N x 4) [m]."""
 
     samples: SampledCycle
-    motion: WholeBodyMotion
+    joints: np.ndarray
+    rates: np.ndarray
+    accelerations: np.ndarray
     zmp: np.ndarray
     margin: np.ndarray
     reach: np.ndarray
     knee: np.ndarray
+
+    def motion(self, robot: RobotModel, rows: Any = slice(None)) -> WholeBodyMotion:
+        """The whole-body motion (floating base at the body key point, level) at samples ``rows``."""
+        samples, model = self.samples, robot.model
+        count = len(samples.time[rows])
+        q = np.tile(pin.neutral(model), (count, 1))
+        v, a = np.zeros((count, model.nv)), np.zeros((count, model.nv))
+        q[:, :3], v[:, :3] = samples.body_position[rows], samples.body_velocity[rows]
+        a[:, :3] = samples.body_acceleration[rows]
+        joint_q, joint_v = robot.joint_q_indices(), robot.joint_v_indices()
+        q[:, joint_q], v[:, joint_v] = self.joints[rows], self.rates[rows]
+        a[:, joint_v] = self.accelerations[rows]
+        return WholeBodyMotion(samples.time[rows], q, v, a)
 
 
 def _finite_positive(name: str, value: Any) -> float:
@@ -222,20 +238,14 @@ class Planner:
             legs = [LEG_NAMES[leg] for leg in range(4) if not np.all(reach[sample, 3 * leg + 1:3 * leg + 3] >= -1e-9)]
             raise UnreachableError(f"t = {sampled.time[sample]:.3f} s: foot of leg {', '.join(legs) or '?'} "
                                    f"out of reach (per {per:.3f}, yh {yh:.4f} m)")
-        model = self.robot.model
-        q = np.tile(pin.neutral(model), (count, 1))
-        v, a = np.zeros((count, model.nv)), np.zeros((count, model.nv))
-        q[:, :3], v[:, :3], a[:, :3] = sampled.body_position, sampled.body_velocity, sampled.body_acceleration
-        joint_q, joint_v = self.robot.joint_q_indices(), self.robot.joint_v_indices()
-        q[:, joint_q], v[:, joint_v], a[:, joint_v] = joints, rates, accelerations
         margin = np.empty(count)
-        # One polygon per phase and stance set (the cycle's last sample has its foot down again).
-        masks = sampled.stance @ (1 << np.arange(len(LEG_NAMES)))
-        for key in set(zip(sampled.step.tolist(), sampled.phase.tolist(), masks.tolist())):
-            chosen = (sampled.step == key[0]) & (sampled.phase == key[1]) & (masks == key[2])
-            polygon = sampled.support_polygon(int(np.flatnonzero(chosen)[0]))
-            margin[chosen] = polygon.signed_distance(zmp[chosen])
-        return DenseCycle(sampled, WholeBodyMotion(sampled.time, q, v, a), zmp, margin, reach, knee)
+        # One polygon per phase and stance set (the cycle's last sample has its foot down again):
+        # the samples are in time order, so each is one run of consecutive samples.
+        keys = np.column_stack([sampled.step, sampled.phase, sampled.stance @ (1 << np.arange(len(LEG_NAMES)))])
+        starts = np.append(0, np.flatnonzero(np.any(keys[1:] != keys[:-1], axis=1)) + 1)
+        for start, stop in zip(starts, np.append(starts[1:], count)):
+            margin[start:stop] = sampled.support_polygon(int(start)).signed_distance(zmp[start:stop])
+        return DenseCycle(sampled, joints, rates, accelerations, zmp, margin, reach, knee)
 
     def evaluate(self, command: StepCommand, state: GaitState, per: float, yh: float,
                  rate: float) -> tuple[SampledCycle, WholeBodyMotion, np.ndarray, np.ndarray]:
@@ -243,13 +253,12 @@ class Planner:
         margin [m] to the support polygon (positive inside).  Raises UnreachableError when a foot
         is out of reach somewhere in the cycle."""
         dense = self._dense(command, state, per, yh, rate)
-        return dense.samples, dense.motion, dense.zmp, dense.margin
+        return dense.samples, dense.motion(self.robot), dense.zmp, dense.margin
 
     def _recheck(self, dense: DenseCycle) -> tuple[str, float, str] | None:
         """The worst joint-limit, reach, knee or swing-clearance violation at dense samples, as
         (family, amount in the family's unit, description), or None."""
-        joints = dense.motion.q[:, self.robot.joint_q_indices()]
-        excess = np.maximum(self.robot.lower_limit - joints, joints - self.robot.upper_limit)
+        excess = np.maximum(self.robot.lower_limit - dense.joints, dense.joints - self.robot.upper_limit)
         reach = dense.reach[:, KNEE_REACH_COLUMNS] - self.config.nlp.reach_margin
         checks = [("joint_limits", excess, "joint {name} exceeds its limit by {amount:.4f} rad"),
                   ("reach", -reach, "a foot is out of reach ({amount:.4g})"),
@@ -373,7 +382,7 @@ class Planner:
             yh=result.yh, step_duration=command.step_duration, min_margin=result.min_margin,
             recheck_margin=recheck, solve_time=total_time, iterations=total_iterations,
             solver_status=result.status, samples=_subsample(dense.samples, keep),
-            motion=WholeBodyMotion(*(getattr(dense.motion, f)[keep] for f in ("time", "q", "v", "a"))),
+            motion=dense.motion(self.robot, keep),
             zmp=dense.zmp[keep], margin=dense.margin[keep], start_state=state,
             end_state=end_state(command, state, sequence, result.per, result.yh),
             warm_start=result.warm_start)

@@ -43,14 +43,14 @@ def _finite_points(value: ArrayLike, name: str) -> FloatArray:
     return array
 
 
-def _cross(origin: FloatArray, a: FloatArray, b: FloatArray) -> float:
+def _cross(origin: tuple, a: tuple, b: tuple) -> float:
     """Return the z component of (a - origin) x (b - origin) [m^2]; > 0 for a left turn."""
-    return float((a[0] - origin[0]) * (b[1] - origin[1]) - (a[1] - origin[1]) * (b[0] - origin[0]))
+    return (a[0] - origin[0]) * (b[1] - origin[1]) - (a[1] - origin[1]) * (b[0] - origin[0])
 
 
-def _half_hull(points: FloatArray) -> list[FloatArray]:
+def _half_hull(points: list[tuple]) -> list[tuple]:
     """Return one monotone chain of the hull, keeping only strict left turns (collinear points dropped)."""
-    chain: list[FloatArray] = []
+    chain: list[tuple] = []
     for point in points:
         while len(chain) >= 2 and _cross(chain[-2], chain[-1], point) <= _COLLINEAR_TOLERANCE:
             chain.pop()
@@ -135,15 +135,28 @@ class SupportPolygon:
     @classmethod
     def _hull(cls, array: FloatArray) -> SupportPolygon:
         """Andrew's monotone chain on finite points (n, 2)."""
-        # Sorted lexicographically (x, then y), which monotone chain needs, exact duplicates dropped.
-        ordered = array[np.lexsort((array[:, 1], array[:, 0]))]
-        ordered = ordered[np.append(True, np.any(ordered[1:] != ordered[:-1], axis=1))]
-        if ordered.shape[0] <= 2:
-            return cls(ordered)
+        # On Python floats: a support polygon has 3-4 points, where numpy's per-call cost is
+        # most of the work.  Sorted lexicographically (x, then y), exact duplicates dropped.
+        ordered = sorted(set(map(tuple, array.tolist())))
+        if len(ordered) <= 2:
+            return cls(np.array(ordered))
         lower = _half_hull(ordered)
         upper = _half_hull(ordered[::-1])
-        # Each chain ends where the other starts; drop those repeats.
-        return cls(np.array(lower[:-1] + upper[:-1]))
+        # Each chain ends where the other starts; drop those repeats.  The chains keep strict
+        # left turns only, so the result is convex and counter-clockwise by construction.
+        return cls._convex(np.array(lower[:-1] + upper[:-1]))
+
+    @classmethod
+    def _convex(cls, vertices: FloatArray) -> SupportPolygon:
+        """A polygon of k >= 3 vertices known to be convex and counter-clockwise (a hull's):
+        ``__post_init__``'s checks, ~2/3 of building a polygon, skipped."""
+        polygon = object.__new__(cls)
+        halfplanes = _edge_halfplanes(vertices)
+        for array in (vertices, *halfplanes):
+            array.flags.writeable = False
+        object.__setattr__(polygon, "vertices", vertices)
+        object.__setattr__(polygon, "_halfplanes", halfplanes)
+        return polygon
 
     @property
     def area(self) -> float:

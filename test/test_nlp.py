@@ -135,6 +135,40 @@ def test_the_checks_rows_are_the_nlps_rows(name, nlp, solved) -> None:
     np.testing.assert_allclose(g[count:], nlp._kinematic_rows(values), atol=1e-10)
 
 
+def _slots_phase_by_phase(nlp: GaitNlp, zmp_rows: np.ndarray, previous) -> np.ndarray:
+    """The reference for ``GaitNlp._select_slots``: its rule written out phase by phase."""
+    margins, count, slots = zmp_rows.reshape(-1, EDGES), nlp.options.zmp_slots, []
+    for segment, samples in enumerate(nlp._phase_samples):
+        values = margins[samples]
+        ones = np.ones((1, EDGES), bool)
+        inner = np.vstack([ones, values[1:] <= values[:-1]]) & np.vstack([values[:-1] <= values[1:], ones])
+        lowest_minima = np.argsort(np.where(inner, values, np.inf), axis=None, kind="stable")[:count]
+        wanted = [(k + d, e) for k, e in zip(*np.unravel_index(lowest_minima, values.shape))
+                  if inner[k, e] for d in (0, -1, 1)]
+        if previous is not None:
+            wanted += [(int(np.searchsorted(samples, k)), e) for k, e in previous[segment * count:(segment + 1) * count]]
+        wanted += zip(*np.unravel_index(np.argsort(values, axis=None, kind="stable")[:3 * count], values.shape))
+        chosen = list(dict.fromkeys((int(k), int(e)) for k, e in wanted if 0 <= k < len(samples)))[:count]
+        slots += [(samples[k], e) for k, e in chosen]
+    return np.array(slots, dtype=int)
+
+
+def test_slot_selection_follows_its_rule_in_every_phase(name, nlp, solved) -> None:
+    """The slots picked for all phases at once equal the rule applied phase by phase: at the
+    solution, at a cold start, and at margins with many ties and local minima, with and
+    without previous slots."""
+    command, state = COMMANDS[name], standing(name)
+    base = nlp.parameters(command, state)
+    rng = np.random.default_rng(0)
+    rows = [nlp._check(x, command, state, base)["zmp"] for x in (solved.warm_start[0], np.array([0.6, 0.06, command.step_duration, 0.0]))]
+    rows += [np.round(rows[0] + rng.normal(0.0, 0.01, rows[0].shape), 2) for _ in range(5)]
+    previous = nlp._slots_at(solved.warm_start[3])
+    for zmp_rows in rows:
+        for earlier in (None, previous):
+            np.testing.assert_array_equal(nlp._select_slots(zmp_rows, earlier),
+                                          _slots_phase_by_phase(nlp, zmp_rows, earlier))
+
+
 def test_warm_start_gives_the_same_answer_in_fewer_iterations(name, nlp, solved) -> None:
     warm = nlp.solve(COMMANDS[name], standing(name), nlp.options.zmp_margin, warm_start=solved.warm_start)
     assert warm.success

@@ -77,6 +77,20 @@ def test_hull_ignores_order_duplicates_and_collinear_points() -> None:
         np.testing.assert_array_equal(hull.vertices, reference.vertices)
 
 
+def test_hull_of_random_points_is_their_convex_hull() -> None:
+    """The hull skips the constructor's checks (it is convex by construction): the checks must
+    still accept it, every point must lie in it and every vertex must be one of the points."""
+    rng = np.random.default_rng(2)
+    for _ in range(300):
+        points = rng.uniform(-0.5, 0.5, size=(int(rng.integers(3, 7)), 2))
+        hull = SupportPolygon.from_points(points)
+        checked = SupportPolygon(np.array(hull.vertices))
+        for built, reference in zip(hull.edge_halfplanes(), checked.edge_halfplanes()):
+            np.testing.assert_array_equal(built, reference)
+        assert np.all(hull.signed_distance(points) >= -1e-12)
+        assert all(np.any(np.all(points == vertex, axis=1)) for vertex in hull.vertices)
+
+
 def test_hulls_are_kept_by_value_not_by_array() -> None:
     """from_points keeps recent hulls: one built from an array edited in place afterwards must
     not be handed out for the array's new points, and an edited array must get its own hull."""
