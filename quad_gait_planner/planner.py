@@ -322,7 +322,7 @@ class Planner:
         except CommandError as error:
             return GaitPlan(command=command, success=False, reason=str(error), sequence=sequence)
         if (previous is not None and previous.success and previous.command == command
-                and _relative_start(previous.start_state) == _relative_start(state)):
+                and relative_start(previous.start_state) == relative_start(state)):
             return _moved_on(previous, state)
         margin = self.config.nlp.zmp_margin
         extra: dict[str, float] = {}
@@ -388,7 +388,7 @@ class Planner:
             warm_start=result.warm_start)
 
 
-def _relative_start(state: GaitState) -> tuple:
+def relative_start(state: GaitState) -> tuple:
     """What of a start state a plan depends on: all of it but the robot's place on the ground
     (margins to the support polygons and the legs' kinematics are relative), rounded to 1e-9 m
     (floating-point sums of strides differ in the last digits)."""

@@ -11,8 +11,9 @@ With the parameter mcap_path set, the node records the four topics it publishes 
 (closed when the node stops).
 
 Commands are planned one after another, each from the state where the previous plan ends, and
-each solve starts from the remembered answer nearest to its command (``warm_starts``); a command
-repeated from where its own cycle ended is the previous plan moved on (``Planner.plan``).
+each solve starts from the remembered answer nearest to its command and start state
+(``warm_starts``); a command repeated from where its own cycle ended is the previous plan moved
+on (``Planner.plan``).
 Commands that arrive while one is being solved wait, in order, in a bounded queue; a command
 that finds the queue full is answered at once with success = false.  Solving happens on a
 worker thread so that the subscription keeps accepting (and answering) commands.
@@ -35,7 +36,7 @@ from .gait import SEQUENCES, GaitState
 from .nlp import NlpOptions
 from .recorder_node import MCAP_PATH_PARAMETER, close_recording, record_published
 from .ros_parameters import ParameterSpec, declare, run_node
-from .planner import GaitPlan, Planner, PlannerConfig
+from .planner import GaitPlan, Planner, PlannerConfig, relative_start
 from .warm_starts import WarmStartMemory
 from .ros_conversions import (base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg,
                               zmp_markers)
@@ -127,8 +128,9 @@ class PlannerNode(Node):
         """Plan one command and publish everything it produces (exactly one GaitPlan)."""
         frame = self.settings["frame_id"]
         command = command_from_msg(msg)
+        relative = relative_start(self.state)
         try:
-            plan = self.planner.plan(command, self.state, self.warm_starts.for_command(command),
+            plan = self.planner.plan(command, self.state, self.warm_starts.for_command(command, relative),
                                      previous=self.last_plan)
         except Exception as error:  # noqa: BLE001 - the node must answer and keep serving
             self.get_logger().error(f"planning failed unexpectedly: {error!r}")
@@ -143,7 +145,7 @@ class PlannerNode(Node):
             self.marker_pub.publish(zmp_markers(plan, now, frame))
             self.path_pub.publish(base_path_msg(plan, start, frame))
             self.state, self.last_plan = plan.end_state, plan
-            self.warm_starts.remember(plan.command, plan.warm_start)
+            self.warm_starts.remember(plan.command, plan.warm_start, relative)
             self.get_logger().info(
                 f"planned length {command.length} m, height {command.height} m, speed {command.speed} m/s: "
                 f"per {plan.per:.3f}, yh {plan.yh:.4f} m, margin {plan.recheck_margin * 1000:.1f} mm, "

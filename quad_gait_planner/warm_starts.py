@@ -4,14 +4,18 @@ The gait NLP's solution (per, yh) depends mostly on the command (length, height,
 and little on the start state, which changes from cycle to cycle.  Starting SQP from the last
 plan's answer costs 4-7 iterations when the command changed and 0-2 when it did not, so:
 
-- a command planned before starts from its own last answer (with its duals and ZMP rows);
+- a command planned before starts from its own answer from the remembered start state nearest
+  to this one (the answer can move between local optima with the start state: 0.2 m, 0.06 m,
+  0.045 m/s gives per 0.59 after a 0.18 m stride and 0.55 after its own), with its duals and
+  ZMP rows;
 - a new command inside the range of the remembered ones starts from (per, yh) predicted by a
   least-squares fit, affine in (length, height, step duration), over the remembered answers, with
   the duals and ZMP rows of the nearest remembered command;
 - otherwise it starts from the nearest remembered command's answer.
 
 Data only: the caller keeps one memory per robot and sequence and passes the warm start to
-``Planner.plan``.  The most recently planned ``capacity`` commands are kept.
+``Planner.plan``.  The most recently planned ``capacity`` commands are kept, each with its
+answers from up to ``starts_per_command`` start states (``planner.relative_start``).
 """
 from __future__ import annotations
 
@@ -33,26 +37,39 @@ def _features(command: StepCommand) -> np.ndarray:
 class WarmStartMemory:
     """The warm starts of the last ``capacity`` distinct commands planned."""
 
-    def __init__(self, capacity: int = 64):
+    def __init__(self, capacity: int = 64, starts_per_command: int = 8):
         if capacity < 1:
             raise ValueError(f"capacity: must be at least 1, got {capacity}")
-        self.capacity = capacity
+        if starts_per_command < 1:
+            raise ValueError(f"starts_per_command: must be at least 1, got {starts_per_command}")
+        self.capacity, self.starts_per_command = capacity, starts_per_command
+        # Per command, its answers by start state, the most recent last; _answers holds the most
+        # recent answer of every command (for the fit and the nearest command).
+        self._by_start: OrderedDict[tuple[float, float, float], OrderedDict[tuple, Any]] = OrderedDict()
         self._answers: OrderedDict[tuple[float, float, float], Any] = OrderedDict()
 
     def __len__(self) -> int:
         return len(self._answers)
 
-    def remember(self, command: StepCommand, warm_start: Any) -> None:
-        """Keep a successful plan's warm start for its command (replacing an older one)."""
+    def remember(self, command: StepCommand, warm_start: Any, start: tuple = ()) -> None:
+        """Keep a successful plan's warm start for its command and start state (a tuple of
+        numbers, ``planner.relative_start``), replacing an older one for the same pair."""
         key = tuple(_features(command))
+        starts = self._by_start.setdefault(key, OrderedDict())
+        starts[start] = warm_start
+        starts.move_to_end(start)
+        if len(starts) > self.starts_per_command:
+            starts.popitem(last=False)
         self._answers[key] = warm_start
-        self._answers.move_to_end(key)
-        if len(self._answers) > self.capacity:
-            self._answers.popitem(last=False)
+        for table in (self._by_start, self._answers):
+            table.move_to_end(key)
+            if len(table) > self.capacity:
+                table.popitem(last=False)
 
-    def for_command(self, command: StepCommand) -> Optional[Any]:
-        """The warm start for a command (None while nothing is remembered, and for a command
-        that the planner will reject anyway: a field not a positive finite number)."""
+    def for_command(self, command: StepCommand, start: tuple = ()) -> Optional[Any]:
+        """The warm start for a command from a start state (None while nothing is remembered,
+        and for a command that the planner will reject anyway: a field not a positive finite
+        number)."""
         try:
             fields = np.array([command.length, command.height, command.speed], dtype=float)
         except (TypeError, ValueError):
@@ -64,7 +81,9 @@ class WarmStartMemory:
         # Relative differences: the fields' scales differ by 10-100x.
         distance = np.sum(((keys - wanted) / wanted) ** 2, axis=1)
         nearest = self._answers[tuple(keys[int(np.argmin(distance))])]
-        if distance.min() == 0.0 or len(keys) < FIT_MINIMUM:
+        if distance.min() == 0.0:
+            return self._nearest_start(self._by_start[tuple(wanted)], start)
+        if len(keys) < FIT_MINIMUM:
             return nearest
         if np.any(wanted < keys.min(axis=0)) or np.any(wanted > keys.max(axis=0)):
             return nearest                   # no extrapolation: a fit is only trusted inside
@@ -76,3 +95,14 @@ class WarmStartMemory:
         x = np.array(nearest[0], dtype=float)
         x[:2] = np.ones(design.shape[1]) @ coefficients     # the fit at the command itself
         return (x, *nearest[1:])
+
+    @staticmethod
+    def _nearest_start(starts: OrderedDict, start: tuple) -> Any:
+        """The answer from the remembered start state nearest to ``start`` (Euclidean, in SI
+        units), the most recent one among equals or when the starts cannot be compared."""
+        comparable = [(k, v) for k, v in starts.items() if len(k) == len(start)]
+        if not comparable:
+            return next(reversed(starts.values()))
+        distances = [float(np.sum((np.asarray(k) - start) ** 2)) for k, _ in comparable]
+        best = min(distances)
+        return [v for (_, v), d in zip(comparable, distances) if d == best][-1]

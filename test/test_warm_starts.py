@@ -97,6 +97,43 @@ def test_capacity_keeps_the_most_recent_commands() -> None:
         WarmStartMemory(capacity=0)
 
 
+def test_a_command_starts_from_its_answer_from_the_nearest_start_state() -> None:
+    memory = WarmStartMemory(starts_per_command=2)
+    command = GRID[0]
+    memory.remember(command, _answer(0.5, 0.1, "a"), start=(0.0, 0.0))
+    memory.remember(command, _answer(0.6, 0.1, "b"), start=(1.0, 1.0))
+    assert memory.for_command(command, (0.1, 0.0))[2] == "a"
+    assert memory.for_command(command, (0.9, 1.0))[2] == "b"
+    assert memory.for_command(command)[2] == "b"             # no start given: the latest answer
+    assert len(memory) == 1                                   # commands, not answers, are counted
+    memory.remember(command, _answer(0.7, 0.1, "c"), start=(5.0, 5.0))
+    assert memory.for_command(command, (0.0, 0.0))[2] == "b"  # "a", the oldest start, was dropped
+    with pytest.raises(ValueError, match="starts_per_command"):
+        WarmStartMemory(starts_per_command=0)
+
+
+def test_a_command_again_from_a_start_state_it_was_planned_from_needs_no_iteration() -> None:
+    """Against the planner: after the same command from another start state, the memory gives
+    the answer from this start state, which the solve confirms without an SQP iteration."""
+    from quad_gait_planner.planner import relative_start
+    planner = planner_for("default")
+    command, other = StepCommand(0.2, 0.06, 0.045), StepCommand(0.18, 0.05, 0.05)
+    memory, state = WarmStartMemory(), GaitState.standing(planner.robot)
+    plans = {}
+    for planned in (command, other, command):
+        plan = planner.plan(planned, state, memory.for_command(planned, relative_start(state)))
+        assert plan.success, plan.reason
+        memory.remember(planned, plan.warm_start, relative_start(state))
+        plans.setdefault(planned, []).append((state, plan))
+        state = plan.end_state
+    (first_start, first), (second_start, second) = plans[command]
+    assert relative_start(first_start) != relative_start(second_start)
+    again = planner.plan(command, first_start, memory.for_command(command, relative_start(first_start)))
+    assert again.iterations == 0
+    assert (again.per, again.yh, again.recheck_margin) == pytest.approx((first.per, first.yh, first.recheck_margin),
+                                                                        abs=1e-9)
+
+
 def test_planning_from_the_memory_reaches_the_cold_solution() -> None:
     """Against the planner: a command revisited after another one starts from its own answer,
     takes no more SQP iterations than from the other command's answer, and reaches the cold
