@@ -200,16 +200,18 @@ def cycle_keypoints_batch(segments: Sequence[Segment], index: np.ndarray,
     body_du = np.array([float(s.body_du) for s in segments])
     # Per sample: the body x curve's own fraction, then the phase's fraction for y, swing x, z.
     fractions = np.stack([np.clip(body_u0[index] + u * body_du[index], 0.0, 1.0), u, u, u], axis=1)
-    # Horner's rule on the position's, velocity's and acceleration's polynomials (no powers).
+    # Horner's rule on the position's, velocity's and acceleration's polynomials (no powers), in
+    # place, on coefficients gathered power-major (each power's m x 4 block contiguous).
     results = []
+    power_major = np.ascontiguousarray(coefficients.transpose(2, 0, 1))    # 6 x segments x 4
     for order, scale in enumerate((1.0, durations, durations ** 2)):
-        polynomial = coefficients[:, :, order:] * np.array(
-            [math.perm(i, order) for i in range(order, 6)], dtype=float)
-        chosen = polynomial[index]                                       # m x 4 x (6 - order)
-        value = chosen[:, :, -1]
-        for i in range(chosen.shape[2] - 2, -1, -1):
-            value = value * fractions + chosen[:, :, i]
-        results.append(value / (scale[index] if order else 1.0))
+        factors = np.array([math.perm(i, order) for i in range(order, 6)], dtype=float)
+        chosen = np.take(power_major[order:] * factors[:, None, None], index, axis=1)  # (6 - order) x m x 4
+        value = chosen[-1].copy()
+        for i in range(chosen.shape[0] - 2, -1, -1):
+            value *= fractions
+            value += chosen[i]
+        results.append(value / np.take(scale, index, axis=0) if order else value)
     position, velocity, acceleration = results
     m = len(u)
     body = np.zeros((3, m, 3))
@@ -217,7 +219,7 @@ def cycle_keypoints_batch(segments: Sequence[Segment], index: np.ndarray,
         body[k, :, :2] = values[:, :2]
     body[0, :, 2] = np.array([float(s.body_z) for s in segments])[index]
     feet = np.zeros((3, m, len(LEG_NAMES), 3))
-    feet[0] = np.array([s.feet for s in segments], dtype=float)[index]
+    feet[0] = np.take(np.array([s.feet for s in segments], dtype=float), index, axis=0)
     swing_leg = np.array([-1 if s.swing_leg is None else s.swing_leg for s in segments])[index]
     swing_y = np.array([float(s.swing_y) if s.swing_leg is not None else 0.0 for s in segments])[index]
     rows = np.flatnonzero(swing_leg >= 0)
