@@ -79,6 +79,9 @@ class NlpOptions:
     knee's cos(gamma) residuals; per_bounds [-]; yh_max [m]; max_iterations; jit: compile the NLP
     to C (faster solves, slower first build); yh_regularisation [1/m]: weight of yh^2;
     zmp_slots: ZMP rows per phase inside the NLP (the exchange method's working set);
+    slot_neighbours: samples on each side of a phase's lowest margin minimum that get a slot too
+    (the minimum moves with the solution: with 1, a new command's minimum often moved past its
+    slots and took a second exchange round);
     exchange_rounds: the most solves per call; exchange_tolerance [m]: how far below the NLP's
     margin a checked sample may fall before the slots move; sharpness: the kinematic soft
     minimum's sharpness per family [1 / the family's unit].
@@ -95,6 +98,7 @@ class NlpOptions:
     jit: bool = True
     yh_regularisation: float = 0.01
     zmp_slots: int = 8
+    slot_neighbours: int = 3
     exchange_rounds: int = 6
     exchange_tolerance: float = 5e-5
     sharpness: dict = field(default_factory=lambda: {
@@ -342,9 +346,9 @@ class GaitNlp:
     # --- the exchange method ---------------------------------------------------------------
     def _select_slots(self, zmp_rows: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
         """The ZMP slots as (check sample, edge) pairs, zmp_slots per phase: the lowest local
-        minima over the phase of each edge's margin, each with its neighbouring samples (so the
-        NLP sees where a minimum moves), then the previous slots (so a binding one stays), then
-        the lowest remaining pairs."""
+        minima over the phase of each edge's margin, each with slot_neighbours samples on either
+        side (so the NLP sees where a minimum moves), then the previous slots (so a binding one
+        stays), then the lowest remaining pairs."""
         # Every phase at once: phases x samples x edges, the shorter phases padded with +inf
         # (a 16-phase Python loop of small numpy calls cost ~1.5 ms a call).
         count, grid, valid = self.options.zmp_slots, self._phase_grid, self._phase_valid
@@ -358,7 +362,9 @@ class GaitNlp:
                                    kind="stable")[:, :count]
         is_minimum = np.take_along_axis(inner.reshape(phases, -1), lowest_minima, axis=1)
         sample, edge = np.divmod(lowest_minima, EDGES)
-        neighbours = np.stack([sample, sample - 1, sample + 1], axis=2)              # (0, -1, +1)
+        reach = self.options.slot_neighbours
+        offsets = [0] + [d for r in range(1, reach + 1) for d in (-r, r)]
+        neighbours = np.stack([sample + d for d in offsets], axis=2)             # 0, -1, +1, -2, ...
         around = np.where(is_minimum[:, :, None], neighbours * EDGES + edge[:, :, None], -1)
         candidates = [around.reshape(phases, -1)]
         if previous is not None:

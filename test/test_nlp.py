@@ -143,8 +143,9 @@ def _slots_phase_by_phase(nlp: GaitNlp, zmp_rows: np.ndarray, previous) -> np.nd
         ones = np.ones((1, EDGES), bool)
         inner = np.vstack([ones, values[1:] <= values[:-1]]) & np.vstack([values[:-1] <= values[1:], ones])
         lowest_minima = np.argsort(np.where(inner, values, np.inf), axis=None, kind="stable")[:count]
+        offsets = [0] + [d for r in range(1, nlp.options.slot_neighbours + 1) for d in (-r, r)]
         wanted = [(k + d, e) for k, e in zip(*np.unravel_index(lowest_minima, values.shape))
-                  if inner[k, e] for d in (0, -1, 1)]
+                  if inner[k, e] for d in offsets]
         if previous is not None:
             wanted += [(int(np.searchsorted(samples, k)), e) for k, e in previous[segment * count:(segment + 1) * count]]
         wanted += zip(*np.unravel_index(np.argsort(values, axis=None, kind="stable")[:3 * count], values.shape))
