@@ -8,10 +8,12 @@ plan's answer costs 4-7 iterations when the command changed and 0-2 when it did 
   to this one (the answer can move between local optima with the start state: 0.2 m, 0.06 m,
   0.045 m/s gives per 0.59 after a 0.18 m stride and 0.55 after its own), with its duals and
   ZMP rows;
-- a new command inside the range of the remembered ones starts from (per, yh) predicted by a
-  least-squares fit, affine in (length, height, step duration), over the remembered answers, with
-  the duals and ZMP rows of the nearest remembered command;
-- otherwise it starts from the nearest remembered command's answer.
+- a new command starts from the nearest remembered command's answer, nearest in stride length
+  and step duration (relative differences), the swing height only breaking ties: the answer
+  follows the body's motion, which length and duration set, and hardly the swing foot's height.
+  Over 54 new commands of varied streams (default robot) this took 3.6 SQP iterations, against
+  4.7 with the height weighted as the others and 4.3 with (per, yh) from a least-squares fit
+  over the remembered answers, as before (Solo-12: 3.0, 3.4 and 2.7).
 
 Data only: the caller keeps one memory per robot and sequence and passes the warm start to
 ``Planner.plan``.  The most recently planned ``capacity`` commands are kept, each with its
@@ -26,8 +28,9 @@ import numpy as np
 
 from .gait import StepCommand
 
-FIT_MINIMUM = 4
-"""Remembered commands needed for the affine fit (it has 4 coefficients per output)."""
+FEATURE_WEIGHTS = np.array([1.0, 0.01, 1.0])
+"""Weights of the relative differences in (length, height, step duration) for the nearest
+remembered command."""
 
 
 def _features(command: StepCommand) -> np.ndarray:
@@ -44,7 +47,7 @@ class WarmStartMemory:
             raise ValueError(f"starts_per_command: must be at least 1, got {starts_per_command}")
         self.capacity, self.starts_per_command = capacity, starts_per_command
         # Per command, its answers by start state, the most recent last; _answers holds the most
-        # recent answer of every command (for the fit and the nearest command).
+        # recent answer of every command (the nearest command's answer for a new one).
         self._by_start: OrderedDict[tuple[float, float, float], OrderedDict[tuple, Any]] = OrderedDict()
         self._answers: OrderedDict[tuple[float, float, float], Any] = OrderedDict()
 
@@ -79,22 +82,10 @@ class WarmStartMemory:
         wanted = _features(command)
         keys = np.array(list(self._answers))
         # Relative differences: the fields' scales differ by 10-100x.
-        distance = np.sum(((keys - wanted) / wanted) ** 2, axis=1)
-        nearest = self._answers[tuple(keys[int(np.argmin(distance))])]
+        distance = np.sum(FEATURE_WEIGHTS * ((keys - wanted) / wanted) ** 2, axis=1)
         if distance.min() == 0.0:
             return self._nearest_start(self._by_start[tuple(wanted)], start)
-        if len(keys) < FIT_MINIMUM:
-            return nearest
-        if np.any(wanted < keys.min(axis=0)) or np.any(wanted > keys.max(axis=0)):
-            return nearest                   # no extrapolation: a fit is only trusted inside
-        design = np.column_stack([np.ones(len(keys)), keys / wanted])
-        if np.linalg.matrix_rank(design) < design.shape[1]:
-            return nearest                   # the remembered commands do not span the fit
-        answers = np.array([answer[0][:2] for answer in self._answers.values()])
-        coefficients, *_ = np.linalg.lstsq(design, answers, rcond=None)
-        x = np.array(nearest[0], dtype=float)
-        x[:2] = np.ones(design.shape[1]) @ coefficients     # the fit at the command itself
-        return (x, *nearest[1:])
+        return self._answers[tuple(keys[int(np.argmin(distance))])]
 
     @staticmethod
     def _nearest_start(starts: OrderedDict, start: tuple) -> Any:

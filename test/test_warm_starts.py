@@ -18,7 +18,7 @@ def _answer(per: float, yh: float, tag: str) -> tuple:
 
 
 def _affine(command: StepCommand) -> tuple[float, float]:
-    """An answer exactly affine in (length, height, step duration), for the fit to reproduce."""
+    """An answer that differs from command to command."""
     return (0.2 + 2.0 * command.length - 1.0 * command.height + 0.1 * command.step_duration,
             0.05 + 0.3 * command.length + 0.2 * command.height - 0.01 * command.step_duration)
 
@@ -28,10 +28,12 @@ GRID = [StepCommand(length, height, speed) for length in (0.18, 0.2) for height 
 
 
 def _nearest(command: StepCommand) -> StepCommand:
-    """The grid command of the smallest relative distance in (length, height, step duration)."""
+    """The grid command of the smallest relative distance in (length, step duration), the height
+    weighted 1 / 100."""
     def distance(other: StepCommand) -> float:
-        return sum(((a - b) / b) ** 2 for a, b in zip((other.length, other.height, other.step_duration),
-                                                     (command.length, command.height, command.step_duration)))
+        return sum(w * ((a - b) / b) ** 2 for w, a, b in zip((1.0, 0.01, 1.0),
+                                                           (other.length, other.height, other.step_duration),
+                                                           (command.length, command.height, command.step_duration)))
     return min(GRID, key=distance)
 
 
@@ -60,31 +62,23 @@ def test_a_command_planned_before_starts_from_its_own_answer() -> None:
     assert len(memory) == len(GRID)
 
 
-def test_a_new_command_inside_the_range_starts_from_the_fit() -> None:
+def test_a_new_command_starts_from_the_nearest_answer_in_length_and_duration() -> None:
     memory = _filled()
-    inside = StepCommand(0.19, 0.05, 0.047)
-    start = memory.for_command(inside)
-    np.testing.assert_allclose(start[0][:2], _affine(inside), atol=1e-12)
-    # Duals and ZMP rows come from the nearest remembered command.
-    assert start[2] == f"{_nearest(inside)}"
+    for command in (StepCommand(0.19, 0.05, 0.047), StepCommand(0.25, 0.05, 0.05), StepCommand(0.18, 0.09, 0.04)):
+        start = memory.for_command(command)
+        assert start[2] == f"{_nearest(command)}"
+        np.testing.assert_array_equal(start[0][:2], _affine(_nearest(command)))   # as remembered
 
 
-def test_a_new_command_outside_the_range_starts_from_the_nearest_answer() -> None:
-    memory = _filled()
-    outside = StepCommand(0.25, 0.05, 0.05)                    # longer than any remembered
-    start = memory.for_command(outside)
-    assert start[2] == f"{_nearest(outside)}"
-    np.testing.assert_allclose(start[0][:2], _affine(_nearest(outside)), atol=1e-12)
-
-
-def test_too_few_or_degenerate_commands_give_the_nearest_answer() -> None:
+def test_the_swing_height_only_breaks_ties() -> None:
+    """A command nearer one remembered command in height and another in stride length starts
+    from the one of the nearer stride: the answer follows the length."""
     memory = WarmStartMemory()
-    same_height = [StepCommand(length, 0.05, speed) for length in (0.18, 0.2) for speed in (0.045, 0.05)]
-    for command in same_height:                 # four commands, but one height: no fit possible
-        memory.remember(command, _answer(*_affine(command), tag=f"{command}"))
-    start = memory.for_command(StepCommand(0.19, 0.05, 0.047))
-    assert start[2] in {f"{c}" for c in same_height}
-    np.testing.assert_allclose(start[0][:2], _affine(next(c for c in same_height if f"{c}" == start[2])))
+    memory.remember(StepCommand(0.2, 0.05, 0.05), _answer(0.58, 0.11, "same height"))
+    memory.remember(StepCommand(0.18, 0.03, 0.045), _answer(0.70, 0.13, "same length and duration"))
+    assert memory.for_command(StepCommand(0.18, 0.05, 0.045))[2] == "same length and duration"
+    memory.remember(StepCommand(0.18, 0.06, 0.045), _answer(0.70, 0.13, "nearer height"))
+    assert memory.for_command(StepCommand(0.18, 0.05, 0.045))[2] == "nearer height"
 
 
 def test_capacity_keeps_the_most_recent_commands() -> None:
