@@ -296,9 +296,11 @@ class GaitNlp:
         # Tolerances: 1e-7 m (or rad) of infeasibility is a tenth of the dense re-check's 1e-6
         # threshold.  Against tol_pr 1e-9 and tol_du 1e-7, the margins of 30 varied commands per
         # robot moved by < 5e-7 m, and solves took 0.6 iterations fewer (the last ones only
-        # polished the multipliers).
+        # polished the multipliers); tol_du 1e-4 against 1e-5: 2.41 instead of 2.54 iterations
+        # per plan over 240 varied commands, margins within 3.3e-7 m (a second exchange round
+        # often met tol_pr one iteration before tol_du 1e-5).
         sqp = {"qpsol": "daqp", "hessian_approximation": "limited-memory",
-               "max_iter": self.options.max_iterations, "tol_pr": 1e-7, "tol_du": 1e-5,
+               "max_iter": self.options.max_iterations, "tol_pr": 1e-7, "tol_du": 1e-4,
                "qpsol_options": {"error_on_fail": False},
                "print_header": False, "print_iteration": False, "print_status": False,
                "print_time": False, "calc_lam_p": False}
