@@ -59,6 +59,9 @@ POSITION_ROWS = [0, 1, 2, *range(9, 21)]
 """Rows of a key-point column (body p, v, a, then feet p, v, a) that hold positions."""
 ACTIVE_TOLERANCE = 1e-5
 """[m, -] How close to its bound a constraint counts as active for a carried multiplier."""
+KINEMATIC_EXCHANGE_TOLERANCE = 1e-6
+"""[the family's unit] How far a kinematic sample may fall below its phase's row before the
+kinematic slots move."""
 
 VARIABLES = ("per", "yh", "T", "s")
 CONSTRAINT_FAMILIES = ("zmp", "joint_limits", "reach", "knee_clearance")
@@ -82,6 +85,9 @@ class NlpOptions:
     slot_neighbours: samples on each side of a phase's lowest margin minimum that get a slot too
     (the minimum moves with the solution: with 1, a new command's minimum often moved past its
     slots and took a second exchange round);
+    kinematic_slots: samples per phase at which the NLP evaluates the kinematic families (their
+    working set: each family's lowest sample in the phase and its two neighbours, see
+    ``_select_kinematic_slots``; at most a phase's samples);
     exchange_rounds: the most solves per call; exchange_tolerance [m]: how far below the NLP's
     margin a checked sample may fall before the slots move; sharpness: the kinematic soft
     minimum's sharpness per family [1 / the family's unit].
@@ -99,6 +105,7 @@ class NlpOptions:
     yh_regularisation: float = 0.01
     zmp_slots: int = 8
     slot_neighbours: int = 3
+    kinematic_slots: int = 9
     exchange_rounds: int = 6
     exchange_tolerance: float = 5e-5
     sharpness: dict = field(default_factory=lambda: {
@@ -134,6 +141,21 @@ def polygon_halfplanes(feet: np.ndarray, stance: tuple[int, ...]) -> np.ndarray:
     return np.vstack([rows, np.repeat(spare, EDGES - len(rows), axis=0)])
 
 
+def _first_distinct(codes: np.ndarray, lengths: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per row of candidate codes in order of preference, the first ``count`` distinct ones in
+    [0, lengths[row]): (row, code) of each, row-major (a candidate outside is skipped)."""
+    codes = np.where((codes >= 0) & (codes < lengths[:, None]), codes, -1)
+    order = np.argsort(codes, axis=1, kind="stable")
+    ordered = np.take_along_axis(codes, order, axis=1)
+    first = np.ones(ordered.shape, bool)
+    first[:, 1:] = ordered[:, 1:] != ordered[:, :-1]
+    keep = np.zeros(codes.shape, bool)
+    np.put_along_axis(keep, order, first & (ordered >= 0), axis=1)
+    keep &= np.cumsum(keep, axis=1) <= count
+    rows, columns = np.nonzero(keep)
+    return rows, codes[rows, columns]
+
+
 def _soft_minimum(column, sharpness: float):
     """Kreisselmeier-Steinhauser soft minimum of a column: at most ln(rows) / sharpness below its
     smallest entry, never above it."""
@@ -162,6 +184,9 @@ class GaitNlp:
         longest = (per_high * max_step_duration, (1 - per_low) * max_step_duration / 2)
         self.zmp_layout = self._layout([_counts(d, options.sample_rate) for d in longest])
         self.kinematic_layout = self._layout([_counts(d, options.kinematic_rate) for d in longest])
+        # Kinematic slots per phase: at most the shortest phase's samples (short classes).
+        self.kinematic_slots = min(options.kinematic_slots,
+                                   min(len(s) for s in self._phase_samples_of(self.kinematic_layout)))
         self._build(keypoint_function(robot, geometries))
 
     @staticmethod
@@ -231,14 +256,19 @@ class GaitNlp:
         # fraction u and its edge's half-plane (n_x, n_y, offset).
         w = ca.SX.sym("w", len(VARIABLES))
         slot_count = SEGMENTS_PER_CYCLE * self.options.zmp_slots
-        p = ca.SX.sym("p", self._parameter_count() + 4 * slot_count)
+        kinematic_count = SEGMENTS_PER_CYCLE * self.kinematic_slots
+        p = ca.SX.sym("p", self._parameter_count() + 4 * slot_count + kinematic_count)
         command, state, self._plane_offset = self._unpack(p)
         # In plan mode T is the command's (a parameter), so derivatives need only per and yh.
         step_duration = p[9] if self.mode == "plan" else w[2]
         segments = cycle_segments(command, state, self.sequence, w[0], w[1], step_duration)
-        slots = ca.reshape(p[self._parameter_count():], 4, slot_count)
+        slots = ca.reshape(p[self._parameter_count():self._parameter_count() + 4 * slot_count], 4, slot_count)
         slot_segments = np.repeat(np.arange(SEGMENTS_PER_CYCLE), self.options.zmp_slots)
         slot_layout = [(int(i), slots[0, k]) for k, i in enumerate(slot_segments)]
+        # Per kinematic slot its phase fraction u (kinematic_slots per phase, in phase order).
+        kinematic_fractions = p[self._parameter_count() + 4 * slot_count:]
+        kinematic_segments = np.repeat(np.arange(SEGMENTS_PER_CYCLE), self.kinematic_slots)
+        kinematic_layout = [(int(i), kinematic_fractions[k]) for k, i in enumerate(kinematic_segments)]
         # Separate functions: an MX call evaluates all of a function's outputs.  They take (per,
         # yh, T) without s, so that the Jacobian's s direction is a structural zero for them and
         # CasADi does not push it through the ZMP (it drops zero seeds).
@@ -246,7 +276,7 @@ class GaitNlp:
         slot_inputs_of = ca.Function("slot_inputs", [motion, p], [self._keypoint_matrix(segments, slot_layout)])
         # The kinematic families depend on the positions alone (rows 0-2 body, 9-20 feet).
         kinematic_inputs_of = ca.Function("kinematic_inputs", [motion, p], [
-            self._keypoint_matrix(segments, self.kinematic_layout)[POSITION_ROWS, :]])
+            self._keypoint_matrix(segments, kinematic_layout)[POSITION_ROWS, :]])
         slot_planes_of = ca.Function("slot_planes", [p], [slots[1:, :]])
         # Split the key-point function: the ZMP needs rates, the kinematic constraints do not.
         symbols = keypoints.sx_in()
@@ -267,17 +297,20 @@ class GaitNlp:
         planes = slot_planes_of(pm)
         rows = [(planes[0, :] * slot_zmp[0, :] + planes[1, :] * slot_zmp[1, :] - planes[2, :]).T - wm[3]]
         self._family_rows = {"zmp": slice(0, slot_count)}
-        # The kinematic families at every sample of their layout, each phase's rows aggregated by
-        # a Kreisselmeier-Steinhauser soft minimum: a lower bound of the smallest (by at most
-        # ln(rows) / sharpness), so softmin >= 0 keeps every row, with 12 rows per family.
+        # The kinematic families at each phase's kinematic slots, each phase's rows aggregated by a
+        # Kreisselmeier-Steinhauser soft minimum: a lower bound of the smallest (by at most
+        # ln(rows) / sharpness), so softmin >= 0 keeps every row, with 16 rows per family.  The
+        # slots are an exchange method's working set, as the ZMP's are: ``solve`` checks every
+        # sample of the kinematic layout and moves them until no sample falls below its phase's
+        # soft minimum.  (At every layout sample, the families cost 55 % of the Jacobian.)
         positions = kinematic_inputs_of(wm[:3], pm)
-        kinematic_outputs = kinematics_of.map(len(self.kinematic_layout), "serial")(positions[:3, :],
-                                                                                    positions[3:, :])
+        kinematic_outputs = kinematics_of.map(kinematic_count, "serial")(positions[:3, :], positions[3:, :])
+        per_phase = self.kinematic_slots
         for name, output in zip(CONSTRAINT_FAMILIES[1:], kinematic_outputs):
-            slack = self._kinematic_slacks(name, output)            # rows x samples
+            slack = self._kinematic_slacks(name, output)            # rows x slots
             first = sum(row.shape[0] for row in rows)
-            for samples in self._phase_samples_of(self.kinematic_layout):
-                part = ca.reshape(slack[:, samples.tolist()], -1, 1)
+            for phase in range(SEGMENTS_PER_CYCLE):
+                part = ca.reshape(slack[:, phase * per_phase:(phase + 1) * per_phase], -1, 1)
                 rows.append(_soft_minimum(part, self.options.sharpness[name]))
             self._family_rows[name] = slice(first, first + SEGMENTS_PER_CYCLE)
         g = ca.vertcat(*rows)
@@ -327,8 +360,14 @@ class GaitNlp:
                                     len(self.zmp_layout))
         self._zmp_segments = np.array([index for index, _ in self.zmp_layout])
         self._zmp_fractions = np.array([u for _, u in self.zmp_layout])
-        self._kinematic_phase_starts = np.array([samples[0] for samples in
-                                                 self._phase_samples_of(self.kinematic_layout)])
+        kinematic_phases = self._phase_samples_of(self.kinematic_layout)
+        self._kinematic_phase_starts = np.array([samples[0] for samples in kinematic_phases])
+        self._kinematic_phase_lengths = np.array([len(samples) for samples in kinematic_phases])
+        longest = self._kinematic_phase_lengths.max()
+        self._kinematic_grid = np.where(np.arange(longest)[None, :] < self._kinematic_phase_lengths[:, None],
+                                        self._kinematic_phase_starts[:, None] + np.arange(longest),
+                                        len(self.kinematic_layout))
+        self._kinematic_fractions = np.array([u for _, u in self.kinematic_layout])
         # The check's samples: the ZMP layout's, then the kinematic one's (segment, u).
         self._check_segments = np.array([index for index, _ in self.zmp_layout + self.kinematic_layout])
         self._check_fractions = np.array([u for _, u in self.zmp_layout + self.kinematic_layout])
@@ -373,20 +412,64 @@ class GaitNlp:
             local = previous[:, 0].reshape(phases, count) - self._phase_starts[:, None]
             candidates.append(local * EDGES + previous[:, 1].reshape(phases, count))
         candidates.append(np.argsort(values.reshape(phases, -1), axis=1, kind="stable")[:, :3 * count])
-        codes = np.concatenate(candidates, axis=1)
-        # Only the phase's own samples (a neighbour past its ends, the padding, are not).
-        codes = np.where((codes >= 0) & (codes < self._phase_lengths[:, None] * EDGES), codes, -1)
-        # Each code's first occurrence, the invalid ones (-1) dropped; then the first `count`.
-        order = np.argsort(codes, axis=1, kind="stable")
-        ordered = np.take_along_axis(codes, order, axis=1)
-        first = np.ones(ordered.shape, bool)
-        first[:, 1:] = ordered[:, 1:] != ordered[:, :-1]
-        keep = np.zeros(codes.shape, bool)
-        np.put_along_axis(keep, order, first & (ordered >= 0), axis=1)
-        keep &= np.cumsum(keep, axis=1) <= count
-        rows, columns = np.nonzero(keep)                 # row-major: phase order, then preference
-        sample, edge = np.divmod(codes[rows, columns], EDGES)
+        rows, codes = _first_distinct(np.concatenate(candidates, axis=1), self._phase_lengths * EDGES, count)
+        sample, edge = np.divmod(codes, EDGES)
         return np.column_stack([self._phase_starts[rows] + sample, edge])
+
+    def _sample_minima(self, values: dict[str, np.ndarray], extra: dict[str, float]) -> np.ndarray:
+        """Per kinematic family, every kinematic sample's smallest slack past the family's bound,
+        in units of VIOLATION_UNITS (families x samples)."""
+        return np.array([(values[name].reshape(-1, ROWS_PER_SAMPLE[name]).min(axis=1) - extra.get(name, 0.0))
+                         / VIOLATION_UNITS[name] for name in CONSTRAINT_FAMILIES[1:]])
+
+    def _select_kinematic_slots(self, values: dict[str, np.ndarray], extra: dict[str, float],
+                                previous: np.ndarray | None) -> np.ndarray:
+        """The kinematic slots (kinematic_slots sample indices per phase, in phase order): each
+        family's lowest sample in the phase with its two neighbours, the family nearest its
+        bound first, then the previous slots, then the lowest remaining samples."""
+        count, grid = self.kinematic_slots, self._kinematic_grid
+        minima = self._sample_minima(values, extra)
+        padded = np.concatenate([minima, np.full((len(minima), 1), np.inf)], axis=1)[:, grid]  # f x phases x n
+        lowest = padded.argmin(axis=2).T                                                        # phases x f
+        urgency = np.argsort(padded.min(axis=2).T, axis=1, kind="stable")
+        lowest = np.take_along_axis(lowest, urgency, axis=1)
+        candidates = [np.stack([lowest, lowest - 1, lowest + 1], axis=2).reshape(len(grid), -1)]
+        if previous is not None:
+            candidates.append(previous.reshape(len(grid), -1) - self._kinematic_phase_starts[:, None])
+        candidates.append(np.argsort(padded.min(axis=0), axis=1, kind="stable"))
+        rows, local = _first_distinct(np.concatenate(candidates, axis=1), self._kinematic_phase_lengths, count)
+        return self._kinematic_phase_starts[rows] + local
+
+    def _kinematic_slots_at(self, fractions: np.ndarray) -> np.ndarray:
+        """Kinematic slot fractions u (the same count per phase, of this NLP or of another duration
+        class's) back to sample indices: each u's nearest sample of its phase."""
+        count, slots = len(fractions) // SEGMENTS_PER_CYCLE, []
+        for phase, (start, length) in enumerate(zip(self._kinematic_phase_starts, self._kinematic_phase_lengths)):
+            samples = np.arange(start, start + length)
+            wanted = fractions[phase * count:(phase + 1) * count]
+            slots.append(samples[np.argmin(np.abs(self._kinematic_fractions[samples][None, :] - wanted[:, None]), axis=1)])
+        return np.concatenate(slots)
+
+    def _kinematic_slots_hold(self, values: dict[str, np.ndarray], kinematic_slots: np.ndarray,
+                              extra: dict[str, float]) -> bool:
+        """Whether no kinematic sample of a phase falls below that phase's soft minimum over its
+        slots (the NLP's row), where the row is within a unit (VIOLATION_UNITS) of its bound:
+        then every sample meets what the slots promise (farther from the bound, the row only
+        has to stay inside that unit)."""
+        rows = self._kinematic_rows(values, kinematic_slots)
+        for k, name in enumerate(CONSTRAINT_FAMILIES[1:]):
+            bound = extra.get(name, 0.0)
+            lowest = np.minimum.reduceat(values[name].reshape(-1, ROWS_PER_SAMPLE[name]).min(axis=1),
+                                         self._kinematic_phase_starts)
+            promised = np.minimum(rows[k * SEGMENTS_PER_CYCLE:(k + 1) * SEGMENTS_PER_CYCLE],
+                                  bound + VIOLATION_UNITS[name])
+            if np.any(lowest < promised - KINEMATIC_EXCHANGE_TOLERANCE):
+                return False
+        return True
+
+    def _round_parameters(self, base: np.ndarray, slots: np.ndarray, kinematic_slots: np.ndarray) -> np.ndarray:
+        """The NLP's parameter vector for a round: the base, the ZMP slots, the kinematic slots."""
+        return np.concatenate([base, self._slot_parameters(base, slots), self._kinematic_fractions[kinematic_slots]])
 
     def _slot_fractions(self, slots: np.ndarray) -> np.ndarray:
         """Slots as (u, edge) rows, zmp_slots per phase in phase order: independent of the layout,
@@ -441,12 +524,13 @@ class GaitNlp:
         cold = (np.array([0.6, 0.4 * self.options.yh_max, t_high, margin]) if initial_guess is None
                 else np.clip(initial_guess, lbx, ubx))
         if warm_start is None:
-            x, duals, previous = cold, None, None
+            x, duals, previous, previous_kinematic = cold, None, None, None
         else:
             # The previous solution and its duals; the slots are picked at this command's lowest
             # margins at that point first (a new command moves the minima), then the previous
             # ones: that saves about one exchange round of a changed command.
             x, duals, previous = np.clip(warm_start[0], lbx, ubx), warm_start[1:3], self._slots_at(warm_start[3])
+            previous_kinematic = self._kinematic_slots_at(warm_start[4]) if len(warm_start) > 4 else None
         values = self._check(x, command, state, base)
         if warm_start is not None and self._kinematic_violation(values) > 0.0:
             # The previous answer breaks this command's kinematic limits (a longer stride, say):
@@ -457,6 +541,7 @@ class GaitNlp:
                 x, duals, values = cold, None, cold_values
         zmp_rows = values["zmp"]
         slots = self._select_slots(zmp_rows, previous)
+        kinematic_slots = self._select_kinematic_slots(values, extra, previous_kinematic)
         if duals is not None:
             duals = (duals[0], self._moved_duals(duals[1], previous, slots))
         if self.mode == "plan":
@@ -465,10 +550,10 @@ class GaitNlp:
             # old s is usually above this command's margins).
             x[3] = np.clip(zmp_rows.min() - extra.get("zmp", 0.0), lbx[3], ubx[3])
         if duals is not None:
-            duals = self._complementary_duals(duals, x, lbx, ubx, lbg, values, slots)
+            duals = self._complementary_duals(duals, x, lbx, ubx, lbg, values, slots, kinematic_slots)
         iterations = 0
         for _ in range(self.options.exchange_rounds):
-            p = np.concatenate([base, self._slot_parameters(base, slots)])
+            p = self._round_parameters(base, slots, kinematic_slots)
             solution, stats, count = self._solve_round(x, p, lbx, ubx, lbg, duals)
             iterations += count
             solved = np.clip(np.array(solution["x"]).ravel(), lbx, ubx)
@@ -477,19 +562,26 @@ class GaitNlp:
             if not np.array_equal(solved[:3], x[:3]):
                 values = self._check(solved, command, state, base)
             x = solved
-            # Done when no checked sample falls below the margin s the slots promised.
+            # Done when no checked sample falls below what the slots promised: the ZMP the margin
+            # s, a kinematic sample its phase's row.  The slots that broke it move.
             lowest = values["zmp"].min() - extra.get("zmp", 0.0)
-            if lowest >= x[3] - self.options.exchange_tolerance or not stats["success"]:
+            zmp_holds = lowest >= x[3] - self.options.exchange_tolerance
+            kinematics_hold = self._kinematic_slots_hold(values, kinematic_slots, extra)
+            if (zmp_holds and kinematics_hold) or not stats["success"]:
                 break
-            moved = self._select_slots(values["zmp"], slots)
-            duals, slots = (duals[0], self._moved_duals(duals[1], slots, moved)), moved
+            if not zmp_holds:
+                moved = self._select_slots(values["zmp"], slots)
+                duals, slots = (duals[0], self._moved_duals(duals[1], slots, moved)), moved
+            if not kinematics_hold:
+                kinematic_slots = self._select_kinematic_slots(values, extra, kinematic_slots)
         elapsed = time.perf_counter() - started
         return NlpResult(
             success=bool(stats["success"]), status=str(stats["return_status"]),
             per=float(x[0]), yh=float(x[1]), step_duration=float(x[2]),
             min_margin=float(values["zmp"].reshape(-1, EDGES).min(axis=1).min()),
             iterations=iterations, solve_time=elapsed,
-            warm_start=(x, duals[0], duals[1], self._slot_fractions(slots)), constraints=values)
+            warm_start=(x, duals[0], duals[1], self._slot_fractions(slots),
+                        self._kinematic_fractions[kinematic_slots]), constraints=values)
 
     @staticmethod
     def _moved_duals(lam_g: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
@@ -501,24 +593,23 @@ class GaitNlp:
         zmp = np.array([kept.get((int(k), int(e)), 0.0) for k, e in new])
         return np.concatenate([zmp, lam_g[count:]])
 
-    def _kinematic_rows(self, values: dict[str, np.ndarray]) -> np.ndarray:
-        """The NLP's kinematic rows (a soft minimum per family and phase, in g's order) from the
-        check's slack rows: the numeric twin of the symbolic rows in ``_build``."""
+    def _kinematic_rows(self, values: dict[str, np.ndarray], kinematic_slots: np.ndarray) -> np.ndarray:
+        """The NLP's kinematic rows (a soft minimum per family and phase over the phase's slots,
+        in g's order) from the check's slack rows: the numeric twin of the symbolic rows in
+        ``_build``."""
         rows = []
         for name in CONSTRAINT_FAMILIES[1:]:
-            # A phase's samples are consecutive in the layout, so its slacks are one run of the
-            # (sample-major) rows.
-            slack, starts = values[name], self._kinematic_phase_starts * ROWS_PER_SAMPLE[name]
+            slack = values[name].reshape(-1, ROWS_PER_SAMPLE[name])[kinematic_slots]
+            slack = slack.reshape(SEGMENTS_PER_CYCLE, -1)                  # phases x (slots x rows)
             sharpness = self.options.sharpness[name]
-            low = np.minimum.reduceat(slack, starts)
-            spread = slack - np.repeat(low, np.diff(np.append(starts, len(slack))))
-            rows.append(low - np.log(np.add.reduceat(np.exp(-sharpness * spread), starts)) / sharpness)
+            low = slack.min(axis=1)
+            rows.append(low - np.log(np.exp(-sharpness * (slack - low[:, None])).sum(axis=1)) / sharpness)
         return np.concatenate(rows)
 
     def _complementary_duals(self, duals: tuple[np.ndarray, np.ndarray], x: np.ndarray,
                              lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray,
-                             values: dict[str, np.ndarray],
-                             slots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                             values: dict[str, np.ndarray], slots: np.ndarray,
+                             kinematic_slots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Carried multipliers, with those of the constraints not active at the start set to 0.
 
         CasADi's SQP tests convergence by primal feasibility and stationarity alone, without
@@ -530,7 +621,7 @@ class GaitNlp:
         lam_x, lam_g = duals
         at_bound = (x - lbx <= ACTIVE_TOLERANCE) | (ubx - x <= ACTIVE_TOLERANCE)
         zmp = values["zmp"][slots[:, 0] * EDGES + slots[:, 1]] - x[3]
-        slack = np.concatenate([zmp, self._kinematic_rows(values)]) - lbg
+        slack = np.concatenate([zmp, self._kinematic_rows(values, kinematic_slots)]) - lbg
         return np.where(at_bound, lam_x, 0.0), np.where(slack <= ACTIVE_TOLERANCE, lam_g, 0.0)
 
     @staticmethod

@@ -123,16 +123,48 @@ def test_extra_margin_tightens_the_zmp_family(name, nlp, solved) -> None:
 
 def test_the_checks_rows_are_the_nlps_rows(name, nlp, solved) -> None:
     """The numeric rows the solve derives from its check (ZMP slots and the kinematic soft
-    minima, used to tell which carried multipliers are still active) equal the NLP's g."""
+    minima over the kinematic slots, used to tell which carried multipliers are still active
+    and whether the kinematic slots hold) equal the NLP's g."""
     command, state = COMMANDS[name], standing(name)
     x, base = solved.warm_start[0], nlp.parameters(command, state)
     values = nlp._check(x, command, state, base)
     slots = nlp._select_slots(values["zmp"], None)
-    _, g = nlp.sqp_solver.get_function("nlp_fg")(x, np.concatenate([base, nlp._slot_parameters(base, slots)]))
+    kinematic_slots = nlp._select_kinematic_slots(values, {}, None)
+    _, g = nlp.sqp_solver.get_function("nlp_fg")(x, nlp._round_parameters(base, slots, kinematic_slots))
     g = np.array(g).ravel()
     count = len(slots)
     np.testing.assert_allclose(g[:count], values["zmp"][slots[:, 0] * EDGES + slots[:, 1]] - x[3], atol=1e-12)
-    np.testing.assert_allclose(g[count:], nlp._kinematic_rows(values), atol=1e-10)
+    np.testing.assert_allclose(g[count:], nlp._kinematic_rows(values, kinematic_slots), atol=1e-10)
+
+
+def test_kinematic_slots_hold_each_familys_lowest_sample_of_every_phase(name, nlp, solved) -> None:
+    """At a solution the kinematic slots hold every family's lowest sample of every phase (or a
+    sample as low), so the NLP's rows are the soft minima over every sample's lowest; and slots
+    that miss a phase's lowest sample near the bound do not hold."""
+    command, state = COMMANDS[name], standing(name)
+    x, base = solved.warm_start[0], nlp.parameters(command, state)
+    values = nlp._check(x, command, state, base)
+    kinematic_slots = nlp._kinematic_slots_at(solved.warm_start[4])
+    assert nlp._kinematic_slots_hold(values, kinematic_slots, {})
+    assert len(kinematic_slots) == SEGMENTS_PER_CYCLE * nlp.kinematic_slots
+    for family in ("joint_limits", "reach", "knee_clearance"):
+        per_sample = values[family].reshape(len(nlp.kinematic_layout), -1).min(axis=1)
+        for phase in range(SEGMENTS_PER_CYCLE):
+            start, length = nlp._kinematic_phase_starts[phase], nlp._kinematic_phase_lengths[phase]
+            chosen = kinematic_slots[phase * nlp.kinematic_slots:(phase + 1) * nlp.kinematic_slots]
+            assert np.all((chosen >= start) & (chosen < start + length))
+            assert per_sample[chosen].min() <= per_sample[start:start + length].min() + 1e-3
+    # Slots moved off the lowest reach sample of the phase nearest its bound: no longer hold.
+    reach = values["reach"].reshape(len(nlp.kinematic_layout), -1).min(axis=1)
+    rows = nlp._kinematic_rows(values, kinematic_slots)[SEGMENTS_PER_CYCLE:2 * SEGMENTS_PER_CYCLE]
+    phase = int(np.argmin(rows))
+    start, length = nlp._kinematic_phase_starts[phase], nlp._kinematic_phase_lengths[phase]
+    samples = np.arange(start, start + length)
+    farthest = samples[np.argsort(reach[samples])[-nlp.kinematic_slots:]]
+    assert reach[samples].min() < reach[farthest].min() - 1e-3 and rows[phase] < 0.05   # the case exists
+    moved = kinematic_slots.copy()
+    moved[phase * nlp.kinematic_slots:(phase + 1) * nlp.kinematic_slots] = farthest
+    assert not nlp._kinematic_slots_hold(values, moved, {})
 
 
 def _slots_phase_by_phase(nlp: GaitNlp, zmp_rows: np.ndarray, previous) -> np.ndarray:
@@ -184,7 +216,8 @@ def test_sqp_and_ipopt_find_the_same_optimum_of_the_same_rows(name, nlp, solved)
     same NLP (the solution's ZMP rows fixed) from the same cold start to the same point."""
     command, state = COMMANDS[name], standing(name)
     base = nlp.parameters(command, state)
-    p = np.concatenate([base, nlp._slot_parameters(base, nlp._slots_at(solved.warm_start[3]))])
+    p = nlp._round_parameters(base, nlp._slots_at(solved.warm_start[3]),
+                              nlp._kinematic_slots_at(solved.warm_start[4]))
     T, margin = command.step_duration, nlp.options.zmp_margin
     (per_low, per_high), yh_max = nlp.options.per_bounds, nlp.options.yh_max
     bounds = {"lbx": [per_low, 0.0, T, 0.0], "ubx": [per_high, yh_max, T, 1.0], "lbg": nlp.lbg, "ubg": nlp.ubg}
