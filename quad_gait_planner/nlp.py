@@ -554,6 +554,7 @@ class GaitNlp:
         iterations = 0
         for _ in range(self.options.exchange_rounds):
             p = self._round_parameters(base, slots, kinematic_slots)
+            start = (x, values, duals, slots)
             solution, stats, count = self._solve_round(x, p, lbx, ubx, lbg, duals)
             iterations += count
             solved = np.clip(np.array(solution["x"]).ravel(), lbx, ubx)
@@ -574,6 +575,19 @@ class GaitNlp:
                 duals, slots = (duals[0], self._moved_duals(duals[1], slots, moved)), moved
             if not kinematics_hold:
                 kinematic_slots = self._select_kinematic_slots(values, extra, kinematic_slots)
+                # Where a kinematic sample the slots missed is out of bounds at the solution, SQP
+                # started there can diverge (its first QP step with a fresh Hessian, measured:
+                # 18-120 iterations); the round's own start meets the new rows, so start again
+                # from there (s at its lowest margin, as at the first round).
+                bound = np.concatenate([np.full(SEGMENTS_PER_CYCLE, extra.get(name, 0.0))
+                                        for name in CONSTRAINT_FAMILIES[1:]])
+                if (np.any(self._kinematic_rows(values, kinematic_slots) < bound)
+                        and np.all(self._kinematic_rows(start[1], kinematic_slots) >= bound)):
+                    x, values, duals = start[0].copy(), start[1], start[2]
+                    if duals is not None:
+                        duals = (duals[0], self._moved_duals(duals[1], start[3], slots))
+                    if self.mode == "plan":
+                        x[3] = np.clip(values["zmp"].min() - extra.get("zmp", 0.0), lbx[3], ubx[3])
         elapsed = time.perf_counter() - started
         return NlpResult(
             success=bool(stats["success"]), status=str(stats["return_status"]),

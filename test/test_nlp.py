@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from planning_fixtures import COMMANDS, DEFAULT_COMMAND, planner_for, reference_plan, standing
-from quad_gait_planner.gait import cycle_segments, sample_cycle
+from quad_gait_planner.gait import StepCommand, cycle_segments, sample_cycle
 from quad_gait_planner.motion import whole_body_motion
 from quad_gait_planner.nlp import EDGES, SEGMENTS_PER_CYCLE, GaitNlp, NlpOptions
 from quad_gait_planner.planner import DURATION_CLASS_RATIO
@@ -209,6 +209,23 @@ def test_warm_start_gives_the_same_answer_in_fewer_iterations(name, nlp, solved)
     assert warm.yh == pytest.approx(solved.yh, abs=1e-6)
     assert warm.min_margin == pytest.approx(solved.min_margin, abs=1e-7)
     assert warm.iterations < solved.iterations
+
+
+def test_a_cold_solve_whose_kinematic_slots_miss_starts_the_round_again() -> None:
+    """From the cold guess the 0.2 m strides' lowest joint-limit and reach samples move far: the
+    first round's slots miss them and its answer breaks a joint limit at a sample between them.
+    The next round starts again from the cold guess with the slots moved (from the answer SQP
+    diverged first: 18-120 iterations); a warm solve from the answer stays there."""
+    planner = planner_for("default")
+    state = standing("default")
+    for command in (StepCommand(0.2, 0.04, 0.04), StepCommand(0.2, 0.04, 0.05)):
+        nlp = planner.nlp(command.step_duration)
+        cold = nlp.solve(command, state, nlp.options.zmp_margin)
+        assert cold.success and cold.iterations <= 14, (command, cold.iterations)
+        assert nlp.worst_violation(cold, 0.0) is None
+        again = nlp.solve(command, state, nlp.options.zmp_margin, warm_start=cold.warm_start)
+        assert again.iterations <= 1
+        assert again.min_margin == pytest.approx(cold.min_margin, abs=1e-5)
 
 
 def test_sqp_and_ipopt_find_the_same_optimum_of_the_same_rows(name, nlp, solved) -> None:
