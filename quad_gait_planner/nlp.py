@@ -21,13 +21,14 @@ polygon edge whose phase fraction and half-plane are parameters; each solve pick
 lowest margins of the full sample set, solves, checks every sample (numerically, with the same
 compiled ZMP), and moves the rows to where the check finds a sample below the solution's margin,
 until none is.  The NLP's Jacobian then costs ~100 ZMP samples instead of ~900; the answer still
-meets the constraint at every sample.  The kinematic families, cheap and smooth, are aggregated
-per phase (Kreisselmeier-Steinhauser soft minimum) over all of their samples.
+meets the constraint at every sample.  The kinematic families, smooth, are aggregated per phase
+(Kreisselmeier-Steinhauser soft minimum) over ``kinematic_slots`` of its samples, moved by the
+same exchange until no sample of the phase falls below the aggregate.
 Solver: CasADi's SQP method (limited-memory BFGS, DAQP for the dense QPs), with IPOPT solving a
 round again where SQP stops short.
 Parameters p: the command (length, height), the start state (body x, y, z with rates), the feet,
-the support polygons' half-planes and the ZMP rows (phase fraction, half-plane), so one NLP serves
-every command with the same sample counts.
+the support polygons' half-planes, the ZMP rows (phase fraction, half-plane) and the kinematic
+slots (phase fraction), so one NLP serves every command with the same sample counts.
 """
 from __future__ import annotations
 
@@ -299,7 +300,7 @@ class GaitNlp:
         self._family_rows = {"zmp": slice(0, slot_count)}
         # The kinematic families at each phase's kinematic slots, each phase's rows aggregated by a
         # Kreisselmeier-Steinhauser soft minimum: a lower bound of the smallest (by at most
-        # ln(rows) / sharpness), so softmin >= 0 keeps every row, with 16 rows per family.  The
+        # ln(rows) / sharpness), so softmin >= 0 keeps every row, with 12 rows per family.  The
         # slots are an exchange method's working set, as the ZMP's are: ``solve`` checks every
         # sample of the kinematic layout and moves them until no sample falls below its phase's
         # soft minimum.  (At every layout sample, the families cost 55 % of the Jacobian.)
@@ -391,7 +392,7 @@ class GaitNlp:
         side (so the NLP sees where a minimum moves), then the previous slots (so a binding one
         stays), then the lowest remaining pairs."""
         # Every phase at once: phases x samples x edges, the shorter phases padded with +inf
-        # (a 16-phase Python loop of small numpy calls cost ~1.5 ms a call).
+        # (a 12-phase Python loop of small numpy calls cost ~1.5 ms a call).
         count, grid, valid = self.options.zmp_slots, self._phase_grid, self._phase_valid
         values = np.vstack([zmp_rows.reshape(-1, EDGES), np.full((1, EDGES), np.inf)])[grid]
         phases = grid.shape[0]
