@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from quad_gait_planner.gait import GaitState, StepCommand
+from quad_gait_planner.planner import relative_start
 from quad_gait_planner.warm_starts import WarmStartMemory
 
 from planning_fixtures import planner_for
@@ -109,7 +110,6 @@ def test_a_command_starts_from_its_answer_from_the_nearest_start_state() -> None
 def test_a_command_again_from_a_start_state_it_was_planned_from_needs_no_iteration() -> None:
     """Against the planner: after the same command from another start state, the memory gives
     the answer from this start state, which the solve confirms without an SQP iteration."""
-    from quad_gait_planner.planner import relative_start
     planner = planner_for("default")
     command, other = StepCommand(0.2, 0.06, 0.045), StepCommand(0.18, 0.05, 0.05)
     memory, state = WarmStartMemory(), GaitState.standing(planner.robot)
