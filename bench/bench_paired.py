@@ -63,6 +63,8 @@ def plan_once(version, command_fields, run):
     gait, planner, warm, instance = version
     state, memory, previous = run
     command = gait.StepCommand(*command_fields)
+    # Revisions before warm starts by start state (b72e23d) have neither relative_start nor the
+    # memory's start argument: they plan as their node did.
     start = planner.relative_start(state) if hasattr(planner, "relative_start") else ()
     warm_start = memory.for_command(command, start) if start != () else memory.for_command(command)
     begun = time.perf_counter()
