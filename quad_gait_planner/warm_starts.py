@@ -46,13 +46,11 @@ class WarmStartMemory:
         if starts_per_command < 1:
             raise ValueError(f"starts_per_command: must be at least 1, got {starts_per_command}")
         self.capacity, self.starts_per_command = capacity, starts_per_command
-        # Per command, its answers by start state, the most recent last; _answers holds the most
-        # recent answer of every command (the nearest command's answer for a new one).
+        # Per command (the most recent last), its answers by start state (the most recent last).
         self._by_start: OrderedDict[tuple[float, float, float], OrderedDict[tuple, Any]] = OrderedDict()
-        self._answers: OrderedDict[tuple[float, float, float], Any] = OrderedDict()
 
     def __len__(self) -> int:
-        return len(self._answers)
+        return len(self._by_start)
 
     def remember(self, command: StepCommand, warm_start: Any, start: tuple = ()) -> None:
         """Keep a successful plan's warm start for its command and start state (a tuple of
@@ -63,11 +61,9 @@ class WarmStartMemory:
         starts.move_to_end(start)
         if len(starts) > self.starts_per_command:
             starts.popitem(last=False)
-        self._answers[key] = warm_start
-        for table in (self._by_start, self._answers):
-            table.move_to_end(key)
-            if len(table) > self.capacity:
-                table.popitem(last=False)
+        self._by_start.move_to_end(key)
+        if len(self._by_start) > self.capacity:
+            self._by_start.popitem(last=False)
 
     def for_command(self, command: StepCommand, start: tuple = ()) -> Optional[Any]:
         """The warm start for a command from a start state (None while nothing is remembered,
@@ -77,15 +73,16 @@ class WarmStartMemory:
             fields = np.array([command.length, command.height, command.speed], dtype=float)
         except (TypeError, ValueError):
             return None
-        if not self._answers or not np.all(np.isfinite(fields) & (fields > 0.0)):
+        if not self._by_start or not np.all(np.isfinite(fields) & (fields > 0.0)):
             return None
         wanted = _features(command)
-        keys = np.array(list(self._answers))
+        keys = np.array(list(self._by_start))
         # Relative differences: the fields' scales differ by 10-100x.
         distance = np.sum(FEATURE_WEIGHTS * ((keys - wanted) / wanted) ** 2, axis=1)
+        starts = self._by_start[tuple(keys[int(np.argmin(distance))])]
         if distance.min() == 0.0:
-            return self._nearest_start(self._by_start[tuple(wanted)], start)
-        return self._answers[tuple(keys[int(np.argmin(distance))])]
+            return self._nearest_start(starts, start)
+        return next(reversed(starts.values()))            # the nearest command's latest answer
 
     @staticmethod
     def _nearest_start(starts: OrderedDict, start: tuple) -> Any:
