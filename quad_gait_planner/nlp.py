@@ -580,8 +580,7 @@ class GaitNlp:
                 # started there can diverge (its first QP step with a fresh Hessian, measured:
                 # 18-120 iterations); the round's own start meets the new rows, so start again
                 # from there (s at its lowest margin, as at the first round).
-                bound = np.concatenate([np.full(SEGMENTS_PER_CYCLE, extra.get(name, 0.0))
-                                        for name in CONSTRAINT_FAMILIES[1:]])
+                bound = lbg[len(slots):]                   # the kinematic rows' bounds
                 if (np.any(self._kinematic_rows(values, kinematic_slots) < bound)
                         and np.all(self._kinematic_rows(start[1], kinematic_slots) >= bound)):
                     x, values, duals = start[0].copy(), start[1], start[2]
