@@ -23,9 +23,10 @@ With the parameter mcap_path set, the node records the topics it publishes into 
 Every trajectory is validated on arrival (a bad one is answered "rejected", naming the field, and
 nothing runs), then queued; trajectories run back-to-back from where the previous one ended,
 starting from the robot standing at the origin.  real_time: each starts at its header.stamp on
-the node clock (a zero stamp: at once) and a timer steps the physics to the clock, holding the
-last pose between trajectories.  Otherwise a worker thread runs each as soon as it is dequeued,
-as fast as it can, on a simulated clock that starts at 0 and stands still between trajectories.
+the node clock (a zero stamp: at once) and a worker thread steps the physics to the clock every
+publish period, holding the last pose between trajectories.  Otherwise the worker thread runs
+each as soon as it is dequeued, as fast as it can, on a simulated clock that starts at 0 and
+stands still between trajectories.
 
 A trajectory runs against the GaitPlan whose execution_start equals its header.stamp (it waits up
 to plan_timeout for that plan: the planner publishes the plan just after the trajectory).  Without
@@ -151,13 +152,11 @@ class PlantNode(Node):
         self.recorder = record_published(self, p["mcap_path"], published)
         self.create_subscription(GaitPlanMsg, "gait_plan", self.on_plan, reliable)
         self.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)
-        if p["real_time"]:
-            self.worker = None
-            self.create_timer(self.publish_every * dt, self.on_tick)
-        else:
+        if not p["real_time"]:
             self.clock_pub.publish(clock_msg(0.0))
-            self.worker = threading.Thread(target=self.work, name="plant-worker", daemon=True)
-            self.worker.start()
+        self.worker = threading.Thread(target=self.pace if p["real_time"] else self.work,
+                                       name="plant-worker", daemon=True)
+        self.worker.start()
         self.get_logger().info(f"ready: robot {self.robot.name}, {1.0 / dt:.0f} Hz physics, "
                                f"{'real time' if p['real_time'] else 'as fast as possible'}, "
                                f"feed-forward {p['feedforward']}")
@@ -384,7 +383,27 @@ class PlantNode(Node):
                    if report.wall_time > 0.0 else "")
         self.finish(execution, report.status, report.reason + physics)
 
-    # --- real time: a timer steps the physics to the node clock ---------------------------
+    # --- real time: a worker thread steps the physics to the node clock --------------------
+    def pace(self) -> None:
+        """Call ``on_tick`` every publish period (monotonic clock) until the node stops.
+
+        A thread of its own rather than an rclpy timer: every timer callback costs the
+        executor a full pass over the node's entities (a wait set of its subscriptions,
+        services, timers and publisher events), which took about as much CPU as the physics
+        and its publishing; the executor now wakes only for incoming messages."""
+        period = self.publish_every * self.settings["time_step"]
+        tick = time.monotonic()
+        while True:
+            with self.condition:
+                if self.condition.wait_for(lambda: self.stopping, timeout=max(0.0, tick - time.monotonic())):
+                    return
+            try:
+                self.on_tick()
+            except Exception as error:  # noqa: BLE001 - the worker must outlive any one tick
+                self.get_logger().error(f"stepping the physics failed: {error!r}")
+            # The next period's tick; after a stall, from now (on_tick catches up on the clock).
+            tick = max(tick + period, time.monotonic())
+
     def on_tick(self) -> None:
         """Step the physics up to the node clock (catching up at most a few periods per tick),
         in runs of steps (``PlantSimulator.steps``): holding until the next trajectory's stamp,
@@ -474,8 +493,7 @@ class PlantNode(Node):
         with self.condition:
             self.stopping = True
             self.condition.notify_all()
-        if self.worker is not None:
-            self.worker.join(timeout=5.0)
+        self.worker.join(timeout=5.0)
         close_recording(self, self.recorder)
 
 
