@@ -32,6 +32,7 @@ key-point model at the 4,001 samples of a 4 s cycle, on one thread): compare run
 from __future__ import annotations
 
 import argparse
+import gc
 import math
 import os
 import re
@@ -41,6 +42,7 @@ import tempfile
 import time
 from collections import deque
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import rclpy
@@ -70,6 +72,35 @@ READY_TIMEOUT = 300.0   # [s] the planner's first start on a machine compiles it
 ANSWER_TIMEOUT = 120.0  # [s] for one answer
 
 
+class PlanSummary(NamedTuple):
+    """What the benchmark reads of a GaitPlan."""
+    success: bool
+    reason: str
+    solve_time: float
+
+
+class CollectorPauses:
+    """This process's garbage collections while ``counting``: (generation, duration [s]) each."""
+
+    def __init__(self):
+        self.counting = False
+        self.pauses: list[tuple[int, float]] = []
+        self._started = 0.0
+        gc.callbacks.append(self._callback)
+
+    def _callback(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self._started = time.perf_counter()
+        elif self.counting:
+            self.pauses.append((info["generation"], time.perf_counter() - self._started))
+
+    def summary(self) -> str:
+        full = [duration for generation, duration in self.pauses if generation == 2]
+        longest = max((duration for _, duration in self.pauses), default=0.0)
+        return (f"this process's garbage collections during the series: {len(self.pauses)}, "
+                f"{len(full)} of them full; longest {longest * 1e3:.1f} ms")
+
+
 class Bench:
     """The benchmark's node: a command publisher and time-stamped receipts."""
 
@@ -82,20 +113,26 @@ class Bench:
         self.processes = processes
         reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.trajectories: list[float] = []   # monotonic receipt times
-        # Only the last few trajectories are kept (the replays need the last one): holding every
-        # one, ~100,000 Python objects by the end, made this process's own full garbage
-        # collections pause its callbacks by tens of ms, which then counted as latency.
-        self.messages: deque[JointTrajectory] = deque(maxlen=8)
-        self.plans: list[GaitPlan] = []
+        # Only the last few trajectories and plans are kept whole (the replays need the last
+        # one), of the others what is read: holding every one, ~100,000 Python objects by the
+        # end, made this process's own full garbage collections pause its callbacks by tens of
+        # ms, which then counted as latency.
+        self.messages: deque[JointTrajectory] = deque(maxlen=2)
+        self.plans: list[PlanSummary] = []
+        self.last_plans: deque[GaitPlan] = deque(maxlen=2)
         self.status: list[PlantStatus] = []
         self.node.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)
-        self.node.create_subscription(GaitPlan, "gait_plan", self.plans.append, reliable)
+        self.node.create_subscription(GaitPlan, "gait_plan", self.on_plan, reliable)
         self.node.create_subscription(PlantStatus, "plant_status", self.status.append, reliable)
         self.publisher = self.node.create_publisher(StepCommand, "step_command", reliable)
 
     def on_trajectory(self, message: JointTrajectory) -> None:
         self.trajectories.append(time.monotonic())
         self.messages.append(message)
+
+    def on_plan(self, message: GaitPlan) -> None:
+        self.plans.append(PlanSummary(message.success, message.reason, message.solve_time))
+        self.last_plans.append(message)
 
     def wait(self, predicate, timeout: float, what: str) -> None:
         deadline = time.monotonic() + timeout
@@ -190,11 +227,18 @@ def main() -> int:
                                "-p", f"real_time:={'false' if fast_plant else 'true'}",
                                "-p", f"queue_length:={total + args.replays}"))
     bench = Bench(domain, processes)
+    # As the nodes do (``run_node``): what start-up built (modules, the probe's compiled model,
+    # rclpy) is frozen, so that this process's full collections do not scan it (unfrozen, one
+    # took ~10 ms, in the middle of receiving a trajectory).
+    gc.collect()
+    gc.freeze()
+    collector = CollectorPauses()
     alone: list = []
     try:
         bench.wait(lambda: bench.publisher.get_subscription_count() > 0
                    and (args.no_plant or bench.node.count_publishers("plant_status") > 0),
                    READY_TIMEOUT, "the nodes")
+        collector.counting = True
         paced = paced_latencies(bench, [command] * args.count)
         paced_varied = paced_latencies(bench, varied)
         before = len(bench.trajectories)
@@ -202,6 +246,7 @@ def main() -> int:
         bench.wait(lambda: len(bench.trajectories) >= before + args.burst, ANSWER_TIMEOUT * max(1, args.burst),
                    "the burst's trajectories")
         burst = [received - s for received, s in zip(bench.trajectories[before:], sent)]
+        collector.counting = False
         done = []
         if fast_plant:
             bench.wait(lambda: len([s for s in bench.status if s.state == "done"]) >= total,
@@ -232,6 +277,7 @@ def main() -> int:
     print(f"{'NLP solve (GaitPlan)':<28} {percentiles(solve)}")
     print(f"speed probe before / after: {probe_before:.1f} / {probe_after:.1f} ms (~5 ms in this "
           "machine's fast periods, up to ~11 ms in its slow ones)")
+    print(collector.summary())
     if args.plot:
         plot_latencies(args.plot, f"robot {args.robot}, {beside}", [command] * args.count + varied,
                        paced + paced_varied, solve[:len(paced) + len(paced_varied)])
@@ -309,7 +355,7 @@ def replay_alone(bench: Bench, processes: list, count: int) -> list:
     stop(processes[0])
     bench.processes = processes[1:]
     trajectory = bench.messages[-1]
-    plan = next(p for p in reversed(bench.plans) if p.success and p.execution_start == trajectory.header.stamp)
+    plan = next(p for p in reversed(bench.last_plans) if p.success and p.execution_start == trajectory.header.stamp)
     plans = bench.node.create_publisher(GaitPlan, "gait_plan", QoSProfile(depth=100,
                                         reliability=ReliabilityPolicy.RELIABLE))
     trajectories = bench.node.create_publisher(JointTrajectory, "joint_trajectory",
