@@ -64,6 +64,9 @@ STATUS_OK = "ok"
 STATUS_FELL = "fell"
 STATUS_DIVERGED = "diverged"
 
+INTERPOLATIONS = ("quintic", "hermite", "linear")
+"""``JointTrajectoryTarget.sample``'s methods between trajectory samples."""
+
 
 # --- events --------------------------------------------------------------------------------
 
@@ -131,8 +134,10 @@ class PlantConfig:
     ground_height [m]: height of the flat ground.
     contact_tolerance [m]: at ``reset``, feet lower than ground_height + this are contacts; a
     free foot sinking more than this below the ground lands even without crossing it.
-    interpolation: "hermite" (cubic Hermite on positions and velocities, accelerations and
-    efforts linear) or "linear" (all linear) between trajectory samples in ``run``.
+    interpolation: between trajectory samples in ``run`` (``JointTrajectoryTarget.sample``):
+    "quintic" (through positions, velocities and accelerations, as ros2_control's joint
+    trajectory controller does when all three are given), "hermite" (cubic, through positions
+    and velocities) or "linear".
     """
 
     time_step: float = 0.001
@@ -149,7 +154,7 @@ class PlantConfig:
     baumgarte_kd: float = 100.0
     ground_height: float = 0.0
     contact_tolerance: float = 1e-4
-    interpolation: str = "hermite"
+    interpolation: str = "quintic"
 
     def __post_init__(self) -> None:
         positive = ("time_step", "fall_height_fraction", "fall_tilt")
@@ -168,8 +173,8 @@ class PlantConfig:
         if self.feedforward_min_share > 0.25:
             raise ValueError(f"feedforward_min_share: must be at most 0.25 (a quarter of the load "
                              f"per foot), got {self.feedforward_min_share}")
-        if self.interpolation not in ("hermite", "linear"):
-            raise ValueError(f"interpolation: expected 'hermite' or 'linear', got {self.interpolation!r}")
+        if self.interpolation not in INTERPOLATIONS:
+            raise ValueError(f"interpolation: expected one of {INTERPOLATIONS}, got {self.interpolation!r}")
         if not isinstance(self.feedforward, bool):
             raise ValueError(f"feedforward: expected a bool, got {self.feedforward!r}")
         for name in ("kp", "kd"):
@@ -471,11 +476,13 @@ class JointTrajectoryTarget:
         return cls(np.asarray(motion.time), tuple(robot.joint_names), q[:, iq], v[:, iv],
                    a[:, iv], efforts)
 
-    def sample(self, times: np.ndarray, method: str = "hermite") -> tuple[np.ndarray, ...]:
+    def sample(self, times: np.ndarray, method: str = "quintic") -> tuple[np.ndarray, ...]:
         """(positions, velocities, accelerations, efforts or None) at ``times`` [s] (M x J
-        each), clamped to the trajectory's time span.  "hermite": cubic Hermite through
-        positions and velocities (velocity = its derivative), accelerations and efforts
-        linear; "linear": all linear."""
+        each), clamped to the trajectory's time span.  "quintic": per interval the quintic
+        through both ends' positions, velocities and accelerations (velocity and acceleration
+        are its derivatives); "hermite": cubic Hermite through positions and velocities
+        (velocity = its derivative), accelerations linear; "linear": all linear.  Efforts are
+        always linear."""
         t = np.clip(np.asarray(times, dtype=float), self.time[0], self.time[-1])
         index = np.clip(np.searchsorted(self.time, t, side="right") - 1, 0, len(self.time) - 2)
         t0, t1 = self.time[index], self.time[index + 1]
@@ -488,6 +495,9 @@ class JointTrajectoryTarget:
         efforts = None if self.efforts is None else linear(self.efforts)
         if method == "linear":
             return linear(self.positions), linear(self.velocities), linear(self.accelerations), efforts
+        if method == "quintic":
+            return (*_quintic(self.time, self.positions, self.velocities, self.accelerations, index, s),
+                    efforts)
         p0, p1 = self.positions[index], self.positions[index + 1]
         v0, v1 = self.velocities[index], self.velocities[index + 1]
         s2, s3 = s * s, s * s * s
@@ -496,6 +506,30 @@ class JointTrajectoryTarget:
         velocities = (((6 * s2 - 6 * s) * p0 + (6 * s - 6 * s2) * p1) / h
                       + (3 * s2 - 4 * s + 1) * v0 + (3 * s2 - 2 * s) * v1)
         return positions, velocities, linear(self.accelerations), efforts
+
+
+def _quintic(time: np.ndarray, positions: np.ndarray, velocities: np.ndarray, accelerations: np.ndarray,
+             index: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Position, velocity and acceleration at fraction s (M x 1) of intervals ``index`` (M) of
+    the quintics through each interval's ends' positions, velocities and accelerations (N x J).
+
+    In s an interval's quintic is p0 + c1 s + ... + c5 s^5; c1 and c2 come from its start, and
+    c3..c5 from what is left to reach at its end: rest_p in position, rest_v in rate (times
+    the interval's length h) and rest_a in curvature (times h^2).  The coefficients are
+    computed per interval and then gathered per sample (there are ~10 samples per interval)."""
+    h = np.diff(time)[:, None]
+    c1, c2 = h * velocities[:-1], 0.5 * h * h * accelerations[:-1]
+    rest_p = positions[1:] - positions[:-1] - c1 - c2
+    rest_v = h * velocities[1:] - c1 - 2.0 * c2
+    rest_a = h * h * accelerations[1:] - 2.0 * c2
+    c3 = 10.0 * rest_p - 4.0 * rest_v + 0.5 * rest_a
+    c4 = -15.0 * rest_p + 7.0 * rest_v - rest_a
+    c5 = 6.0 * rest_p - 3.0 * rest_v + 0.5 * rest_a
+    p0, c1, c2, c3, c4, c5, h = (values[index] for values in (positions, c1, c2, c3, c4, c5, h))
+    position = p0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
+    rate = c1 + s * (2.0 * c2 + s * (3.0 * c3 + s * (4.0 * c4 + s * 5.0 * c5)))
+    curvature = 2.0 * c2 + s * (6.0 * c3 + s * (12.0 * c4 + s * 20.0 * c5))
+    return position, rate / h, curvature / (h * h)
 
 
 @dataclass(frozen=True, eq=False)

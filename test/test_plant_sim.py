@@ -337,6 +337,63 @@ def test_planned_cycle_with_online_feedforward(planned_cycle, default_robot) -> 
     assert np.max(np.abs(joint_error)) < 0.01
 
 
+# --- interpolation between trajectory samples ----------------------------------------------
+
+def _polynomial_target(degree: int, times: np.ndarray):
+    """A target whose 12 joints follow random polynomials of ``degree`` exactly at ``times``,
+    and the polynomials (for values between the samples)."""
+    rng = np.random.default_rng(degree)
+    polynomials = [np.polynomial.Polynomial(rng.normal(size=degree + 1)) for _ in range(12)]
+
+    def at(t, order=0):
+        return np.column_stack([poly.deriv(order)(t) if order else poly(t) for poly in polynomials])
+
+    target = JointTrajectoryTarget(times, tuple(f"j{k}" for k in range(12)), at(times), at(times, 1), at(times, 2))
+    return target, at
+
+
+@pytest.mark.parametrize("method, degree", [("quintic", 5), ("hermite", 3), ("linear", 1)])
+def test_interpolation_reproduces_polynomials_of_its_degree(method, degree) -> None:
+    times = np.array([0.0, 0.07, 0.1, 0.25, 0.3])        # uneven intervals
+    target, at = _polynomial_target(degree, times)
+    between = np.linspace(0.0, 0.3, 61)
+    q, v, a, efforts = target.sample(between, method)
+    np.testing.assert_allclose(q, at(between), atol=1e-10)
+    if method != "linear":                                # velocities are the interpolant's derivative
+        np.testing.assert_allclose(v, at(between, 1), atol=1e-9)
+    if method == "quintic":                               # and so are its accelerations
+        np.testing.assert_allclose(a, at(between, 2), atol=1e-7)
+    assert efforts is None
+
+
+def test_quintic_velocity_and_acceleration_are_its_derivatives() -> None:
+    # Through samples of a function no quintic reproduces, checked by central differences.
+    times = np.linspace(0.0, 0.4, 9)
+    rates = np.tile(3.0 * np.cos(3.0 * times)[:, None], (1, 12))
+    curvature = np.tile(-9.0 * np.sin(3.0 * times)[:, None], (1, 12))
+    target = JointTrajectoryTarget(times, tuple(f"j{k}" for k in range(12)),
+                                   np.tile(np.sin(3.0 * times)[:, None], (1, 12)), rates, curvature)
+    t, h = np.linspace(0.013, 0.387, 40), 1e-5
+    q_plus, v_plus, _, _ = target.sample(t + h, "quintic")
+    q_minus, v_minus, _, _ = target.sample(t - h, "quintic")
+    _, v, a, _ = target.sample(t, "quintic")
+    np.testing.assert_allclose(v, (q_plus - q_minus) / (2 * h), atol=1e-6)
+    np.testing.assert_allclose(a, (v_plus - v_minus) / (2 * h), atol=1e-4)
+
+
+def test_quintic_follows_a_planned_motion_closer_than_cubic(default_robot, planned_cycle) -> None:
+    # The 100 Hz trajectory against the planner's own motion at 1 kHz: the quintic uses the
+    # accelerations the trajectory carries (measured: 2.5e-5 against 1.9e-4 rad).
+    planner = Planner(PlannerConfig(robot="default", output_rate=1000.0), robot=default_robot)
+    plan = planner.plan(planned_cycle.command, planned_cycle.start_state)
+    exact = JointTrajectoryTarget.from_motion(default_robot, plan.motion)
+    target = JointTrajectoryTarget.from_motion(default_robot, planned_cycle.motion)
+    error = {method: np.abs(target.sample(exact.time, method)[0] - exact.positions).max()
+             for method in ("quintic", "hermite")}
+    assert error["quintic"] < 5e-5 < error["hermite"]
+    assert error["quintic"] < error["hermite"] / 4
+
+
 # --- (g) input validation ------------------------------------------------------------------
 
 def _good_arrays(count: int = 5):
@@ -393,6 +450,8 @@ def test_bad_schedule_config_and_state_are_rejected(default_robot) -> None:
         PlantConfig(time_step=0.0)
     with pytest.raises(ValueError, match=r"^kp: "):
         PlantConfig(kp=[1.0, 2.0])
+    with pytest.raises(ValueError, match=r"^interpolation: expected one of \('quintic'"):
+        PlantConfig(interpolation="cubic")
     sim = PlantSimulator(default_robot)
     with pytest.raises(ValueError, match=r"^q: "):
         sim.reset(np.zeros(19))
