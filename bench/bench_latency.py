@@ -77,6 +77,7 @@ class PlanSummary(NamedTuple):
     success: bool
     reason: str
     solve_time: float
+    stamp: float   # [s] header.stamp: when the planner had the plan, before publishing anything
 
 
 class CollectorPauses:
@@ -131,7 +132,9 @@ class Bench:
         self.messages.append(message)
 
     def on_plan(self, message: GaitPlan) -> None:
-        self.plans.append(PlanSummary(message.success, message.reason, message.solve_time))
+        stamp = message.header.stamp
+        self.plans.append(PlanSummary(message.success, message.reason, message.solve_time,
+                                      stamp.sec + 1e-9 * stamp.nanosec))
         self.last_plans.append(message)
 
     def wait(self, predicate, timeout: float, what: str) -> None:
@@ -239,8 +242,8 @@ def main() -> int:
                    and (args.no_plant or bench.node.count_publishers("plant_status") > 0),
                    READY_TIMEOUT, "the nodes")
         collector.counting = True
-        paced = paced_latencies(bench, [command] * args.count)
-        paced_varied = paced_latencies(bench, varied)
+        paced, paced_planning = paced_latencies(bench, [command] * args.count)
+        paced_varied, varied_planning = paced_latencies(bench, varied)
         before = len(bench.trajectories)
         sent = [bench.send(command) for _ in range(args.burst)]
         bench.wait(lambda: len(bench.trajectories) >= before + args.burst, ANSWER_TIMEOUT * max(1, args.burst),
@@ -270,8 +273,10 @@ def main() -> int:
     print(f"{'paced (first is cold)':<28} {percentiles(paced)}")
     if len(paced) > 1:
         print(f"{'paced, warm (2nd on)':<28} {percentiles(paced[1:])}")
+        print_parts(paced[1:], paced_planning[1:])
     if paced_varied:
         print(f"{'paced, varied':<28} {percentiles(paced_varied)}")
+        print_parts(paced_varied, varied_planning)
     if burst:
         print(f"{f'burst of {args.burst} (queued)':<28} {percentiles(burst)}")
     print(f"{'NLP solve (GaitPlan)':<28} {percentiles(solve)}")
@@ -301,6 +306,14 @@ def main() -> int:
     return 0
 
 
+def print_parts(latencies: list[float], planning: list[float]) -> None:
+    """The two parts of a series' latencies: until the planner had the plan (the command's
+    delivery, its wait and the planning), and from there (the trajectory message built,
+    published, delivered and taken by this process)."""
+    print(f"{'  to the plan':<28} {percentiles(planning)}")
+    print(f"{'  from the plan on':<28} {percentiles(np.subtract(latencies, planning))}")
+
+
 def plot_latencies(out: Path, title: str, commands: list, latencies: list[float], solves: list[float]) -> None:
     """Latency and NLP solve time per paced command [ms] against the 50 ms target, commands not
     sent before marked (they start from a fit over remembered answers, not their own)."""
@@ -325,11 +338,14 @@ def plot_latencies(out: Path, title: str, commands: list, latencies: list[float]
     plt.close(figure)
 
 
-def paced_latencies(bench: Bench, commands: list[tuple[float, float, float]]) -> list[float]:
-    """Publish each command once the previous one's trajectory has arrived; the latencies [s]."""
-    latencies = []
+def paced_latencies(bench: Bench, commands: list[tuple[float, float, float]]) -> tuple[list[float], list[float]]:
+    """Publish each command once the previous one's trajectory has arrived; the latencies [s],
+    and of each the part until the planner had the plan (its GaitPlan's stamp, on the system
+    clock that this process reads too: the nodes here run on it)."""
+    latencies, planning = [], []
     for index, command in enumerate(commands):
         before = len(bench.trajectories), len(bench.plans)
+        sent_wall = time.time()
         sent = bench.send(command)
         bench.wait(lambda: len(bench.plans) > before[1], ANSWER_TIMEOUT, f"the plan of command {index}")
         if not bench.plans[-1].success:
@@ -337,7 +353,8 @@ def paced_latencies(bench: Bench, commands: list[tuple[float, float, float]]) ->
         bench.wait(lambda: len(bench.trajectories) > before[0], ANSWER_TIMEOUT,
                    f"the trajectory of command {index}")
         latencies.append(bench.trajectories[before[0]] - sent)
-    return latencies
+        planning.append(bench.plans[-1].stamp - sent_wall)
+    return latencies, planning
 
 
 def physics_factor(reason: str) -> float:
