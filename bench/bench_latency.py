@@ -78,6 +78,8 @@ class PlanSummary(NamedTuple):
     reason: str
     solve_time: float
     stamp: float   # [s] header.stamp: when the planner had the plan, before publishing anything
+    command_stamp: Time     # the echoed command's header.stamp (the soak tags its commands by it)
+    execution_start: Time   # its trajectory's header.stamp
 
 
 class CollectorPauses:
@@ -134,7 +136,8 @@ class Bench:
     def on_plan(self, message: GaitPlan) -> None:
         stamp = message.header.stamp
         self.plans.append(PlanSummary(message.success, message.reason, message.solve_time,
-                                      stamp.sec + 1e-9 * stamp.nanosec))
+                                      stamp.sec + 1e-9 * stamp.nanosec, message.command.header.stamp,
+                                      message.execution_start))
         self.last_plans.append(message)
 
     def wait(self, predicate, timeout: float, what: str) -> None:

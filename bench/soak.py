@@ -189,7 +189,7 @@ def run_command(bench: Bench, result: SoakResult, index: int, command: tuple) ->
         return next((k for k, item in enumerate(items) if predicate(item)), None)
 
     def plan():
-        return first(bench.plans, lambda p: p.command.header.stamp == tag)
+        return first(bench.plans, lambda p: p.command_stamp == tag)
 
     if not arrived(bench, plan, READY_TIMEOUT if index == 0 else ANSWER_TIMEOUT,
                    f"the GaitPlan of command {index + 1}"):
