@@ -163,8 +163,15 @@ class Execution:
         """Match the plan, choose the feed-forward and shift everything onto ``start`` [s]
         (start_x [m]: the base's x there; wall_start: monotonic [s], for the real-time factor)."""
         target, schedule, note = queued.target, None, plan_note
-        if plan is not None:
-            if len(plan.time) != len(target.time) or not np.allclose(plan.time, target.time, atol=1e-6):
+        if plan is not None and not (len(plan.time) == len(target.time)
+                                     and np.allclose(plan.time, target.time, atol=1e-6)):
+            if np.allclose(plan.time[[0, -1]], target.time[[0, -1]], atol=1e-6):
+                # Over the same span the trajectory's points are a few of its plan's samples (the
+                # planner keeps those its quintic needs): its feed-forward is computed along the
+                # plan's whole-body motion, so the trajectory is resampled at the plan's samples.
+                target = JointTrajectoryTarget(plan.time, target.joint_names,
+                                               *target.sample(plan.time, config.interpolation))
+            else:
                 note = (f"its gait_plan does not match ({len(plan.time)} samples over "
                         f"[{plan.time[0]:.3f}, {plan.time[-1]:.3f}] s against {len(target.time)} points over "
                         f"[{target.time[0]:.3f}, {target.time[-1]:.3f}] s): no contact schedule, tips "

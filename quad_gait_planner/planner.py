@@ -24,6 +24,7 @@ from .nlp import GaitNlp, NlpOptions, NlpResult
 from .robot_model import RobotModel, load_robot
 from .robot_spec import LEG_NAMES
 from .symbolic_model import keypoint_function
+from .trajectory_points import quintic_points
 
 
 KNEE_REACH_COLUMNS = [k for k in range(12) if k % 3]
@@ -31,6 +32,9 @@ KNEE_REACH_COLUMNS = [k for k in range(12) if k % 3]
 
 DURATION_CLASS_BASE = 0.25
 DURATION_CLASS_RATIO = 1.5
+
+TRAJECTORY_POINTS = ("adaptive", "uniform")
+"""PlannerConfig.trajectory_points: how the joint trajectory's points are chosen."""
 
 
 class CommandError(ValueError):
@@ -40,8 +44,12 @@ class CommandError(ValueError):
 @dataclass(frozen=True)
 class PlannerConfig:
     """robot: "default", "solo12" or a DH robot file; sequence: "A", "B" or "C";
-    output_rate [Hz] of the published trajectory; recheck_rate [Hz] of the dense verification
-    (a multiple of output_rate); min_step_duration and max_step_duration [s]: the allowed
+    output_rate [Hz] of a plan's samples, motion and ZMP (the GaitPlan's series); recheck_rate
+    [Hz] of the dense verification (a multiple of output_rate); trajectory_points: the joint
+    trajectory's points, "adaptive" (``quintic_points``: the re-check's samples that keep the
+    quintic through them within trajectory_tolerance (angle [rad], rate [rad/s], acceleration
+    [rad/s^2]) of the planned motion at every re-check sample, at most trajectory_spacing [s]
+    apart) or "uniform" (the output_rate samples); min_step_duration and max_step_duration [s]: the allowed
     T = length / (4 speed); min_length [m] and min_height [m]: the smallest stride and swing
     height worth planning; max_height_fraction: the largest swing height as a fraction of the
     standing base height; max_retries: re-solves with a tightened margin when the dense
@@ -52,6 +60,11 @@ class PlannerConfig:
     nlp: NlpOptions = field(default_factory=NlpOptions)
     output_rate: float = 100.0
     recheck_rate: float = 1000.0
+    trajectory_points: str = "adaptive"
+    # What the 100 Hz quintic achieved on the default robot's cycle (2.5e-5 rad, 9e-3 rad/s,
+    # 10 rad/s^2): about 80 points instead of 401.
+    trajectory_tolerance: tuple[float, float, float] = (2.5e-5, 1e-2, 10.0)
+    trajectory_spacing: float = 0.1
     min_step_duration: float = 0.25
     max_step_duration: float = 10.0
     min_length: float = 0.02
@@ -79,6 +92,7 @@ class GaitPlan:
     max_feasible_speed: Optional[float] = None
     samples: Optional[SampledCycle] = None
     motion: Optional[WholeBodyMotion] = None
+    trajectory: Optional[WholeBodyMotion] = None   # the joint trajectory's points (PlannerConfig)
     zmp: Optional[np.ndarray] = None
     margin: Optional[np.ndarray] = None
     start_state: Optional[GaitState] = None
@@ -132,10 +146,17 @@ class Planner:
         if config.sequence not in SEQUENCES:
             raise ValueError(f"sequence: unknown sequence {config.sequence!r}; expected one of {list(SEQUENCES)}")
         for name in ("output_rate", "recheck_rate", "min_step_duration", "max_step_duration",
-                     "min_length", "min_height", "max_height_fraction"):
+                     "min_length", "min_height", "max_height_fraction", "trajectory_spacing"):
             value = getattr(config, name)
             if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
+        if config.trajectory_points not in TRAJECTORY_POINTS:
+            raise ValueError(f"trajectory_points: expected one of {TRAJECTORY_POINTS}, got {config.trajectory_points!r}")
+        tolerance = config.trajectory_tolerance
+        if not (len(tolerance) == 3 and all(isinstance(value, numbers.Real) and math.isfinite(value)
+                                            and value > 0 for value in tolerance)):
+            raise ValueError("trajectory_tolerance: expected 3 positive finite numbers (rad, rad/s, "
+                             f"rad/s^2), got {tolerance!r}")
         ratio = config.recheck_rate / config.output_rate
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
             raise ValueError("recheck_rate: must be a positive multiple of output_rate, got "
@@ -377,12 +398,16 @@ class Planner:
         step = int(round(self.config.recheck_rate / self.config.output_rate))
         last = len(dense.samples.time) - 1
         keep = np.append(np.arange(0, last, step), last)  # the cycle's end always included
+        points = keep
+        if self.config.trajectory_points == "adaptive":
+            points = quintic_points(dense.samples.time, dense.joints, dense.rates, dense.accelerations,
+                                    self.config.trajectory_tolerance, self.config.trajectory_spacing)
         return GaitPlan(
             command=command, success=True, reason="ok", sequence=sequence, per=result.per,
             yh=result.yh, step_duration=command.step_duration, min_margin=result.min_margin,
             recheck_margin=recheck, solve_time=total_time, iterations=total_iterations,
             solver_status=result.status, samples=_subsample(dense.samples, keep),
-            motion=dense.motion(self.robot, keep),
+            motion=dense.motion(self.robot, keep), trajectory=dense.motion(self.robot, points),
             zmp=dense.zmp[keep], margin=dense.margin[keep], start_state=state,
             end_state=end_state(command, state, sequence, result.per, result.yh),
             warm_start=result.warm_start)
@@ -408,14 +433,16 @@ def _moved_on(plan: GaitPlan, state: GaitState) -> GaitPlan:
     def moved(points: np.ndarray) -> np.ndarray:
         return points + on_ground
 
+    def moved_motion(motion: WholeBodyMotion) -> WholeBodyMotion:
+        q = motion.q.copy()
+        q[:, :2] += shift                               # the free flyer's x and y
+        return WholeBodyMotion(motion.time + delay, q, motion.v, motion.a)
+
     samples = replace(plan.samples, time=plan.samples.time + delay, body_position=moved(plan.samples.body_position),
                       foot_position=moved(plan.samples.foot_position))
-    q = plan.motion.q.copy()
-    q[:, :2] += shift                                   # the free flyer's x and y
     end = plan.end_state
-    return replace(plan, solve_time=0.0, iterations=0, samples=samples,
-                   motion=WholeBodyMotion(plan.motion.time + delay, q, plan.motion.v, plan.motion.a),
-                   zmp=plan.zmp + shift, start_state=state,
+    return replace(plan, solve_time=0.0, iterations=0, samples=samples, motion=moved_motion(plan.motion),
+                   trajectory=moved_motion(plan.trajectory), zmp=plan.zmp + shift, start_state=state,
                    end_state=replace(end, body_position=moved(end.body_position), feet=moved(end.feet),
                                      time=end.time + delay))
 

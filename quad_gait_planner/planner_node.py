@@ -2,7 +2,7 @@
 
 Topics (relative, so remappable):
     step_command      quad_gait_msgs/StepCommand   in
-    joint_trajectory  trajectory_msgs/JointTrajectory   out, one per feasible command
+    joint_trajectory  trajectory_msgs/JointTrajectory   out, one per feasible command (trajectory_points)
     gait_plan         quad_gait_msgs/GaitPlan      out, exactly one per command
     zmp_markers       visualization_msgs/MarkerArray   out: ZMP route, support polygons, COM path
     planned_path      nav_msgs/Path                out: the planned base path
@@ -36,7 +36,7 @@ from .gait import SEQUENCES, GaitState
 from .nlp import NlpOptions
 from .recorder_node import MCAP_PATH_PARAMETER, close_recording, record_published
 from .ros_parameters import ParameterSpec, declare, run_node
-from .planner import GaitPlan, Planner, PlannerConfig, relative_start
+from .planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
 from .warm_starts import WarmStartMemory
 from .ros_conversions import (base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg,
                               zmp_markers)
@@ -46,8 +46,12 @@ PARAMETERS = (
     ParameterSpec("sequence", "B", "leg swing sequence of the paper's fig. 7", choices=tuple(sorted(SEQUENCES))),
     ParameterSpec("zmp_margin", 0.03, "required ZMP distance inside the support polygon [m]", 0.0, 0.2),
     ParameterSpec("sample_rate", 100.0, "NLP constraint samples per second in every phase [Hz]", 100.0, 1000.0),
-    ParameterSpec("output_rate", 100.0, "trajectory points per second [Hz]", 10.0, 1000.0),
+    ParameterSpec("output_rate", 100.0, "gait_plan, marker and path samples per second [Hz]", 10.0, 1000.0),
     ParameterSpec("recheck_rate", 1000.0, "dense re-check rate, a multiple of output_rate [Hz]", 100.0, 10000.0),
+    ParameterSpec("trajectory_points", "adaptive", "joint_trajectory points: 'adaptive' (as few re-check samples "
+                  "as keep the quintic through them within 2.5e-5 rad, 0.01 rad/s and 10 rad/s^2 of the planned "
+                  "motion, at most 0.1 s apart) or 'uniform' (one per output_rate sample)",
+                  choices=TRAJECTORY_POINTS),
     ParameterSpec("queue_length", 8, "commands that may wait while one is solved", 1, 1000),
     ParameterSpec("start_delay", 0.5, "from the first trajectory's publication to its start [s]", 0.0, 10.0),
     ParameterSpec("prepare_step_duration", 1.0, "build at start-up the NLP whose class covers this step "
@@ -67,7 +71,7 @@ class PlannerNode(Node):
         self.settings = declare(self, PARAMETERS)
         p = self.settings
         config = PlannerConfig(robot=p["robot"], sequence=p["sequence"], output_rate=p["output_rate"],
-                               recheck_rate=p["recheck_rate"],
+                               recheck_rate=p["recheck_rate"], trajectory_points=p["trajectory_points"],
                                nlp=replace(NlpOptions(), zmp_margin=p["zmp_margin"], sample_rate=p["sample_rate"]))
         self.get_logger().info(f"loading robot {p['robot']!r} (the first run on a machine compiles C code)")
         self.planner = Planner(config)

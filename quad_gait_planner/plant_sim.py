@@ -50,6 +50,7 @@ from typing import Any, Callable, Optional, Sequence
 import numpy as np
 import pinocchio as pin
 
+from . import quintic
 from .robot_model import RobotModel
 from .robot_spec import LEG_NAMES
 
@@ -496,8 +497,10 @@ class JointTrajectoryTarget:
         if method == "linear":
             return linear(self.positions), linear(self.velocities), linear(self.accelerations), efforts
         if method == "quintic":
-            return (*_quintic(self.time, self.positions, self.velocities, self.accelerations, index, s),
-                    efforts)
+            # Coefficients per interval, then gathered per sample (about 10 samples an interval).
+            p, v, a, lengths = self.positions, self.velocities, self.accelerations, np.diff(self.time)[:, None]
+            c = quintic.coefficients(lengths, p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:])
+            return (*quintic.evaluate(p[index], tuple(k[index] for k in c), h, s), efforts)
         p0, p1 = self.positions[index], self.positions[index + 1]
         v0, v1 = self.velocities[index], self.velocities[index + 1]
         s2, s3 = s * s, s * s * s
@@ -506,30 +509,6 @@ class JointTrajectoryTarget:
         velocities = (((6 * s2 - 6 * s) * p0 + (6 * s - 6 * s2) * p1) / h
                       + (3 * s2 - 4 * s + 1) * v0 + (3 * s2 - 2 * s) * v1)
         return positions, velocities, linear(self.accelerations), efforts
-
-
-def _quintic(time: np.ndarray, positions: np.ndarray, velocities: np.ndarray, accelerations: np.ndarray,
-             index: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Position, velocity and acceleration at fraction s (M x 1) of intervals ``index`` (M) of
-    the quintics through each interval's ends' positions, velocities and accelerations (N x J).
-
-    In s an interval's quintic is p0 + c1 s + ... + c5 s^5; c1 and c2 come from its start, and
-    c3..c5 from what is left to reach at its end: rest_p in position, rest_v in rate (times
-    the interval's length h) and rest_a in curvature (times h^2).  The coefficients are
-    computed per interval and then gathered per sample (there are ~10 samples per interval)."""
-    h = np.diff(time)[:, None]
-    c1, c2 = h * velocities[:-1], 0.5 * h * h * accelerations[:-1]
-    rest_p = positions[1:] - positions[:-1] - c1 - c2
-    rest_v = h * velocities[1:] - c1 - 2.0 * c2
-    rest_a = h * h * accelerations[1:] - 2.0 * c2
-    c3 = 10.0 * rest_p - 4.0 * rest_v + 0.5 * rest_a
-    c4 = -15.0 * rest_p + 7.0 * rest_v - rest_a
-    c5 = 6.0 * rest_p - 3.0 * rest_v + 0.5 * rest_a
-    p0, c1, c2, c3, c4, c5, h = (values[index] for values in (positions, c1, c2, c3, c4, c5, h))
-    position = p0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
-    rate = c1 + s * (2.0 * c2 + s * (3.0 * c3 + s * (4.0 * c4 + s * 5.0 * c5)))
-    curvature = 2.0 * c2 + s * (6.0 * c3 + s * (12.0 * c4 + s * 20.0 * c5))
-    return position, rate / h, curvature / (h * h)
 
 
 @dataclass(frozen=True, eq=False)

@@ -96,12 +96,13 @@ def _poses(q: np.ndarray) -> list[Pose]:
 
 
 def joint_trajectory_msg(plan: GaitPlan, robot: RobotModel, start: float, frame_id: str) -> JointTrajectory:
-    """The plan's 12 joint positions, velocities and accelerations; header.stamp = ``start`` [s],
-    the time execution should begin; time_from_start strictly increasing from 0."""
+    """The 12 joint positions, velocities and accelerations at the plan's trajectory points;
+    header.stamp = ``start`` [s], the time execution should begin; time_from_start strictly
+    increasing from 0."""
     message = JointTrajectory()
     message.header = Header(stamp=time_msg(start), frame_id=frame_id)
     message.joint_names = list(robot.joint_names)
-    v_index, motion = robot.joint_v_indices(), plan.motion
+    v_index, motion = robot.joint_v_indices(), plan.trajectory
     rows = zip(_float_rows(motion.q[:, robot.joint_q_indices()]), _float_rows(motion.v[:, v_index]),
                _float_rows(motion.a[:, v_index]), *split_stamps(motion.time - motion.time[0]))
     points = []

@@ -49,7 +49,8 @@ def test_split_stamps_is_split_of_every_entry():
 
 def test_joint_trajectory_holds_the_plans_joint_motion(plan, robot):
     message = round_trip(rc.joint_trajectory_msg(plan, robot, 12.5, "odom"))
-    motion = plan.motion
+    motion = plan.trajectory
+    assert motion.time[[0, -1]].tolist() == plan.motion.time[[0, -1]].tolist()   # the plan's span
     assert seconds(message.header.stamp) == pytest.approx(12.5, abs=1e-9)
     assert list(message.joint_names) == list(robot.joint_names)
     for column, field, values in (("q", "positions", motion.q[:, robot.joint_q_indices()]),
@@ -133,7 +134,7 @@ def test_a_regular_trajectory_converts_as_point_by_point(plan, robot):
     target = rc.trajectory_target_from_msg(message, robot)
     checked = rc._checked_columns(message.points, list(message.joint_names))
     assert rc._regular_columns(message.points, 12) is not None
-    assert np.array_equal(target.positions, plan.motion.q[:, robot.joint_q_indices()])
+    assert np.array_equal(target.positions, plan.trajectory.q[:, robot.joint_q_indices()])
     assert np.array_equal(target.time, checked[0])
     assert target.efforts is None
 
