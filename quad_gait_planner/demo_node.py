@@ -94,7 +94,7 @@ def _plot(plans: list, contacts: list, odometry: list, out: Path, robot_name: st
     figure, axis = plt.subplots(figsize=(11, 6))
     for plan in plans:
         count = len(plan.time)
-        feet = np.array([[p.x, p.y] for p in plan.foot_positions]).reshape(count, 4, 2)
+        feet = np.asarray(plan.foot_positions).reshape(count, 4, 3)[:, :, :2]
         stance = stance_from_mask(plan.contact_mask)
         changes = [0] + [k for k in range(1, count) if (stance[k] != stance[k - 1]).any()]
         for k in changes:
@@ -121,7 +121,7 @@ def _plot(plans: list, contacts: list, odometry: list, out: Path, robot_name: st
 
     figure, axis = plt.subplots(figsize=(11, 4))
     for index, plan in enumerate(plans):
-        planned = np.array([[p.position.x, p.position.y] for p in plan.base_poses])
+        planned = np.asarray(plan.base_positions).reshape(-1, 3)[:, :2]
         axis.plot(planned[:, 0], planned[:, 1], color="k", ls="--", lw=1,
                   label="planned body path" if index == 0 else None)
     path = np.array([[o.pose.pose.position.x, o.pose.pose.position.y] for o in odometry])

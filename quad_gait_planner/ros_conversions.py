@@ -90,11 +90,6 @@ def _set_pose(pose: Pose, x: float, y: float, z: float, qx: float, qy: float, qz
     return pose
 
 
-def _poses(q: np.ndarray) -> list[Pose]:
-    """A Pose per row of q (position, then quaternion x y z w in q[:, :7])."""
-    return [_set_pose(Pose(), *row) for row in q[:, :7].tolist()]
-
-
 def joint_trajectory_msg(plan: GaitPlan, robot: RobotModel, start: float, frame_id: str) -> JointTrajectory:
     """The 12 joint positions, velocities and accelerations at the plan's trajectory points;
     header.stamp = ``start`` [s], the time execution should begin; time_from_start strictly
@@ -149,11 +144,12 @@ def gait_plan_msg(plan: GaitPlan, command: StepCommandMsg, stamp: float, frame_i
     if plan.success:
         motion = plan.motion
         message.time = _float_list(motion.time - motion.time[0])
-        message.base_poses = _poses(motion.q)
+        message.base_positions = _float_list(motion.q[:, :3])
+        message.base_orientations = _float_list(motion.q[:, 3:7])
         message.planned_zmp_x = _float_list(plan.zmp[:, 0])
         message.planned_zmp_y = _float_list(plan.zmp[:, 1])
         message.contact_mask = array.array("B", contact_mask(plan.samples.stance))
-        message.foot_positions = _points(plan.samples.foot_position.reshape(-1, 3))
+        message.foot_positions = _float_list(plan.samples.foot_position.reshape(-1, 12))
     return message
 
 
@@ -323,13 +319,14 @@ def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np
     count = len(msg.time)
     if count < 2:
         raise ValueError(f"time: need at least 2 samples, got {count}")
-    for field in ("base_poses", "contact_mask"):
-        if len(getattr(msg, field)) != count:
-            raise ValueError(f"{field}: expected {count} samples (one per time), got {len(getattr(msg, field))}")
+    for field, per_sample in (("base_positions", 3), ("base_orientations", 4), ("contact_mask", 1)):
+        if len(getattr(msg, field)) != per_sample * count:
+            raise ValueError(f"{field}: expected {per_sample * count} values ({per_sample} per sample, "
+                             f"{count} samples), got {len(getattr(msg, field))}")
     if list(msg.leg_names) not in ([], list(LEG_NAMES)):
         raise ValueError(f"leg_names: expected {list(LEG_NAMES)}, got {list(msg.leg_names)}")
-    base = np.array([[p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y,
-                      p.orientation.z, p.orientation.w] for p in msg.base_poses])
+    base = np.column_stack([np.asarray(msg.base_positions, dtype=float).reshape(count, 3),
+                            np.asarray(msg.base_orientations, dtype=float).reshape(count, 4)])
     return np.asarray(msg.time, dtype=float), base, stance_from_mask(msg.contact_mask)
 
 

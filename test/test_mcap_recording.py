@@ -5,7 +5,6 @@ from __future__ import annotations
 import warnings
 from collections import Counter
 
-from geometry_msgs.msg import Pose
 from mcap.reader import make_reader
 from quad_gait_msgs.msg import GaitPlan, StepCommand
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -28,8 +27,8 @@ def _plan(index: int) -> GaitPlan:
     plan.command = StepCommand(length=LENGTHS[index], height=0.03, speed=0.05)
     plan.execution_start.sec = 7 + index
     plan.time = [0.0, 0.1, 0.2]
-    plan.base_poses = [Pose() for _ in range(3)]
-    plan.base_poses[2].position.x = 0.05 * (index + 1)
+    plan.base_positions = [0.0] * 9
+    plan.base_positions[6] = 0.05 * (index + 1)      # the third sample's x
     plan.planned_zmp_x = [0.01, 0.02, 0.03]
     plan.planned_zmp_y = [-0.01, 0.0, 0.01]
     plan.contact_mask = [15, 14, 15]
@@ -39,7 +38,7 @@ def _plan(index: int) -> GaitPlan:
 
 def test_message_definition_has_dependencies():
     text = message_definition(GaitPlan)
-    assert "MSG: std_msgs/Header" in text and "MSG: geometry_msgs/Pose" in text
+    assert "MSG: std_msgs/Header" in text and "MSG: builtin_interfaces/Time" in text
     assert "MSG: quad_gait_msgs/StepCommand" in text and text.count("MSG: std_msgs/Header") == 1
 
 
@@ -87,7 +86,7 @@ def test_recorded_messages_read_back(tmp_path):
     assert [p.execution_start.sec for p in plans] == [7, 8, 9]
     assert list(plans[1].planned_zmp_x) == [0.01, 0.02, 0.03]
     assert list(plans[1].contact_mask) == [15, 14, 15]
-    assert abs(plans[2].base_poses[2].position.x - 0.15) < 1e-12
+    assert abs(plans[2].base_positions[6] - 0.15) < 1e-12
     assert list(plans[0].leg_names) == ["lf", "rf", "lh", "rh"] and plans[0].header.frame_id == "odom"
     states = by_topic["/joint_states"]
     assert all(list(s.name) == JOINTS for s in states)

@@ -72,7 +72,7 @@ def test_planner_and_plant_record_their_published_topics(tmp_path):
     assert (kept.per, kept.yh, kept.min_zmp_margin) == (plan.per, plan.yh, plan.min_zmp_margin)
     assert (kept.execution_start.sec, kept.execution_start.nanosec) == (plan.execution_start.sec,
                                                                       plan.execution_start.nanosec)
-    assert list(kept.planned_zmp_y) == list(plan.planned_zmp_y) and len(kept.base_poses) == len(plan.time)
+    assert list(kept.planned_zmp_y) == list(plan.planned_zmp_y) and len(kept.base_positions) == 3 * len(plan.time)
     trajectory = recorded["/joint_trajectory"][0]
     assert list(trajectory.joint_names) == list(load_robot("default").joint_names)
     assert (trajectory.header.stamp.sec, trajectory.header.stamp.nanosec) == (plan.execution_start.sec,

@@ -37,7 +37,6 @@ def _step_command():
 
 
 def _gait_plan():
-    from geometry_msgs.msg import Pose
     from quad_gait_msgs.msg import GaitPlan
 
     plan = GaitPlan()
@@ -56,14 +55,8 @@ def _gait_plan():
     plan.solver_status = "Solve_Succeeded"
     n = 5
     plan.time = [0.1 * k for k in range(n)]
-    poses = []
-    for k in range(n):
-        pose = Pose()
-        pose.position.x = 0.03 * k
-        pose.position.z = 0.235
-        pose.orientation.w = 1.0
-        poses.append(pose)
-    plan.base_poses = poses
+    plan.base_positions = [value for k in range(n) for value in (0.03 * k, 0.0, 0.235)]
+    plan.base_orientations = [0.0, 0.0, 0.0, 1.0] * n
     plan.planned_zmp_x = [0.01 * k for k in range(n)]
     plan.planned_zmp_y = [-0.005 * k for k in range(n)]
     plan.contact_mask = [0b1111, 0b1110, 0b1111, 0b0111, 0b1111]
@@ -89,7 +82,7 @@ def test_gait_plan_fields():
         "header": "std_msgs/Header",
         "command": "quad_gait_msgs/StepCommand",
         "execution_start": "builtin_interfaces/Time",
-        "foot_positions": "sequence<geometry_msgs/Point>",
+        "foot_positions": "sequence<double>",
         "success": "boolean",
         "reason": "string",
         "sequence": "string",
@@ -101,7 +94,8 @@ def test_gait_plan_fields():
         "iterations": "int32",
         "solver_status": "string",
         "time": "sequence<double>",
-        "base_poses": "sequence<geometry_msgs/Pose>",
+        "base_positions": "sequence<double>",
+        "base_orientations": "sequence<double>",
         "planned_zmp_x": "sequence<double>",
         "planned_zmp_y": "sequence<double>",
         "contact_mask": "sequence<uint8>",

@@ -58,7 +58,9 @@ def test_a_command_yields_a_valid_trajectory_and_plan(session):
     assert 0.0 < plan.per < 1.0 and plan.yh >= 0.0
     assert plan.min_zmp_margin >= 0.02 - 1e-4
     assert plan.command.length == pytest.approx(0.2)
-    assert len(plan.time) == len(plan.base_poses) == len(plan.planned_zmp_x) == len(plan.contact_mask) > 300
+    assert len(plan.time) == len(plan.planned_zmp_x) == len(plan.contact_mask) > 300
+    assert (len(plan.base_positions), len(plan.base_orientations), len(plan.foot_positions)) == \
+        (3 * len(plan.time), 4 * len(plan.time), 12 * len(plan.time))
     assert list(plan.leg_names) == ["lf", "rf", "lh", "rh"]
     assert {bin(m).count("1") for m in plan.contact_mask} == {3, 4}
     client.wait_for(lambda: len(trajectories) > before and len(markers) > 0, 10, "the trajectory", process)

@@ -68,13 +68,11 @@ def test_gait_plan_holds_the_plans_series(plan):
     motion, samples = plan.motion, plan.samples
     assert message.success and message.command.length == 0.2
     assert np.array_equal(message.time, motion.time - motion.time[0])
-    base = np.array([(p.position.x, p.position.y, p.position.z, p.orientation.x, p.orientation.y,
-                      p.orientation.z, p.orientation.w) for p in message.base_poses])
-    assert np.array_equal(base, motion.q[:, :7])
+    assert np.array_equal(np.reshape(message.base_positions, (-1, 3)), motion.q[:, :3])
+    assert np.array_equal(np.reshape(message.base_orientations, (-1, 4)), motion.q[:, 3:7])
     assert np.array_equal(message.planned_zmp_x, plan.zmp[:, 0])
     assert np.array_equal(message.planned_zmp_y, plan.zmp[:, 1])
-    feet = np.array([(p.x, p.y, p.z) for p in message.foot_positions])
-    assert np.array_equal(feet, samples.foot_position.reshape(-1, 3))
+    assert np.array_equal(np.reshape(message.foot_positions, (-1, 4, 3)), samples.foot_position)
     assert np.array_equal(rc.stance_from_mask(message.contact_mask), samples.stance)
     assert (message.execution_start.sec, message.execution_start.nanosec) == (12, 500_000_000)
 
@@ -86,7 +84,8 @@ def test_the_plants_schedule_is_read_from_the_plan_message(plan):
 
 
 @pytest.mark.parametrize("spoil, error", [
-    (lambda m: setattr(m, "base_poses", m.base_poses[:-1]), "base_poses: expected"),
+    (lambda m: setattr(m, "base_positions", m.base_positions[:-3]), "base_positions: expected"),
+    (lambda m: setattr(m, "base_orientations", m.base_orientations[:-1]), "base_orientations: expected"),
     (lambda m: setattr(m, "contact_mask", m.contact_mask[1:]), "contact_mask: expected"),
     (lambda m: setattr(m, "time", m.time[:1]), "time: need at least 2 samples"),
     (lambda m: setattr(m, "leg_names", ["a", "b", "c", "d"]), "leg_names: expected"),
@@ -176,4 +175,4 @@ def test_a_failed_plan_carries_its_reason_and_no_series(plan):
     failed = replace(plan, success=False, reason="too fast")
     message = round_trip(rc.gait_plan_msg(failed, StepCommandMsg(), 1.0, "odom"))
     assert isinstance(message, GaitPlan) and not message.success and message.reason == "too fast"
-    assert len(message.time) == 0 and len(message.base_poses) == 0
+    assert len(message.time) == 0 and len(message.base_positions) == 0

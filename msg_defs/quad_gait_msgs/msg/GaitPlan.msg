@@ -1,6 +1,9 @@
 # The result of planning one gait cycle for a StepCommand.
-# All quantities in SI units. The arrays time, base_poses, planned_zmp_x,
-# planned_zmp_y and contact_mask have one entry per time sample (same length).
+# All quantities in SI units. The arrays time, planned_zmp_x, planned_zmp_y and
+# contact_mask have one entry per time sample (same length); base_positions 3,
+# base_orientations 4 and foot_positions 12 per sample, sample-major. Flat float64
+# arrays rather than Pose[] and Point[]: a subscriber takes each as one block
+# (0.2 ms instead of 4.9 ms in rclpy for a 4 s cycle's 401 samples).
 
 std_msgs/Header header        # stamp: time the plan was produced; frame_id: world/odom frame of poses and ZMP
 StepCommand command           # the command this plan answers (echoed)
@@ -24,9 +27,10 @@ string solver_status          # solver return status (e.g. "Solve_Succeeded")
 
 # Time series (one entry per sample)
 float64[] time                # sample times from the start of execution (the trajectory's header.stamp) [s]
-geometry_msgs/Pose[] base_poses   # base pose per sample: position [m], orientation as unit quaternion [-]
+float64[] base_positions      # base position per sample: x, y, z (3 per sample), world frame [m]
+float64[] base_orientations   # base orientation per sample: unit quaternion x, y, z, w (4 per sample) [-]
 float64[] planned_zmp_x       # planned ZMP x per sample [m]
 float64[] planned_zmp_y       # planned ZMP y per sample [m]
-geometry_msgs/Point[] foot_positions  # 4 per sample (sample-major, legs in leg_names order), world frame [m]
+float64[] foot_positions      # feet per sample: 4 legs in leg_names order, x, y, z each (12 per sample), world frame [m]
 uint8[] contact_mask          # one byte per sample: bit i set when leg i of leg_names (lf=0, rf=1, lh=2, rh=3) is in stance [-]
 string[] leg_names            # leg order for contact_mask bits: ["lf", "rf", "lh", "rh"]
