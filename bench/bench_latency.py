@@ -319,7 +319,7 @@ def print_parts(latencies: list[float], planning: list[float]) -> None:
 
 def plot_latencies(out: Path, title: str, commands: list, latencies: list[float], solves: list[float]) -> None:
     """Latency and NLP solve time per paced command [ms] against the 50 ms target, commands not
-    sent before marked (they start from a fit over remembered answers, not their own)."""
+    sent before marked (they start from another command's answer, not their own)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
