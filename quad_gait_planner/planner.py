@@ -49,8 +49,8 @@ class PlannerConfig:
     trajectory's points, "adaptive" (``quintic_points``: the re-check's samples that keep the
     quintic through them within trajectory_tolerance (angle [rad], rate [rad/s], acceleration
     [rad/s^2]) of the planned motion at every re-check sample, at most trajectory_spacing [s]
-    apart) or "uniform" (the output_rate samples); min_step_duration and max_step_duration [s]: the allowed
-    T = length / (4 speed); min_length [m] and min_height [m]: the smallest stride and swing
+    apart) or "uniform" (the output_rate samples); min_step_duration and max_step_duration
+    [s]: the allowed T = length / (4 speed); min_length [m] and min_height [m]: the smallest stride and swing
     height worth planning; max_height_fraction: the largest swing height as a fraction of the
     standing base height; max_retries: re-solves with a tightened margin when the dense
     re-check finds a ZMP peak between constraint samples."""

@@ -49,8 +49,9 @@ PARAMETERS = (
     ParameterSpec("output_rate", 100.0, "gait_plan, marker and path samples per second [Hz]", 10.0, 1000.0),
     ParameterSpec("recheck_rate", 1000.0, "dense re-check rate, a multiple of output_rate [Hz]", 100.0, 10000.0),
     ParameterSpec("trajectory_points", "adaptive", "joint_trajectory points: 'adaptive' (as few re-check samples "
-                  "as keep the quintic through them within 2.5e-5 rad, 0.01 rad/s and 10 rad/s^2 of the planned "
-                  "motion, at most 0.1 s apart) or 'uniform' (one per output_rate sample)",
+                  "as keep the quintic through them within {:g} rad, {:g} rad/s and {:g} rad/s^2 of the planned "
+                  "motion, at most {:g} s apart) or 'uniform' (one per output_rate sample)".format(
+                      *PlannerConfig().trajectory_tolerance, PlannerConfig().trajectory_spacing),
                   choices=TRAJECTORY_POINTS),
     ParameterSpec("queue_length", 8, "commands that may wait while one is solved", 1, 1000),
     ParameterSpec("start_delay", 0.5, "from the first trajectory's publication to its start [s]", 0.0, 10.0),
