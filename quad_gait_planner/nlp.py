@@ -231,6 +231,17 @@ class GaitNlp:
         segment = np.array([index for index, _ in layout])
         return [np.flatnonzero(segment == index) for index in range(SEGMENTS_PER_CYCLE)]
 
+    @classmethod
+    def _phase_grid_of(cls, layout) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(each phase's first sample, its sample count, the phases x samples grid of sample
+        indices) of a layout: a phase's samples are consecutive; the shorter phases are padded
+        with the index one past the last sample."""
+        phases = cls._phase_samples_of(layout)
+        starts = np.array([samples[0] for samples in phases])
+        lengths = np.array([len(samples) for samples in phases])
+        columns = np.arange(lengths.max())
+        return starts, lengths, np.where(columns[None, :] < lengths[:, None], starts[:, None] + columns, len(layout))
+
     @staticmethod
     def _keypoint_matrix(segments, layout) -> ca.SX:
         """45 x len(layout): body p, v, a then feet p, v, a at every sample, as SX."""
@@ -349,25 +360,14 @@ class GaitNlp:
         self.warm_solver = ca.nlpsol("gait_warm", "ipopt", problem, {"ipopt": warm, "print_time": False, "calc_lam_p": False})
         self.lbg, self.ubg = np.zeros(g.shape[0]), np.full(g.shape[0], np.inf)
 
-        # Where the exchange looks for each phase's lowest margins.
+        # Where the exchange looks for each phase's lowest margins, also as a padded grid.
         self._phase_samples = self._phase_samples_of(self.zmp_layout)
-        # The same as a phases x samples grid of sample indices (a phase's samples are
-        # consecutive), the shorter phases padded with the index one past the last sample.
-        self._phase_starts = np.array([samples[0] for samples in self._phase_samples])
-        longest = max(len(samples) for samples in self._phase_samples)
-        self._phase_lengths = np.array([len(samples) for samples in self._phase_samples])
-        self._phase_valid = np.arange(longest)[None, :] < self._phase_lengths[:, None]
-        self._phase_grid = np.where(self._phase_valid, self._phase_starts[:, None] + np.arange(longest),
-                                    len(self.zmp_layout))
+        self._phase_starts, self._phase_lengths, self._phase_grid = self._phase_grid_of(self.zmp_layout)
+        self._phase_valid = self._phase_grid < len(self.zmp_layout)
         self._zmp_segments = np.array([index for index, _ in self.zmp_layout])
         self._zmp_fractions = np.array([u for _, u in self.zmp_layout])
-        kinematic_phases = self._phase_samples_of(self.kinematic_layout)
-        self._kinematic_phase_starts = np.array([samples[0] for samples in kinematic_phases])
-        self._kinematic_phase_lengths = np.array([len(samples) for samples in kinematic_phases])
-        longest = self._kinematic_phase_lengths.max()
-        self._kinematic_grid = np.where(np.arange(longest)[None, :] < self._kinematic_phase_lengths[:, None],
-                                        self._kinematic_phase_starts[:, None] + np.arange(longest),
-                                        len(self.kinematic_layout))
+        (self._kinematic_phase_starts, self._kinematic_phase_lengths,
+         self._kinematic_grid) = self._phase_grid_of(self.kinematic_layout)
         self._kinematic_fractions = np.array([u for _, u in self.kinematic_layout])
         # The check's samples: the ZMP layout's, then the kinematic one's (segment, u).
         self._check_segments = np.array([index for index, _ in self.zmp_layout + self.kinematic_layout])
