@@ -50,10 +50,10 @@ class PlannerConfig:
     quintic through them within trajectory_tolerance (angle [rad], rate [rad/s], acceleration
     [rad/s^2]) of the planned motion at every re-check sample, at most trajectory_spacing [s]
     apart) or "uniform" (the output_rate samples); min_step_duration and max_step_duration
-    [s]: the allowed T = length / (4 speed); min_length [m] and min_height [m]: the smallest stride and swing
-    height worth planning; max_height_fraction: the largest swing height as a fraction of the
-    standing base height; max_retries: re-solves with a tightened margin when the dense
-    re-check finds a ZMP peak between constraint samples."""
+    [s]: the allowed T = length / (4 speed); min_length [m] and min_height [m]: the smallest
+    stride and swing height worth planning; max_height_fraction: the largest swing height as a
+    fraction of the standing base height; max_retries: re-solves with a tightened margin when
+    the dense re-check finds a ZMP peak between constraint samples."""
 
     robot: str = "default"
     sequence: str = "B"
@@ -398,16 +398,17 @@ class Planner:
         step = int(round(self.config.recheck_rate / self.config.output_rate))
         last = len(dense.samples.time) - 1
         keep = np.append(np.arange(0, last, step), last)  # the cycle's end always included
-        points = keep
+        motion = trajectory = dense.motion(self.robot, keep)
         if self.config.trajectory_points == "adaptive":
             points = quintic_points(dense.samples.time, dense.joints, dense.rates, dense.accelerations,
                                     self.config.trajectory_tolerance, self.config.trajectory_spacing)
+            trajectory = dense.motion(self.robot, points)
         return GaitPlan(
             command=command, success=True, reason="ok", sequence=sequence, per=result.per,
             yh=result.yh, step_duration=command.step_duration, min_margin=result.min_margin,
             recheck_margin=recheck, solve_time=total_time, iterations=total_iterations,
             solver_status=result.status, samples=_subsample(dense.samples, keep),
-            motion=dense.motion(self.robot, keep), trajectory=dense.motion(self.robot, points),
+            motion=motion, trajectory=trajectory,
             zmp=dense.zmp[keep], margin=dense.margin[keep], start_state=state,
             end_state=end_state(command, state, sequence, result.per, result.yh),
             warm_start=result.warm_start)
