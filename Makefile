@@ -3,7 +3,7 @@
 #   make build  - colcon build of quad_gait_planner (symlink install) + msg_defs/quad_gait_msgs
 #   make test   - pytest -q test, inside scripts/with_env.sh (first installs Debian's chromium
 #                 for the browser test when it can: scripts/install_chromium.sh)
-#   make demo   - python -m quad_gait_planner.demo_node, inside scripts/with_env.sh
+#   make demo   - the demo executable, inside scripts/with_env.sh
 #   make clean  - remove build/, install/, log/ (make distclean also removes .venv)
 SHELL := /bin/bash
 .SHELLFLAGS := -eo pipefail -c
@@ -51,7 +51,7 @@ test: build
 	$(WITH_ENV) pytest $(PYTEST_ARGS) test
 
 demo: build
-	$(WITH_ENV) python -m quad_gait_planner.demo_node
+	$(WITH_ENV) demo $(DEMO_ARGS)
 
 clean:
 	rm -rf build install log

@@ -1,13 +1,13 @@
 from glob import glob
 
-from setuptools import setup
+from setuptools import find_packages, setup
 
 package_name = "quad_gait_planner"
 
 setup(
     name=package_name,
     version="0.1.0",
-    packages=[package_name],
+    packages=find_packages(include=[package_name, package_name + ".*"]),
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
@@ -23,9 +23,11 @@ setup(
     entry_points={
         "console_scripts": [
             "quad-gait = quad_gait_planner.cli:main",
-            "planner = quad_gait_planner.planner_node:main",
-            "plant = quad_gait_planner.plant_node:main",
-            "viewer = quad_gait_planner.viewer_node:main",
+            "planner = quad_gait_planner.ros.nodes.planner:main",
+            "plant = quad_gait_planner.ros.nodes.plant:main",
+            "viewer = quad_gait_planner.ros.nodes.viewer:main",
+            "recorder = quad_gait_planner.ros.nodes.recorder:main",
+            "demo = quad_gait_planner.ros.demo:main",
         ],
     },
 )

@@ -38,15 +38,15 @@ import numpy as np
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from quad_gait_planner.gait import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.execution import Execution, PlanSchedule, planned_feedforward  # noqa: E402
-from quad_gait_planner.plant_sim import (ContactSchedule, JointTrajectoryTarget,  # noqa: E402
+from quad_gait_planner.gait.crawl import GaitState, StepCommand  # noqa: E402
+from quad_gait_planner.sim.execution import Execution, PlanSchedule, planned_feedforward  # noqa: E402
+from quad_gait_planner.sim.plant import (ContactSchedule, JointTrajectoryTarget,  # noqa: E402
                                          PlantConfig, PlantSimulator)
-from quad_gait_planner.planner import Planner, PlannerConfig  # noqa: E402
-from quad_gait_planner.support_polygon import SupportPolygon  # noqa: E402
-from quad_gait_planner.trajectory_replay import (ShootingSolution, knot_motion,  # noqa: E402
+from quad_gait_planner.planning.planner import Planner, PlannerConfig  # noqa: E402
+from quad_gait_planner.gait.support_polygon import SupportPolygon  # noqa: E402
+from quad_gait_planner.evaluation.trajectory_replay import (ShootingSolution, knot_motion,  # noqa: E402
                                                  replay_trajectory)
-from quad_gait_planner.zmp import zmp_trajectory  # noqa: E402
+from quad_gait_planner.gait.zmp import zmp_trajectory  # noqa: E402
 
 VENV = ROOT / ".venv-crocoddyl"
 WORKER = ROOT / "bench" / "crocoddyl_worker.py"

@@ -54,14 +54,14 @@ from trajectory_msgs.msg import JointTrajectory
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from quad_gait_planner.batch_eval import BatchFunction  # noqa: E402
-from quad_gait_planner.codegen import compiled  # noqa: E402
-from quad_gait_planner.gait import GaitState, cycle_segments, keypoint_columns, sample_cycle  # noqa: E402
-from quad_gait_planner.gait import StepCommand as GaitCommand  # noqa: E402
-from quad_gait_planner.kinematics import leg_geometries  # noqa: E402
-from quad_gait_planner.node_processes import executable  # noqa: E402
-from quad_gait_planner.robot_model import load_robot  # noqa: E402
-from quad_gait_planner.symbolic_model import keypoint_function  # noqa: E402
+from quad_gait_planner.planning.batch_eval import BatchFunction  # noqa: E402
+from quad_gait_planner.planning.codegen import compiled  # noqa: E402
+from quad_gait_planner.gait.crawl import GaitState, cycle_segments, keypoint_columns, sample_cycle  # noqa: E402
+from quad_gait_planner.gait.crawl import StepCommand as GaitCommand  # noqa: E402
+from quad_gait_planner.model.kinematics import leg_geometries  # noqa: E402
+from quad_gait_planner.ros.node_processes import executable  # noqa: E402
+from quad_gait_planner.model.robot_model import load_robot  # noqa: E402
+from quad_gait_planner.planning.symbolic_model import keypoint_function  # noqa: E402
 
 COMMANDS = {"default": (0.2, 0.05, 0.05), "solo12": (0.1, 0.03, 0.03)}
 """(length [m], height [m], speed [m/s]) of the repeated commands, per robot."""

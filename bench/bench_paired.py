@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import io
 import subprocess
 import sys
@@ -35,6 +36,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_latency import VARIED  # noqa: E402
 
 WORKING, BASE = "quad_gait_planner", "quad_gait_planner_base"
+LAYOUTS = (("gait.crawl", "planning.planner", "planning.warm_starts"), ("gait", "planner", "warm_starts"))
+"""The (gait, planner, warm starts) modules in subpackages, and in the flat layout before them."""
 SKIPPED = 5
 """Commands at the start of each stream left out of the statistics (the memory is empty)."""
 
@@ -51,7 +54,8 @@ def export_base(revision: str, folder: Path) -> None:
 def load(package: str, robot: str):
     """(gait, planner, warm_starts) modules of a package and a Planner for the robot, its
     varied commands' duration class built."""
-    gait, planner, warm = (importlib.import_module(f"{package}.{name}") for name in ("gait", "planner", "warm_starts"))
+    names = LAYOUTS[0] if importlib.util.find_spec(f"{package}.planning") else LAYOUTS[1]
+    gait, planner, warm = (importlib.import_module(f"{package}.{name}") for name in names)
     instance = planner.Planner(planner.PlannerConfig(robot=robot))
     fields = VARIED[robot]
     instance.plan(gait.StepCommand(*(values[-1] for values in fields.values())), gait.GaitState.standing(instance.robot))

@@ -31,8 +31,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from quad_gait_planner.gait import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.planner import Planner, PlannerConfig  # noqa: E402
+from quad_gait_planner.gait.crawl import GaitState, StepCommand  # noqa: E402
+from quad_gait_planner.planning.planner import Planner, PlannerConfig  # noqa: E402
 
 GRID = {
     "full": {"length": (0.10, 0.14, 0.18, 0.22), "height": (0.03, 0.045, 0.06),

@@ -24,11 +24,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from quad_gait_planner.gait import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.plant_sim import (ContactSchedule, JointTrajectoryTarget,  # noqa: E402
+from quad_gait_planner.gait.crawl import GaitState, StepCommand  # noqa: E402
+from quad_gait_planner.sim.plant import (ContactSchedule, JointTrajectoryTarget,  # noqa: E402
                                          PlantConfig, PlantSimulator)
-from quad_gait_planner.planner import Planner, PlannerConfig  # noqa: E402
-from quad_gait_planner.robot_model import ROBOT_NAMES  # noqa: E402
+from quad_gait_planner.planning.planner import Planner, PlannerConfig  # noqa: E402
+from quad_gait_planner.model.robot_model import ROBOT_NAMES  # noqa: E402
 
 COMMANDS = {
     "default": StepCommand(length=0.2, height=0.05, speed=0.05),

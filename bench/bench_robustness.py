@@ -2,7 +2,7 @@
 
 For each robot and each ZMP margin parameter m, two plans (nominal model, sequence B, one
 cycle from standing) are executed in a plant with model error and a lateral push at the
-plan's most critical instant (``quad_gait_planner.robustness``):
+plan's most critical instant (``quad_gait_planner.evaluation.robustness``):
 
 - typical: the demo's typical command (default 0.2 m / 0.05 m / 0.05 m/s, Solo-12 0.1 m /
   0.03 m / 0.03 m/s).  The NLP maximises the margin and m is only its lower bound, so this plan
@@ -30,11 +30,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from quad_gait_planner.gait import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.nlp import NlpOptions  # noqa: E402
-from quad_gait_planner.planner import Planner, PlannerConfig  # noqa: E402
-from quad_gait_planner.robot_model import ROBOT_NAMES, load_robot  # noqa: E402
-from quad_gait_planner.robustness import (PreparedPlan, Scenario, critical_push,  # noqa: E402
+from quad_gait_planner.gait.crawl import GaitState, StepCommand  # noqa: E402
+from quad_gait_planner.planning.nlp import NlpOptions  # noqa: E402
+from quad_gait_planner.planning.planner import Planner, PlannerConfig  # noqa: E402
+from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot  # noqa: E402
+from quad_gait_planner.evaluation.robustness import (PreparedPlan, Scenario, critical_push,  # noqa: E402
                                           critical_sample, run_trial)
 
 TYPICAL = {"default": StepCommand(0.2, 0.05, 0.05), "solo12": StepCommand(0.1, 0.03, 0.03)}

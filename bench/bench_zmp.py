@@ -19,10 +19,10 @@ import pinocchio as pin
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from quad_gait_planner.kinematics import leg_geometries  # noqa: E402
-from quad_gait_planner.motion import WholeBodyMotion, whole_body_motion  # noqa: E402
-from quad_gait_planner.robot_model import ROBOT_NAMES, RobotModel, load_robot  # noqa: E402
-from quad_gait_planner.zmp import zmp_trajectory  # noqa: E402
+from quad_gait_planner.model.kinematics import leg_geometries  # noqa: E402
+from quad_gait_planner.gait.motion import WholeBodyMotion, whole_body_motion  # noqa: E402
+from quad_gait_planner.model.robot_model import ROBOT_NAMES, RobotModel, load_robot  # noqa: E402
+from quad_gait_planner.gait.zmp import zmp_trajectory  # noqa: E402
 
 METHODS = ("centroidal", "link_sum", "cart_table")
 DURATION = 2.0  # [s]

@@ -41,7 +41,7 @@ from quad_gait_msgs.msg import StepCommand
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from bench_latency import Bench  # noqa: E402  (bench/ is this script's own folder)
-from quad_gait_planner.node_processes import node_output, start_node, stop_node  # noqa: E402
+from quad_gait_planner.ros.node_processes import node_output, start_node, stop_node  # noqa: E402
 
 MIX = {"length": (0.2,), "height": (0.04, 0.05, 0.06), "speed": (0.045, 0.05)}
 """Values each command's length [m], height [m] and speed [m/s] are drawn from, independently

@@ -11,10 +11,10 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from .gait import SEQUENCES, GaitState, StepCommand
-from .nlp import NlpOptions
-from .plan_io import plot_plan, write_json
-from .planner import Planner, PlannerConfig
+from .gait.crawl import SEQUENCES, GaitState, StepCommand
+from .planning.nlp import NlpOptions
+from .planning.plan_io import plot_plan, write_json
+from .planning.planner import Planner, PlannerConfig
 
 
 def _plan(args: argparse.Namespace) -> int:
@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
     commands.add_parser("analyze", help="reproduce the paper's analyses (quad-gait analyze --help)")
     argv = sys.argv[1:] if argv is None else argv
     if argv[:1] == ["analyze"]:
-        from .analysis_cli import analyze_main  # heavy sweeps; loaded only when asked for
+        from .evaluation.analysis_cli import analyze_main  # heavy sweeps; loaded only when asked for
         return analyze_main(argv[1:])
     return _plan(parser.parse_args(argv))
 

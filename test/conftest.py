@@ -12,8 +12,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from quad_gait_planner.kinematics import LegGeometry, leg_geometries
-from quad_gait_planner.robot_model import RobotModel, load_robot
+from quad_gait_planner.model.kinematics import LegGeometry, leg_geometries
+from quad_gait_planner.model.robot_model import RobotModel, load_robot
 
 ROBOT_NAMES = ("default", "solo12")
 

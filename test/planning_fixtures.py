@@ -14,9 +14,9 @@ from functools import lru_cache
 import numpy as np
 import pinocchio as pin
 
-from quad_gait_planner.gait import GaitState, StepCommand
-from quad_gait_planner.planner import GaitPlan, Planner, PlannerConfig
-from quad_gait_planner.support_polygon import SupportPolygon
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.planning.planner import GaitPlan, Planner, PlannerConfig
+from quad_gait_planner.gait.support_polygon import SupportPolygon
 
 DEFAULT_COMMAND = StepCommand(0.2, 0.05, 0.05)
 """The default robot's reference command: length [m], height [m], speed [m/s] (T = 1 s)."""

@@ -15,7 +15,7 @@ import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 
-from quad_gait_planner.node_processes import executable, start_node, stop_node  # noqa: F401
+from quad_gait_planner.ros.node_processes import executable, start_node, stop_node  # noqa: F401
 
 
 def domain_id(salt: int) -> int:

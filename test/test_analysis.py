@@ -11,11 +11,11 @@ import math
 import numpy as np
 import pytest
 
-from quad_gait_planner.analysis import (DEFAULT_COMMANDS, CycleCache, analysis_record,
+from quad_gait_planner.evaluation.analysis import (DEFAULT_COMMANDS, CycleCache, analysis_record,
                                         analyze_per, analyze_robot, fit_peak_model,
                                         periodic_state)
-from quad_gait_planner.analysis_cli import analyze_main
-from quad_gait_planner.planner import Planner, PlannerConfig
+from quad_gait_planner.evaluation.analysis_cli import analyze_main
+from quad_gait_planner.planning.planner import Planner, PlannerConfig
 
 RATE = 100.0
 PERS = (0.2, 0.4, 0.8)

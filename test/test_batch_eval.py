@@ -5,7 +5,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from quad_gait_planner.batch_eval import MIN_CHUNK, BatchFunction
+from quad_gait_planner.planning.batch_eval import MIN_CHUNK, BatchFunction
 
 
 def _function() -> ca.Function:

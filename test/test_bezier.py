@@ -1,10 +1,10 @@
-"""Tests for quad_gait_planner.bezier: boundary conditions, derivatives, C2 joins, casadi use, validation."""
+"""Tests for quad_gait_planner.gait.bezier: boundary conditions, derivatives, C2 joins, casadi use, validation."""
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from quad_gait_planner.bezier import (
+from quad_gait_planner.gait.bezier import (
     BezierCurve,
     PiecewiseCurve,
     bernstein,

@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from quad_gait_planner.robot_spec import LEG_NAMES
-from quad_gait_planner.support_polygon import SupportPolygon
+from quad_gait_planner.model.robot_file import LEG_NAMES
+from quad_gait_planner.gait.support_polygon import SupportPolygon
 
 TIMEOUT = 300.0  # [s], the first run on a machine compiles the C code of the model
 TABLE2 = {"step_duration", "per", "xh", "xh1", "xdh1", "xdd1", "yh1", "yh2", "yh3", "xal", "zal"}

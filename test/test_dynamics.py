@@ -9,7 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from quad_gait_planner.dynamics import (coriolis_matrix, gravity_vector, inverse_dynamics,
+from quad_gait_planner.model.dynamics import (coriolis_matrix, gravity_vector, inverse_dynamics,
                                         mass_matrix, mass_matrix_from_jacobians)
 
 SAMPLES = 8

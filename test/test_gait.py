@@ -9,11 +9,11 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from quad_gait_planner.gait import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand,
+from quad_gait_planner.gait.crawl import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand,
                                     cycle_segments, end_state, gait_parameters, leg_side,
                                     sample_cycle, cycle_keypoints_batch)
-from quad_gait_planner.robot_spec import LEG_NAMES
-from quad_gait_planner.support_polygon import SupportPolygon
+from quad_gait_planner.model.robot_file import LEG_NAMES
+from quad_gait_planner.gait.support_polygon import SupportPolygon
 
 TOL = 1e-9
 KEY_NAMES = ("body position", "body velocity", "body acceleration",

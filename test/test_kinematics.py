@@ -10,10 +10,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from quad_gait_planner import dh
-from quad_gait_planner.kinematics import (UnreachableError, leg_ik_expression, leg_reach_residuals,
+from quad_gait_planner.model import dh
+from quad_gait_planner.model.kinematics import (UnreachableError, leg_ik_expression, leg_reach_residuals,
                                           solve_leg_ik, solve_leg_ik_numeric)
-from quad_gait_planner.robot_spec import JOINT_KINDS
+from quad_gait_planner.model.robot_file import JOINT_KINDS
 
 
 def _random_joint_q(robot, rng: np.random.Generator) -> np.ndarray:

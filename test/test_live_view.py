@@ -10,7 +10,7 @@ import pinocchio as pin
 import pytest
 import viser
 
-from quad_gait_planner.live_view import COLOURS, NODE_NAMES, LiveView, Trail, polyline_segments
+from quad_gait_planner.viz.live_view import COLOURS, NODE_NAMES, LiveView, Trail, polyline_segments
 
 
 @pytest.fixture(scope="module")

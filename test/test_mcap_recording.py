@@ -10,7 +10,7 @@ from quad_gait_msgs.msg import GaitPlan, StepCommand
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from quad_gait_planner.recorder_node import McapRecorder, message_definition
+from quad_gait_planner.ros.recording import McapRecorder, message_definition
 from ros_harness import close_client, domain_id, make_client
 
 with warnings.catch_warnings():  # the module warns that McapReader + DecoderFactory is the newer way

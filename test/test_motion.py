@@ -7,8 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from quad_gait_planner.kinematics import UnreachableError
-from quad_gait_planner.motion import whole_body_motion
+from quad_gait_planner.model.kinematics import UnreachableError
+from quad_gait_planner.gait.motion import whole_body_motion
 
 SAMPLES = 501  # 1 s at a 2 ms step
 

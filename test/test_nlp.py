@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 from planning_fixtures import COMMANDS, DEFAULT_COMMAND, planner_for, reference_plan, standing
-from quad_gait_planner.gait import StepCommand, cycle_segments, sample_cycle
-from quad_gait_planner.motion import whole_body_motion
-from quad_gait_planner.nlp import EDGES, SEGMENTS_PER_CYCLE, GaitNlp, NlpOptions
-from quad_gait_planner.planner import DURATION_CLASS_RATIO
-from quad_gait_planner.symbolic_model import keypoint_function
-from quad_gait_planner.zmp import zmp_trajectory
+from quad_gait_planner.gait.crawl import StepCommand, cycle_segments, sample_cycle
+from quad_gait_planner.gait.motion import whole_body_motion
+from quad_gait_planner.planning.nlp import EDGES, SEGMENTS_PER_CYCLE, GaitNlp, NlpOptions
+from quad_gait_planner.planning.planner import DURATION_CLASS_RATIO
+from quad_gait_planner.planning.symbolic_model import keypoint_function
+from quad_gait_planner.gait.zmp import zmp_trajectory
 
 ROBOTS = ("default", "solo12")
 

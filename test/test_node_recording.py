@@ -10,7 +10,7 @@ from mcap.reader import make_reader
 from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
-from quad_gait_planner.robot_model import load_robot
+from quad_gait_planner.model.robot_model import load_robot
 from ros_harness import close_client, domain_id, make_client, start_node, stop_node
 
 with warnings.catch_warnings():  # the module warns that McapReader + DecoderFactory is the newer way

@@ -137,7 +137,7 @@ def test_package_registered_in_ament_index():
     assert Path(get_package_prefix("quad_gait_msgs")).is_dir()
 
 
-@pytest.mark.parametrize("exe", ["quad-gait", "planner", "plant"])
+@pytest.mark.parametrize("exe", ["quad-gait", "planner", "plant", "viewer", "recorder", "demo"])
 def test_console_script_where_ros2_run_looks(exe):
     from ament_index_python.packages import get_package_prefix
 
@@ -160,12 +160,8 @@ def test_quad_gait_on_path():
 # (c) architecture: the algorithm core is ROS-free
 # --------------------------------------------------------------------------
 
-ROS_MODULE_NAMES = {"ros_conversions", "ros_parameters"}
-
-
-def is_ros_module(name: str) -> bool:
-    """Return True for the modules allowed to touch rclpy / message packages."""
-    return name in ROS_MODULE_NAMES or name.endswith("_node")
+ROS_PACKAGE = PACKAGE_NAME + ".ros"
+"""The one subpackage allowed to touch rclpy and message packages."""
 
 
 def is_forbidden_import(top_level: str) -> bool:
@@ -177,55 +173,36 @@ def is_forbidden_import(top_level: str) -> bool:
     )
 
 
-def ros_imports(source: str, package: str = PACKAGE_NAME) -> list[tuple[int, str]]:
-    """Find ROS imports in ``source``: (line, module) pairs.
+def _resolve(module_package: str, level: int, name: str | None) -> str:
+    """The absolute name of ``from <level dots><name>`` inside ``module_package``."""
+    base = module_package.split(".")
+    base = base[: len(base) - (level - 1)]
+    return ".".join(base + ([name] if name else []))
 
-    Reports every import (anywhere, also inside functions) of rclpy or a message
-    package, and every module-level import of one of the package's own ROS modules
-    (``*_node``, ``ros_conversions``), which would pull ROS in transitively.
+
+def ros_imports(source: str, module_package: str = PACKAGE_NAME) -> list[tuple[int, str]]:
+    """Find ROS imports in ``source`` of a module in ``module_package``: (line, module) pairs.
+
+    Reports every import (anywhere, also inside functions) of rclpy, a message package, or a
+    module of the package's ``ros`` subpackage (which would pull ROS in transitively).
     """
-    tree = ast.parse(source)
-    # Nodes not nested in any function run at import time.
-    module_level: set[int] = set()
-
-    def visit(node, in_function):
-        if not in_function:
-            module_level.add(id(node))
-        nested = in_function or isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef, ast.Lambda))
-        for child in ast.iter_child_nodes(node):
-            visit(child, nested)
-
-    visit(tree, False)
-
     found = []
-    for node in ast.walk(tree):
-        names: list[str] = []
-        local: list[str] = []
+    for node in ast.walk(ast.parse(source)):
         if isinstance(node, ast.Import):
             names = [alias.name for alias in node.names]
-            local = [n.split(".", 1)[1] for n in names if n.startswith(package + ".")]
         elif isinstance(node, ast.ImportFrom):
-            if node.level == 0 and node.module:
-                names = [node.module]
-                if node.module == package:
-                    local = [alias.name for alias in node.names]
-                elif node.module.startswith(package + "."):
-                    local = [node.module.split(".", 1)[1]]
-            else:  # relative import
-                if node.module:
-                    local = [node.module]
-                else:
-                    local = [alias.name for alias in node.names]
+            if node.level == 0:
+                names = [node.module or ""]
+            else:
+                base = _resolve(module_package, node.level, node.module)
+                names = [base] if node.module else [f"{base}.{alias.name}" for alias in node.names]
         else:
             continue
         for name in names:
-            if is_forbidden_import(name.split(".")[0]):
+            if is_forbidden_import(name.split(".")[0]) or name == ROS_PACKAGE \
+                    or name.startswith(ROS_PACKAGE + "."):
                 found.append((node.lineno, name))
-        if id(node) in module_level:
-            for name in local:
-                if is_ros_module(name.split(".")[-1]):
-                    found.append((node.lineno, f"{package}.{name}"))
-    return found
+    return sorted(found)
 
 
 def test_ros_import_checker_detects_violations():
@@ -234,22 +211,26 @@ def test_ros_import_checker_detects_violations():
         "import rclpy.node\n"
         "from std_msgs.msg import Header\n"
         "from quad_gait_msgs.msg import GaitPlan\n"
-        "from . import ros_conversions\n"
-        "from .planner_node import main\n"
+        "from ..ros import conversions\n"
+        "from ..ros.nodes.planner import main\n"
         "from .bezier import Bezier\n"
+        "from quad_gait_planner.ros.recording import McapRecorder\n"
         "def f():\n"
         "    from geometry_msgs.msg import Pose\n"
-        "    from . import plant_node\n"
+        "    from ..ros.nodes import plant\n"
     )
-    assert ros_imports(src) == [
+    assert ros_imports(src, "quad_gait_planner.gait") == [
         (2, "rclpy.node"),
         (3, "std_msgs.msg"),
         (4, "quad_gait_msgs.msg"),
-        (5, "quad_gait_planner.ros_conversions"),
-        (6, "quad_gait_planner.planner_node"),
-        (9, "geometry_msgs.msg"),
+        (5, "quad_gait_planner.ros"),
+        (6, "quad_gait_planner.ros.nodes.planner"),
+        (8, "quad_gait_planner.ros.recording"),
+        (10, "geometry_msgs.msg"),
+        (11, "quad_gait_planner.ros.nodes"),
     ]
-    assert ros_imports("import numpy\nfrom .zmp import zmp\n") == []
+    assert ros_imports("import numpy\nfrom .zmp import zmp\nfrom ..model import dh\n",
+                       "quad_gait_planner.gait") == []
 
 
 def _package_modules() -> list[Path]:
@@ -262,12 +243,14 @@ def test_package_modules_found():
 
 def test_algorithm_core_is_ros_free():
     violations = []
+    ros_dir = PACKAGE_DIR / "ros"
     for path in _package_modules():
-        if is_ros_module(path.stem):
+        if ros_dir in path.parents:
             continue
-        for lineno, name in ros_imports(path.read_text(encoding="utf-8")):
+        package = ".".join(path.relative_to(REPO_ROOT).parent.parts)
+        for lineno, name in ros_imports(path.read_text(encoding="utf-8"), package):
             violations.append(f"{path.relative_to(REPO_ROOT)}:{lineno}: imports {name}")
     assert not violations, (
-        "only *_node.py and ros_conversions.py may import rclpy or message packages:\n"
+        "only quad_gait_planner/ros/ may import rclpy, message packages or its own modules:\n"
         + "\n".join(violations)
     )

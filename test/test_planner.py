@@ -13,13 +13,13 @@ import pytest
 
 from planning_fixtures import (COMMANDS, DEFAULT_COMMAND, INFEASIBLE_COMMAND, chained_plans,
                                planner_for, reference_plan, standing, support_margins)
-from quad_gait_planner.gait import (SEQUENCES, SampledCycle, StepCommand, cycle_segments, end_state,
+from quad_gait_planner.gait.crawl import (SEQUENCES, SampledCycle, StepCommand, cycle_segments, end_state,
                                     sample_cycle)
-from quad_gait_planner.motion import whole_body_motion
-from quad_gait_planner.plan_io import plan_to_dict
-from quad_gait_planner.planner import CommandError, Planner, PlannerConfig
-from quad_gait_planner.support_polygon import SupportPolygon
-from quad_gait_planner.zmp import zmp_trajectory
+from quad_gait_planner.gait.motion import whole_body_motion
+from quad_gait_planner.planning.plan_io import plan_to_dict
+from quad_gait_planner.planning.planner import CommandError, Planner, PlannerConfig
+from quad_gait_planner.gait.support_polygon import SupportPolygon
+from quad_gait_planner.gait.zmp import zmp_trajectory
 
 TOL = 1e-9
 

@@ -16,7 +16,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
-from quad_gait_planner.robot_model import load_robot
+from quad_gait_planner.model.robot_model import load_robot
 from ros_harness import close_client, domain_id, make_client, start_node, stop_node
 
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)

@@ -7,13 +7,13 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from quad_gait_planner.gait import GaitState, StepCommand
-from quad_gait_planner.kinematics import solve_leg_ik
-from quad_gait_planner.plant_sim import (ContactSchedule, JointTrajectoryTarget, PlantConfig,
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.model.kinematics import solve_leg_ik
+from quad_gait_planner.sim.plant import (ContactSchedule, JointTrajectoryTarget, PlantConfig,
                                          PlantSimulator, distribute_wrench, motion_feedforward,
                                          support_weights)
-from quad_gait_planner.planner import Planner, PlannerConfig
-from quad_gait_planner.support_polygon import SupportPolygon
+from quad_gait_planner.planning.planner import Planner, PlannerConfig
+from quad_gait_planner.gait.support_polygon import SupportPolygon
 
 LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 GRAVITY = 9.81

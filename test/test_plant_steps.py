@@ -4,8 +4,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quad_gait_planner.gait import GaitState, StepCommand
-from quad_gait_planner.plant_sim import ContactSchedule, JointTrajectoryTarget, PlantConfig, PlantSimulator
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.sim.plant import ContactSchedule, JointTrajectoryTarget, PlantConfig, PlantSimulator
 
 from planning_fixtures import planner_for
 

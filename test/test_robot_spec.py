@@ -16,9 +16,9 @@ import pinocchio as pin
 import pytest
 import yaml
 
-from quad_gait_planner import robot_spec
-from quad_gait_planner.robot_model import build_dh_robot, load_robot
-from quad_gait_planner.robot_spec import CONFIG_DIR, LEG_NAMES, RobotSpecError
+from quad_gait_planner.model import robot_file as robot_spec
+from quad_gait_planner.model.robot_model import build_dh_robot, load_robot
+from quad_gait_planner.model.robot_file import CONFIG_DIR, LEG_NAMES, RobotSpecError
 
 DEFAULT_FILE = CONFIG_DIR / "default_robot.yaml"
 

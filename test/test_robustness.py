@@ -10,10 +10,10 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from quad_gait_planner.gait import GaitState, StepCommand
-from quad_gait_planner.planner import GaitPlan, Planner, PlannerConfig
-from quad_gait_planner.plant_sim import PlantSimulator
-from quad_gait_planner.robustness import (ROOT_JOINT, ModelError, ModelErrorBounds, PreparedPlan,
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.planning.planner import GaitPlan, Planner, PlannerConfig
+from quad_gait_planner.sim.plant import PlantSimulator
+from quad_gait_planner.evaluation.robustness import (ROOT_JOINT, ModelError, ModelErrorBounds, PreparedPlan,
                                           Scenario, critical_push, critical_sample,
                                           perturbed_model, run_trial)
 

@@ -13,8 +13,8 @@ from rclpy.serialization import deserialize_message, serialize_message
 from trajectory_msgs.msg import JointTrajectory
 
 from planning_fixtures import reference_plan
-from quad_gait_planner import ros_conversions as rc
-from quad_gait_planner.robot_model import load_robot
+from quad_gait_planner.ros import conversions as rc
+from quad_gait_planner.model.robot_model import load_robot
 
 
 def round_trip(message):

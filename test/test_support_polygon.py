@@ -1,11 +1,11 @@
-"""Tests for quad_gait_planner.support_polygon with hand-computed cases."""
+"""Tests for quad_gait_planner.gait.support_polygon with hand-computed cases."""
 
 import math
 
 import numpy as np
 import pytest
 
-from quad_gait_planner.support_polygon import SupportPolygon
+from quad_gait_planner.gait.support_polygon import SupportPolygon
 
 UNIT_SQUARE = [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)]
 RIGHT_TRIANGLE = [(0.0, 0.0), (4.0, 0.0), (0.0, 3.0)]

@@ -14,10 +14,10 @@ import pinocchio as pin
 import pytest
 
 from planning_fixtures import COMMANDS, knee_heights, planner_for, reference_plan, standing
-from quad_gait_planner.gait import cycle_segments, sample_cycle
-from quad_gait_planner.motion import whole_body_motion
-from quad_gait_planner.symbolic_model import keypoint_function, symbolic_bodies, zmp_function
-from quad_gait_planner.zmp import zmp_centroidal, zmp_trajectory
+from quad_gait_planner.gait.crawl import cycle_segments, sample_cycle
+from quad_gait_planner.gait.motion import whole_body_motion
+from quad_gait_planner.planning.symbolic_model import keypoint_function, symbolic_bodies, zmp_function
+from quad_gait_planner.gait.zmp import zmp_centroidal, zmp_trajectory
 
 TOL = 1e-9
 ROBOTS = ("default", "solo12")

@@ -6,12 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quad_gait_planner import quintic
-from quad_gait_planner.execution import Execution, PlanSchedule, QueuedTrajectory
-from quad_gait_planner.gait import GaitState, StepCommand
-from quad_gait_planner.plant_sim import JointTrajectoryTarget, PlantConfig, PlantSimulator, default_gains
-from quad_gait_planner.planner import Planner, PlannerConfig
-from quad_gait_planner.trajectory_points import quintic_points
+from quad_gait_planner.gait import quintic
+from quad_gait_planner.sim.execution import Execution, PlanSchedule, QueuedTrajectory
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.sim.plant import JointTrajectoryTarget, PlantConfig, PlantSimulator, default_gains
+from quad_gait_planner.planning.planner import Planner, PlannerConfig
+from quad_gait_planner.gait.trajectory_points import quintic_points
 
 TOLERANCE = PlannerConfig().trajectory_tolerance
 COMMANDS = {"default": StepCommand(0.2, 0.05, 0.05), "solo12": StepCommand(0.1, 0.03, 0.03)}

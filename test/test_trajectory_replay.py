@@ -8,9 +8,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quad_gait_planner.plant_sim import PlantConfig, PlantSimulator
-from quad_gait_planner.robot_model import load_robot
-from quad_gait_planner.trajectory_replay import (ShootingSolution, hold_controls, knot_motion,
+from quad_gait_planner.sim.plant import PlantConfig, PlantSimulator
+from quad_gait_planner.model.robot_model import load_robot
+from quad_gait_planner.evaluation.trajectory_replay import (ShootingSolution, hold_controls, knot_motion,
                                                  replay_trajectory)
 
 DT = 0.01

@@ -37,8 +37,8 @@ if not (os.path.isfile(CHROMIUM) and os.access(CHROMIUM, os.X_OK)):
 from quad_gait_msgs.msg import PlantStatus, StepCommand  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
 
-from quad_gait_planner.live_view import COLOURS, NODE_NAMES  # noqa: E402
-from quad_gait_planner.node_processes import node_output  # noqa: E402
+from quad_gait_planner.viz.live_view import COLOURS, NODE_NAMES  # noqa: E402
+from quad_gait_planner.ros.node_processes import node_output  # noqa: E402
 from ros_harness import close_client, domain_id, make_client, start_node, stop_node  # noqa: E402
 
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
-from quad_gait_planner.gait import GaitState, StepCommand
-from quad_gait_planner.planner import relative_start
-from quad_gait_planner.warm_starts import WarmStartMemory
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.planning.planner import relative_start
+from quad_gait_planner.planning.warm_starts import WarmStartMemory
 
 from planning_fixtures import planner_for
 

@@ -7,8 +7,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from quad_gait_planner.motion import whole_body_motion
-from quad_gait_planner.zmp import (link_momentum_rates, zmp_cart_table, zmp_centroidal,
+from quad_gait_planner.gait.motion import whole_body_motion
+from quad_gait_planner.gait.zmp import (link_momentum_rates, zmp_cart_table, zmp_centroidal,
                                    zmp_from_momentum_rates, zmp_link_sum, zmp_trajectory)
 
 EXACT = (zmp_centroidal, zmp_link_sum)

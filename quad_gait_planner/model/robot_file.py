@@ -21,7 +21,7 @@ right-hind."""
 JOINT_KINDS: tuple[str, ...] = ("haa", "hfe", "kfe")
 """Per-leg joint order: hip abduction/adduction, hip flexion/extension, knee flexion/extension."""
 
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "config"
+CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
 
 
 class RobotSpecError(ValueError):

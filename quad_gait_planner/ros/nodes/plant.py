@@ -55,15 +55,15 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from .execution import Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins
-from .plant_sim import STATUS_OK, EventKind, PlantConfig, PlantEvent, PlantSimulator, default_gains
-from .robot_model import load_robot
-from .ros_conversions import (MeasuredZmpMarkers, PlantSampleMessages, clock_msg, plan_schedule_from_msg,
+from ...sim.execution import Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins
+from ...sim.plant import STATUS_OK, EventKind, PlantConfig, PlantEvent, PlantSimulator, default_gains
+from ...model.robot_model import load_robot
+from ..conversions import (MeasuredZmpMarkers, PlantSampleMessages, clock_msg, plan_schedule_from_msg,
                               plant_event_text, plant_status_msg, route_point, seconds_of, split_stamps,
                               trajectory_target_from_msg)
-from .recorder_node import MCAP_PATH_PARAMETER, close_recording, record_published
-from .ros_parameters import ParameterSpec, declare, run_node
-from .support_polygon import SupportPolygon
+from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
+from ..parameters import ParameterSpec, declare, run_node
+from ...gait.support_polygon import SupportPolygon
 
 PARAMETERS = (
     ParameterSpec("robot", "default", "robot: 'default' (the paper's), 'solo12', or a DH robot .yaml; "

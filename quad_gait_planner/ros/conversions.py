@@ -22,11 +22,11 @@ from std_msgs.msg import ColorRGBA, Header
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .gait import StepCommand
-from .planner import GaitPlan
-from .plant_sim import JointTrajectoryTarget, PlantEvent
-from .robot_model import RobotModel
-from .robot_spec import LEG_NAMES
+from ..gait.crawl import StepCommand
+from ..planning.planner import GaitPlan
+from ..sim.plant import JointTrajectoryTarget, PlantEvent
+from ..model.robot_model import RobotModel
+from ..model.robot_file import LEG_NAMES
 
 
 def command_from_msg(msg: StepCommandMsg) -> StepCommand:

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .kinematics import LegGeometry, UnreachableError, solve_leg_ik
-from .robot_model import RobotModel
+from ..model.kinematics import LegGeometry, UnreachableError, solve_leg_ik
+from ..model.robot_model import RobotModel
 
 
 @dataclass(frozen=True)

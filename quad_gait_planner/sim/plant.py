@@ -50,9 +50,9 @@ from typing import Any, Callable, Optional, Sequence
 import numpy as np
 import pinocchio as pin
 
-from . import quintic
-from .robot_model import RobotModel
-from .robot_spec import LEG_NAMES
+from ..gait import quintic
+from ..model.robot_model import RobotModel
+from ..model.robot_file import LEG_NAMES
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 

@@ -26,7 +26,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from .gait import StepCommand
+from ..gait.crawl import StepCommand
 
 FEATURE_WEIGHTS = np.array([1.0, 0.01, 1.0])
 """Weights of the relative differences in (length, height, step duration) for the nearest

@@ -25,9 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .motion import WholeBodyMotion
-from .plant_sim import ContactSchedule, JointTrajectoryTarget
-from .robot_model import RobotModel
+from ..gait.motion import WholeBodyMotion
+from ..sim.plant import ContactSchedule, JointTrajectoryTarget
+from ..model.robot_model import RobotModel
 
 FEEDFORWARD_MODES = ("controls", "inverse_dynamics")
 

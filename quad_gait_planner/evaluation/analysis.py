@@ -27,12 +27,12 @@ from typing import Callable, Optional, Sequence
 
 import numpy as np
 
-from .gait import GaitState, StepCommand, cycle_segments, sample_cycle
-from .kinematics import leg_reach_residuals
-from .planner import Planner, PlannerConfig
-from .robot_model import RobotModel
-from .support_polygon import SupportPolygon
-from .zmp import zmp_trajectory
+from ..gait.crawl import GaitState, StepCommand, cycle_segments, sample_cycle
+from ..model.kinematics import leg_reach_residuals
+from ..planning.planner import Planner, PlannerConfig
+from ..model.robot_model import RobotModel
+from ..gait.support_polygon import SupportPolygon
+from ..gait.zmp import zmp_trajectory
 
 PAPER_A = 0.701005
 """The paper's eq. 20 constant term [-] (its robot, its step duration)."""

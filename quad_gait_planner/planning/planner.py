@@ -14,17 +14,17 @@ from typing import Any, Optional
 import numpy as np
 import pinocchio as pin
 
-from .gait import (SEQUENCES, GaitState, SampledCycle, StepCommand, cycle_segments, end_state,
+from ..gait.crawl import (SEQUENCES, GaitState, SampledCycle, StepCommand, cycle_segments, end_state,
                    keypoint_columns, sample_cycle)
 from .batch_eval import BatchFunction
 from .codegen import compiled
-from .kinematics import UnreachableError, leg_geometries, leg_reach_residuals
-from .motion import WholeBodyMotion
+from ..model.kinematics import UnreachableError, leg_geometries, leg_reach_residuals
+from ..gait.motion import WholeBodyMotion
 from .nlp import GaitNlp, NlpOptions, NlpResult
-from .robot_model import RobotModel, load_robot
-from .robot_spec import LEG_NAMES
+from ..model.robot_model import RobotModel, load_robot
+from ..model.robot_file import LEG_NAMES
 from .symbolic_model import keypoint_function
-from .trajectory_points import quintic_points
+from ..gait.trajectory_points import quintic_points
 
 
 KNEE_REACH_COLUMNS = [k for k in range(12) if k % 3]

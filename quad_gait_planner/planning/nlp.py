@@ -39,14 +39,14 @@ from types import SimpleNamespace
 import casadi as ca
 import numpy as np
 
-from .gait import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand, cycle_keypoints_batch,
+from ..gait.crawl import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand, cycle_keypoints_batch,
                    cycle_segments, keypoint_columns)
 from .batch_eval import BatchFunction
 from .codegen import compiled
-from .kinematics import LegGeometry
-from .robot_model import RobotModel
-from .robot_spec import LEG_NAMES
-from .support_polygon import SupportPolygon
+from ..model.kinematics import LegGeometry
+from ..model.robot_model import RobotModel
+from ..model.robot_file import LEG_NAMES
+from ..gait.support_polygon import SupportPolygon
 from .symbolic_model import keypoint_function
 
 SEGMENTS_PER_CYCLE = PHASES_PER_STEP * len(LEG_NAMES)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from .robot_model import RobotModel
+from ..model.robot_model import RobotModel
 
 GRAVITY = 9.81
 """[m/s^2], pinocchio's default model gravity magnitude."""

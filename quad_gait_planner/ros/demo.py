@@ -22,11 +22,11 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from .node_processes import node_output, start_node, stop_node
-from .recorder_node import DEMO_TOPICS, McapRecorder
-from .robot_model import load_robot
-from .robot_summary import print_summary
-from .ros_conversions import seconds_of, stance_from_mask
-from .support_polygon import SupportPolygon
+from .recording import DEMO_TOPICS, McapRecorder
+from ..model.robot_model import load_robot
+from ..model.summary import print_summary
+from .conversions import seconds_of, stance_from_mask
+from ..gait.support_polygon import SupportPolygon
 
 DEFAULT_COMMANDS = {
     "default": [(0.2, 0.05, 0.05), (0.2, 0.05, 0.05), (0.16, 0.04, 0.05), (0.2, 0.06, 0.05)],

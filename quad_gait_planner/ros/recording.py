@@ -3,30 +3,25 @@ Foxglove Studio and ``ros2 bag`` open.
 
 ``McapRecorder(node, path, topics)`` subscribes an existing node to each (topic, type) pair and
 writes every message it receives, as received (serialized CDR, ``raw=True``), with the wall-clock
-receive time as log_time.  Run on its own::
-
-    python -m quad_gait_planner.recorder_node --out run.mcap    # records DEFAULT_TOPICS until SIGINT
+receive time as log_time.  The ``recorder`` executable (``ros.nodes.recorder``) records
+DEFAULT_TOPICS on its own.
 
 The planner and plant nodes record their own published topics the same way when their parameter
 ``mcap_path`` (MCAP_PATH_PARAMETER) is set: ``record_published``.
 """
 from __future__ import annotations
 
-import argparse
 import importlib
 import os
-import sys
 import time
 from pathlib import Path
 
-import rclpy
 from ament_index_python.packages import get_package_share_directory
 from geometry_msgs.msg import PointStamped
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 from nav_msgs.msg import Odometry, Path as PathMsg
 from quad_gait_msgs.msg import ContactState, GaitPlan, PlantStatus, StepCommand
-from rclpy.executors import ExternalShutdownException
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from rosidl_parser.definition import AbstractNestedType, NamespacedType
@@ -34,7 +29,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from .ros_parameters import ParameterSpec
+from .parameters import ParameterSpec
 
 DEMO_TOPICS = [
     ("step_command", StepCommand), ("gait_plan", GaitPlan), ("joint_trajectory", JointTrajectory),
@@ -176,33 +171,3 @@ def close_recording(node, recorder: McapRecorder | None) -> None:
         recorder.close()
         # print, not the node's logger: after SIGINT the context is gone and rosout would complain
         print(f"[{node.get_name()}] wrote {recorder.count} messages to {recorder.path}", flush=True)
-
-
-def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv if argv is None else argv)
-    parser = argparse.ArgumentParser(prog="recorder", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("out/recording.mcap"), help="MCAP file to write")
-    args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
-    node = recorder = None
-    try:
-        node = rclpy.create_node("recorder")
-        recorder = McapRecorder(node, args.out, DEFAULT_TOPICS)
-        node.get_logger().info(f"recording {len(DEFAULT_TOPICS)} topics to {os.path.abspath(args.out)}")
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if recorder is not None:
-            recorder.close()
-            print(f"wrote {recorder.count} messages to {recorder.path}", flush=True)
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -20,11 +20,11 @@ from typing import Optional
 import numpy as np
 import pinocchio as pin
 
-from .execution import cop_margins
-from .plant_sim import (STATUS_OK, ContactSchedule, EventKind, JointTrajectoryTarget, PlantConfig,
+from ..sim.execution import cop_margins
+from ..sim.plant import (STATUS_OK, ContactSchedule, EventKind, JointTrajectoryTarget, PlantConfig,
                         PlantSimulator)
-from .planner import GaitPlan
-from .robot_model import RobotModel
+from ..planning.planner import GaitPlan
+from ..model.robot_model import RobotModel
 
 ROOT_JOINT = 1
 """pinocchio joint id of the free-flyer: the inertia on it is the body's."""

@@ -25,10 +25,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
-from .live_view import LiveView
-from .robot_model import load_robot
-from .robot_spec import LEG_NAMES
-from .ros_parameters import ParameterSpec, declare, run_node
+from ...viz.live_view import LiveView
+from ...model.robot_model import load_robot
+from ...model.robot_file import LEG_NAMES
+from ..parameters import ParameterSpec, declare, run_node
 
 PARAMETERS = (
     ParameterSpec("robot", "default", "robot: 'default' (the paper's), 'solo12', or a DH robot .yaml; "

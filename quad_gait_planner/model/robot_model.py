@@ -17,7 +17,7 @@ import numpy as np
 import pinocchio as pin
 
 from .dh import dh_transform, mount_transform
-from .robot_spec import (CONFIG_DIR, JOINT_KINDS, LEG_NAMES, DHRobotSpec, RobotSpecError,
+from .robot_file import (CONFIG_DIR, JOINT_KINDS, LEG_NAMES, DHRobotSpec, RobotSpecError,
                          load_dh_robot, read_yaml)
 
 ROBOT_NAMES: tuple[str, ...] = ("default", "solo12")

@@ -25,7 +25,7 @@ import numpy as np
 
 from .analysis import (PAPER_A, PAPER_B, PAPER_WINDOWS, PeakFit, RobotAnalysis,
                        ZmpRoute, analysis_record, analyze_robot, window_record)
-from .robot_model import ROBOT_NAMES
+from ..model.robot_model import ROBOT_NAMES
 
 
 def _cm(value: float) -> str:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .robot_spec import DHRow, LegSpec
+from .robot_file import DHRow, LegSpec
 
 
 def dh_transform(row: DHRow, q: float) -> np.ndarray:

@@ -12,9 +12,9 @@ from typing import Any, NamedTuple, Optional
 
 import numpy as np
 
-from .plant_sim import ContactSchedule, EventKind, JointTrajectoryTarget, PlantConfig
-from .robot_model import RobotModel
-from .support_polygon import SupportPolygon
+from .plant import ContactSchedule, EventKind, JointTrajectoryTarget, PlantConfig
+from ..model.robot_model import RobotModel
+from ..gait.support_polygon import SupportPolygon
 
 _LEG_WEIGHTS = np.array([1, 2, 4, 8])
 

@@ -7,10 +7,10 @@ from typing import Any
 
 import numpy as np
 
-from .gait import gait_parameters
+from ..gait.crawl import gait_parameters
 from .planner import GaitPlan
-from .robot_model import RobotModel
-from .robot_spec import LEG_NAMES
+from ..model.robot_model import RobotModel
+from ..model.robot_file import LEG_NAMES
 
 
 def _polygon_at(plan: GaitPlan, k: int) -> list[list[float]]:

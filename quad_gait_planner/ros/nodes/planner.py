@@ -32,13 +32,13 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from .gait import SEQUENCES, GaitState
-from .nlp import NlpOptions
-from .recorder_node import MCAP_PATH_PARAMETER, close_recording, record_published
-from .ros_parameters import ParameterSpec, declare, run_node
-from .planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
-from .warm_starts import WarmStartMemory
-from .ros_conversions import (base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg,
+from ...gait.crawl import SEQUENCES, GaitState
+from ...planning.nlp import NlpOptions
+from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
+from ..parameters import ParameterSpec, declare, run_node
+from ...planning.planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
+from ...planning.warm_starts import WarmStartMemory
+from ..conversions import (base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg,
                               zmp_markers)
 
 PARAMETERS = (

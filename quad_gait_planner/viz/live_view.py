@@ -31,8 +31,8 @@ import numpy as np
 import pinocchio as pin
 import viser
 
-from .robot_model import RobotModel
-from .support_polygon import SupportPolygon
+from ..model.robot_model import RobotModel
+from ..gait.support_polygon import SupportPolygon
 
 NODE_NAMES: tuple[str, ...] = ("/ground", "/robot", "/robot/base", "/robot/legs", "/robot/feet",
                                "/support_polygon", "/planned_zmp", "/measured_zmp", "/body_path")

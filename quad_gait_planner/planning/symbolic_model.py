@@ -19,8 +19,8 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from .kinematics import LegGeometry, leg_ik_expression, leg_reach_residuals
-from .robot_model import RobotModel
+from ..model.kinematics import LegGeometry, leg_ik_expression, leg_reach_residuals
+from ..model.robot_model import RobotModel
 
 _REVOLUTE_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0),
                   "JointModelRZ": (0.0, 0.0, 1.0)}

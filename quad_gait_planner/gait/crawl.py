@@ -28,8 +28,8 @@ import numpy as np
 import pinocchio as pin
 
 from .bezier import quintic_control_points, quintic_eval
-from .robot_model import RobotModel
-from .robot_spec import LEG_NAMES
+from ..model.robot_model import RobotModel
+from ..model.robot_file import LEG_NAMES
 from .support_polygon import SupportPolygon
 
 SEQUENCES: dict[str, tuple[str, ...]] = {
