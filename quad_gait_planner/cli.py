@@ -35,7 +35,7 @@ def _plan(args: argparse.Namespace) -> int:
               f"{plan.iterations} iterations, {plan.solve_time * 1000:.0f} ms [{plan.solver_status}]")
         state, warm_start = plan.end_state, plan.warm_start
     if args.json:
-        write_json(plans[0], planner.robot, Path(args.json))
+        write_json(plans, planner.robot, Path(args.json))
         print(f"wrote {args.json}")
     if args.plot and any(p.success for p in plans):
         plot_plan(plans, Path(args.plot), f"{planner.robot.name}, sequence {args.sequence}: "
@@ -57,7 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     plan.add_argument("--cycles", type=int, default=1, help="consecutive cycles of this command")
     plan.add_argument("--margin", type=float, default=NlpOptions().zmp_margin,
                       help="required ZMP margin inside the support polygon [m]")
-    plan.add_argument("--json", help="write the first cycle's plan here")
+    plan.add_argument("--json", help="write the planned cycles here (README: the JSON plan)")
     plan.add_argument("--plot", help="write the ZMP route plot (PNG) here")
     commands.add_parser("analyze", help="reproduce the paper's analyses (quad-gait analyze --help)")
     argv = sys.argv[1:] if argv is None else argv

@@ -32,6 +32,7 @@ def _command_line() -> list[str]:
 
 RUNS = {
     "default": ["--length", "0.2", "--height", "0.05", "--speed", "0.05"],
+    "three_cycles": ["--length", "0.2", "--height", "0.05", "--speed", "0.05", "--cycles", "3"],
     "solo12": ["--robot", "solo12", "--length", "0.12", "--height", "0.04", "--speed", "0.03"],
     "infeasible": ["--length", "0.2", "--height", "0.05", "--speed", "0.2"],
     "bad_length": ["--length", "-1", "--height", "0.05", "--speed", "0.05"],
@@ -68,13 +69,23 @@ def _strict_json(path: Path) -> dict:
     return json.loads(path.read_text(), parse_constant=refuse)
 
 
-def _check_plan_document(document: dict, robot_joint_prefix: str) -> None:
+def _check_walk_document(document: dict, robot_joint_prefix: str, cycles: int = 1) -> None:
     assert document["success"] is True and document["reason"] == "ok"
     assert document["leg_names"] == list(LEG_NAMES) == ["lf", "rf", "lh", "rh"]
     names = document["joint_names"]
     assert len(names) == 12 and names[0].startswith(robot_joint_prefix)
+    assert len(document["cycles"]) == cycles
+    start = 0.0
+    for cycle in document["cycles"]:
+        assert cycle["start_time"] == pytest.approx(start, abs=1e-9)
+        _check_cycle(cycle, document["command"])
+        start = cycle["samples"]["time"][-1]
+
+
+def _check_cycle(document: dict, command: dict) -> None:
+    assert document["success"] is True and document["reason"] == "ok"
     samples = document["samples"]
-    time = np.array(samples["time"])
+    time = np.array(samples["time"]) - document["start_time"]
     count = len(time)
     T = document["parameters"]["step_duration"]
     assert count == int(round(4 * T * 100)) + 1 and time[0] == 0.0
@@ -107,15 +118,14 @@ def _check_plan_document(document: dict, robot_joint_prefix: str) -> None:
     assert 0.1 <= parameters["per"] <= 0.9 and parameters["yh"] >= 0.0
     table = parameters["table2_first_step"]
     assert set(table) == TABLE2
-    command = document["command"]
     assert table["xh"] == pytest.approx(command["length"] / 4)
     assert table["xh1"] == pytest.approx(parameters["per"] * command["length"] / 4)
     assert table["xal"] == pytest.approx(command["length"]) and table["zal"] == pytest.approx(command["height"])
     assert T == pytest.approx(command["length"] / (4 * command["speed"]))
     solver = document["solver"]
     assert solver["status"] == "Solve_Succeeded"
-    assert isinstance(solver["iterations"], int) and solver["iterations"] > 0
-    assert solver["solve_time"] > 0.0
+    assert isinstance(solver["iterations"], int) and solver["iterations"] >= 0
+    assert solver["solve_time"] >= 0.0
     assert document["max_feasible_speed"] is None
 
 
@@ -126,8 +136,25 @@ def test_plan_writes_the_documented_json(runs) -> None:
     document = _strict_json(json_path)
     assert document["robot"] == "default" and document["sequence"] == "B"
     assert document["command"] == {"length": 0.2, "height": 0.05, "speed": 0.05}
-    _check_plan_document(document, "lf_")
+    _check_walk_document(document, "lf_")
+    assert document["cycles"][0]["solver"]["iterations"] > 0, "planned from standing: solved"
     assert document["joint_names"] == [f"{leg}_{joint}" for leg in LEG_NAMES for joint in ("haa", "hfe", "kfe")]
+
+
+def test_plan_writes_every_cycle_joined_end_to_start(runs) -> None:
+    completed, json_path, _ = runs["three_cycles"]
+    assert completed.returncode == 0, completed.stdout + completed.stderr
+    assert "cycle 3: per = " in completed.stdout
+    document = _strict_json(json_path)
+    _check_walk_document(document, "lf_", cycles=3)
+    later = [cycle["solver"]["iterations"] for cycle in document["cycles"][1:]]
+    assert later == [0, 0], "a repeated command from its own end state is the previous plan moved on"
+    for before, after in zip(document["cycles"], document["cycles"][1:]):
+        for field in ("time", "base_position", "joint_positions", "joint_velocities", "foot_positions"):
+            np.testing.assert_allclose(after["samples"][field][0], before["samples"][field][-1], atol=1e-9,
+                                       err_msg=field)
+    first, last = document["cycles"][0]["samples"], document["cycles"][-1]["samples"]
+    assert last["base_position"][-1][0] - first["base_position"][0][0] == pytest.approx(0.6, abs=1e-6)
 
 
 def test_plan_writes_a_plot(runs) -> None:
@@ -143,7 +170,7 @@ def test_solo12_uses_its_urdf_joint_names(runs) -> None:
     document = _strict_json(json_path)
     assert document["joint_names"] == [f"{leg}_{joint}" for leg in ("FL", "FR", "HL", "HR")
                                        for joint in ("HAA", "HFE", "KFE")]
-    _check_plan_document(document, "FL_")
+    _check_walk_document(document, "FL_")
     assert plot_path.stat().st_size > 10_000
 
 
@@ -154,7 +181,7 @@ def test_infeasible_command_exits_non_zero_with_the_reason(runs) -> None:
     assert "largest feasible speed" in completed.stdout
     document = _strict_json(json_path)
     assert document["success"] is False and "zmp" in document["reason"]
-    speed = document["max_feasible_speed"]
+    speed = document["cycles"][0]["max_feasible_speed"]
     assert isinstance(speed, float) and 0.0 < speed < 0.2 and math.isfinite(speed)
     assert not plot_path.exists()
 
@@ -166,7 +193,7 @@ def test_bad_command_exits_non_zero_naming_the_field(runs, run, field) -> None:
     assert f"rejected: {field}:" in completed.stdout, completed.stdout
     document = _strict_json(json_path)
     assert document["success"] is False and document["reason"].startswith(f"{field}:")
-    assert document["solver"]["iterations"] == 0
+    assert document["cycles"][0]["solver"]["iterations"] == 0
 
 
 def test_argument_that_is_not_a_number_is_refused(runs) -> None:

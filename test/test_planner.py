@@ -16,7 +16,7 @@ from planning_fixtures import (COMMANDS, DEFAULT_COMMAND, INFEASIBLE_COMMAND, ch
 from quad_gait_planner.gait.crawl import (SEQUENCES, SampledCycle, StepCommand, cycle_segments, end_state,
                                     sample_cycle)
 from quad_gait_planner.gait.motion import whole_body_motion
-from quad_gait_planner.planning.plan_io import plan_to_dict
+from quad_gait_planner.planning.plan_io import walk_to_dict
 from quad_gait_planner.planning.planner import CommandError, Planner, PlannerConfig
 from quad_gait_planner.gait.support_polygon import SupportPolygon
 from quad_gait_planner.gait.zmp import zmp_trajectory
@@ -140,10 +140,10 @@ def test_solo12_plans_with_its_urdf_joint_names() -> None:
     model = planner.robot.model
     urdf_names = [model.names[j] for leg in planner.robot.leg_joint_ids for j in leg]
     assert urdf_names[:3] == ["FL_HAA", "FL_HFE", "FL_KFE"]
-    document = plan_to_dict(plan, planner.robot)
+    document = walk_to_dict([plan], planner.robot)
     assert document["joint_names"] == urdf_names
     assert document["robot"] == planner.robot.name
-    assert np.array(document["samples"]["joint_positions"]).shape == (len(plan.samples.time), 12)
+    assert np.array(document["cycles"][0]["samples"]["joint_positions"]).shape == (len(plan.samples.time), 12)
 
 
 # --- an infeasible command -------------------------------------------------------------------------

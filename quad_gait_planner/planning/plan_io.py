@@ -22,25 +22,23 @@ def _polygons(plan: GaitPlan) -> list[list[list[float]]]:
     return [_polygon_at(plan, k) for k in range(len(plan.samples.time))]
 
 
-def plan_to_dict(plan: GaitPlan, robot: RobotModel) -> dict[str, Any]:
-    """Everything in a plan as plain JSON types (SI units, world frame, quaternion x y z w)."""
-    command = plan.command
+def cycle_to_dict(plan: GaitPlan, robot: RobotModel) -> dict[str, Any]:
+    """One cycle's plan as plain JSON types (SI units, world frame, quaternion x y z w; times
+    from the start of the first cycle of the chain)."""
     result: dict[str, Any] = {
-        "robot": robot.name, "sequence": plan.sequence,
-        "command": {"length": command.length, "height": command.height, "speed": command.speed},
         "success": plan.success, "reason": plan.reason,
         "solver": {"status": plan.solver_status, "iterations": plan.iterations,
                    "solve_time": plan.solve_time},
         "max_feasible_speed": plan.max_feasible_speed,
-        "joint_names": list(robot.joint_names), "leg_names": list(LEG_NAMES),
     }
     if not plan.success:
         return result
     previous_yh = abs(float(plan.start_state.body_position[1] - np.mean(plan.start_state.feet[:, 1])))
-    table = gait_parameters(command, plan.per, plan.yh, previous_yh)
+    table = gait_parameters(plan.command, plan.per, plan.yh, previous_yh)
     motion, samples = plan.motion, plan.samples
     joints_q, joints_v = robot.joint_q_indices(), robot.joint_v_indices()
     result.update({
+        "start_time": float(motion.time[0]),
         "parameters": {"per": plan.per, "yh": plan.yh, "step_duration": plan.step_duration,
                        "table2_first_step": table.__dict__},
         "min_margin": plan.min_margin, "recheck_margin": plan.recheck_margin,
@@ -61,10 +59,24 @@ def plan_to_dict(plan: GaitPlan, robot: RobotModel) -> dict[str, Any]:
     return result
 
 
-def write_json(plan: GaitPlan, robot: RobotModel, path: Path) -> None:
-    """Write the plan's JSON to ``path``."""
+def walk_to_dict(plans: list[GaitPlan], robot: RobotModel) -> dict[str, Any]:
+    """Consecutive cycles of one command as one document: what was planned, the outcome (the
+    last cycle's reason), and ``cycles`` in order, each starting where the one before ended (its
+    first sample repeats the previous cycle's last, at the same time)."""
+    command = plans[0].command
+    return {
+        "robot": robot.name, "sequence": plans[0].sequence,
+        "command": {"length": command.length, "height": command.height, "speed": command.speed},
+        "success": all(plan.success for plan in plans), "reason": plans[-1].reason,
+        "joint_names": list(robot.joint_names), "leg_names": list(LEG_NAMES),
+        "cycles": [cycle_to_dict(plan, robot) for plan in plans],
+    }
+
+
+def write_json(plans: list[GaitPlan], robot: RobotModel, path: Path) -> None:
+    """Write the cycles' JSON document to ``path`` (its folder made as needed)."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(plan_to_dict(plan, robot), indent=1))
+    Path(path).write_text(json.dumps(walk_to_dict(plans, robot), indent=1))
 
 
 def plot_plan(plans: list[GaitPlan], path: Path, title: str = "") -> None:
