@@ -7,10 +7,9 @@ so here the function is mapped over the sample count and evaluated through one, 
 sample per column of every input and output.
 
 A FunctionBuffer evaluates without holding Python's GIL, so a large batch is split into
-``chunks`` parts evaluated at once on as many threads: on these 2-core machines the 1 kHz
-re-check of a 4 s cycle (4,001 samples) took 4.9-6.5 ms instead of 8.1-11.2 ms in 8 of 10 runs
-(in the other two a single thread was already as fast), and about as long as on one thread
-(within 5 %) while a busy process held the other core.
+``chunks`` parts evaluated at once on as many threads: the 1 kHz re-check of a 4 s cycle
+(4,001 samples) then uses a free second core, and costs no more than one thread when that core
+is busy.
 """
 from __future__ import annotations
 
@@ -23,7 +22,7 @@ import numpy as np
 
 MIN_CHUNK = 1000
 """Samples per chunk below which a batch is not split: a thread's hand-over costs about as much
-as a few hundred samples (measured: no gain at 900 samples, a loss at 461)."""
+as several hundred samples, so smaller batches gain nothing from a split."""
 DEFAULT_CHUNKS = min(2, os.cpu_count() or 1)
 
 _pool: ThreadPoolExecutor | None = None

@@ -11,9 +11,6 @@ plan's answer costs 4-7 iterations when the command changed and 0-2 when it did 
 - a new command starts from the nearest remembered command's answer, nearest in stride length
   and step duration (relative differences), the swing height only breaking ties: the answer
   follows the body's motion, which length and duration set, and hardly the swing foot's height.
-  Over 54 new commands of varied streams (default robot) this took 3.6 SQP iterations, against
-  4.7 with the height weighted as the others and 4.3 with (per, yh) from a least-squares fit
-  over the remembered answers, as before (Solo-12: 3.0, 3.4 and 2.7).
 
 Data only: the caller keeps one memory per robot and sequence and passes the warm start to
 ``Planner.plan``.  The most recently planned ``capacity`` commands are kept, each with its

@@ -78,8 +78,8 @@ def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | No
     try:
         node = make_node()
         # What start-up built (robot model, compiled functions, NLPs, message types) lives as long
-        # as the node: frozen, the collector's full passes no longer scan it.  Unfrozen, such a
-        # pass took ~25 ms, in 2 of 20 plans, in the middle of answering a command.
+        # as the node: frozen, the collector's full passes skip it, so that no ~25 ms pass falls
+        # in the middle of answering a command.
         gc.freeze()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):

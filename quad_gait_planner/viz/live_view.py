@@ -2,7 +2,7 @@
 
 viser (PyPI) serves its own three.js client on a local port, so the view needs no internet and
 no ROS: this module takes plain arrays (configurations, contact flags, ZMP points) and keeps a
-viser scene up to date.  The ``viewer`` node (viewer_node.py) feeds it from the topics.
+viser scene up to date.  The ``viewer`` node (``ros/nodes/viewer.py``) feeds it from the topics.
 
 The scene, in the world frame (the planner's ``odom``; REP 103: x forward, y left, z up, the
 ground at z = 0; viser's own up axis is +z too).  The names are viser scene-tree paths, which

@@ -7,10 +7,11 @@ Topics (relative, so remappable), all in:
     gait_plan      quad_gait_msgs/GaitPlan      each plan's ZMP route (successful plans only)
 
 Open ``http://<host>:<port>/`` (logged at start; when the port is taken, viser takes the next
-free one, and port 0 asks the system for any free port).  The scene (live_view.py) is redrawn at
-update_rate [Hz] wall-clock with the newest state, whatever rate the messages come at: a plant
-running faster than real time shows its latest pose, while the routes keep every sample.  The
-routes are resent whole (up to trail_length points each), so less often: route_rate [Hz].
+free one, and port 0 asks the system for any free port).  The scene (``viz/live_view.py``) is
+redrawn at update_rate [Hz] wall-clock with the newest state, whatever rate the messages come
+at: a plant running faster than real time shows its latest pose, while the routes keep every
+sample.  The routes are resent whole (up to trail_length points each), so less often:
+route_rate [Hz].
 """
 from __future__ import annotations
 
@@ -111,7 +112,7 @@ class ViewerNode(Node):
         self.create_subscription(GaitPlanMsg, "gait_plan", self.on_gait_plan, reliable)
         self.create_timer(1.0 / p["update_rate"], self.on_timer)
         self.ticks, self.route_every = 0, max(1, round(p["update_rate"] / p["route_rate"]))
-        # test_viewer_browser.py and demo_node.py (--view) read the address from this line: keep its form.
+        # test_viewer_browser.py and ros/demo.py (--view) read the address from this line: keep its form.
         self.get_logger().info(f"live view of robot {self.robot.name} at "
                                f"http://{self.server.get_host()}:{self.server.get_port()}/")
 
