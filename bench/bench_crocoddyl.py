@@ -40,8 +40,10 @@ sys.path.insert(0, str(ROOT))
 
 from quad_gait_planner.gait.crawl import GaitState, StepCommand  # noqa: E402
 from quad_gait_planner.sim.execution import Execution, PlanSchedule, planned_feedforward  # noqa: E402
-from quad_gait_planner.sim.plant import (ContactSchedule, JointTrajectoryTarget,  # noqa: E402
-                                         PlantConfig, PlantSimulator)
+from quad_gait_planner.sim.config import PlantConfig  # noqa: E402
+from quad_gait_planner.sim.contact_schedule import ContactSchedule  # noqa: E402
+from quad_gait_planner.sim.simulator import PlantSimulator  # noqa: E402
+from quad_gait_planner.sim.targets import JointTrajectoryTarget  # noqa: E402
 from quad_gait_planner.planning.planner import Planner, PlannerConfig  # noqa: E402
 from quad_gait_planner.gait.support_polygon import SupportPolygon  # noqa: E402
 from quad_gait_planner.evaluation.trajectory_replay import (ShootingSolution, knot_motion,  # noqa: E402

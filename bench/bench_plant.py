@@ -25,8 +25,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from quad_gait_planner.gait.crawl import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.sim.plant import (ContactSchedule, JointTrajectoryTarget,  # noqa: E402
-                                         PlantConfig, PlantSimulator)
+from quad_gait_planner.sim.config import PlantConfig  # noqa: E402
+from quad_gait_planner.sim.contact_schedule import ContactSchedule  # noqa: E402
+from quad_gait_planner.sim.simulator import PlantSimulator  # noqa: E402
+from quad_gait_planner.sim.targets import JointTrajectoryTarget  # noqa: E402
 from quad_gait_planner.planning.planner import Planner, PlannerConfig  # noqa: E402
 from quad_gait_planner.model.robot_model import ROBOT_NAMES  # noqa: E402
 

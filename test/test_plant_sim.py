@@ -9,9 +9,12 @@ import pytest
 
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
 from quad_gait_planner.model.kinematics import solve_leg_ik
-from quad_gait_planner.sim.plant import (ContactSchedule, JointTrajectoryTarget, PlantConfig,
-                                         PlantSimulator, distribute_wrench, motion_feedforward,
-                                         support_weights)
+from quad_gait_planner.sim.config import PlantConfig
+from quad_gait_planner.sim.contact_schedule import ContactSchedule
+from quad_gait_planner.sim.feedforward import motion_feedforward
+from quad_gait_planner.sim.simulator import PlantSimulator
+from quad_gait_planner.sim.targets import JointTrajectoryTarget
+from quad_gait_planner.sim.wrench_distribution import distribute_wrench, support_weights
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 from quad_gait_planner.gait.support_polygon import SupportPolygon
 

@@ -5,7 +5,10 @@ import numpy as np
 import pytest
 
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
-from quad_gait_planner.sim.plant import ContactSchedule, JointTrajectoryTarget, PlantConfig, PlantSimulator
+from quad_gait_planner.sim.config import PlantConfig
+from quad_gait_planner.sim.contact_schedule import ContactSchedule
+from quad_gait_planner.sim.simulator import PlantSimulator
+from quad_gait_planner.sim.targets import JointTrajectoryTarget
 
 from planning_fixtures import planner_for
 

@@ -12,7 +12,7 @@ import pytest
 
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
 from quad_gait_planner.planning.planner import GaitPlan, Planner, PlannerConfig
-from quad_gait_planner.sim.plant import PlantSimulator
+from quad_gait_planner.sim.simulator import PlantSimulator
 from quad_gait_planner.evaluation.robustness import (ROOT_JOINT, ModelError, ModelErrorBounds, PreparedPlan,
                                           Scenario, critical_push, critical_sample,
                                           perturbed_model, run_trial)

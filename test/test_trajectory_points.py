@@ -9,7 +9,9 @@ import pytest
 from quad_gait_planner.gait import quintic
 from quad_gait_planner.sim.execution import Execution, PlanSchedule, QueuedTrajectory
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
-from quad_gait_planner.sim.plant import JointTrajectoryTarget, PlantConfig, PlantSimulator, default_gains
+from quad_gait_planner.sim.config import PlantConfig, default_gains
+from quad_gait_planner.sim.simulator import PlantSimulator
+from quad_gait_planner.sim.targets import JointTrajectoryTarget
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 from quad_gait_planner.gait.trajectory_points import quintic_points
 

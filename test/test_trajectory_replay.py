@@ -8,7 +8,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from quad_gait_planner.sim.plant import PlantConfig, PlantSimulator
+from quad_gait_planner.sim.config import PlantConfig
+from quad_gait_planner.sim.simulator import PlantSimulator
 from quad_gait_planner.model.robot_model import load_robot
 from quad_gait_planner.evaluation.trajectory_replay import (ShootingSolution, hold_controls, knot_motion,
                                                  replay_trajectory)

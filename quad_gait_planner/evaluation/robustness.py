@@ -21,8 +21,11 @@ import numpy as np
 import pinocchio as pin
 
 from ..sim.execution import cop_margins
-from ..sim.plant import (STATUS_OK, ContactSchedule, EventKind, JointTrajectoryTarget, PlantConfig,
-                        PlantSimulator)
+from ..sim.config import PlantConfig
+from ..sim.contact_schedule import ContactSchedule
+from ..sim.events import STATUS_OK, EventKind
+from ..sim.simulator import PlantSimulator
+from ..sim.targets import JointTrajectoryTarget
 from ..planning.planner import GaitPlan
 from ..model.robot_model import RobotModel
 

@@ -26,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..gait.motion import WholeBodyMotion
-from ..sim.plant import ContactSchedule, JointTrajectoryTarget
+from ..sim.contact_schedule import ContactSchedule
+from ..sim.targets import JointTrajectoryTarget
 from ..model.robot_model import RobotModel
 
 FEEDFORWARD_MODES = ("controls", "inverse_dynamics")

@@ -24,7 +24,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..gait.crawl import StepCommand
 from ..planning.planner import GaitPlan
-from ..sim.plant import JointTrajectoryTarget, PlantEvent
+from ..sim.events import PlantEvent
+from ..sim.targets import JointTrajectoryTarget
 from ..model.robot_model import RobotModel
 from ..model.robot_file import LEG_NAMES
 

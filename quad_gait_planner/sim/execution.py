@@ -12,7 +12,10 @@ from typing import Any, NamedTuple, Optional
 
 import numpy as np
 
-from .plant import ContactSchedule, EventKind, JointTrajectoryTarget, PlantConfig
+from .config import PlantConfig
+from .contact_schedule import ContactSchedule
+from .events import EventKind
+from .targets import JointTrajectoryTarget
 from ..model.robot_model import RobotModel
 from ..gait.support_polygon import SupportPolygon
 

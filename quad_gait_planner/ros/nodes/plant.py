@@ -56,7 +56,9 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from ...sim.execution import Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins
-from ...sim.plant import STATUS_OK, EventKind, PlantConfig, PlantEvent, PlantSimulator, default_gains
+from ...sim.config import PlantConfig, default_gains
+from ...sim.events import STATUS_OK, EventKind, PlantEvent
+from ...sim.simulator import PlantSimulator
 from ...model.robot_model import load_robot
 from ..conversions import (MeasuredZmpMarkers, PlantSampleMessages, clock_msg, plan_schedule_from_msg,
                               plant_event_text, plant_status_msg, route_point, seconds_of, split_stamps,
