@@ -20,7 +20,7 @@ BUILD_STAMP := install/.colcon-build.stamp
 
 MSG_PKG := msg_defs/quad_gait_msgs
 BUILD_INPUTS := package.xml setup.py setup.cfg resource/quad_gait_planner \
-	$(wildcard config/*.yaml) \
+	$(wildcard config/*.yaml) $(wildcard config/robots/*.yaml) \
 	$(MSG_PKG)/package.xml $(MSG_PKG)/CMakeLists.txt \
 	$(wildcard $(MSG_PKG)/msg/*.msg)
 

@@ -1,6 +1,6 @@
-"""Robot description files: the default robot's numbers, and bad input failing at load.
+"""Robot files: the default robot's numbers, Solo-12's URDF robot file, and bad input failing at load.
 
-Bad files are made by loading config/default_robot.yaml, mutating a copy and parsing it (or
+Bad DH files are made by loading config/robots/default.yaml, mutating a copy and parsing it (or
 writing it to a temporary file).  The copy is a JSON round trip rather than copy.deepcopy:
 the file's legs share their dh/links lists through a YAML anchor, and deepcopy would keep that
 sharing, so a change meant for one leg would show up in all of them.
@@ -8,6 +8,7 @@ sharing, so a change meant for one leg would show up in all of them.
 from __future__ import annotations
 
 import json
+import os
 import re
 from pathlib import Path
 
@@ -17,10 +18,11 @@ import pytest
 import yaml
 
 from quad_gait_planner.model import robot_file as robot_spec
-from quad_gait_planner.model.robot_model import build_dh_robot, load_robot
-from quad_gait_planner.model.robot_file import CONFIG_DIR, LEG_NAMES, RobotSpecError
+from quad_gait_planner.model.dh_robot import build_dh_robot
+from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
+from quad_gait_planner.model.robot_file import LEG_NAMES, ROBOTS_DIR, RobotSpecError
 
-DEFAULT_FILE = CONFIG_DIR / "default_robot.yaml"
+DEFAULT_FILE = ROBOTS_DIR / "default.yaml"
 
 
 def _raw() -> dict:
@@ -125,6 +127,22 @@ def _nonfinite_mount(raw):
     raw["legs"]["rh"]["mount"]["xyz"] = [-0.25, float("nan"), 0.0]
 
 
+def _mass_is_bool(raw):
+    raw["body"]["mass"] = True  # bool is an int in Python, but not a mass
+
+
+def _number_as_text(raw):
+    raw["legs"]["rf"]["standing"][1] = "0.63"
+
+
+def _misspelt_leg_key(raw):
+    raw["legs"]["lh"]["lower_limits"] = raw["legs"]["lh"].pop("lower_limit")
+
+
+def _misspelt_top_key(raw):
+    raw["bdy"] = raw.pop("body")
+
+
 BAD_INPUTS = [
     pytest.param(_negative_mass, r"legs\.lf\.links\[1\]\.mass", "positive", id="negative-mass"),
     pytest.param(_not_positive_definite, r"legs\.lh\.links\[2\]\.inertia", "positive definite",
@@ -132,10 +150,15 @@ BAD_INPUTS = [
     pytest.param(_not_symmetric, r"^body\.inertia", "symmetric", id="inertia-not-symmetric"),
     pytest.param(_short_dh_row, r"legs\.rf\.dh\[0\]", "4 numbers", id="dh-row-length"),
     pytest.param(_missing_body_mass, r"^body\.mass", "missing", id="missing-body-mass"),
-    pytest.param(_missing_leg, r"^robot\.legs", "['lf', 'lh', 'rf']", id="missing-leg"),
+    pytest.param(_missing_leg, r"^legs:", "['lf', 'lh', 'rf']", id="missing-leg"),
     pytest.param(_standing_outside_limits, r"legs\.lf\.standing", "limits", id="standing-outside"),
     pytest.param(_limits_inverted, r"legs\.lh\.lower_limit", "upper_limit", id="limits-inverted"),
     pytest.param(_nonfinite_mount, r"legs\.rh\.mount\.xyz", "finite", id="mount-nan"),
+    pytest.param(_mass_is_bool, r"^body\.mass", "expected a number, got True (bool)", id="mass-bool"),
+    pytest.param(_number_as_text, r"legs\.rf\.standing\[1\]", "got '0.63' (str)", id="number-as-text"),
+    pytest.param(_misspelt_leg_key, r"legs\.lh\.lower_limits", "did you mean 'lower_limit'?",
+                 id="unknown-leg-key"),
+    pytest.param(_misspelt_top_key, r"^bdy", "did you mean 'body'?", id="unknown-top-key"),
 ]
 
 
@@ -151,6 +174,7 @@ def test_bad_input_fails_at_parse(mutate, field: str, detail: str) -> None:
     assert re.search(field, message), message
     assert detail in message, message
     assert result is None  # nothing half-loaded: no value came back
+    assert "\n" not in message  # one line
     assert json.dumps(raw, sort_keys=True) == before  # and the input was not touched
     # A valid load straight afterwards still works and gives the intact robot.
     spec = robot_spec.parse_dh_robot(_raw())
@@ -165,8 +189,13 @@ def test_bad_input_fails_from_file(tmp_path: Path, mutate, field: str, detail: s
     path.write_text(yaml.safe_dump(raw))
     for loader in (robot_spec.load_dh_robot, load_robot):
         result = None
-        with pytest.raises(RobotSpecError, match=field):
+        with pytest.raises(RobotSpecError) as caught:
             result = loader(path) if loader is robot_spec.load_dh_robot else loader(str(path))
+        message = str(caught.value)
+        # The file's name first, then the field, as parse_dh_robot names it.
+        assert message.startswith("bad_robot.yaml: "), message
+        assert re.search(field.replace("^", "^bad_robot\\.yaml: "), message), message
+        assert detail in message and "\n" not in message, message
         assert result is None
     assert load_robot("default").total_mass == pytest.approx(30.0, abs=1e-12)
 
@@ -190,7 +219,7 @@ def test_yaml_syntax_error_names_the_file(tmp_path: Path) -> None:
 
 
 def test_not_a_mapping() -> None:
-    with pytest.raises(RobotSpecError, match=r"^robot: expected a mapping"):
+    with pytest.raises(RobotSpecError, match=r"^expected a mapping of robot fields, got \[1, 2, 3\]"):
         robot_spec.parse_dh_robot([1, 2, 3])
 
 
@@ -201,3 +230,189 @@ def test_unknown_robot_name(name: str) -> None:
     message = str(caught.value)
     assert message.startswith("robot:"), message
     assert repr(name) in message, message
+
+
+# --- the shipped robot files and where they are found ---------------------------------------
+
+
+def test_robot_names_are_the_shipped_files() -> None:
+    stems = tuple(sorted(path.stem for path in ROBOTS_DIR.glob("*.yaml")))
+    assert ROBOT_NAMES == stems
+    assert {"default", "solo12"} <= set(ROBOT_NAMES)
+    for name in ROBOT_NAMES:  # a shipped robot is called what its file is called
+        assert yaml.safe_load((ROBOTS_DIR / f"{name}.yaml").read_text())["name"] == name
+
+
+def test_config_dir_in_the_source_tree_and_installed(tmp_path: Path) -> None:
+    from ament_index_python.packages import get_package_share_directory
+
+    source = Path(robot_spec.__file__).resolve().parents[2] / "config"
+    assert robot_spec.CONFIG_DIR == source and robot_spec.ROBOTS_DIR == source / "robots"
+    # A module file with no config folder beside its package: the installed share folder.
+    installed = Path(get_package_share_directory("quad_gait_planner")) / "config"
+    assert robot_spec._find_config_dir(tmp_path / "site" / "quad_gait_planner" / "model" / "x.py") == installed
+    for name in ("default", "solo12"):
+        assert (installed / "robots" / f"{name}.yaml").read_text() == (source / "robots" / f"{name}.yaml").read_text()
+
+
+def test_foot_radius_lifts_the_standing_pose(tmp_path: Path, default_robot) -> None:
+    raw = _raw()
+    raw["foot_radius"] = 0.02
+    path = tmp_path / "round_feet.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    robot = load_robot(str(path))
+    assert robot.foot_radius == 0.02 and default_robot.foot_radius == 0.0
+    assert robot.q_standing[2] == pytest.approx(default_robot.q_standing[2] + 0.02, abs=1e-12)
+    _, feet, _ = _standing_points(robot)
+    np.testing.assert_allclose(feet[:, 2], 0.02, atol=1e-12)
+    raw["foot_radius"] = -0.01
+    path.write_text(yaml.safe_dump(raw))
+    with pytest.raises(RobotSpecError, match=r"^round_feet\.yaml: foot_radius: must be 0"):
+        load_robot(str(path))
+
+
+# --- Solo-12: a URDF robot file ----------------------------------------------------------------
+
+SOLO_FILE = ROBOTS_DIR / "solo12.yaml"
+
+
+def _solo_copy(folder: Path, *replacements: tuple[str, str], name: str = "solo12.yaml") -> Path:
+    """Solo-12's robot file in folder, each (old, new) replaced once (old must occur once)."""
+    text = SOLO_FILE.read_text()
+    for old, new in replacements:
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    path = folder / name
+    path.write_text(text)
+    return path
+
+
+def _without_legs() -> tuple[tuple[str, str], ...]:
+    lines = [line for line in SOLO_FILE.read_text().splitlines(keepends=True)
+             if line.startswith("legs:") or line.startswith("  lf:") or line.startswith("  rf:")
+             or line.startswith("  lh:") or line.startswith("  rh:")]
+    return tuple((line, "") for line in lines)
+
+
+def _same_robot(robot, reference, root_limits: bool = True) -> None:
+    model, expected = robot.model.copy(), reference.model
+    if not root_limits:  # example-robot-data bounds the free flyer's q to +-1, pinocchio does not
+        model.lowerPositionLimit[:7] = expected.lowerPositionLimit[:7]
+        model.upperPositionLimit[:7] = expected.upperPositionLimit[:7]
+    assert model == expected
+    assert robot.joint_names == reference.joint_names
+    assert robot.foot_frame_ids == reference.foot_frame_ids
+    assert robot.leg_joint_ids == reference.leg_joint_ids
+    for field in ("q_standing", "lower_limit", "upper_limit", "effort_limit", "velocity_limit"):
+        np.testing.assert_array_equal(getattr(robot, field), getattr(reference, field), err_msg=field)
+
+
+def test_solo12_file(solo12_robot) -> None:
+    spec = solo12_robot.spec
+    assert isinstance(spec, robot_spec.UrdfRobotSpec) and solo12_robot.dh_spec is None
+    assert spec.source.example_robot_data == "solo12" and spec.file == "solo12.yaml"
+    assert solo12_robot.name == "solo12" and solo12_robot.foot_radius == 0.0
+    assert solo12_robot.joint_names == tuple(f"{prefix}_{kind}" for prefix in ("FL", "FR", "HL", "HR")
+                                             for kind in ("HAA", "HFE", "KFE"))
+    model, joints = solo12_robot.model, solo12_robot.joint_q_indices()
+    np.testing.assert_array_equal(joints, np.arange(7, 19))
+    # The file's limits (front / hind triples) are the model's, written over the URDF's placeholders.
+    np.testing.assert_array_equal(solo12_robot.lower_limit, [-0.9, -1.8, -2.8] * 2 + [-0.9, -1.8, 0.05] * 2)
+    np.testing.assert_array_equal(solo12_robot.upper_limit, [0.9, 1.8, -0.05] * 2 + [0.9, 1.8, 2.8] * 2)
+    np.testing.assert_array_equal(model.lowerPositionLimit[joints], solo12_robot.lower_limit)
+    np.testing.assert_array_equal(model.upperPositionLimit[joints], solo12_robot.upper_limit)
+    np.testing.assert_array_equal(model.effortLimit[joints - 1], np.full(12, 2.7))
+    np.testing.assert_array_equal(model.velocityLimit[joints - 1], np.full(12, 30.0))
+    # The SRDF's standing joints, put on the ground.
+    reference = np.array(model.referenceConfigurations["standing"])
+    np.testing.assert_array_equal(solo12_robot.q_standing[7:], reference[7:])
+    _, feet, _ = _standing_points(solo12_robot)
+    assert min(feet[:, 2]) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_solo12_legs_found_from_the_urdf_names(tmp_path: Path, solo12_robot) -> None:
+    path = _solo_copy(tmp_path, *_without_legs())
+    assert "legs:" not in path.read_text() and "leg_prefixes" not in path.read_text()
+    _same_robot(load_robot(str(path)), solo12_robot)
+
+
+def test_solo12_from_urdf_files_by_relative_path(tmp_path: Path, solo12_robot) -> None:
+    from example_robot_data.robots_loader import ROBOTS
+
+    loader = ROBOTS["solo12"]()
+    urdf, srdf = Path(loader.df_path).resolve(), Path(loader.srdf_path).resolve()
+    folder = tmp_path / "robots"
+    folder.mkdir()
+    relative = {key: os.path.relpath(value, folder)
+                for key, value in (("urdf", urdf), ("srdf", srdf), ("root", urdf.parents[3]))}
+    path = _solo_copy(folder, ("example_robot_data: solo12", f"urdf: {relative['urdf']}\n  srdf: "
+                               f"{relative['srdf']}\n  package_root: {relative['root']}"))
+    robot = load_robot(str(path))
+    assert robot.spec.source.urdf == urdf and robot.spec.source.package_root == urdf.parents[3]
+    _same_robot(robot, solo12_robot, root_limits=False)
+
+
+URDF_BAD_FILES = [
+    pytest.param([("knee: FL_KFE", "knee: FL_KNE")],
+                 r"legs\.lf\.knee: no joint 'FL_KNE' in the URDF \(joints: FL_HAA, FL_HFE, FL_KFE, FR_HAA, .*HR_KFE\)$",
+                 id="misnamed-joint"),
+    pytest.param([("knee: FL_KFE", "knee: FR_KFE")],
+                 r"legs\.lf\.knee: joint 'FR_KFE' is not the knee joint of the foot 'FL_FOOT' \(its joints "
+                 r"from the base: FL_HAA, FL_HFE, FL_KFE\)", id="joint-of-another-leg"),
+    pytest.param([("foot: HR_FOOT", "foot: HR_TOE")],
+                 r"legs\.rh\.foot: no frame 'HR_TOE' in the URDF \(frames: .*HR_LOWER_LEG, HR_ANKLE, HR_FOOT\)$",
+                 id="misnamed-foot"),
+    pytest.param([("effort_limit:", "effort_limits:")],
+                 r"effort_limits: unknown key; did you mean 'effort_limit'\?", id="unknown-key"),
+    pytest.param([("hip_flexion: HL_HFE", "hip_flex: HL_HFE")],
+                 r"legs\.lh\.hip_flex: unknown key; did you mean 'hip_flexion'\?", id="unknown-leg-key"),
+    pytest.param([("kind: urdf", "kind: urdff")], r"kind: expected one of .*did you mean 'urdf'\?",
+                 id="unknown-kind"),
+    pytest.param([("foot_radius: 0.0", "foot_radius: true")],
+                 r"foot_radius: expected a number, got True \(bool\)", id="bool-radius"),
+    pytest.param([("effort_limit: [2.7, 2.7, 2.7]", "effort_limit: [2.7, yes, 2.7]")],
+                 r"effort_limit\[1\]: expected a number, got True \(bool\)", id="bool-limit"),
+    pytest.param([("upper_limit: {front: [0.9,", "upper_limit: {front: [-0.95,")],
+                 r"lower_limit: must be below upper_limit, lf\.haa has -0\.9 >= -0\.95", id="limits-reversed"),
+    pytest.param([("effort_limit: [2.7, 2.7, 2.7]", "effort_limit: {front: [2.7, 2.7, 2.7]}")],
+                 r"effort_limit\.hind: missing field", id="leg-values-half"),
+    pytest.param([("reference: standing", "joints: [0.0, 0.8, 1.6]")],
+                 r"standing: lf\.kfe = 1\.6 is outside the joint limits \[-2\.8, -0\.05\]", id="standing-outside"),
+    pytest.param([("reference: standing", "reference: sitting")],
+                 r"standing\.reference: no reference configuration 'sitting' in the SRDF \(has: standing, "
+                 r"straight_standing\)", id="unknown-reference"),
+    pytest.param([("reference: standing", "reference: standing\n  joints: [0.0, 0.8, -1.6]")],
+                 r"standing: give exactly one of reference", id="two-standing-sources"),
+    pytest.param([("example_robot_data: solo12", "example_robot_data: solo13")],
+                 r"model\.example_robot_data: no robot 'solo13' in example-robot-data \(robots: .*solo12",
+                 id="unknown-example-robot"),
+    pytest.param([("example_robot_data: solo12", "example_robot_data: ur5")],
+                 r"model: expected a free-flyer root and 12 one-DOF joints", id="not-a-quadruped"),
+    pytest.param([("example_robot_data: solo12", "urdf: urdf/missing.urdf")],
+                 r"model\.urdf: no file '.*/urdf/missing\.urdf'", id="missing-urdf"),
+    pytest.param([("name: solo12", "name: [solo")], r"not valid YAML at line \d+, column \d+", id="yaml-syntax"),
+]
+
+
+@pytest.mark.parametrize(("replacements", "field"), URDF_BAD_FILES)
+def test_bad_urdf_robot_file(tmp_path: Path, replacements, field: str) -> None:
+    path = _solo_copy(tmp_path, *replacements)
+    result = None
+    with pytest.raises(RobotSpecError) as caught:
+        result = load_robot(str(path))
+    message = str(caught.value)
+    assert result is None
+    assert "\n" not in message, message
+    assert re.match(r"solo12\.yaml: " + field, message), message
+
+
+def test_urdf_leg_order_must_be_the_planners(tmp_path: Path) -> None:
+    # ANYmal's URDF orders its legs LF, LH, RF, RH in q; the planner and the plant index q[7:] as
+    # lf, rf, lh, rh, so such a model is refused rather than planned wrongly.
+    path = tmp_path / "anymal.yaml"
+    path.write_text("kind: urdf\nname: anymal\nmodel: {example_robot_data: anymal}\n"
+                    "standing: {reference: standing}\n")
+    with pytest.raises(RobotSpecError) as caught:
+        load_robot(str(path))
+    assert re.match(r"anymal\.yaml: legs: the URDF orders the joints LF_HAA, LF_HFE, LF_KFE, LH_HAA, .* in q; ",
+                    str(caught.value)), str(caught.value)

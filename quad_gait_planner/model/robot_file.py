@@ -1,18 +1,66 @@
-"""Robot description files: load and validate them into frozen values.
+"""Robot files: one YAML file describes one robot; read and validate it into frozen values.
 
-A DH robot file (``config/default_robot.yaml``) describes the body and, per leg, the hip mount,
-the DH rows (paper eq. 1-2), the link inertias and the joint limits.  Everything is checked
-before anything is built, so a bad file fails at load with a message naming the field, and
-nothing is half-loaded.
+The shipped robots are ``config/robots/<name>.yaml`` (the name is the file's stem); any other
+robot file is loaded by its path.  Everything is checked before anything is built, and every
+error is a RobotSpecError of one line naming the file and the field, e.g.
+``solo12.yaml: legs.lf.knee: no joint 'FL_KNE' in the URDF (joints: FL_HAA, FL_HFE, ...)``.
+Unknown keys are refused (with a "did you mean"), numbers must be numbers (``true`` is not).
+
+Fields of every robot file::
+
+    kind:         dh | urdf
+    name:         the robot's name (non-empty string)
+    description:  free text (optional)
+    foot_radius:  radius [m] of the contact sphere centred on each foot frame; 0 for point feet
+                  (optional, default 0).  The standing pose is put on the ground with the lowest
+                  foot frame at this height.
+    templates:    anything, ignored: a place for YAML anchors (&name) that other fields reuse
+
+Leg values (joint angles and limits) are three numbers per leg in the order hip abduction
+(haa), hip flexion (hfe), knee (kfe), given as one triple for all legs, as
+``{front: [..], hind: [..]}`` or as ``{lf: [..], rf: [..], lh: [..], rh: [..]}``.  Legs are
+always lf, rf, lh, rh (left-front, right-front, left-hind, right-hind).
+
+``kind: dh`` -- built in code from Denavit-Hartenberg rows (paper eq. 1-2)::
+
+    body:          {mass [kg], com [m], inertia [kg m^2]: 3x3 about the COM}, body frame
+    legs:          lf, rf, lh, rh, each with
+      mount:       {xyz [m], rpy [rad]}: DH frame 0 in the body frame
+      dh:          3 rows [theta_offset rad, d m, a m, alpha rad]
+      links:       3 x {mass, com, inertia}, each in DH frame i
+      standing, lower_limit, upper_limit [rad], effort_limit [N m], velocity_limit [rad/s]:
+                   3 numbers each
+
+``kind: urdf`` -- a URDF model under a free-flyer root, with 12 one-DOF leg joints::
+
+    model:         {example_robot_data: <robot name>}
+                   or {urdf: <file>, package_root: <folder>, srdf: <file>} (package_root, the
+                   folder package:// URIs resolve in, and srdf are optional; relative paths are
+                   resolved from the robot file's folder).  The planner uses only kinematics
+                   and inertias: a urdf file's meshes are not loaded (package_root is kept in the
+                   spec for tools that draw them).
+    leg_prefixes:  {lf: FL, rf: FR, lh: HL, rh: HR}: the URDF's leg name prefixes (optional;
+                   LF/RF/LH/RH, FL/FR/HL/HR and FL/FR/RL/RR are tried in turn)
+    legs:          lf, rf, lh, rh (each optional), each with (each optional)
+                   {hip_abduction, hip_flexion, knee: joint names, foot: frame name}.  The foot
+                   defaults to the frame named <prefix>_foot (any case), the joints to the
+                   three joints between the base and the foot; given names must be exactly those.
+    standing:      {reference: <SRDF reference configuration name>} or {joints: leg values [rad]}
+                   (joints: the base level at x = y = 0); either way put on the ground.
+    lower_limit, upper_limit [rad], effort_limit [N m], velocity_limit [rad/s]: leg values, each
+                   optional: where omitted the URDF's limits are kept.
 """
 from __future__ import annotations
 
+import difflib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Optional, Union
 
 import numpy as np
 import yaml
+
+from .spec_fields import RobotSpecError, mapping, number, positive, require, shown, text, vector
 
 LEG_NAMES: tuple[str, ...] = ("lf", "rf", "lh", "rh")
 """Leg order used everywhere (crocoddyl / ANYmal convention): left-front, right-front, left-hind,
@@ -21,11 +69,37 @@ right-hind."""
 JOINT_KINDS: tuple[str, ...] = ("haa", "hfe", "kfe")
 """Per-leg joint order: hip abduction/adduction, hip flexion/extension, knee flexion/extension."""
 
-CONFIG_DIR = Path(__file__).resolve().parents[2] / "config"
+URDF_JOINT_FIELDS: tuple[str, ...] = ("hip_abduction", "hip_flexion", "knee")
+"""The URDF robot file's names for the JOINT_KINDS, in the same order."""
+
+LIMIT_FIELDS: tuple[str, ...] = ("lower_limit", "upper_limit", "effort_limit", "velocity_limit")
+
+_COMMON_FIELDS = ("kind", "name", "description", "foot_radius", "templates")
+_DH_FIELDS = _COMMON_FIELDS + ("body", "legs")
+_URDF_FIELDS = _COMMON_FIELDS + ("model", "leg_prefixes", "legs", "standing") + LIMIT_FIELDS
+_KINDS = ("dh", "urdf")
 
 
-class RobotSpecError(ValueError):
-    """A robot description is missing a field or has an invalid value; the message names it."""
+def _find_config_dir(module_file: Path = Path(__file__)) -> Path:
+    """The config folder: the source tree's (develop install), else the installed package's share."""
+    source = module_file.resolve().parents[2] / "config"
+    if (source / "robots").is_dir():
+        return source
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        return Path(get_package_share_directory("quad_gait_planner")) / "config"
+    except (ImportError, LookupError, ValueError):
+        # Neither exists: keep the source path so that a load names where it looked.
+        return source
+
+
+CONFIG_DIR: Path = _find_config_dir()
+ROBOTS_DIR: Path = CONFIG_DIR / "robots"
+
+
+def shipped_robot_names() -> tuple[str, ...]:
+    """Names of the robot files in ROBOTS_DIR (their stems), sorted."""
+    return tuple(sorted(path.stem for path in ROBOTS_DIR.glob("*.yaml")))
 
 
 @dataclass(frozen=True)
@@ -76,45 +150,124 @@ class LegSpec:
 
 @dataclass(frozen=True)
 class DHRobotSpec:
-    """A whole DH robot: the body (floating base) and four legs in the order LEG_NAMES."""
+    """A whole DH robot: the body (floating base) and four legs in the order LEG_NAMES.
+
+    foot_radius [m]: contact sphere radius at each foot (0: point feet).
+    """
 
     name: str
     description: str
     body: LinkInertia
     legs: tuple[LegSpec, ...]
+    foot_radius: float = 0.0
 
 
-def _require(mapping: Mapping[str, Any], key: str, where: str) -> Any:
-    if not isinstance(mapping, Mapping):
-        raise RobotSpecError(f"{where}: expected a mapping, got {type(mapping).__name__}")
-    if key not in mapping:
-        raise RobotSpecError(f"{where}.{key}: missing field")
-    return mapping[key]
+@dataclass(frozen=True)
+class UrdfSource:
+    """Where a URDF robot's model comes from: an example-robot-data name, or files (absolute)."""
+
+    example_robot_data: Optional[str] = None
+    urdf: Optional[Path] = None
+    package_root: Optional[Path] = None
+    srdf: Optional[Path] = None
 
 
-def _vector(value: Any, length: int, where: str) -> np.ndarray:
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise RobotSpecError(f"{where}: expected {length} numbers ({exc})") from None
-    if array.shape != (length,):
-        raise RobotSpecError(f"{where}: expected {length} numbers, got shape {array.shape}")
-    if not np.all(np.isfinite(array)):
-        raise RobotSpecError(f"{where}: values must be finite, got {array.tolist()}")
-    return array
+@dataclass(frozen=True)
+class UrdfLegNames:
+    """One leg's joint names (haa, hfe, kfe) and foot frame in the URDF; None: found from it."""
+
+    hip_abduction: Optional[str] = None
+    hip_flexion: Optional[str] = None
+    knee: Optional[str] = None
+    foot: Optional[str] = None
+
+
+@dataclass(frozen=True)
+class UrdfRobotSpec:
+    """A URDF robot file, validated but not yet checked against its URDF.
+
+    file: the robot file's name, for error messages.  legs: in LEG_NAMES order.  Exactly one of
+    standing_reference and standing_joints (12 angles [rad], LEG_NAMES x JOINT_KINDS) is set.
+    The limits (12 values each; [rad], [N m], [rad/s]) are None where the URDF's are kept.
+    foot_radius [m]: contact sphere radius at each foot frame (0: point feet).
+    """
+
+    name: str
+    description: str
+    file: str
+    source: UrdfSource
+    leg_prefixes: Optional[Mapping[str, str]]
+    legs: tuple[UrdfLegNames, ...]
+    standing_reference: Optional[str]
+    standing_joints: Optional[np.ndarray]
+    lower_limit: Optional[np.ndarray]
+    upper_limit: Optional[np.ndarray]
+    effort_limit: Optional[np.ndarray]
+    velocity_limit: Optional[np.ndarray]
+    foot_radius: float = 0.0
+
+
+RobotSpec = Union[DHRobotSpec, UrdfRobotSpec]
+
+
+def _foot_radius(raw: Mapping[str, Any]) -> float:
+    radius = number(raw.get("foot_radius", 0.0), "foot_radius")
+    if radius < 0.0:
+        raise RobotSpecError(f"foot_radius: must be 0 (point feet) or positive, got {radius}")
+    return radius
+
+
+def _leg_values(value: Any, where: str) -> np.ndarray:
+    """Leg values (a triple, {front, hind} or {lf, rf, lh, rh}) as 12 numbers, LEG_NAMES order."""
+    if not isinstance(value, Mapping):
+        return np.tile(vector(value, 3, where), len(LEG_NAMES))
+    if set(value) == {"front", "hind"}:
+        front, hind = (vector(value[k], 3, f"{where}.{k}") for k in ("front", "hind"))
+        return np.concatenate([front, front, hind, hind])
+    keys = ("front", "hind") if set(value) & {"front", "hind"} else LEG_NAMES
+    mapping(value, where, keys)
+    for key in keys:
+        require(value, key, where)
+    return np.concatenate([vector(value[leg], 3, f"{where}.{leg}") for leg in LEG_NAMES])
+
+
+def joint_label(index: int) -> str:
+    """'lf.haa' for joint 0 of the 12 (LEG_NAMES x JOINT_KINDS)."""
+    return f"{LEG_NAMES[index // 3]}.{JOINT_KINDS[index % 3]}"
+
+
+def check_limits(lower: np.ndarray, upper: np.ndarray, effort: np.ndarray, velocity: np.ndarray,
+                 standing: np.ndarray, where: str = "") -> None:
+    """Refuse lower >= upper, a standing angle outside them, and non-positive effort/velocity.
+
+    where: prefix of the field names (e.g. "legs.lf."); index i of each array is joint i, named
+    by joint_label when the arrays hold all 12 joints.
+    """
+    def name(i: int) -> str:
+        return joint_label(i) if len(lower) == 12 else JOINT_KINDS[i]
+
+    for i in np.flatnonzero(lower >= upper)[:1]:
+        raise RobotSpecError(f"{where}lower_limit: must be below upper_limit, {name(i)} has "
+                             f"{lower[i]} >= {upper[i]}")
+    for i in np.flatnonzero((standing < lower) | (standing > upper))[:1]:
+        raise RobotSpecError(f"{where}standing: {name(i)} = {standing[i]} is outside the joint limits "
+                             f"[{lower[i]}, {upper[i]}]")
+    for key, values in (("effort_limit", effort), ("velocity_limit", velocity)):
+        for i in np.flatnonzero(values <= 0.0)[:1]:
+            raise RobotSpecError(f"{where}{key}: must be positive, {name(i)} has {values[i]}")
+
+
+# --- kind: dh ---------------------------------------------------------------------------------
 
 
 def _link(raw: Any, where: str) -> LinkInertia:
-    mass = float(_vector([_require(raw, "mass", where)], 1, f"{where}.mass")[0])
-    if mass <= 0.0:
-        raise RobotSpecError(f"{where}.mass: must be positive, got {mass}")
-    com = _vector(_require(raw, "com", where), 3, f"{where}.com")
-    try:
-        inertia = np.array(_require(raw, "inertia", where), dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise RobotSpecError(f"{where}.inertia: expected a 3x3 matrix ({exc})") from None
-    if inertia.shape != (3, 3) or not np.all(np.isfinite(inertia)):
-        raise RobotSpecError(f"{where}.inertia: expected a finite 3x3 matrix, got shape {inertia.shape}")
+    raw = mapping(raw, where, ("mass", "com", "inertia"))
+    mass = positive(number(require(raw, "mass", where), f"{where}.mass"), f"{where}.mass")
+    com = vector(require(raw, "com", where), 3, f"{where}.com")
+    rows = require(raw, "inertia", where)
+    if not isinstance(rows, list) or len(rows) != 3:
+        raise RobotSpecError(f"{where}.inertia: expected a 3x3 matrix, got {shown(rows)}")
+    inertia = np.array([vector(row, 3, f"{where}.inertia[{i}]") for i, row in enumerate(rows)])
     if not np.allclose(inertia, inertia.T, atol=1e-12):
         raise RobotSpecError(f"{where}.inertia: must be symmetric")
     eigenvalues = np.linalg.eigvalsh(inertia)
@@ -127,58 +280,165 @@ def _link(raw: Any, where: str) -> LinkInertia:
     return LinkInertia(mass=mass, com=com, inertia=inertia)
 
 
-def _leg(name: str, raw: Any) -> LegSpec:
+def _rows(raw: Mapping[str, Any], key: str, where: str) -> list:
+    rows = require(raw, key, where)
+    if not isinstance(rows, list) or len(rows) != len(JOINT_KINDS):
+        raise RobotSpecError(f"{where}.{key}: expected {len(JOINT_KINDS)} entries, got {shown(rows)}")
+    return rows
+
+
+def _dh_leg(name: str, raw: Any) -> LegSpec:
     where = f"legs.{name}"
-    mount = _require(raw, "mount", where)
-    dh_raw = _require(raw, "dh", where)
-    if not isinstance(dh_raw, list) or len(dh_raw) != len(JOINT_KINDS):
-        raise RobotSpecError(f"{where}.dh: expected {len(JOINT_KINDS)} rows")
-    dh = tuple(DHRow(*_vector(row, 4, f"{where}.dh[{i}]")) for i, row in enumerate(dh_raw))
-    links_raw = _require(raw, "links", where)
-    if not isinstance(links_raw, list) or len(links_raw) != len(JOINT_KINDS):
-        raise RobotSpecError(f"{where}.links: expected {len(JOINT_KINDS)} links")
-    links = tuple(_link(link, f"{where}.links[{i}]") for i, link in enumerate(links_raw))
-    limits = {key: _vector(_require(raw, key, where), 3, f"{where}.{key}")
-              for key in ("standing", "lower_limit", "upper_limit", "effort_limit", "velocity_limit")}
-    if np.any(limits["lower_limit"] >= limits["upper_limit"]):
-        raise RobotSpecError(f"{where}.lower_limit: must be below upper_limit")
-    if np.any(limits["standing"] < limits["lower_limit"]) or np.any(limits["standing"] > limits["upper_limit"]):
-        raise RobotSpecError(f"{where}.standing: outside the joint limits")
-    for key in ("effort_limit", "velocity_limit"):
-        if np.any(limits[key] <= 0.0):
-            raise RobotSpecError(f"{where}.{key}: must be positive")
+    raw = mapping(raw, where, ("mount", "dh", "links", "standing") + LIMIT_FIELDS)
+    mount = mapping(require(raw, "mount", where), f"{where}.mount", ("xyz", "rpy"))
+    dh = tuple(DHRow(*vector(row, 4, f"{where}.dh[{i}]")) for i, row in enumerate(_rows(raw, "dh", where)))
+    links = tuple(_link(link, f"{where}.links[{i}]") for i, link in enumerate(_rows(raw, "links", where)))
+    values = {key: vector(require(raw, key, where), 3, f"{where}.{key}")
+              for key in ("standing",) + LIMIT_FIELDS}
+    check_limits(values["lower_limit"], values["upper_limit"], values["effort_limit"],
+                 values["velocity_limit"], values["standing"], f"{where}.")
     return LegSpec(
         name=name,
-        mount_xyz=_vector(_require(mount, "xyz", f"{where}.mount"), 3, f"{where}.mount.xyz"),
-        mount_rpy=_vector(_require(mount, "rpy", f"{where}.mount"), 3, f"{where}.mount.rpy"),
-        dh=dh, links=links, **limits)
+        mount_xyz=vector(require(mount, "xyz", f"{where}.mount"), 3, f"{where}.mount.xyz"),
+        mount_rpy=vector(require(mount, "rpy", f"{where}.mount"), 3, f"{where}.mount.rpy"),
+        dh=dh, links=links, **values)
+
+
+def _top_level(raw: Any, allowed: tuple[str, ...], kind: str) -> Mapping[str, Any]:
+    if not isinstance(raw, Mapping):
+        raise RobotSpecError(f"expected a mapping of robot fields, got {shown(raw)}")
+    raw = mapping(raw, "", allowed)
+    if raw.get("kind", kind) != kind:
+        raise RobotSpecError(f"kind: expected {kind!r}, got {shown(raw.get('kind'))}")
+    return raw
+
+
+def _legs(raw: Mapping[str, Any], required: bool) -> Mapping[str, Any]:
+    legs = require(raw, "legs", "") if required else raw.get("legs", {})
+    legs = mapping(legs, "legs", LEG_NAMES)
+    missing = [leg for leg in LEG_NAMES if leg not in legs]
+    if required and missing:
+        raise RobotSpecError(f"legs: expected exactly the legs {list(LEG_NAMES)}, got {sorted(legs)}")
+    return legs
 
 
 def parse_dh_robot(raw: Any) -> DHRobotSpec:
-    """Validate a parsed robot file (a mapping) into a DHRobotSpec; raise RobotSpecError."""
-    name = _require(raw, "name", "robot")
-    if not isinstance(name, str) or not name:
-        raise RobotSpecError("robot.name: must be a non-empty string")
-    legs_raw = _require(raw, "legs", "robot")
-    if not isinstance(legs_raw, Mapping) or set(legs_raw) != set(LEG_NAMES):
-        found = sorted(legs_raw) if isinstance(legs_raw, Mapping) else type(legs_raw).__name__
-        raise RobotSpecError(f"robot.legs: expected exactly the legs {list(LEG_NAMES)}, got {found}")
+    """Validate a parsed DH robot file (a mapping) into a DHRobotSpec; raise RobotSpecError."""
+    raw = _top_level(raw, _DH_FIELDS, "dh")
+    name = text(require(raw, "name", ""), "name")
+    legs = _legs(raw, required=True)
     return DHRobotSpec(
         name=name,
         description=str(raw.get("description", "")),
-        body=_link(_require(raw, "body", "robot"), "body"),
-        legs=tuple(_leg(leg, legs_raw[leg]) for leg in LEG_NAMES))
+        body=_link(require(raw, "body", ""), "body"),
+        legs=tuple(_dh_leg(leg, legs[leg]) for leg in LEG_NAMES),
+        foot_radius=_foot_radius(raw))
+
+
+# --- kind: urdf -------------------------------------------------------------------------------
+
+
+def _path(value: Any, where: str, folder: Path, is_dir: bool = False) -> Path:
+    path = Path(text(value, where))
+    path = path if path.is_absolute() else (folder / path)
+    if not (path.is_dir() if is_dir else path.is_file()):
+        raise RobotSpecError(f"{where}: no {'folder' if is_dir else 'file'} {str(path)!r}")
+    return path.resolve()
+
+
+def _source(raw: Any, folder: Path) -> UrdfSource:
+    raw = mapping(raw, "model", ("example_robot_data", "urdf", "package_root", "srdf"))
+    if ("example_robot_data" in raw) == ("urdf" in raw):
+        raise RobotSpecError("model: give exactly one of example_robot_data (a robot name) and "
+                             "urdf (a file)")
+    if "example_robot_data" in raw:
+        for key in ("package_root", "srdf"):
+            if key in raw:
+                raise RobotSpecError(f"model.{key}: only with model.urdf (example-robot-data "
+                                     "brings its own)")
+        return UrdfSource(example_robot_data=text(raw["example_robot_data"], "model.example_robot_data"))
+    return UrdfSource(
+        urdf=_path(raw["urdf"], "model.urdf", folder),
+        package_root=_path(raw["package_root"], "model.package_root", folder, is_dir=True)
+        if "package_root" in raw else None,
+        srdf=_path(raw["srdf"], "model.srdf", folder) if "srdf" in raw else None)
+
+
+def _urdf_leg(raw: Any, leg: str) -> UrdfLegNames:
+    where = f"legs.{leg}"
+    raw = mapping(raw, where, URDF_JOINT_FIELDS + ("foot",))
+    return UrdfLegNames(**{key: text(value, f"{where}.{key}") for key, value in raw.items()})
+
+
+def _standing(raw: Any) -> tuple[Optional[str], Optional[np.ndarray]]:
+    raw = mapping(raw, "standing", ("reference", "joints"))
+    if len(raw) != 1:
+        raise RobotSpecError("standing: give exactly one of reference (an SRDF reference "
+                             "configuration name) and joints (leg values [rad])")
+    if "reference" in raw:
+        return text(raw["reference"], "standing.reference"), None
+    return None, _leg_values(raw["joints"], "standing.joints")
+
+
+def parse_urdf_robot(raw: Any, folder: Path = Path("."), file: str = "") -> UrdfRobotSpec:
+    """Validate a parsed URDF robot file (a mapping) into a UrdfRobotSpec; raise RobotSpecError.
+
+    folder: where relative paths are resolved from (the robot file's folder); file: its name.
+    """
+    raw = _top_level(raw, _URDF_FIELDS, "urdf")
+    name = text(require(raw, "name", ""), "name")
+    prefixes = None
+    if "leg_prefixes" in raw:
+        given = mapping(raw["leg_prefixes"], "leg_prefixes", LEG_NAMES)
+        prefixes = {leg: text(require(given, leg, "leg_prefixes"), f"leg_prefixes.{leg}")
+                    for leg in LEG_NAMES}
+    legs = _legs(raw, required=False)
+    reference, joints = _standing(require(raw, "standing", ""))
+    limits = {key: _leg_values(raw[key], key) if key in raw else None for key in LIMIT_FIELDS}
+    return UrdfRobotSpec(
+        name=name, description=str(raw.get("description", "")), file=file,
+        source=_source(require(raw, "model", ""), folder), leg_prefixes=prefixes,
+        legs=tuple(_urdf_leg(legs.get(leg, {}), leg) for leg in LEG_NAMES),
+        standing_reference=reference, standing_joints=joints, foot_radius=_foot_radius(raw), **limits)
+
+
+# --- files ------------------------------------------------------------------------------------
 
 
 def read_yaml(path: Path) -> Any:
-    """Read a YAML file, turning a syntax error into a RobotSpecError naming the file."""
+    """Read a YAML file, turning a syntax error into a one-line RobotSpecError naming the file."""
+    path = Path(path)
     try:
-        return yaml.safe_load(Path(path).read_text())
+        return yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise RobotSpecError(f"{path}: cannot read ({exc.strerror})") from None
     except yaml.YAMLError as exc:
-        raise RobotSpecError(f"{path}: not valid YAML ({exc})") from None
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or " ".join(str(exc).split())
+        raise RobotSpecError(f"{path.name}: not valid YAML{at}: {problem}") from None
+
+
+def load_robot_file(path: Path) -> RobotSpec:
+    """Read and validate a robot file of either kind; errors are prefixed with the file's name."""
+    path = Path(path)
+    raw = read_yaml(path)
+    try:
+        kind = require(raw, "kind", "") if isinstance(raw, Mapping) else "dh"
+        if kind == "dh":
+            return parse_dh_robot(raw)
+        if kind == "urdf":
+            return parse_urdf_robot(raw, path.resolve().parent, path.name)
+        guess = difflib.get_close_matches(str(kind), _KINDS, n=1)
+        hint = f"; did you mean {guess[0]!r}?" if guess else ""
+        raise RobotSpecError(f"kind: expected one of {list(_KINDS)}, got {shown(kind)}{hint}")
+    except RobotSpecError as exc:
+        raise RobotSpecError(f"{path.name}: {exc}") from None
 
 
 def load_dh_robot(path: Path) -> DHRobotSpec:
-    """Load and validate a DH robot file."""
-    return parse_dh_robot(read_yaml(path))
-
+    """Read and validate a DH robot file."""
+    spec = load_robot_file(path)
+    if not isinstance(spec, DHRobotSpec):
+        raise RobotSpecError(f"{Path(path).name}: kind: expected 'dh', got 'urdf'")
+    return spec

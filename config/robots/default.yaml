@@ -14,23 +14,27 @@
 # with z0 along the body x axis (the abduction axis): rpy [0, pi/2, 0] makes x0 point down.
 # Joint 1 (haa) turns about body x, joints 2 and 3 (hfe, kfe) about body y.
 # Link inertias are given in DH frame i (the frame after joint i), COM included.
+# Format: see quad_gait_planner/model/robot_file.py.
+kind: dh
 name: default
 description: SILO4-like 18-DOF point-foot quadruped (the paper's robot)
+foot_radius: 0.0   # point feet, as in the paper: the foot is the end of the shank (DH frame 3)
 body:
   mass: 24.0
   com: [0.0, 0.0, 0.0]
   inertia: [[0.765, 0.0, 0.0], [0.0, 0.765, 0.0], [0.0, 0.0, 1.44]]
-leg_template: &leg
-  dh:
-    - [0.0, 0.0, 0.0, -1.5707963267948966]   # haa: universal hip, first axis (body x)
-    - [0.0, 0.0, 0.18, 0.0]                  # hfe: universal hip, second axis (body y); thigh
-    - [0.0, 0.0, 0.18, 0.0]                  # kfe: knee hinge (body y); shank, foot at its end
-  links:
-    - {mass: 0.5, com: [0.0, 0.0, 0.0], inertia: [[0.0005, 0, 0], [0, 0.0005, 0], [0, 0, 0.0005]]}
-    - {mass: 0.6, com: [-0.09, 0.0, 0.0], inertia: [[0.0002, 0, 0], [0, 0.0017, 0], [0, 0, 0.0017]]}
-    - {mass: 0.4, com: [-0.09, 0.0, 0.0], inertia: [[0.0001, 0, 0], [0, 0.0011, 0], [0, 0, 0.0011]]}
-  effort_limit: [120.0, 120.0, 120.0]
-  velocity_limit: [10.0, 10.0, 10.0]
+templates:   # ignored by the loader: holds the anchor the four legs merge in
+  leg: &leg
+    dh:
+      - [0.0, 0.0, 0.0, -1.5707963267948966]   # haa: universal hip, first axis (body x)
+      - [0.0, 0.0, 0.18, 0.0]                  # hfe: universal hip, second axis (body y); thigh
+      - [0.0, 0.0, 0.18, 0.0]                  # kfe: knee hinge (body y); shank, foot at its end
+    links:
+      - {mass: 0.5, com: [0.0, 0.0, 0.0], inertia: [[0.0005, 0, 0], [0, 0.0005, 0], [0, 0, 0.0005]]}
+      - {mass: 0.6, com: [-0.09, 0.0, 0.0], inertia: [[0.0002, 0, 0], [0, 0.0017, 0], [0, 0, 0.0017]]}
+      - {mass: 0.4, com: [-0.09, 0.0, 0.0], inertia: [[0.0001, 0, 0], [0, 0.0011, 0], [0, 0, 0.0011]]}
+    effort_limit: [120.0, 120.0, 120.0]
+    velocity_limit: [10.0, 10.0, 10.0]
 legs:
   lf:
     <<: *leg
