@@ -128,13 +128,13 @@ def test_the_checks_rows_are_the_nlps_rows(name, nlp, solved) -> None:
     command, state = COMMANDS[name], standing(name)
     x, base = solved.warm_start[0], nlp.parameters(command, state)
     values = nlp._check(x, command, state, base)
-    slots = nlp._select_slots(values["zmp"], None)
-    kinematic_slots = nlp._select_kinematic_slots(values, {}, None)
+    slots = nlp.exchange.select_zmp_slots(values["zmp"], None)
+    kinematic_slots = nlp.exchange.select_kinematic_slots(values, {}, None)
     _, g = nlp.sqp_solver.get_function("nlp_fg")(x, nlp._round_parameters(base, slots, kinematic_slots))
     g = np.array(g).ravel()
     count = len(slots)
     np.testing.assert_allclose(g[:count], values["zmp"][slots[:, 0] * EDGES + slots[:, 1]] - x[3], atol=1e-12)
-    np.testing.assert_allclose(g[count:], nlp._kinematic_rows(values, kinematic_slots), atol=1e-10)
+    np.testing.assert_allclose(g[count:], nlp.exchange.kinematic_rows(values, kinematic_slots), atol=1e-10)
 
 
 def test_kinematic_slots_hold_each_familys_lowest_sample_of_every_phase(name, nlp, solved) -> None:
@@ -144,33 +144,33 @@ def test_kinematic_slots_hold_each_familys_lowest_sample_of_every_phase(name, nl
     command, state = COMMANDS[name], standing(name)
     x, base = solved.warm_start[0], nlp.parameters(command, state)
     values = nlp._check(x, command, state, base)
-    kinematic_slots = nlp._kinematic_slots_at(solved.warm_start[4])
-    assert nlp._kinematic_slots_hold(values, kinematic_slots, {})
+    kinematic_slots = nlp.exchange.kinematic_slots_at(solved.warm_start[4])
+    assert nlp.exchange.kinematic_slots_hold(values, kinematic_slots, {})
     assert len(kinematic_slots) == SEGMENTS_PER_CYCLE * nlp.kinematic_slots
     for family in ("joint_limits", "reach", "knee_clearance"):
         per_sample = values[family].reshape(len(nlp.kinematic_layout), -1).min(axis=1)
         for phase in range(SEGMENTS_PER_CYCLE):
-            start, length = nlp._kinematic_phase_starts[phase], nlp._kinematic_phase_lengths[phase]
+            start, length = nlp.exchange.kinematic_phase_starts[phase], nlp.exchange.kinematic_phase_lengths[phase]
             chosen = kinematic_slots[phase * nlp.kinematic_slots:(phase + 1) * nlp.kinematic_slots]
             assert np.all((chosen >= start) & (chosen < start + length))
             assert per_sample[chosen].min() <= per_sample[start:start + length].min() + 1e-3
     # Slots moved off the lowest reach sample of the phase nearest its bound: no longer hold.
     reach = values["reach"].reshape(len(nlp.kinematic_layout), -1).min(axis=1)
-    rows = nlp._kinematic_rows(values, kinematic_slots)[SEGMENTS_PER_CYCLE:2 * SEGMENTS_PER_CYCLE]
+    rows = nlp.exchange.kinematic_rows(values, kinematic_slots)[SEGMENTS_PER_CYCLE:2 * SEGMENTS_PER_CYCLE]
     phase = int(np.argmin(rows))
-    start, length = nlp._kinematic_phase_starts[phase], nlp._kinematic_phase_lengths[phase]
+    start, length = nlp.exchange.kinematic_phase_starts[phase], nlp.exchange.kinematic_phase_lengths[phase]
     samples = np.arange(start, start + length)
     farthest = samples[np.argsort(reach[samples])[-nlp.kinematic_slots:]]
     assert reach[samples].min() < reach[farthest].min() - 1e-3 and rows[phase] < 0.05   # the case exists
     moved = kinematic_slots.copy()
     moved[phase * nlp.kinematic_slots:(phase + 1) * nlp.kinematic_slots] = farthest
-    assert not nlp._kinematic_slots_hold(values, moved, {})
+    assert not nlp.exchange.kinematic_slots_hold(values, moved, {})
 
 
 def _slots_phase_by_phase(nlp: GaitNlp, zmp_rows: np.ndarray, previous) -> np.ndarray:
-    """The reference for ``GaitNlp._select_slots``: its rule written out phase by phase."""
+    """The reference for ``ExchangeSets.select_zmp_slots``: its rule written out phase by phase."""
     margins, count, slots = zmp_rows.reshape(-1, EDGES), nlp.options.zmp_slots, []
-    for segment, samples in enumerate(nlp._phase_samples):
+    for segment, samples in enumerate(nlp.exchange.zmp_phase_samples):
         values = margins[samples]
         ones = np.ones((1, EDGES), bool)
         inner = np.vstack([ones, values[1:] <= values[:-1]]) & np.vstack([values[:-1] <= values[1:], ones])
@@ -195,10 +195,10 @@ def test_slot_selection_follows_its_rule_in_every_phase(name, nlp, solved) -> No
     rng = np.random.default_rng(0)
     rows = [nlp._check(x, command, state, base)["zmp"] for x in (solved.warm_start[0], np.array([0.6, 0.06, command.step_duration, 0.0]))]
     rows += [np.round(rows[0] + rng.normal(0.0, 0.01, rows[0].shape), 2) for _ in range(5)]
-    previous = nlp._slots_at(solved.warm_start[3])
+    previous = nlp.exchange.zmp_slots_at(solved.warm_start[3])
     for zmp_rows in rows:
         for earlier in (None, previous):
-            np.testing.assert_array_equal(nlp._select_slots(zmp_rows, earlier),
+            np.testing.assert_array_equal(nlp.exchange.select_zmp_slots(zmp_rows, earlier),
                                           _slots_phase_by_phase(nlp, zmp_rows, earlier))
 
 
@@ -233,8 +233,8 @@ def test_sqp_and_ipopt_find_the_same_optimum_of_the_same_rows(name, nlp, solved)
     same NLP (the solution's ZMP rows fixed) from the same cold start to the same point."""
     command, state = COMMANDS[name], standing(name)
     base = nlp.parameters(command, state)
-    p = nlp._round_parameters(base, nlp._slots_at(solved.warm_start[3]),
-                              nlp._kinematic_slots_at(solved.warm_start[4]))
+    p = nlp._round_parameters(base, nlp.exchange.zmp_slots_at(solved.warm_start[3]),
+                              nlp.exchange.kinematic_slots_at(solved.warm_start[4]))
     T, margin = command.step_duration, nlp.options.zmp_margin
     (per_low, per_high), yh_max = nlp.options.per_bounds, nlp.options.yh_max
     bounds = {"lbx": [per_low, 0.0, T, 0.0], "ubx": [per_high, yh_max, T, 1.0], "lbg": nlp.lbg, "ubg": nlp.ubg}
@@ -254,11 +254,12 @@ def _kinematically_feasible(name: str, per: float, yh: float) -> bool:
     sampled = sample_cycle(cycle_segments(command, state, planner.config.sequence, per, yh), 0.0, 1000.0)
     count = len(sampled.time)
     function = _keypoints(name)
-    outputs = function.map(count)(sampled.body_position.T, sampled.body_velocity.T, sampled.body_acceleration.T,
-                                  sampled.foot_position.reshape(count, 12).T,
-                                  sampled.foot_velocity.reshape(count, 12).T,
-                                  sampled.foot_acceleration.reshape(count, 12).T)
-    _, joints, reach, knee, _, _ = (np.array(out).T for out in outputs)
+    outputs = function.map(count).call([sampled.body_position.T, sampled.body_velocity.T, sampled.body_acceleration.T,
+                                        sampled.foot_position.reshape(count, 12).T,
+                                        sampled.foot_velocity.reshape(count, 12).T,
+                                        sampled.foot_acceleration.reshape(count, 12).T])
+    outputs = {key: np.array(out).T for key, out in zip(function.name_out(), outputs)}
+    joints, reach, knee = outputs["joints"], outputs["reach"], outputs["knee_clearance"]
     options, robot = planner.config.nlp, planner.robot
     if not np.all(np.isfinite(joints)):
         return False
@@ -328,6 +329,6 @@ def test_an_infeasible_margin_is_reported_with_the_worst_sample() -> None:
     result = nlp.solve(DEFAULT_COMMAND, standing("default"), best + 0.03,
                        warm_start=reference_plan("default").warm_start)
     assert result.min_margin == pytest.approx(best, abs=1e-4)
-    family, segment, u, amount = nlp.worst_violation(result, best + 0.03)
-    assert family == "zmp" and 0 <= segment < SEGMENTS_PER_CYCLE and 0.0 <= u <= 1.0
+    family, segment, u, amount, edge = nlp.worst_violation(result, best + 0.03)
+    assert family == "zmp" and 0 <= segment < SEGMENTS_PER_CYCLE and 0.0 <= u <= 1.0 and 0 <= edge < EDGES
     assert amount == pytest.approx(0.03, abs=1e-4)

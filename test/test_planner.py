@@ -186,6 +186,27 @@ def test_max_feasible_speed_is_the_boundary(infeasible) -> None:
     assert faster.max_feasible_speed == pytest.approx(speed, rel=0.05)
 
 
+def test_a_zmp_peak_the_re_check_finds_without_a_re_solve_is_named_with_its_shortfall() -> None:
+    """At 10 Hz the NLP's ZMP samples miss the cycle's lowest margin by more than the re-check's
+    1e-4 m: with the margin required just below the sampled optimum and no re-solve allowed, the
+    plan fails at the 1 kHz re-check, naming the ZMP, its shortfall there and when."""
+    robot = planner_for("default").robot
+    sparse = replace(planner_for("default").config.nlp, sample_rate=10.0)
+    first = Planner(PlannerConfig(nlp=sparse, max_retries=0), robot=robot).plan(DEFAULT_COMMAND, standing("default"))
+    assert first.success, first.reason
+    required = first.min_margin - 1e-5
+    assert first.recheck_margin < required - 2e-4                     # the case exists
+    planner = Planner(PlannerConfig(nlp=replace(sparse, zmp_margin=required), max_retries=0), robot=robot)
+    plan = planner.plan(DEFAULT_COMMAND, standing("default"))
+    assert not plan.success
+    match = re.fullmatch(r"infeasible at the 1000 Hz re-check after 0 re-solves: zmp: the ZMP is (\d+\.\d+) m "
+                         r"short of the (\d+\.\d+) m margin at t = (\d+\.\d+) s", plan.reason)
+    assert match, plan.reason
+    # The required margin does not move the plan-mode optimum: the shortfall is the first plan's.
+    assert float(match[1]) == pytest.approx(required - first.recheck_margin, abs=1e-4)
+    assert float(match[2]) == pytest.approx(required, abs=1e-3)
+    assert 0.0 <= float(match[3]) <= 4 * DEFAULT_COMMAND.step_duration
+
 # --- bad commands --------------------------------------------------------------------------------
 BAD_COMMANDS = [
     # (command, field, text that states the limit)

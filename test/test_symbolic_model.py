@@ -57,13 +57,13 @@ def dense_keypoints(name, plan):
                         0.0, 1000.0)
 
 
-def _keypoint_outputs(function: ca.Function, sampled) -> list[np.ndarray]:
-    """keypoint_function mapped over samples: every output as N x rows."""
+def _keypoint_outputs(function: ca.Function, sampled) -> dict[str, np.ndarray]:
+    """keypoint_function mapped over samples: every output by name, as N x rows."""
     count = len(sampled.time)
     inputs = [sampled.body_position.T, sampled.body_velocity.T, sampled.body_acceleration.T,
               sampled.foot_position.reshape(count, 12).T, sampled.foot_velocity.reshape(count, 12).T,
               sampled.foot_acceleration.reshape(count, 12).T]
-    return [np.array(out).T for out in function.map(count)(*inputs)]
+    return {name: np.array(out).T for name, out in zip(function.name_out(), function.map(count).call(inputs))}
 
 
 def _random_state(robot, random_q, rng, scale: float = 1.0):
@@ -157,7 +157,11 @@ def test_keypoint_function_equals_the_numeric_pipeline(planner, keypoints_of, de
     """zmp, joints, joint_velocities, joint_accelerations against whole_body_motion + pinocchio."""
     robot = planner.robot
     sampled = dense_keypoints
-    zmp, joints, reach, knee, rates, accelerations = _keypoint_outputs(keypoints_of, sampled)
+    outputs = _keypoint_outputs(keypoints_of, sampled)
+    zmp, joints = outputs["zmp"], outputs["joints"]
+    rates, accelerations = outputs["joint_velocities"], outputs["joint_accelerations"]
+    # A family's output is the quantity it bounds: the joint limits' are the joints themselves.
+    np.testing.assert_array_equal(outputs["joint_limits"], joints)
     motion = whole_body_motion(robot, planner.geometries, sampled.time, sampled.body_position,
                                sampled.body_velocity, sampled.body_acceleration, sampled.foot_position,
                                sampled.foot_velocity, sampled.foot_acceleration)
@@ -177,7 +181,7 @@ def test_keypoint_function_equals_the_numeric_pipeline(planner, keypoints_of, de
 def test_knee_height_is_the_knee_joint_placement(planner, keypoints_of, dense_keypoints) -> None:
     sampled = dense_keypoints
     outputs = _keypoint_outputs(keypoints_of, sampled)
-    joints, knee = outputs[1], outputs[3]
+    joints, knee = outputs["joints"], outputs["knee_clearance"]
     robot = planner.robot
     q = np.tile(pin.neutral(robot.model), (len(sampled.time), 1))
     q[:, :3] = sampled.body_position
@@ -192,7 +196,10 @@ def test_reach_residuals_hold_along_a_valid_plan(planner, keypoints_of, dense_ke
     """At 1 kHz (the NLP samples the kinematic constraints at 50 Hz): every reach residual >= 0,
     the knee-angle ones >= the configured reach margin, knees above the clearance, joints within
     limits."""
-    _, joints, reach, knee, _, _ = _keypoint_outputs(keypoints_of, dense_keypoints)
+    outputs = _keypoint_outputs(keypoints_of, dense_keypoints)
+    joints, reach, knee = outputs["joints"], outputs["reach"], outputs["knee_clearance"]
+    np.testing.assert_array_equal(outputs["reach_residuals"], reach)
+    assert outputs["swing_clearance"].min() >= 0.0          # no foot below the ground
     options = planner.config.nlp
     assert reach.min() >= 0.0
     knee_angle_residuals = reach[:, [k for k in range(12) if k % 3]]
@@ -208,6 +215,8 @@ def test_reach_residual_goes_negative_out_of_reach(name, keypoints_of) -> None:
     feet = np.array(state.feet, dtype=float)
     feet[0, 2] -= 1.0
     zero3, zero12 = np.zeros(3), np.zeros(12)
-    reach = np.array(keypoints_of(state.body_position, zero3, zero3, feet.ravel(), zero12, zero12)[2]).ravel()
+    outputs = keypoints_of.call(dict(body_p=state.body_position, body_v=zero3, body_a=zero3, feet_p=feet.ravel(),
+                                     feet_v=zero12, feet_a=zero12))
+    reach = np.array(outputs["reach"]).ravel()
     assert reach[:3].min() < 0.0
     assert reach[3:].min() > 0.0

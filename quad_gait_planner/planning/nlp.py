@@ -9,21 +9,21 @@ Decision variables  w = (per, yh, T, s)
 Objective
     plan mode: maximise s (the most stable gait), with a small penalty on yh^2 that breaks ties
         toward less sway;  speed mode: minimise T (the fastest gait) subject to s >= margin.
-Constraints, at every constraint sample (>= the configured rate, in every phase)
+Constraints, at every constraint sample (>= the configured rate, in every phase): the families
+    of ``NlpOptions.families`` (``constraints.FAMILIES`` by default), each a ``ConstraintFamily``:
     zmp: n_e . zmp - o_e >= s for every edge e of the current support polygon (exact multibody
         ZMP of ``symbolic_model``), and s >= margin (a bound in speed mode; checked on the result in
         plan mode, so that an infeasible command gets its best margin and the shortfall);
-    joint limits on the IK angles;  reach: ``leg_reach_residuals`` >= a small margin;
-    knee clearance: every knee above the ground by the configured clearance.
+    the kinematic families (joint limits, reach, knee clearance, ...): their slack rows >= 0.
 The ZMP constraint is semi-infinite (every instant of the cycle), and it is solved as one: by an
 exchange method.  The NLP holds ``zmp_slots`` ZMP rows per phase, each a sample instant and a
 polygon edge whose phase fraction and half-plane are parameters; each solve picks them at the
 lowest margins of the full sample set, solves, checks every sample (numerically, with the same
 compiled ZMP), and moves the rows to where the check finds a sample below the solution's margin,
 until none is.  The NLP's Jacobian then costs ~100 ZMP samples instead of ~900; the answer still
-meets the constraint at every sample.  The kinematic families, smooth, are aggregated per phase
-(Kreisselmeier-Steinhauser soft minimum) over ``kinematic_slots`` of its samples, moved by the
-same exchange until no sample of the phase falls below the aggregate.
+meets the constraint at every sample.  The kinematic families (``SoftMinimum``), smooth, are
+aggregated per phase (Kreisselmeier-Steinhauser soft minimum) over ``kinematic_slots`` of its
+samples, moved by the same exchange until no sample of the phase falls below the aggregate.
 Solver: CasADi's SQP method (limited-memory BFGS, DAQP for the dense QPs), with IPOPT solving a
 round again where SQP stops short.
 Parameters p: the command (length, height), the start state (body x, y, z with rates), the feet,
@@ -33,44 +33,34 @@ slots (phase fraction), so one NLP serves every command with the same sample cou
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from types import SimpleNamespace
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
 
-from ..gait.crawl import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand, cycle_keypoints_batch,
+from ..gait.crawl import (SEQUENCES, GaitState, StepCommand, cycle_keypoints_batch,
                    cycle_segments, keypoint_columns)
 from .batch_eval import BatchFunction
 from .codegen import compiled
 from ..model.kinematics import LegGeometry
 from ..model.robot_model import RobotModel
-from ..model.robot_file import LEG_NAMES
-from ..gait.support_polygon import SupportPolygon
+from .constraints import (EDGES, FAMILIES, ConstraintFamily, RowContext, SoftMinimum, check_families,
+                          polygon_halfplanes)
+from .exchange import SEGMENTS_PER_CYCLE, ExchangeSets, layout, sample_count
 from .symbolic_model import keypoint_function
 
-SEGMENTS_PER_CYCLE = PHASES_PER_STEP * len(LEG_NAMES)
-EDGES = 4
-"""Half-planes per support polygon (a triangle adds a spare one, see ``polygon_halfplanes``)."""
-SPARE_EDGE_OFFSET = 10.0
 PLAN_MARGIN_FLOOR = -1.0
 """[m] Lower bound of s in plan mode: far below any margin a gait can have, so never binding."""
 
-POSITION_ROWS = [0, 1, 2, *range(9, 21)]
-"""Rows of a key-point column (body p, v, a, then feet p, v, a) that hold positions."""
-ACTIVE_TOLERANCE = 1e-5
-"""[m, -] How close to its bound a constraint counts as active for a carried multiplier."""
-KINEMATIC_EXCHANGE_TOLERANCE = 1e-6
-"""[the family's unit] How far a kinematic sample may fall below its phase's row before the
-kinematic slots move."""
+KEYPOINT_BLOCKS = ((0, 3), (3, 6), (6, 9), (9, 21), (21, 33), (33, 45))
+"""Rows of a key-point column that hold each of the key-point function's six inputs (body p,
+v, a, then feet p, v, a)."""
+POSITIONS = (0, 3)
+"""The inputs that hold positions (body p, feet p)."""
 
 VARIABLES = ("per", "yh", "T", "s")
-CONSTRAINT_FAMILIES = ("zmp", "joint_limits", "reach", "knee_clearance")
-ROWS_PER_SAMPLE = {"zmp": EDGES, "joint_limits": 24, "reach": 12, "knee_clearance": 4}
-"""Check rows per sample of every family (edges, both limits of 12 joints, 3 reach residuals and
-a knee height per leg)."""
-VIOLATION_UNITS = {"zmp": 0.01, "joint_limits": 0.05, "reach": 0.05, "knee_clearance": 0.01}
-"""A comparable amount of violation per family [m, rad, -, m] for naming the worst one."""
 
 
 @dataclass(frozen=True)
@@ -79,8 +69,9 @@ class NlpOptions:
 
     zmp_margin [m]: required ZMP distance inside the support polygon; sample_rate [Hz]: constraint
     samples per second in every phase (>= 100); kinematic_rate [Hz]: samples per second for the
-    joint-limit, reach and knee constraints (smooth, cheap to re-check densely); knee_clearance [m]; reach_margin [-]: on the
-    knee's cos(gamma) residuals; per_bounds [-]; yh_max [m]; max_iterations; jit: compile the NLP
+    kinematic (``SoftMinimum``) families, smooth and cheap to re-check densely; knee_clearance
+    [m]; reach_margin [-]: on the knee's cos(gamma) residuals (both read by the shipped families'
+    rows); per_bounds [-]; yh_max [m]; max_iterations; jit: compile the NLP
     to C (faster solves, slower first build); yh_regularisation [1/m]: weight of yh^2;
     zmp_slots: ZMP rows per phase inside the NLP (the exchange method's working set);
     slot_neighbours: samples on each side of a phase's lowest margin minimum that get a slot too
@@ -88,10 +79,11 @@ class NlpOptions:
     slots and took a second exchange round);
     kinematic_slots: samples per phase at which the NLP evaluates the kinematic families (their
     working set: each family's lowest sample in the phase and its two neighbours, see
-    ``_select_kinematic_slots``; at most a phase's samples);
+    ``ExchangeSets.select_kinematic_slots``; at most a phase's samples);
     exchange_rounds: the most solves per call; exchange_tolerance [m]: how far below the NLP's
-    margin a checked sample may fall before the slots move; sharpness: the kinematic soft
-    minimum's sharpness per family [1 / the family's unit].
+    margin a checked sample may fall before the slots move;
+    families: the constraint families (``constraints.ConstraintFamily``), the ZMP's first; the
+    planner's re-check and failure reasons take them from here too.
     """
 
     zmp_margin: float = 0.03
@@ -109,8 +101,7 @@ class NlpOptions:
     kinematic_slots: int = 9
     exchange_rounds: int = 6
     exchange_tolerance: float = 5e-5
-    sharpness: dict = field(default_factory=lambda: {
-        "joint_limits": 300.0, "reach": 1000.0, "knee_clearance": 4000.0})
+    families: tuple[ConstraintFamily, ...] = FAMILIES
 
 
 @dataclass(frozen=True)
@@ -132,40 +123,15 @@ class NlpResult:
     constraints: dict[str, np.ndarray]
 
 
-def polygon_halfplanes(feet: np.ndarray, stance: tuple[int, ...]) -> np.ndarray:
-    """EDGES x 3 rows (n_x, n_y, offset) of the support polygon of the stance feet [m]."""
-    normals, offsets = SupportPolygon.from_points(np.asarray(feet)[list(stance), :2]).edge_halfplanes()
-    rows = np.column_stack([normals, offsets])
-    # A triangle's spare row repeats an edge moved 10 m outward: never the nearest edge, and never
-    # an active constraint that duplicates another (which would make the NLP degenerate).
-    spare = rows[-1:] - [0.0, 0.0, SPARE_EDGE_OFFSET]
-    return np.vstack([rows, np.repeat(spare, EDGES - len(rows), axis=0)])
+class Violation(NamedTuple):
+    """The most violated per-sample row of a result: its family's name, the segment index and
+    phase fraction u of its sample, the amount [the family's unit] and the slack row."""
 
-
-def _first_distinct(codes: np.ndarray, lengths: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per row of candidate codes in order of preference, the first ``count`` distinct ones in
-    [0, lengths[row]): (row, code) of each, row-major (a candidate outside is skipped)."""
-    codes = np.where((codes >= 0) & (codes < lengths[:, None]), codes, -1)
-    order = np.argsort(codes, axis=1, kind="stable")
-    ordered = np.take_along_axis(codes, order, axis=1)
-    first = np.ones(ordered.shape, bool)
-    first[:, 1:] = ordered[:, 1:] != ordered[:, :-1]
-    keep = np.zeros(codes.shape, bool)
-    np.put_along_axis(keep, order, first & (ordered >= 0), axis=1)
-    keep &= np.cumsum(keep, axis=1) <= count
-    rows, columns = np.nonzero(keep)
-    return rows, codes[rows, columns]
-
-
-def _soft_minimum(column, sharpness: float):
-    """Kreisselmeier-Steinhauser soft minimum of a column: at most ln(rows) / sharpness below its
-    smallest entry, never above it."""
-    low = ca.mmin(column)
-    return low - ca.log(ca.sum1(ca.exp(-sharpness * (column - low)))) / sharpness
-
-
-def _counts(duration_bound: float, rate: float) -> int:
-    return max(2, int(np.ceil(duration_bound * rate)))
+    family: str
+    segment: int
+    u: float
+    amount: float
+    row: int
 
 
 class GaitNlp:
@@ -177,27 +143,25 @@ class GaitNlp:
             raise ValueError(f"sequence: unknown sequence {sequence!r}; expected one of {list(SEQUENCES)}")
         if mode not in ("plan", "speed"):
             raise ValueError(f"mode: expected 'plan' or 'speed', got {mode!r}")
+        check_families(options.families)
         self.robot, self.sequence, self.options, self.mode = robot, sequence, options, mode
+        self.families = {family.name: family for family in options.families}
+        self._zmp_family = options.families[0]
+        self._kinematic_families = tuple(f for f in options.families if isinstance(f.aggregation, SoftMinimum))
+        self._context = RowContext(robot, options)
         self.max_step_duration = max_step_duration
         per_low, per_high = options.per_bounds
         # Sample counts fixed by the longest phase durations any allowed (per, T) can give, so
         # every phase is sampled at least at the configured rate.
         longest = (per_high * max_step_duration, (1 - per_low) * max_step_duration / 2)
-        self.zmp_layout = self._layout([_counts(d, options.sample_rate) for d in longest])
-        self.kinematic_layout = self._layout([_counts(d, options.kinematic_rate) for d in longest])
+        self.zmp_layout = layout([sample_count(d, options.sample_rate) for d in longest])
+        self.kinematic_layout = layout([sample_count(d, options.kinematic_rate) for d in longest])
+        self.exchange = ExchangeSets(self.zmp_layout, self.kinematic_layout, self._zmp_family.name,
+                                     options.zmp_slots, options.slot_neighbours, options.kinematic_slots,
+                                     self._kinematic_families)
         # Kinematic slots per phase: at most the shortest phase's samples (short classes).
-        self.kinematic_slots = min(options.kinematic_slots,
-                                   min(len(s) for s in self._phase_samples_of(self.kinematic_layout)))
-        self._build(keypoint_function(robot, geometries))
-
-    @staticmethod
-    def _layout(counts: list[int]) -> list[tuple[int, float]]:
-        """(segment index, phase fraction u) of every sample, the cycle's end included."""
-        layout = []
-        for index in range(SEGMENTS_PER_CYCLE):
-            count = counts[0] if index % PHASES_PER_STEP == 0 else counts[1]
-            layout += [(index, k / count) for k in range(count)]
-        return layout + [(SEGMENTS_PER_CYCLE - 1, 1.0)]
+        self.kinematic_slots = self.exchange.kinematic_slots
+        self._build(keypoint_function(robot, geometries, options.families))
 
     # --- parameters --------------------------------------------------------------------------
     # p = [length, height, x, vx, ax, y, vy, ay, z, T, (spare), 12 feet, 12 x EDGES x 3 planes]
@@ -224,24 +188,6 @@ class GaitNlp:
                                np.concatenate(halfplanes).ravel()])
 
     # --- formulation -----------------------------------------------------------------------
-    @staticmethod
-    def _phase_samples_of(layout) -> list[np.ndarray]:
-        """Per phase, the indices of a layout's samples in it, in order of u (the cycle's end
-        sample is the last phase's)."""
-        segment = np.array([index for index, _ in layout])
-        return [np.flatnonzero(segment == index) for index in range(SEGMENTS_PER_CYCLE)]
-
-    @classmethod
-    def _phase_grid_of(cls, layout) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(each phase's first sample, its sample count, the phases x samples grid of sample
-        indices) of a layout: a phase's samples are consecutive; the shorter phases are padded
-        with the index one past the last sample."""
-        phases = cls._phase_samples_of(layout)
-        starts = np.array([samples[0] for samples in phases])
-        lengths = np.array([len(samples) for samples in phases])
-        columns = np.arange(lengths.max())
-        return starts, lengths, np.where(columns[None, :] < lengths[:, None], starts[:, None] + columns, len(layout))
-
     @staticmethod
     def _keypoint_matrix(segments, layout) -> ca.SX:
         """45 x len(layout): body p, v, a then feet p, v, a at every sample, as SX."""
@@ -286,45 +232,58 @@ class GaitNlp:
         # CasADi does not push it through the ZMP (it drops zero seeds).
         motion = w[:3]
         slot_inputs_of = ca.Function("slot_inputs", [motion, p], [self._keypoint_matrix(segments, slot_layout)])
-        # The kinematic families depend on the positions alone (rows 0-2 body, 9-20 feet).
-        kinematic_inputs_of = ca.Function("kinematic_inputs", [motion, p], [
-            self._keypoint_matrix(segments, kinematic_layout)[POSITION_ROWS, :]])
-        slot_planes_of = ca.Function("slot_planes", [p], [slots[1:, :]])
-        # Split the key-point function: the ZMP needs rates, the kinematic constraints do not.
+        # Split the key-point function: the ZMP needs rates; the kinematic families take the
+        # positions alone unless one of them needs more.
         symbols = keypoints.sx_in()
-        outputs = keypoints.call(symbols)
-        zmp_of = self._compiled(ca.Function("zmp_of_keypoints", symbols, [outputs[0]]))
-        kinematics_of = self._compiled(ca.Function("kinematics_of_positions", [symbols[0], symbols[3]],
-                                                   outputs[1:4]))
+        outputs = dict(zip(keypoints.name_out(), keypoints.call(symbols)))
+        kinematic = [outputs[family.name] for family in self._kinematic_families]
+        rates = ca.vertcat(*(symbols[k] for k in range(len(symbols)) if k not in POSITIONS))
+        self._kinematic_inputs = (POSITIONS if not any(ca.depends_on(e, rates) for e in kinematic)
+                                  else tuple(range(len(symbols))))
+        kinematic_rows = [r for k in self._kinematic_inputs for r in range(*KEYPOINT_BLOCKS[k])]
+        kinematic_inputs_of = ca.Function("kinematic_inputs", [motion, p], [
+            self._keypoint_matrix(segments, kinematic_layout)[kinematic_rows, :]])
+        slot_planes_of = ca.Function("slot_planes", [p], [slots[1:, :]])
+        zmp_of = self._compiled(ca.Function("zmp_of_keypoints", symbols, [outputs[self._zmp_family.name]]))
+        kinematics_of = self._compiled(ca.Function(
+            "kinematics_of_positions" if self._kinematic_inputs == POSITIONS else "kinematics_of_keypoints",
+            [symbols[k] for k in self._kinematic_inputs], kinematic,
+            [keypoints.name_in(k) for k in self._kinematic_inputs], [f.name for f in self._kinematic_families]))
         # The check evaluates them at every sample, on numpy arrays.
         self._zmp_batch, self._kinematics_batch = BatchFunction(zmp_of), BatchFunction(kinematics_of)
 
-        def split(matrix):
-            return (matrix[0:3, :], matrix[3:6, :], matrix[6:9, :], matrix[9:21, :],
-                    matrix[21:33, :], matrix[33:45, :])
+        def split(matrix, inputs):
+            """A key-point matrix of these inputs' rows back into one block per input."""
+            sizes = np.cumsum([0] + [KEYPOINT_BLOCKS[k][1] - KEYPOINT_BLOCKS[k][0] for k in inputs])
+            return [matrix[int(a):int(b), :] for a, b in zip(sizes[:-1], sizes[1:])]
 
         wm, pm = ca.MX.sym("w", len(VARIABLES)), ca.MX.sym("p", p.shape[0])
         # The ZMP family: one row per slot, the ZMP's distance inside the slot's edge, >= s.
-        slot_zmp = zmp_of.map(slot_count, "serial")(*split(slot_inputs_of(wm[:3], pm)))
+        slot_zmp = zmp_of.map(slot_count, "serial")(*split(slot_inputs_of(wm[:3], pm), range(len(symbols))))
         planes = slot_planes_of(pm)
-        rows = [(planes[0, :] * slot_zmp[0, :] + planes[1, :] * slot_zmp[1, :] - planes[2, :]).T - wm[3]]
-        self._family_rows = {"zmp": slice(0, slot_count)}
+        halfplanes = RowContext(self.robot, self.options, (planes[0, :], planes[1, :], planes[2, :]))
+        rows = [self._zmp_family.rows(slot_zmp, halfplanes).T - wm[3]]
+        self._family_rows = {self._zmp_family.name: slice(0, slot_count)}
         # The kinematic families at each phase's kinematic slots, each phase's rows aggregated by a
         # Kreisselmeier-Steinhauser soft minimum: a lower bound of the smallest (by at most
         # ln(rows) / sharpness), so softmin >= 0 keeps every row, with 12 rows per family.  The
         # slots are an exchange method's working set, as the ZMP's are: ``solve`` checks every
         # sample of the kinematic layout and moves them until no sample falls below its phase's
         # soft minimum.  (At every layout sample, the families cost 55 % of the Jacobian.)
-        positions = kinematic_inputs_of(wm[:3], pm)
-        kinematic_outputs = kinematics_of.map(kinematic_count, "serial")(positions[:3, :], positions[3:, :])
+        mapped = kinematics_of.map(kinematic_count, "serial")
+        kinematic_outputs = dict(zip(kinematics_of.name_out(), mapped.call(
+            split(kinematic_inputs_of(wm[:3], pm), self._kinematic_inputs))))
         per_phase = self.kinematic_slots
-        for name, output in zip(CONSTRAINT_FAMILIES[1:], kinematic_outputs):
-            slack = self._kinematic_slacks(name, output)            # rows x slots
+        for family in self._kinematic_families:
+            slack = family.rows(kinematic_outputs[family.name], self._context)      # rows x slots
+            if slack.shape[0] != family.rows_per_sample:
+                raise ValueError(f"families: {family.name!r} has {slack.shape[0]} rows per sample, "
+                                 f"not its rows_per_sample {family.rows_per_sample}")
             first = sum(row.shape[0] for row in rows)
             for phase in range(SEGMENTS_PER_CYCLE):
                 part = ca.reshape(slack[:, phase * per_phase:(phase + 1) * per_phase], -1, 1)
-                rows.append(_soft_minimum(part, self.options.sharpness[name]))
-            self._family_rows[name] = slice(first, first + SEGMENTS_PER_CYCLE)
+                rows.append(family.aggregation.symbolic(part))
+            self._family_rows[family.name] = slice(first, first + SEGMENTS_PER_CYCLE)
         g = ca.vertcat(*rows)
         # Objective.
         if self.mode == "plan":
@@ -360,135 +319,19 @@ class GaitNlp:
         self.warm_solver = ca.nlpsol("gait_warm", "ipopt", problem, {"ipopt": warm, "print_time": False, "calc_lam_p": False})
         self.lbg, self.ubg = np.zeros(g.shape[0]), np.full(g.shape[0], np.inf)
 
-        # Where the exchange looks for each phase's lowest margins, also as a padded grid.
-        self._phase_samples = self._phase_samples_of(self.zmp_layout)
-        self._phase_starts, self._phase_lengths, self._phase_grid = self._phase_grid_of(self.zmp_layout)
-        self._phase_valid = self._phase_grid < len(self.zmp_layout)
         self._zmp_segments = np.array([index for index, _ in self.zmp_layout])
-        self._zmp_fractions = np.array([u for _, u in self.zmp_layout])
-        (self._kinematic_phase_starts, self._kinematic_phase_lengths,
-         self._kinematic_grid) = self._phase_grid_of(self.kinematic_layout)
-        self._kinematic_fractions = np.array([u for _, u in self.kinematic_layout])
         # The check's samples: the ZMP layout's, then the kinematic one's (segment, u).
         self._check_segments = np.array([index for index, _ in self.zmp_layout + self.kinematic_layout])
         self._check_fractions = np.array([u for _, u in self.zmp_layout + self.kinematic_layout])
 
-    def _kinematic_slacks(self, name: str, output):
-        """A kinematic family's slack rows (rows x samples) from its output at the samples: the
-        joints' distances to both limits, the reach residuals past their margins (the knee's two
-        per leg), the knees' heights above the clearance."""
-        # Limits as columns, so that they apply to every sample (numpy or CasADi output).
-        if name == "joint_limits":
-            rows = [output - self.robot.lower_limit[:, None], self.robot.upper_limit[:, None] - output]
-            return np.vstack(rows) if isinstance(output, np.ndarray) else ca.vertcat(*rows)
-        if name == "reach":
-            return output - np.tile([0.0, self.options.reach_margin, self.options.reach_margin], 4)[:, None]
-        return output - self.options.knee_clearance
-
-    # --- the exchange method ---------------------------------------------------------------
-    def _select_slots(self, zmp_rows: np.ndarray, previous: np.ndarray | None) -> np.ndarray:
-        """The ZMP slots as (check sample, edge) pairs, zmp_slots per phase: the lowest local
-        minima over the phase of each edge's margin, each with slot_neighbours samples on either
-        side (so the NLP sees where a minimum moves), then the previous slots (so a binding one
-        stays), then the lowest remaining pairs."""
-        # Every phase at once: phases x samples x edges, the shorter phases padded with +inf
-        # (a 12-phase Python loop of small numpy calls cost ~1.5 ms a call).
-        count, grid, valid = self.options.zmp_slots, self._phase_grid, self._phase_valid
-        values = np.vstack([zmp_rows.reshape(-1, EDGES), np.full((1, EDGES), np.inf)])[grid]
-        phases = grid.shape[0]
-        inner = valid[:, :, None].repeat(EDGES, axis=2)
-        inner[:, 1:] &= values[:, 1:] <= values[:, :-1]
-        inner[:, :-1] &= values[:, :-1] <= values[:, 1:]
-        # Candidates as codes sample * EDGES + edge within the phase, in order of preference.
-        lowest_minima = np.argsort(np.where(inner, values, np.inf).reshape(phases, -1), axis=1,
-                                   kind="stable")[:, :count]
-        is_minimum = np.take_along_axis(inner.reshape(phases, -1), lowest_minima, axis=1)
-        sample, edge = np.divmod(lowest_minima, EDGES)
-        reach = self.options.slot_neighbours
-        offsets = [0] + [d for r in range(1, reach + 1) for d in (-r, r)]
-        neighbours = np.stack([sample + d for d in offsets], axis=2)             # 0, -1, +1, -2, ...
-        around = np.where(is_minimum[:, :, None], neighbours * EDGES + edge[:, :, None], -1)
-        candidates = [around.reshape(phases, -1)]
-        if previous is not None:
-            local = previous[:, 0].reshape(phases, count) - self._phase_starts[:, None]
-            candidates.append(local * EDGES + previous[:, 1].reshape(phases, count))
-        candidates.append(np.argsort(values.reshape(phases, -1), axis=1, kind="stable")[:, :3 * count])
-        rows, codes = _first_distinct(np.concatenate(candidates, axis=1), self._phase_lengths * EDGES, count)
-        sample, edge = np.divmod(codes, EDGES)
-        return np.column_stack([self._phase_starts[rows] + sample, edge])
-
-    def _sample_minima(self, values: dict[str, np.ndarray], extra: dict[str, float]) -> np.ndarray:
-        """Per kinematic family, every kinematic sample's smallest slack past the family's bound,
-        in units of VIOLATION_UNITS (families x samples)."""
-        return np.array([(values[name].reshape(-1, ROWS_PER_SAMPLE[name]).min(axis=1) - extra.get(name, 0.0))
-                         / VIOLATION_UNITS[name] for name in CONSTRAINT_FAMILIES[1:]])
-
-    def _select_kinematic_slots(self, values: dict[str, np.ndarray], extra: dict[str, float],
-                                previous: np.ndarray | None) -> np.ndarray:
-        """The kinematic slots (kinematic_slots sample indices per phase, in phase order): each
-        family's lowest sample in the phase with its two neighbours, the family nearest its
-        bound first, then the previous slots, then the lowest remaining samples."""
-        count, grid = self.kinematic_slots, self._kinematic_grid
-        minima = self._sample_minima(values, extra)
-        padded = np.concatenate([minima, np.full((len(minima), 1), np.inf)], axis=1)[:, grid]  # f x phases x n
-        lowest = padded.argmin(axis=2).T                                                        # phases x f
-        urgency = np.argsort(padded.min(axis=2).T, axis=1, kind="stable")
-        lowest = np.take_along_axis(lowest, urgency, axis=1)
-        candidates = [np.stack([lowest, lowest - 1, lowest + 1], axis=2).reshape(len(grid), -1)]
-        if previous is not None:
-            candidates.append(previous.reshape(len(grid), -1) - self._kinematic_phase_starts[:, None])
-        candidates.append(np.argsort(padded.min(axis=0), axis=1, kind="stable"))
-        rows, local = _first_distinct(np.concatenate(candidates, axis=1), self._kinematic_phase_lengths, count)
-        return self._kinematic_phase_starts[rows] + local
-
-    def _kinematic_slots_at(self, fractions: np.ndarray) -> np.ndarray:
-        """Kinematic slot fractions u (the same count per phase, of this NLP or of another duration
-        class's) back to sample indices: each u's nearest sample of its phase."""
-        count, slots = len(fractions) // SEGMENTS_PER_CYCLE, []
-        for phase, (start, length) in enumerate(zip(self._kinematic_phase_starts, self._kinematic_phase_lengths)):
-            samples = np.arange(start, start + length)
-            wanted = fractions[phase * count:(phase + 1) * count]
-            slots.append(samples[np.argmin(np.abs(self._kinematic_fractions[samples][None, :] - wanted[:, None]), axis=1)])
-        return np.concatenate(slots)
-
-    def _kinematic_slots_hold(self, values: dict[str, np.ndarray], kinematic_slots: np.ndarray,
-                              extra: dict[str, float]) -> bool:
-        """Whether no kinematic sample of a phase falls below that phase's soft minimum over its
-        slots (the NLP's row), where the row is within a unit (VIOLATION_UNITS) of its bound:
-        then every sample meets what the slots promise (farther from the bound, the row only
-        has to stay inside that unit)."""
-        rows = self._kinematic_rows(values, kinematic_slots)
-        for k, name in enumerate(CONSTRAINT_FAMILIES[1:]):
-            bound = extra.get(name, 0.0)
-            lowest = np.minimum.reduceat(values[name].reshape(-1, ROWS_PER_SAMPLE[name]).min(axis=1),
-                                         self._kinematic_phase_starts)
-            promised = np.minimum(rows[k * SEGMENTS_PER_CYCLE:(k + 1) * SEGMENTS_PER_CYCLE],
-                                  bound + VIOLATION_UNITS[name])
-            if np.any(lowest < promised - KINEMATIC_EXCHANGE_TOLERANCE):
-                return False
-        return True
-
     def _round_parameters(self, base: np.ndarray, slots: np.ndarray, kinematic_slots: np.ndarray) -> np.ndarray:
         """The NLP's parameter vector for a round: the base, the ZMP slots, the kinematic slots."""
-        return np.concatenate([base, self._slot_parameters(base, slots), self._kinematic_fractions[kinematic_slots]])
-
-    def _slot_fractions(self, slots: np.ndarray) -> np.ndarray:
-        """Slots as (u, edge) rows, zmp_slots per phase in phase order: independent of the layout,
-        so that a warm start carries over to the NLP of another duration class."""
-        return np.column_stack([self._zmp_fractions[slots[:, 0]], slots[:, 1]])
-
-    def _slots_at(self, fractions: np.ndarray) -> np.ndarray:
-        """``_slot_fractions`` back to (check sample, edge) pairs: each u's nearest sample."""
-        count, slots = self.options.zmp_slots, []
-        for phase, samples in enumerate(self._phase_samples):
-            wanted = fractions[phase * count:(phase + 1) * count]
-            nearest = np.argmin(np.abs(self._zmp_fractions[samples][None, :] - wanted[:, :1]), axis=1)
-            slots += zip(samples[nearest], wanted[:, 1].astype(int))
-        return np.array(slots, dtype=int)
+        return np.concatenate([base, self._slot_parameters(base, slots),
+                               self.exchange.kinematic_fractions[kinematic_slots]])
 
     def _slot_parameters(self, base: np.ndarray, slots: np.ndarray) -> np.ndarray:
         """Per slot (u, n_x, n_y, offset): its phase fraction and its edge's half-plane."""
-        segments, fractions = self._zmp_segments[slots[:, 0]], self._zmp_fractions[slots[:, 0]]
+        segments, fractions = self._zmp_segments[slots[:, 0]], self.exchange.zmp_fractions[slots[:, 0]]
         first = self._plane_offset + segments * EDGES * 3 + slots[:, 1] * 3
         return np.column_stack([fractions, base[first[:, None] + np.arange(3)]]).ravel()
 
@@ -530,28 +373,28 @@ class GaitNlp:
             # The previous solution and its duals; the slots are picked at this command's lowest
             # margins at that point first (a new command moves the minima), then the previous
             # ones: that saves about one exchange round of a changed command.
-            x, duals, previous = np.clip(warm_start[0], lbx, ubx), warm_start[1:3], self._slots_at(warm_start[3])
-            previous_kinematic = self._kinematic_slots_at(warm_start[4]) if len(warm_start) > 4 else None
+            x, duals, previous = np.clip(warm_start[0], lbx, ubx), warm_start[1:3], self.exchange.zmp_slots_at(warm_start[3])
+            previous_kinematic = self.exchange.kinematic_slots_at(warm_start[4]) if len(warm_start) > 4 else None
         values = self._check(x, command, state, base)
-        if warm_start is not None and self._kinematic_violation(values) > 0.0:
+        if warm_start is not None and self.exchange.kinematic_violation(values) > 0.0:
             # The previous answer breaks this command's kinematic limits (a longer stride, say):
             # SQP's first linearisation there can have no feasible step, so start cold unless
             # that is worse.
             cold_values = self._check(cold, command, state, base)
-            if self._kinematic_violation(cold_values) < self._kinematic_violation(values):
+            if self.exchange.kinematic_violation(cold_values) < self.exchange.kinematic_violation(values):
                 x, duals, values = cold, None, cold_values
-        zmp_rows = values["zmp"]
-        slots = self._select_slots(zmp_rows, previous)
-        kinematic_slots = self._select_kinematic_slots(values, extra, previous_kinematic)
+        zmp, zmp_rows = self._zmp_family.name, values[self._zmp_family.name]
+        slots = self.exchange.select_zmp_slots(zmp_rows, previous)
+        kinematic_slots = self.exchange.select_kinematic_slots(values, extra, previous_kinematic)
         if duals is not None:
-            duals = (duals[0], self._moved_duals(duals[1], previous, slots))
+            duals = (duals[0], self.exchange.moved_duals(duals[1], previous, slots))
         if self.mode == "plan":
             # s starts at the lowest margin there, so every ZMP row holds at the start: the
             # first linearisation always has a feasible step (from another command's answer the
             # old s is usually above this command's margins).
-            x[3] = np.clip(zmp_rows.min() - extra.get("zmp", 0.0), lbx[3], ubx[3])
+            x[3] = np.clip(zmp_rows.min() - extra.get(zmp, 0.0), lbx[3], ubx[3])
         if duals is not None:
-            duals = self._complementary_duals(duals, x, lbx, ubx, lbg, values, slots, kinematic_slots)
+            duals = self.exchange.active_duals(duals, x, lbx, ubx, lbg, values, slots, kinematic_slots)
         iterations = 0
         for _ in range(self.options.exchange_rounds):
             p = self._round_parameters(base, slots, kinematic_slots)
@@ -566,83 +409,36 @@ class GaitNlp:
             x = solved
             # Done when no checked sample falls below what the slots promised: the ZMP the margin
             # s, a kinematic sample its phase's row.  The slots that broke it move.
-            lowest = values["zmp"].min() - extra.get("zmp", 0.0)
+            lowest = values[zmp].min() - extra.get(zmp, 0.0)
             zmp_holds = lowest >= x[3] - self.options.exchange_tolerance
-            kinematics_hold = self._kinematic_slots_hold(values, kinematic_slots, extra)
+            kinematics_hold = self.exchange.kinematic_slots_hold(values, kinematic_slots, extra)
             if (zmp_holds and kinematics_hold) or not stats["success"]:
                 break
             if not zmp_holds:
-                moved = self._select_slots(values["zmp"], slots)
-                duals, slots = (duals[0], self._moved_duals(duals[1], slots, moved)), moved
+                moved = self.exchange.select_zmp_slots(values[zmp], slots)
+                duals, slots = (duals[0], self.exchange.moved_duals(duals[1], slots, moved)), moved
             if not kinematics_hold:
-                kinematic_slots = self._select_kinematic_slots(values, extra, kinematic_slots)
+                kinematic_slots = self.exchange.select_kinematic_slots(values, extra, kinematic_slots)
                 # Where a kinematic sample the slots missed is out of bounds at the solution, SQP
                 # started there can diverge (its first QP step with a fresh Hessian, measured:
                 # 18-120 iterations); the round's own start meets the new rows, so start again
                 # from there (s at its lowest margin, as at the first round).
                 bound = lbg[len(slots):]                   # the kinematic rows' bounds
-                if (np.any(self._kinematic_rows(values, kinematic_slots) < bound)
-                        and np.all(self._kinematic_rows(start[1], kinematic_slots) >= bound)):
+                if (np.any(self.exchange.kinematic_rows(values, kinematic_slots) < bound)
+                        and np.all(self.exchange.kinematic_rows(start[1], kinematic_slots) >= bound)):
                     x, values, duals = start[0].copy(), start[1], start[2]
                     if duals is not None:
-                        duals = (duals[0], self._moved_duals(duals[1], start[3], slots))
+                        duals = (duals[0], self.exchange.moved_duals(duals[1], start[3], slots))
                     if self.mode == "plan":
-                        x[3] = np.clip(values["zmp"].min() - extra.get("zmp", 0.0), lbx[3], ubx[3])
+                        x[3] = np.clip(values[zmp].min() - extra.get(zmp, 0.0), lbx[3], ubx[3])
         elapsed = time.perf_counter() - started
         return NlpResult(
             success=bool(stats["success"]), status=str(stats["return_status"]),
             per=float(x[0]), yh=float(x[1]), step_duration=float(x[2]),
-            min_margin=float(values["zmp"].reshape(-1, EDGES).min(axis=1).min()),
+            min_margin=float(values[zmp].reshape(-1, EDGES).min(axis=1).min()),
             iterations=iterations, solve_time=elapsed,
-            warm_start=(x, duals[0], duals[1], self._slot_fractions(slots),
-                        self._kinematic_fractions[kinematic_slots]), constraints=values)
-
-    @staticmethod
-    def _moved_duals(lam_g: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
-        """The constraint duals for ZMP rows moved from slots ``old`` to ``new``: a (sample, edge)
-        pair kept keeps its multiplier, a new one starts at 0.  Without this a multiplier stays
-        with its row index while the row itself moves, and SQP spends iterations undoing that."""
-        count = len(new)
-        kept = {(int(k), int(e)): lam_g[i] for i, (k, e) in enumerate(old)}
-        zmp = np.array([kept.get((int(k), int(e)), 0.0) for k, e in new])
-        return np.concatenate([zmp, lam_g[count:]])
-
-    def _kinematic_rows(self, values: dict[str, np.ndarray], kinematic_slots: np.ndarray) -> np.ndarray:
-        """The NLP's kinematic rows (a soft minimum per family and phase over the phase's slots,
-        in g's order) from the check's slack rows: the numeric twin of the symbolic rows in
-        ``_build``."""
-        rows = []
-        for name in CONSTRAINT_FAMILIES[1:]:
-            slack = values[name].reshape(-1, ROWS_PER_SAMPLE[name])[kinematic_slots]
-            slack = slack.reshape(SEGMENTS_PER_CYCLE, -1)                  # phases x (slots x rows)
-            sharpness = self.options.sharpness[name]
-            low = slack.min(axis=1)
-            rows.append(low - np.log(np.exp(-sharpness * (slack - low[:, None])).sum(axis=1)) / sharpness)
-        return np.concatenate(rows)
-
-    def _complementary_duals(self, duals: tuple[np.ndarray, np.ndarray], x: np.ndarray,
-                             lbx: np.ndarray, ubx: np.ndarray, lbg: np.ndarray,
-                             values: dict[str, np.ndarray], slots: np.ndarray,
-                             kinematic_slots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Carried multipliers, with those of the constraints not active at the start set to 0.
-
-        CasADi's SQP tests convergence by primal feasibility and stationarity alone, without
-        complementarity: started with another solve's multipliers on rows that are no longer
-        active here, it can stop at its very start (0 iterations) at a point that is not optimal
-        (measured: 17 mm of margin short of the optimum).  A multiplier is kept only where its
-        bound or row is within ``ACTIVE_TOLERANCE`` of active at the start point.
-        """
-        lam_x, lam_g = duals
-        at_bound = (x - lbx <= ACTIVE_TOLERANCE) | (ubx - x <= ACTIVE_TOLERANCE)
-        zmp = values["zmp"][slots[:, 0] * EDGES + slots[:, 1]] - x[3]
-        slack = np.concatenate([zmp, self._kinematic_rows(values, kinematic_slots)]) - lbg
-        return np.where(at_bound, lam_x, 0.0), np.where(slack <= ACTIVE_TOLERANCE, lam_g, 0.0)
-
-    @staticmethod
-    def _kinematic_violation(values: dict[str, np.ndarray]) -> float:
-        """The largest violation of a kinematic family's rows, in units of VIOLATION_UNITS (0 when
-        none is violated)."""
-        return max(0.0, *(-values[name].min() / VIOLATION_UNITS[name] for name in CONSTRAINT_FAMILIES[1:]))
+            warm_start=(x, duals[0], duals[1], self.exchange.zmp_slot_fractions(slots),
+                        self.exchange.kinematic_fractions[kinematic_slots]), constraints=values)
 
     def _solve_round(self, x, p, lbx, ubx, lbg, duals) -> tuple[dict, dict, int]:
         """One solve with the ZMP rows fixed: SQP, then IPOPT from the same start where SQP
@@ -674,18 +470,18 @@ class GaitNlp:
 
     def _check(self, x: np.ndarray, command: StepCommand, state: GaitState,
                base: np.ndarray) -> dict[str, np.ndarray]:
-        """Every family's slack rows at every sample of its layout for the decision values x, in
-        the order of ``ROWS_PER_SAMPLE`` within each sample."""
+        """Every NLP family's slack rows at every sample of its layout for the decision values x,
+        sample by sample (the family's rows_per_sample rows each)."""
         zmp_inputs, kinematic_inputs = self._check_inputs(self._numeric_segments(x, command, state))
         zmp = self._zmp_batch(*zmp_inputs)[0]
         first = self._plane_offset
         planes = base[first:first + SEGMENTS_PER_CYCLE * EDGES * 3].reshape(SEGMENTS_PER_CYCLE, EDGES, 3)
         planes = planes[self._zmp_segments]                               # samples x edges x 3
-        values = {"zmp": (planes[:, :, 0] * zmp[0, :, None] + planes[:, :, 1] * zmp[1, :, None]
-                          - planes[:, :, 2]).ravel()}
-        outputs = self._kinematics_batch(kinematic_inputs[0], kinematic_inputs[3])
-        for name, output in zip(CONSTRAINT_FAMILIES[1:], outputs):
-            values[name] = self._kinematic_slacks(name, output).T.ravel()
+        halfplanes = RowContext(self.robot, self.options, (planes[:, :, 0].T, planes[:, :, 1].T, planes[:, :, 2].T))
+        values = {self._zmp_family.name: self._zmp_family.rows(zmp, halfplanes).T.ravel()}
+        outputs = self._kinematics_batch(*(kinematic_inputs[k] for k in self._kinematic_inputs))
+        for family, output in zip(self._kinematic_families, outputs):      # kinematics_of's outputs
+            values[family.name] = family.rows(output, self._context).T.ravel()
         return values
 
     def planned_zmp(self, result: NlpResult, command: StepCommand, state: GaitState) -> np.ndarray:
@@ -693,22 +489,24 @@ class GaitNlp:
         zmp_inputs, _ = self._check_inputs(self._numeric_segments(result.warm_start[0], command, state))
         return self._zmp_batch(*zmp_inputs)[0][:2].T
 
-    def worst_violation(self, result: NlpResult, margin: float) -> tuple[str, int, float, float] | None:
-        """(family, segment index, phase fraction u, amount) of the most violated per-sample
-        constraint at a result, or None.  For the ZMP the amount is how far [m] the sampled ZMP
-        falls short of ``margin``."""
-        worst = None
-        for name in CONSTRAINT_FAMILIES:
-            slack = result.constraints[name]
-            if name == "zmp":
-                slack = slack.reshape(-1, EDGES).min(axis=1) - margin
+    def worst_violation(self, result: NlpResult, margin: float) -> Violation | None:
+        """The most violated per-sample row of the NLP's families at a result, or None.  For the
+        ZMP the amount is how far [m] the sampled ZMP falls short of ``margin`` (the row: the
+        nearest edge)."""
+        worst, worst_units = None, 0.0
+        for family in (self._zmp_family, *self._kinematic_families):
+            slack = result.constraints[family.name]
+            if family is self._zmp_family:
+                edges = slack.reshape(-1, EDGES)
+                slack = edges.min(axis=1) - margin
                 per_sample, layout = 1, self.zmp_layout
             else:
-                per_sample, layout = ROWS_PER_SAMPLE[name], self.kinematic_layout
+                per_sample, layout = family.rows_per_sample, self.kinematic_layout
             index = int(np.argmin(slack))
             # Families compare by their violation relative to a unit of their own (m, rad, ...).
-            if -slack[index] > 1e-6 and (worst is None or -slack[index] / VIOLATION_UNITS[name]
-                                         > worst[3] / VIOLATION_UNITS[worst[0]]):
+            if -slack[index] > 1e-6 and (worst is None or -slack[index] / family.violation_unit > worst_units):
                 segment, u = layout[index // per_sample]
-                worst = (name, segment, u, float(-slack[index]))
+                row = int(np.argmin(edges[index])) if per_sample == 1 else index % per_sample
+                worst = Violation(family.name, segment, u, float(-slack[index]), row)
+                worst_units = worst.amount / family.violation_unit
         return worst

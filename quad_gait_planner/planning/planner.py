@@ -11,6 +11,7 @@ import numbers
 from dataclasses import dataclass, field, replace
 from typing import Any, Optional
 
+import casadi as ca
 import numpy as np
 import pinocchio as pin
 
@@ -18,6 +19,7 @@ from ..gait.crawl import (SEQUENCES, GaitState, SampledCycle, StepCommand, cycle
                    keypoint_columns, sample_cycle)
 from .batch_eval import BatchFunction
 from .codegen import compiled
+from .constraints import ConstraintFamily, RecheckOnly, RowContext, check_families
 from ..model.kinematics import UnreachableError, leg_geometries, leg_reach_residuals
 from ..gait.motion import WholeBodyMotion
 from .nlp import GaitNlp, NlpOptions, NlpResult
@@ -53,7 +55,8 @@ class PlannerConfig:
     [s]: the allowed T = length / (4 speed); min_length [m] and min_height [m]: the smallest
     stride and swing height worth planning; max_height_fraction: the largest swing height as a
     fraction of the standing base height; max_retries: re-solves with a tightened margin when
-    the dense re-check finds a ZMP peak between constraint samples."""
+    the dense re-check finds a ZMP peak between constraint samples.  The constraint families
+    (what the NLP and the re-check bound, and how a failure names them) are nlp.families."""
 
     robot: str = "default"
     sequence: str = "B"
@@ -104,7 +107,7 @@ class GaitPlan:
 class DenseCycle:
     """A cycle evaluated densely: samples, the 12 joints' angles, rates and accelerations
     (N x 12 each) [rad, rad/s, rad/s^2], exact ZMP (N x 2) [m], its margin (N) [m], reach
-    residuals (N x 12) and knee heights (N x 4) [m]."""
+    residuals (N x 12) and every constraint family's quantity by name (N x its rows)."""
 
     samples: SampledCycle
     joints: np.ndarray
@@ -113,7 +116,7 @@ class DenseCycle:
     zmp: np.ndarray
     margin: np.ndarray
     reach: np.ndarray
-    knee: np.ndarray
+    quantities: dict[str, np.ndarray]
 
     def motion(self, robot: RobotModel, rows: Any = slice(None)) -> WholeBodyMotion:
         """The whole-body motion (floating base at the body key point, level) at samples ``rows``."""
@@ -164,12 +167,18 @@ class Planner:
         if config.min_step_duration >= config.max_step_duration:
             raise ValueError(f"min_step_duration: {config.min_step_duration} s must be below "
                              f"max_step_duration {config.max_step_duration} s")
+        check_families(config.nlp.families)
         self.config = config
         self.robot = robot if robot is not None else load_robot(config.robot)
         self.geometries = leg_geometries(self.robot)
         self._nlps: dict[tuple, GaitNlp] = {}
+        self.families = {family.name: family for family in config.nlp.families}
+        self._zmp_family = config.nlp.families[0]
+        self._context = RowContext(self.robot, config.nlp)
         # The dense re-check evaluates the same symbolic model as the NLP, compiled.
-        self._keypoints = BatchFunction(compiled(keypoint_function(self.robot, self.geometries), directions=()))
+        distinct, self._keypoint_outputs = _distinct_outputs(
+            keypoint_function(self.robot, self.geometries, config.nlp.families))
+        self._keypoints = BatchFunction(compiled(distinct, directions=()))
         standing = GaitState.standing(self.robot)
         self.max_length = self._largest(lambda v: self._reachable(StepCommand(v, 0.01, 0.1), standing), 1.0)
 
@@ -252,7 +261,9 @@ class Planner:
         count = len(sampled.time)
         inputs = keypoint_columns(sampled.body_position, sampled.body_velocity, sampled.body_acceleration,
                                   sampled.foot_position, sampled.foot_velocity, sampled.foot_acceleration)
-        zmp, joints, reach, knee, rates, accelerations = (out.T for out in self._keypoints(*inputs))
+        distinct = [out.T for out in self._keypoints(*inputs)]
+        outputs = {name: distinct[k] for name, k in self._keypoint_outputs.items()}
+        zmp, joints, reach = outputs[self._zmp_family.name], outputs["joints"], outputs["reach_residuals"]
         unreachable = ~np.all(reach[:, KNEE_REACH_COLUMNS] >= -1e-9, axis=1) | ~np.isfinite(zmp).all(axis=1)
         if unreachable.any():
             sample = int(np.argmax(unreachable))
@@ -266,7 +277,8 @@ class Planner:
         starts = np.append(0, np.flatnonzero(np.any(keys[1:] != keys[:-1], axis=1)) + 1)
         for start, stop in zip(starts, np.append(starts[1:], count)):
             margin[start:stop] = sampled.support_polygon(int(start)).signed_distance(zmp[start:stop])
-        return DenseCycle(sampled, joints, rates, accelerations, zmp, margin, reach, knee)
+        return DenseCycle(sampled, joints, outputs["joint_velocities"], outputs["joint_accelerations"], zmp,
+                          margin, reach, {name: outputs[name] for name in self.families})
 
     def evaluate(self, command: StepCommand, state: GaitState, per: float, yh: float,
                  rate: float) -> tuple[SampledCycle, WholeBodyMotion, np.ndarray, np.ndarray]:
@@ -276,23 +288,16 @@ class Planner:
         dense = self._dense(command, state, per, yh, rate)
         return dense.samples, dense.motion(self.robot), dense.zmp, dense.margin
 
-    def _recheck(self, dense: DenseCycle) -> tuple[str, float, str] | None:
-        """The worst joint-limit, reach, knee or swing-clearance violation at dense samples, as
-        (family, amount in the family's unit, description), or None."""
-        excess = np.maximum(self.robot.lower_limit - dense.joints, dense.joints - self.robot.upper_limit)
-        reach = dense.reach[:, KNEE_REACH_COLUMNS] - self.config.nlp.reach_margin
-        checks = [("joint_limits", excess, "joint {name} exceeds its limit by {amount:.4f} rad"),
-                  ("reach", -reach, "a foot is out of reach ({amount:.4g})"),
-                  ("knee_clearance", self.config.nlp.knee_clearance - dense.knee,
-                   "a knee is {amount:.4f} m below the clearance"),
-                  ("swing_clearance", -dense.samples.foot_position[:, :, 2],
-                   "a swing foot is {amount:.4f} m below the ground")]
-        for family, amounts, text in checks:
-            sample, column = np.unravel_index(int(np.argmax(amounts)), amounts.shape)
-            amount = float(amounts[sample, column])
+    def _recheck(self, dense: DenseCycle) -> tuple[ConstraintFamily, float, str] | None:
+        """The first family after the ZMP (whose re-check is the margin) with a slack row below
+        -1e-6 at a dense sample, in the families' order, as (family, its worst violation [the
+        family's unit], description), or None."""
+        for family in self.config.nlp.families[1:]:
+            slack = family.rows(dense.quantities[family.name].T, self._context).T      # samples x rows
+            sample, row = divmod(int(np.argmin(slack)), slack.shape[1])
+            amount = float(-slack[sample, row])
             if amount > 1e-6:
-                name = self.robot.joint_names[column] if family == "joint_limits" else ""
-                return family, amount, (f"{family}: {text.format(name=name, amount=amount)} at "
+                return family, amount, (f"{family.describe(self.robot, row, amount)} at "
                                         f"t = {dense.samples.time[sample]:.3f} s")
         return None
 
@@ -301,17 +306,13 @@ class Planner:
         worst = nlp.worst_violation(result, margin)
         if worst is None:
             return f"solver status {result.status}"
-        family, index, u, amount = worst
         segment = cycle_segments(command, state, self.config.sequence, result.per, result.yh,
-                                 result.step_duration)[index]
-        when = state.time + float(segment.start) + u * float(segment.duration)
+                                 result.step_duration)[worst.segment]
+        when = state.time + float(segment.start) + worst.u * float(segment.duration)
         swing = (f", {LEG_NAMES[segment.swing_leg]} swinging" if segment.swing_leg is not None
                  else ", four feet down")
-        what = {"zmp": f"the ZMP is {amount:.4f} m short of the {margin:.3f} m margin",
-                "joint_limits": f"a joint exceeds its limit by {amount:.4f} rad",
-                "reach": f"a foot is out of reach (residual {amount:.4g})",
-                "knee_clearance": f"a knee is {amount:.4f} m too low"}[family]
-        return (f"{family}: {what} at t = {when:.3f} s (step {segment.step + 1}, "
+        what = self.families[worst.family].describe(self.robot, worst.row, worst.amount, margin=margin)
+        return (f"{what} at t = {when:.3f} s (step {segment.step + 1}, "
                 f"phase {segment.phase}{swing}); solver status {result.status}")
 
     def _max_feasible_speed(self, command: StepCommand, state: GaitState,
@@ -386,10 +387,17 @@ class Planner:
                 break
             if violation is not None:
                 family, amount, description = violation
-                extra[family] = extra.get(family, 0.0) + amount + 1e-4
+                if isinstance(family.aggregation, RecheckOnly):
+                    # No NLP row to tighten: the gait's variables do not move this family's rows.
+                    return GaitPlan(command=command, success=False, sequence=sequence, start_state=state,
+                                    reason=f"infeasible at the {self.config.recheck_rate:.0f} Hz re-check: "
+                                           f"{description}")
+                extra[family.name] = extra.get(family.name, 0.0) + amount + 1e-4
             else:
-                description = f"zmp: the margin is {recheck:.4f} m"
-                margin += self.config.nlp.zmp_margin - recheck + 1e-4
+                shortfall = self.config.nlp.zmp_margin - recheck
+                what = self._zmp_family.describe(self.robot, 0, shortfall, margin=self.config.nlp.zmp_margin)
+                description = f"{what} at t = {dense.samples.time[int(np.argmin(dense.margin))]:.3f} s"
+                margin += shortfall + 1e-4
             warm_start = result.warm_start
         else:
             return GaitPlan(command=command, success=False, sequence=sequence, start_state=state,
@@ -412,6 +420,24 @@ class Planner:
             zmp=dense.zmp[keep], margin=dense.margin[keep], start_state=state,
             end_state=end_state(command, state, sequence, result.per, result.yh),
             warm_start=result.warm_start)
+
+
+def _distinct_outputs(function: ca.Function) -> tuple[ca.Function, dict[str, int]]:
+    """``function`` without the outputs that repeat an earlier one (a family's quantity that is
+    one of the model's outputs, as the joint limits' joints are), and which of its outputs holds
+    each name's.  At 1 kHz the copies of repeated outputs out of the batch cost ~0.9 ms a plan
+    (28 rows x 4,001 samples, measured paired against the plan without them)."""
+    symbols = function.sx_in()
+    kept: list[ca.SX] = []
+    where: dict[str, int] = {}
+    for name, expression in zip(function.name_out(), function.call(symbols)):
+        same = [k for k, other in enumerate(kept)
+                if other.shape == expression.shape and ca.is_equal(other, expression, 0)]
+        if not same:
+            kept.append(expression)
+        where[name] = same[0] if same else len(kept) - 1
+    return ca.Function(function.name(), symbols, kept, function.name_in(),
+                       [f"o{k}" for k in range(len(kept))]), where
 
 
 def relative_start(state: GaitState) -> tuple:

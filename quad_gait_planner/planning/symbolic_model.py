@@ -10,10 +10,15 @@ algorithm in CasADi SX: for every joint i with parent p,
 and the ZMP then follow the paper's eq. 14-19 exactly as ``zmp.link_momentum_rates`` does.  It is
 generic over pinocchio's free-flyer and revolute joints, so it serves both robots; the tests
 compare it with pinocchio's numeric ZMP to 1e-9 m.
+
+``sample_quantities`` gives one sample's quantities from its key points (the IK joints and their
+exact rates, reach residuals, joint placements, the ZMP); ``keypoint_function`` compiles from them
+the joint motion and what every constraint family (``constraints``) bounds.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Sequence
 
 import casadi as ca
 import numpy as np
@@ -21,6 +26,7 @@ import pinocchio as pin
 
 from ..model.kinematics import LegGeometry, leg_ik_expression, leg_reach_residuals
 from ..model.robot_model import RobotModel
+from .constraints import FAMILIES, ConstraintFamily
 
 _REVOLUTE_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0),
                   "JointModelRZ": (0.0, 0.0, 1.0)}
@@ -152,14 +158,48 @@ def _leg_ik_derivatives(geometry: LegGeometry) -> ca.Function:
     return ca.Function("leg_ik", [p, dp, ddp], [angles, rate, acceleration])
 
 
-def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...]) -> ca.Function:
-    """casadi.Function from key points to what the gait NLP constrains.
+MODEL_OUTPUTS = ("joints", "joint_velocities", "joint_accelerations", "reach_residuals")
+"""The key-point function's outputs besides one per constraint family: the joint motion a plan
+is made of, and the reach residuals, which tell where the closed-form IK holds."""
 
-    Inputs: body position, velocity, acceleration (3 each, world, level body) and the four feet's
-    positions, velocities, accelerations (12 each, legs in LEG_NAMES order, world).
-    Outputs: zmp (2) [m]; joints (12) [rad], the IK angles in joint_names order; reach (12),
-    leg_reach_residuals of every leg (all >= 0 when reachable); knee_height (4) [m];
-    joint_velocities (12) [rad/s] and joint_accelerations (12) [rad/s^2].
+
+@dataclass(frozen=True)
+class SampleQuantities:
+    """One sample's symbolic (SX) quantities, built from its key points: what a constraint
+    family's ``quantity`` is made of.
+
+    robot and geometries (the legs'); the key points: body_p, body_v, body_a (3 each) [m, m/s,
+    m/s^2], world, level body; feet_p, feet_v, feet_a (12 each, legs in LEG_NAMES order, world);
+    feet_relative (12) [m]: every foot relative to the body; q (nq), v, a (nv): the whole-body
+    state; joints (12) [rad], the IK angles in joint_names order, joint_velocities [rad/s] and
+    joint_accelerations [rad/s^2], their exact time derivatives; reach (12): leg_reach_residuals
+    of every leg (all >= 0 when reachable); placements: world (R, p) [-, m] of every joint,
+    pinocchio's joint order (the universe first); zmp (2) [m].
+    """
+
+    robot: RobotModel
+    geometries: tuple[LegGeometry, ...]
+    body_p: ca.SX
+    body_v: ca.SX
+    body_a: ca.SX
+    feet_p: ca.SX
+    feet_v: ca.SX
+    feet_a: ca.SX
+    feet_relative: ca.SX
+    q: ca.SX
+    v: ca.SX
+    a: ca.SX
+    joints: ca.SX
+    joint_velocities: ca.SX
+    joint_accelerations: ca.SX
+    reach: ca.SX
+    placements: list
+    zmp: ca.SX
+
+
+def sample_quantities(robot: RobotModel, geometries: tuple[LegGeometry, ...]) -> SampleQuantities:
+    """The symbolic quantities of one sample, on fresh key-point symbols.
+
     The joint rates and accelerations are the exact time derivatives of the closed-form IK:
     q' = dIK/dp p' and q'' = dIK/dp p'' + p'^T d2IK/dp2 p'.
     """
@@ -169,7 +209,7 @@ def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
     q, v, a = ca.SX.zeros(model.nq), ca.SX.zeros(model.nv), ca.SX.zeros(model.nv)
     q[:3], q[6] = body_p, 1.0
     v[:3], a[:3] = body_v, body_a
-    joints, rates, accelerations, reach = [], [], [], []
+    relatives, joints, rates, accelerations, reach = [], [], [], [], []
     for leg, geometry in enumerate(geometries):
         relative = feet_p[3 * leg:3 * leg + 3] - body_p
         relative_v = feet_v[3 * leg:3 * leg + 3] - body_v
@@ -178,17 +218,44 @@ def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
         iq, iv = robot.leg_q_indices(leg), robot.leg_v_indices(leg)
         for k in range(3):
             q[int(iq[k])], v[int(iv[k])], a[int(iv[k])] = angles[k], rate[k], acceleration[k]
+        relatives.append(relative)
         joints.append(angles)
         rates.append(rate)
         accelerations.append(acceleration)
         reach.append(ca.vertcat(*leg_reach_residuals(geometry, relative, ca)))
     placements, _ = symbolic_bodies(robot, q, v, a)
-    knee_height = ca.vertcat(*[placements[ids[2]][1][2] for ids in robot.leg_joint_ids])
+    return SampleQuantities(
+        robot=robot, geometries=tuple(geometries), body_p=body_p, body_v=body_v, body_a=body_a,
+        feet_p=feet_p, feet_v=feet_v, feet_a=feet_a, feet_relative=ca.vertcat(*relatives), q=q, v=v,
+        a=a, joints=ca.vertcat(*joints), joint_velocities=ca.vertcat(*rates),
+        joint_accelerations=ca.vertcat(*accelerations), reach=ca.vertcat(*reach),
+        placements=placements, zmp=symbolic_zmp(robot, q, v, a))
+
+
+def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...],
+                      families: Sequence[ConstraintFamily] = FAMILIES) -> ca.Function:
+    """casadi.Function from key points to what the gait NLP constrains and a plan is made of.
+
+    Inputs: body_p, body_v, body_a (3 each) and feet_p, feet_v, feet_a (12 each), as in
+    ``SampleQuantities``.  Outputs, by name: MODEL_OUTPUTS (joints [rad], joint_velocities
+    [rad/s], joint_accelerations [rad/s^2], 12 each in joint_names order; reach_residuals (12)),
+    then one per constraint family, named after it: its ``quantity`` (the shipped ones: zmp (2)
+    [m]; joint_limits, the joints; reach, the residuals; knee_clearance, the knee heights (4)
+    [m]; swing_clearance, the feet's heights (4) [m]).
+    """
+    names = MODEL_OUTPUTS + tuple(family.name for family in families)
+    if len(set(names)) != len(names):
+        raise ValueError(f"families: a family's name repeats another output's, in {list(names)}")
+    s = sample_quantities(robot, geometries)
+    expressions = [s.joints, s.joint_velocities, s.joint_accelerations, s.reach]
+    for family in families:
+        quantity = ca.SX(family.quantity(s))
+        if quantity.size2() != 1 or quantity.size1() < 1:
+            raise ValueError(f"families: {family.name!r}: quantity must be a column, got {quantity.shape}")
+        expressions.append(ca.densify(quantity))
     # Common subexpressions (the IK's and the bodies' shared terms) computed once: 14 % fewer
     # instructions, ~9 % faster compiled, bit-identical results.
-    outputs = ca.cse([symbolic_zmp(robot, q, v, a), ca.vertcat(*joints), ca.vertcat(*reach), knee_height,
-                      ca.vertcat(*rates), ca.vertcat(*accelerations)])
-    return ca.Function(
-        "keypoints", [body_p, body_v, body_a, feet_p, feet_v, feet_a], outputs,
-        ["body_p", "body_v", "body_a", "feet_p", "feet_v", "feet_a"],
-        ["zmp", "joints", "reach", "knee_height", "joint_velocities", "joint_accelerations"])
+    outputs = ca.cse(expressions)
+    inputs = [s.body_p, s.body_v, s.body_a, s.feet_p, s.feet_v, s.feet_a]
+    return ca.Function("keypoints", inputs, outputs,
+                       ["body_p", "body_v", "body_a", "feet_p", "feet_v", "feet_a"], list(names))
