@@ -3,6 +3,8 @@
 #   make build  - colcon build of quad_gait_planner (symlink install) + msg_defs/quad_gait_msgs
 #   make test   - pytest -q test, inside scripts/with_env.sh (first installs Debian's chromium
 #                 for the browser test when it can: scripts/install_chromium.sh)
+#   make test-fast - the pure core only: pytest -m "not ros and not browser and not slow" (no node
+#                 processes, no rclpy context, no browser, nothing over ~20 s; markers in pytest.ini)
 #   make demo   - the demo executable, inside scripts/with_env.sh
 #   make clean  - remove build/, install/, log/ (make distclean also removes .venv)
 SHELL := /bin/bash
@@ -24,7 +26,7 @@ BUILD_INPUTS := package.xml setup.py setup.cfg resource/quad_gait_planner \
 	$(MSG_PKG)/package.xml $(MSG_PKG)/CMakeLists.txt \
 	$(wildcard $(MSG_PKG)/msg/*.msg)
 
-.PHONY: venv build test demo clean distclean
+.PHONY: venv build test test-fast demo clean distclean
 
 venv: $(VENV_STAMP)
 
@@ -49,6 +51,10 @@ $(BUILD_STAMP): $(VENV_STAMP) $(BUILD_INPUTS)
 test: build
 	scripts/install_chromium.sh
 	$(WITH_ENV) pytest $(PYTEST_ARGS) test
+
+# The packaging and message-conversion tests in it need the overlay too, hence build.
+test-fast: build
+	$(WITH_ENV) pytest $(PYTEST_ARGS) -m "not ros and not browser and not slow" test
 
 demo: build
 	$(WITH_ENV) demo $(DEMO_ARGS)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import warnings
 from collections import Counter
 
+import pytest
 from mcap.reader import make_reader
 from quad_gait_msgs.msg import GaitPlan, StepCommand
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -12,6 +13,8 @@ from sensor_msgs.msg import JointState
 
 from quad_gait_planner.ros.recording import McapRecorder, message_definition
 from ros_harness import close_client, domain_id, make_client
+
+pytestmark = pytest.mark.ros  # an rclpy context on a private domain (no node processes)
 
 with warnings.catch_warnings():  # the module warns that McapReader + DecoderFactory is the newer way
     warnings.simplefilter("ignore", DeprecationWarning)

@@ -13,6 +13,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from quad_gait_planner.model.robot_model import load_robot
 from ros_harness import close_client, domain_id, make_client, start_node, stop_node
 
+pytestmark = pytest.mark.ros
+
 with warnings.catch_warnings():  # the module warns that McapReader + DecoderFactory is the newer way
     warnings.simplefilter("ignore", DeprecationWarning)
     from mcap_ros2.reader import read_ros2_messages

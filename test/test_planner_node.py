@@ -12,6 +12,8 @@ from visualization_msgs.msg import MarkerArray
 from quad_gait_planner.model.robot_model import load_robot
 from ros_harness import close_client, domain_id, make_client, start_node, stop_node
 
+pytestmark = [pytest.mark.ros, pytest.mark.slow]  # slow: the 1,000-command property test
+
 DOMAIN = domain_id(11)
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 

@@ -19,6 +19,8 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from quad_gait_planner.model.robot_model import load_robot
 from ros_harness import close_client, domain_id, make_client, start_node, stop_node
 
+pytestmark = pytest.mark.ros
+
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 COMMANDS = {"default": (0.2, 0.05, 0.05), "solo12": (0.1, 0.03, 0.03)}
 """(length [m], height [m], speed [m/s]) of the walking test, per robot."""

@@ -21,6 +21,8 @@ rclpy = pytest.importorskip("rclpy")
 
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 
+pytestmark = pytest.mark.ros
+
 DISCOVERY_DEADLINE_S = 20.0  # first discovery takes ~3 s on loopback
 DOMAIN_ID = os.getpid() % 100 + 1  # 1..100
 TOPIC = f"qgp_transport_test_{os.getpid()}"

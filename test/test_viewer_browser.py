@@ -41,6 +41,8 @@ from quad_gait_planner.viz.live_view import COLOURS, NODE_NAMES  # noqa: E402
 from quad_gait_planner.ros.node_processes import node_output  # noqa: E402
 from ros_harness import close_client, domain_id, make_client, start_node, stop_node  # noqa: E402
 
+pytestmark = [pytest.mark.ros, pytest.mark.browser]
+
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 COMMAND = (0.2, 0.05, 0.05)  # length [m], height [m], speed [m/s]: the default robot's reference
 READY_TIMEOUT = 300.0        # [s] the planner's first start on a machine compiles its C code
