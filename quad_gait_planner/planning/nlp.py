@@ -192,8 +192,7 @@ class GaitNlp:
     def _keypoint_matrix(segments, layout) -> ca.SX:
         """45 x len(layout): body p, v, a then feet p, v, a at every sample, as SX."""
         # Each segment's key points are built once at a symbolic fraction u and substituted per
-        # sample (in C++): evaluating the Bezier curves in Python at every sample's u, one SX
-        # operation per Python call, took 2.6 s of the NLP's 3 s build.
+        # sample in C++: building them in Python at every sample costs a Python call per SX operation.
         u = ca.SX.sym("u")
         at_u: dict[int, ca.SX] = {}
         columns = []
@@ -298,11 +297,7 @@ class GaitNlp:
         # where the linearisation has one: s at the lowest margin, kinematic rows met.  Where SQP
         # stops short anyway, IPOPT solves the round from the same start (``_solve_round``).
         # Tolerances: 1e-7 m (or rad) of infeasibility is a tenth of the dense re-check's 1e-6
-        # threshold.  Against tol_pr 1e-9 and tol_du 1e-7, the margins of 30 varied commands per
-        # robot moved by < 5e-7 m, and solves took 0.6 iterations fewer (the last ones only
-        # polished the multipliers); tol_du 1e-4 against 1e-5: 2.41 instead of 2.54 iterations
-        # per plan over 240 varied commands, margins within 3.3e-7 m (a second exchange round
-        # often met tol_pr one iteration before tol_du 1e-5).
+        # threshold; tighter ones move the margins by < 5e-7 m and only polish the multipliers.
         sqp = {"qpsol": "daqp", "hessian_approximation": "limited-memory",
                "max_iter": self.options.max_iterations, "tol_pr": 1e-7, "tol_du": 1e-4,
                "qpsol_options": {"error_on_fail": False},

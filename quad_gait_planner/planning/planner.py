@@ -64,8 +64,7 @@ class PlannerConfig:
     output_rate: float = 100.0
     recheck_rate: float = 1000.0
     trajectory_points: str = "adaptive"
-    # What the 100 Hz quintic achieved on the default robot's cycle (2.5e-5 rad, 9e-3 rad/s,
-    # 10 rad/s^2): about 80 points instead of 401.
+    # What evenly spaced 100 Hz points achieve through the quintic on the default robot's cycle.
     trajectory_tolerance: tuple[float, float, float] = (2.5e-5, 1e-2, 10.0)
     trajectory_spacing: float = 0.1
     min_step_duration: float = 0.25
