@@ -35,21 +35,19 @@ from pathlib import Path
 
 import numpy as np
 
+from quad_gait_planner.evaluation.trajectory_replay import ShootingSolution, knot_motion, replay_trajectory
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.gait.support_polygon import SupportPolygon
+from quad_gait_planner.gait.zmp import zmp_trajectory
+from quad_gait_planner.planning.planner import Planner, PlannerConfig
+from quad_gait_planner.sim.config import PlantConfig
+from quad_gait_planner.sim.contact_schedule import ContactSchedule
+from quad_gait_planner.sim.execution import Execution, PlanSchedule, planned_feedforward
+from quad_gait_planner.sim.simulator import PlantSimulator
+from quad_gait_planner.sim.targets import JointTrajectoryTarget
+
 ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-
-from quad_gait_planner.gait.crawl import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.sim.execution import Execution, PlanSchedule, planned_feedforward  # noqa: E402
-from quad_gait_planner.sim.config import PlantConfig  # noqa: E402
-from quad_gait_planner.sim.contact_schedule import ContactSchedule  # noqa: E402
-from quad_gait_planner.sim.simulator import PlantSimulator  # noqa: E402
-from quad_gait_planner.sim.targets import JointTrajectoryTarget  # noqa: E402
-from quad_gait_planner.planning.planner import Planner, PlannerConfig  # noqa: E402
-from quad_gait_planner.gait.support_polygon import SupportPolygon  # noqa: E402
-from quad_gait_planner.evaluation.trajectory_replay import (ShootingSolution, knot_motion,  # noqa: E402
-                                                 replay_trajectory)
-from quad_gait_planner.gait.zmp import zmp_trajectory  # noqa: E402
-
+"""The repository (its .venv-crocoddyl, bench/ and docs/ folders)."""
 VENV = ROOT / ".venv-crocoddyl"
 WORKER = ROOT / "bench" / "crocoddyl_worker.py"
 # Everything the worker imports, pinned (crocoddyl 3.2.1 needs pin 4.0.0; the loaders wheel

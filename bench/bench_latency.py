@@ -8,7 +8,8 @@ domain, then publishes StepCommands from this process:
     paced  --count commands, each published only after the previous one's trajectory arrived:
            the latency is planning plus transport (the first one is the cold start: it solves
            without a warm start); first the robot's command repeated, then --varied commands
-           drawn (seeded) from VARIED, so that every solve starts from another command's answer;
+           drawn (seeded) from ``command_streams.VARIED``, so that every solve starts from another
+           command's answer;
     burst  --burst commands published at once: the later ones wait in the planner's queue, so
            their latency grows with their place in it.
 
@@ -40,46 +41,28 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections import deque
 from pathlib import Path
-from typing import NamedTuple
+from typing import TextIO
 
 import numpy as np
-import rclpy
 from builtin_interfaces.msg import Time
-from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
-from rclpy.executors import SingleThreadedExecutor
+from quad_gait_msgs.msg import GaitPlan
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from quad_gait_planner.evaluation.command_streams import COMMANDS, varied_stream
+from quad_gait_planner.gait.crawl import GaitState, cycle_segments, keypoint_columns, sample_cycle
+from quad_gait_planner.gait.crawl import StepCommand as GaitCommand
+from quad_gait_planner.model.kinematics import leg_geometries
+from quad_gait_planner.model.robot_model import load_robot
+from quad_gait_planner.planning.batch_eval import BatchFunction
+from quad_gait_planner.planning.codegen import compiled
+from quad_gait_planner.planning.symbolic_model import keypoint_function
+from quad_gait_planner.ros.bench_client import BenchClient
+from quad_gait_planner.ros.node_processes import start_node, stop_node
 
-from quad_gait_planner.planning.batch_eval import BatchFunction  # noqa: E402
-from quad_gait_planner.planning.codegen import compiled  # noqa: E402
-from quad_gait_planner.gait.crawl import GaitState, cycle_segments, keypoint_columns, sample_cycle  # noqa: E402
-from quad_gait_planner.gait.crawl import StepCommand as GaitCommand  # noqa: E402
-from quad_gait_planner.model.kinematics import leg_geometries  # noqa: E402
-from quad_gait_planner.ros.node_processes import executable  # noqa: E402
-from quad_gait_planner.model.robot_model import load_robot  # noqa: E402
-from quad_gait_planner.planning.symbolic_model import keypoint_function  # noqa: E402
-
-COMMANDS = {"default": (0.2, 0.05, 0.05), "solo12": (0.1, 0.03, 0.03)}
-"""(length [m], height [m], speed [m/s]) of the repeated commands, per robot."""
-VARIED = {"default": {"length": (0.18, 0.2), "height": (0.04, 0.05, 0.06), "speed": (0.045, 0.05)},
-          "solo12": {"length": (0.09, 0.1), "height": (0.025, 0.03, 0.035), "speed": (0.027, 0.03)}}
-"""Per robot, the values the varied commands draw each field from (all feasible combinations)."""
 READY_TIMEOUT = 300.0   # [s] the planner's first start on a machine compiles its C code
 ANSWER_TIMEOUT = 120.0  # [s] for one answer
-
-
-class PlanSummary(NamedTuple):
-    """What the benchmark reads of a GaitPlan."""
-    success: bool
-    reason: str
-    solve_time: float
-    stamp: float   # [s] header.stamp: when the planner had the plan, before publishing anything
-    command_stamp: Time     # the echoed command's header.stamp (the soak tags its commands by it)
-    execution_start: Time   # its trajectory's header.stamp
 
 
 class CollectorPauses:
@@ -104,79 +87,13 @@ class CollectorPauses:
                 f"{len(full)} of them full; longest {longest * 1e3:.1f} ms")
 
 
-class Bench:
-    """The benchmark's node: a command publisher and time-stamped receipts."""
-
-    def __init__(self, domain: int, processes: list[subprocess.Popen]):
-        self.context = rclpy.context.Context()
-        rclpy.init(context=self.context, domain_id=domain)
-        self.node = rclpy.create_node("bench_latency", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.processes = processes
-        reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        self.trajectories: list[float] = []   # monotonic receipt times
-        # Only the last few trajectories and plans are kept whole (the replays need the last
-        # one), of the others what is read: holding every one, ~100,000 Python objects by the
-        # end, made this process's own full garbage collections pause its callbacks by tens of
-        # ms, which then counted as latency.
-        self.messages: deque[JointTrajectory] = deque(maxlen=2)
-        self.plans: list[PlanSummary] = []
-        self.last_plans: deque[GaitPlan] = deque(maxlen=2)
-        self.status: list[PlantStatus] = []
-        self.node.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)
-        self.node.create_subscription(GaitPlan, "gait_plan", self.on_plan, reliable)
-        self.node.create_subscription(PlantStatus, "plant_status", self.status.append, reliable)
-        self.publisher = self.node.create_publisher(StepCommand, "step_command", reliable)
-
-    def on_trajectory(self, message: JointTrajectory) -> None:
-        self.trajectories.append(time.monotonic())
-        self.messages.append(message)
-
-    def on_plan(self, message: GaitPlan) -> None:
-        stamp = message.header.stamp
-        self.plans.append(PlanSummary(message.success, message.reason, message.solve_time,
-                                      stamp.sec + 1e-9 * stamp.nanosec, message.command.header.stamp,
-                                      message.execution_start))
-        self.last_plans.append(message)
-
-    def wait(self, predicate, timeout: float, what: str) -> None:
-        deadline = time.monotonic() + timeout
-        while not predicate():
-            if any(p.poll() is not None for p in self.processes):
-                raise RuntimeError(f"a node exited while waiting for {what}")
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def send(self, command: tuple[float, float, float]) -> float:
-        length, height, speed = command
-        sent = time.monotonic()
-        self.publisher.publish(StepCommand(length=length, height=height, speed=speed))
-        return sent
-
-    def close(self) -> None:
-        self.executor.remove_node(self.node)
-        self.node.destroy_node()
-        self.executor.shutdown()
-        rclpy.shutdown(context=self.context)
-
-
-def start(name: str, domain: int, log, *ros_args: str) -> subprocess.Popen:
-    """Start an installed node; its output goes to ``log`` (a pipe nobody reads could fill up)."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    return subprocess.Popen([executable(name), "--ros-args", *ros_args], env=env, stdout=log,
-                            stderr=subprocess.STDOUT)
-
-
-def stop(process: subprocess.Popen) -> None:
-    if process.poll() is None:
-        process.send_signal(2)
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait(timeout=10)
+def stop_into(process: subprocess.Popen, log: TextIO) -> None:
+    """Stop a node started by start_node and append what it printed to ``log`` (start_node's
+    own log file is removed): one file holds every node's output of the run."""
+    output = stop_node(process)
+    if output:
+        log.write(f"--- {Path(process.args[0]).name}\n{output}")
+        log.flush()
 
 
 def speed_probe() -> float:
@@ -218,24 +135,22 @@ def main() -> int:
     parser.add_argument("--plot", type=Path, help="write the per-command latencies as a figure (PNG)")
     args = parser.parse_args()
     command = COMMANDS[args.robot]
-    rng = np.random.default_rng(0)
-    varied = [tuple(float(rng.choice(VARIED[args.robot][key])) for key in ("length", "height", "speed"))
-              for _ in range(args.varied)]
+    varied = varied_stream(args.robot, args.varied, seed=0)
     total = args.count + args.varied + args.burst
     fast_plant = not (args.no_plant or args.real_time_plant)
     domain = os.getpid() % 100 + 101
 
     probe_before = speed_probe()
     log = tempfile.NamedTemporaryFile("w+", prefix="bench_latency_", suffix=".log", delete=False)
-    processes = [start("planner", domain, log, "-p", f"robot:={args.robot}", "-p", f"queue_length:={total}")]
+    processes = [start_node("planner", domain, "-p", f"robot:={args.robot}", "-p", f"queue_length:={total}")]
     if not args.no_plant:
-        processes.append(start("plant", domain, log, "-p", f"robot:={args.robot}",
-                               "-p", f"real_time:={'false' if fast_plant else 'true'}",
-                               "-p", f"queue_length:={total + args.replays}"))
-    bench = Bench(domain, processes)
+        processes.append(start_node("plant", domain, "-p", f"robot:={args.robot}",
+                                    "-p", f"real_time:={'false' if fast_plant else 'true'}",
+                                    "-p", f"queue_length:={total + args.replays}"))
+    bench = BenchClient(domain, processes, "bench_latency")
     # As the nodes do (``run_node``): what start-up built (modules, the probe's compiled model,
-    # rclpy) is frozen, so that this process's full collections do not scan it (unfrozen, one
-    # took ~10 ms, in the middle of receiving a trajectory).
+    # rclpy) is frozen, so that this process's full collections, which pause its callbacks, do
+    # not scan it.
     gc.collect()
     gc.freeze()
     collector = CollectorPauses()
@@ -260,11 +175,11 @@ def main() -> int:
             done = [s for s in bench.status if s.state == "done"]
         solve = [p.solve_time for p in bench.plans if p.success]
         if fast_plant:
-            alone = replay_alone(bench, processes, args.replays)
+            alone = replay_alone(bench, processes, args.replays, log)
     finally:
         bench.close()
         for process in processes:
-            stop(process)
+            stop_into(process, log)
 
     probe_after = speed_probe()
     beside = ("planner alone" if args.no_plant else
@@ -341,7 +256,8 @@ def plot_latencies(out: Path, title: str, commands: list, latencies: list[float]
     plt.close(figure)
 
 
-def paced_latencies(bench: Bench, commands: list[tuple[float, float, float]]) -> tuple[list[float], list[float]]:
+def paced_latencies(bench: BenchClient,
+                    commands: list[tuple[float, float, float]]) -> tuple[list[float], list[float]]:
     """Publish each command once the previous one's trajectory has arrived; the latencies [s],
     and of each the part until the planner had the plan (its GaitPlan's stamp, on the system
     clock that this process reads too: the nodes here run on it)."""
@@ -366,13 +282,15 @@ def physics_factor(reason: str) -> float:
     return float(match.group(1)) if match else math.nan
 
 
-def replay_alone(bench: Bench, processes: list, count: int) -> list:
+def replay_alone(bench: BenchClient, processes: list[subprocess.Popen], count: int,
+                 log: TextIO) -> list:
     """Stop the planner, then send the plant the last planned trajectory (and its plan) ``count``
     times under fresh stamps: a steady-state cycle starts and ends in the same joint angles, so
-    the robot walks on; returns the plant's summaries of them."""
+    the robot walks on; returns the plant's summaries of them.  The planner's output goes to
+    ``log``."""
     if count <= 0 or not bench.messages:
         return []
-    stop(processes[0])
+    stop_into(processes[0], log)
     bench.processes = processes[1:]
     trajectory = bench.messages[-1]
     plan = next(p for p in reversed(bench.last_plans) if p.success and p.execution_start == trajectory.header.stamp)

@@ -5,8 +5,9 @@ benchmark compare periods more than code.  Here both versions plan the same vari
 streams (as the planner node does: each command from where the previous plan ended, warm
 starts from a WarmStartMemory, a repeated command as the previous plan moved on), one command
 after the other in alternating order, so that both see the same periods.  The revision's
-``quad_gait_planner`` package is exported with ``git archive`` into a temporary folder under
-another name (its imports are relative, so it runs beside the working tree's).
+``quad_gait_planner`` package is exported with ``git archive`` into a temporary folder and
+imported from there under another name (its imports are relative, so it runs beside the working
+tree's, which comes from the environment as in every bench).
 
 Printed per version: plan() p50 / p95 / mean [ms] and mean SQP iterations over the commands after
 each stream's fifth; then the median and mean of the per-command differences (working tree
@@ -29,26 +30,38 @@ from pathlib import Path
 
 import numpy as np
 
-ROOT = Path(__file__).resolve().parent.parent
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(Path(__file__).resolve().parent))
+# The command streams come from the working tree's package (the environment's), whatever the base.
+from quad_gait_planner.evaluation.command_streams import VARIED, varied_stream
 
-from bench_latency import VARIED  # noqa: E402
+ROOT = Path(__file__).resolve().parent.parent
 
 WORKING, BASE = "quad_gait_planner", "quad_gait_planner_base"
 LAYOUTS = (("gait.crawl", "planning.planner", "planning.warm_starts"), ("gait", "planner", "warm_starts"))
 """The (gait, planner, warm starts) modules in subpackages, and in the flat layout before them."""
+STREAM_LENGTH = 30
+"""Commands per varied stream."""
 SKIPPED = 5
 """Commands at the start of each stream left out of the statistics (the memory is empty)."""
 
 
-def export_base(revision: str, folder: Path) -> None:
-    """The revision's package as ``folder / BASE`` (and its config, which it reads relative to itself)."""
+def export_base(revision: str, folder: Path) -> Path:
+    """The revision's package as ``folder / BASE`` (and its config, which it reads relative to
+    itself); returns that package folder."""
     archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision, "quad_gait_planner", "config"],
                              check=True, capture_output=True).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(folder, filter="data")
-    (folder / "quad_gait_planner").rename(folder / BASE)
+    return (folder / "quad_gait_planner").rename(folder / BASE)
+
+
+def import_base(package: Path) -> None:
+    """Import the exported package folder as the top-level package BASE: its submodules are found
+    through the package's own __path__, so the temporary folder need not be on the import path."""
+    spec = importlib.util.spec_from_file_location(BASE, package / "__init__.py",
+                                                  submodule_search_locations=[str(package)])
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[BASE] = module
+    spec.loader.exec_module(module)
 
 
 def load(package: str, robot: str):
@@ -87,19 +100,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--base", required=True, help="git revision to compare the working tree with")
     parser.add_argument("--robot", choices=sorted(VARIED), default="default")
-    parser.add_argument("--streams", type=int, default=8, help="varied streams of 30 commands (seeds 1..N)")
+    parser.add_argument("--streams", type=int, default=8,
+                        help=f"varied streams of {STREAM_LENGTH} commands (seeds 1..N)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
-        export_base(args.base, Path(folder))
-        sys.path.insert(0, folder)
+        import_base(export_base(args.base, Path(folder)))
         versions = {name: load(name, args.robot) for name in (BASE, WORKING)}
         times = {name: [] for name in versions}
         iterations = {name: [] for name in versions}
         differences, other_answers = [], 0
         for seed in range(1, args.streams + 1):
-            rng = np.random.default_rng(seed)
-            fields = [tuple(float(rng.choice(VARIED[args.robot][key])) for key in ("length", "height", "speed"))
-                      for _ in range(30)]
+            fields = varied_stream(args.robot, STREAM_LENGTH, seed)
             runs = {name: (version[0].GaitState.standing(version[3].robot), version[2].WarmStartMemory(), None)
                     for name, version in versions.items()}
             print(f"stream {seed}/{args.streams}", file=sys.stderr)
@@ -115,7 +126,7 @@ def main() -> None:
                     other_answers += 1
                 if index >= SKIPPED:
                     differences.append((elapsed[WORKING] - elapsed[BASE]) * 1e3)
-    print(f"Planner.plan, robot {args.robot}, {args.streams} varied streams of 30 commands "
+    print(f"Planner.plan, robot {args.robot}, {args.streams} varied streams of {STREAM_LENGTH} commands "
           f"(the first {SKIPPED} of each left out)")
     print(f"{'version':<22} {'p50 ms':>8} {'p95 ms':>8} {'mean ms':>8} {'SQP iter.':>10}")
     for name, label in ((BASE, args.base), (WORKING, "working tree")):

@@ -2,8 +2,8 @@
 
 A spread of commands per robot (default robot: lengths 0.10-0.22 m, heights 0.03-0.06 m, speeds
 0.02-0.08 m/s; Solo-12: the same grid scaled to its size), each planned from standing with
-sequence B.  Building an NLP (one per step-duration class, ~3 s) is not what is measured: every
-class is built first, untimed.  Then, per command,
+sequence B.  Building an NLP (one per step-duration class, 0.7-1.1 s each on this machine; the run
+prints its own per robot) is not what is measured: every class is built first, untimed.  Then, per command,
 
     cold  GaitNlp.solve without a warm start (on the already-built NLP);
     warm  GaitNlp.solve warm-started from the previous command's solution (the commands run in
@@ -22,17 +22,13 @@ from __future__ import annotations
 
 import argparse
 import itertools
-import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from quad_gait_planner.gait.crawl import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.planning.planner import Planner, PlannerConfig  # noqa: E402
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.planning.planner import Planner, PlannerConfig
 
 GRID = {
     "full": {"length": (0.10, 0.14, 0.18, 0.22), "height": (0.03, 0.045, 0.06),

@@ -10,7 +10,7 @@ For each robot one crawl cycle is planned (``Planner.plan``), then executed in t
 
 The real-time factor is simulated seconds per wall-clock second of ``PlantSimulator.run``.
 
-    python bench/bench_plant.py [--repeats 3] [--profile]
+    scripts/with_env.sh python bench/bench_plant.py [--repeats 3] [--profile]
 """
 from __future__ import annotations
 
@@ -20,22 +20,16 @@ import pstats
 import statistics
 import sys
 import time
-from pathlib import Path
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from quad_gait_planner.evaluation.command_streams import COMMANDS
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.model.robot_model import ROBOT_NAMES
+from quad_gait_planner.planning.planner import Planner, PlannerConfig
+from quad_gait_planner.sim.config import PlantConfig
+from quad_gait_planner.sim.contact_schedule import ContactSchedule
+from quad_gait_planner.sim.simulator import PlantSimulator
+from quad_gait_planner.sim.targets import JointTrajectoryTarget
 
-from quad_gait_planner.gait.crawl import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.sim.config import PlantConfig  # noqa: E402
-from quad_gait_planner.sim.contact_schedule import ContactSchedule  # noqa: E402
-from quad_gait_planner.sim.simulator import PlantSimulator  # noqa: E402
-from quad_gait_planner.sim.targets import JointTrajectoryTarget  # noqa: E402
-from quad_gait_planner.planning.planner import Planner, PlannerConfig  # noqa: E402
-from quad_gait_planner.model.robot_model import ROBOT_NAMES  # noqa: E402
-
-COMMANDS = {
-    "default": StepCommand(length=0.2, height=0.05, speed=0.05),
-    "solo12": StepCommand(length=0.1, height=0.03, speed=0.03),
-}
 MODES = ("planned", "online", "none")
 TARGET = 20.0  # real-time factor the plant should reach at 1 kHz
 
@@ -52,7 +46,7 @@ def main() -> int:
     for name in ROBOT_NAMES:
         planner = Planner(PlannerConfig(robot=name))
         robot = planner.robot
-        command = COMMANDS[name]
+        command = StepCommand(*COMMANDS[name])
         plan = planner.plan(command, GaitState.standing(robot))
         if not plan.success:
             print(f"{name}: planning failed: {plan.reason}")

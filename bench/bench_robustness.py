@@ -16,7 +16,8 @@ dv it would give the whole robot; 0.1 s window toward the nearest support edge).
 succeeds when it has no tip, slip or fall; "upright" counts runs without tip or fall.
 Identical plans are simulated once.  Prints a table per robot and writes the plot.
 
-    python bench/bench_robustness.py [--quick] [--models 6] [--seed 0] [--out docs/figures/robustness.png]
+    scripts/with_env.sh python bench/bench_robustness.py [--quick] [--models 6] [--seed 0]
+        [--out docs/figures/robustness.png]
 """
 from __future__ import annotations
 
@@ -28,17 +29,16 @@ from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from quad_gait_planner.evaluation.command_streams import COMMANDS
+from quad_gait_planner.evaluation.robustness import (PreparedPlan, Scenario, critical_push,
+                                                     critical_sample, run_trial)
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
+from quad_gait_planner.planning.nlp import NlpOptions
+from quad_gait_planner.planning.planner import Planner, PlannerConfig
 
-from quad_gait_planner.gait.crawl import GaitState, StepCommand  # noqa: E402
-from quad_gait_planner.planning.nlp import NlpOptions  # noqa: E402
-from quad_gait_planner.planning.planner import Planner, PlannerConfig  # noqa: E402
-from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot  # noqa: E402
-from quad_gait_planner.evaluation.robustness import (PreparedPlan, Scenario, critical_push,  # noqa: E402
-                                          critical_sample, run_trial)
-
-TYPICAL = {"default": StepCommand(0.2, 0.05, 0.05), "solo12": StepCommand(0.1, 0.03, 0.03)}
-"""The demo's first command per robot (demo_node.DEFAULT_COMMANDS, bench_plant.COMMANDS)."""
+TYPICAL = {name: StepCommand(*command) for name, command in COMMANDS.items()}
+"""Each robot's typical command (``command_streams.COMMANDS``, the demo's first)."""
 SPEED_SEARCH = 3.0
 """The fastest command tried is this times the typical speed: the planner searches the largest
 feasible speed down to a third of a refused command's."""

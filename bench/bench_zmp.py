@@ -4,25 +4,21 @@ The motion comes from motion.whole_body_motion: the body sways sideways and drif
 its standing height while the front-left foot swings forward, over 2 s.  Each (robot, method)
 is timed ``--repeats`` times and the median is reported.
 
-    python bench/bench_zmp.py [--samples 1000] [--repeats 5]
+    scripts/with_env.sh python bench/bench_zmp.py [--samples 1000] [--repeats 5]
 """
 from __future__ import annotations
 
 import argparse
 import statistics
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from quad_gait_planner.model.kinematics import leg_geometries  # noqa: E402
-from quad_gait_planner.gait.motion import WholeBodyMotion, whole_body_motion  # noqa: E402
-from quad_gait_planner.model.robot_model import ROBOT_NAMES, RobotModel, load_robot  # noqa: E402
-from quad_gait_planner.gait.zmp import zmp_trajectory  # noqa: E402
+from quad_gait_planner.gait.motion import WholeBodyMotion, whole_body_motion
+from quad_gait_planner.gait.zmp import zmp_trajectory
+from quad_gait_planner.model.kinematics import leg_geometries
+from quad_gait_planner.model.robot_model import ROBOT_NAMES, RobotModel, load_robot
 
 METHODS = ("centroidal", "link_sum", "cart_table")
 DURATION = 2.0  # [s]

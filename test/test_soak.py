@@ -1,5 +1,6 @@
-"""A shortened soak (bench/soak.py): 100 consecutive step commands through the running planner
-and plant nodes, every one answered, planned and executed, and neither node's memory growing.
+"""A shortened soak (``quad_gait_planner.ros.soak``, the engine of bench/soak.py): 100 consecutive
+step commands through the running planner and plant nodes, every one answered, planned and
+executed, and neither node's memory growing.
 
 The full 1,000-command soak is run by hand (docs/soak.md); at 100 commands (about a minute) the
 growth bound is the full soak's target, 20 MB, which a leak of 0.2 MB or more per command still
@@ -8,17 +9,13 @@ speed-search NLP, built the first time a solve stalls) either happens in every r
 """
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from quad_gait_planner.ros.soak import GROWTH_TARGET, NODES, run_soak
 from ros_harness import domain_id
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "bench"))
-
-from soak import GROWTH_TARGET, NODES, run_soak  # noqa: E402
+pytestmark = [pytest.mark.ros, pytest.mark.slow]  # slow: 100 commands, about a minute
 
 COMMANDS = 100
 
