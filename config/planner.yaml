@@ -1,17 +1,35 @@
-# Parameters of the planner node (ros2 run quad_gait_planner planner --ros-args --params-file ...).
-# Units: metres, seconds, hertz.
+# Parameters of the planner node at their defaults (ros2 run quad_gait_planner planner
+# --ros-args --params-file FILE).  Rendered from PARAMETERS in
+# quad_gait_planner/ros/nodes/planner.py by
+# `scripts/with_env.sh python -m quad_gait_planner.ros.parameter_files --write`.
 planner:
   ros__parameters:
-    robot: default            # "default" (the paper's robot), "solo12", or a DH robot .yaml file
-    sequence: B               # leg swing sequence of the paper's fig. 7: A, B or C
-    zmp_margin: 0.03          # required ZMP distance inside the support polygon [m] (README: Robustness)
-    sample_rate: 100.0        # NLP constraint samples per second in every phase [Hz]
-    output_rate: 100.0        # gait_plan, marker and path samples per second [Hz]
-    recheck_rate: 1000.0      # dense re-check of every solution [Hz] (a multiple of output_rate)
-    trajectory_points: adaptive # joint_trajectory points: "adaptive" (as few re-check samples as keep the
-                              # quintic through them within 2.5e-5 rad of the motion) or "uniform" (output_rate)
-    queue_length: 8           # commands that may wait while one is being solved
-    start_delay: 0.5          # from publishing the first trajectory to its execution start [s]
-    prepare_step_duration: 1.0 # build this step duration's NLP at start-up (its class: 0.84-1.27 s) [s]; 0 = none
-    frame_id: odom            # world frame of markers, paths and poses
-    mcap_path: ""             # record the topics this node publishes to this MCAP file; "" = off
+    # a shipped robot's name (default, solo12) or a robot file path
+    robot: default
+    # leg swing sequence of the paper's fig. 7; one of A, B, C
+    sequence: B
+    # required ZMP distance inside the support polygon [m]; range 0 .. 0.2
+    zmp_margin: 0.03
+    # NLP constraint samples per second in every phase [Hz]; range 100 .. 1000
+    sample_rate: 100.0
+    # gait_plan, marker and path samples per second [Hz]; range 10 .. 1000
+    output_rate: 100.0
+    # dense re-check rate, a multiple of output_rate [Hz]; range 100 .. 10000
+    recheck_rate: 1000.0
+    # joint_trajectory points: 'adaptive' (as few re-check samples as keep the quintic
+    # through them within 2.5e-05 rad, 0.01 rad/s and 10 rad/s^2 of the planned motion, at
+    # most 0.1 s apart) or 'uniform' (one per output_rate sample); one of adaptive, uniform
+    trajectory_points: adaptive
+    # commands that may wait while one is solved; range 1 .. 1000
+    queue_length: 8
+    # from the first trajectory's publication to its start [s]; range 0 .. 10
+    start_delay: 0.5
+    # build at start-up the NLP whose class covers this step duration, so its first command
+    # does not wait ~0.7 s for it [s]; 0 = none; range 0 .. 10
+    prepare_step_duration: 1.0
+    # world frame of markers, paths and poses
+    frame_id: odom
+    # record the topics this node publishes into this MCAP file (Foxglove opens it; a
+    # relative path is from the node's working directory, an existing file is overwritten);
+    # empty: no recording
+    mcap_path: ''

@@ -1,20 +1,46 @@
-# Parameters of the plant node (ros2 run quad_gait_planner plant --ros-args --params-file ...).
-# Units: seconds, hertz, radians; see PARAMETERS in quad_gait_planner/plant_node.py for bounds.
+# Parameters of the plant node at their defaults (ros2 run quad_gait_planner plant
+# --ros-args --params-file FILE).  Rendered from PARAMETERS in
+# quad_gait_planner/ros/nodes/plant.py by
+# `scripts/with_env.sh python -m quad_gait_planner.ros.parameter_files --write`.
 plant:
   ros__parameters:
-    robot: default            # "default", "solo12" or a DH robot .yaml file: must be the planner's
-    time_step: 0.001          # physics integration step [s] (1e-4 .. 0.01)
-    real_time: true           # true: each trajectory at its header.stamp on the node clock;
-                              # false: as fast as possible on simulated time, publishing clock
-    publish_rate: 100.0       # joint_states, odom, contact_state, measured_zmp, clock [Hz, simulated]
-    marker_rate: 10.0         # measured_zmp_markers [Hz, simulated]
-    feedforward: plan         # plan (trajectory efforts, else its GaitPlan's inverse dynamics), online, none
-    gain_scale: 1.0           # factor on the robot-scaled PD stiffness [-]
-    mu: 0.8                   # friction coefficient for slip detection [-]
-    fall_height_fraction: 0.5 # fall: base below this fraction of its standing height [-]
-    fall_tilt: 0.5            # fall: base tilt above this [rad]
-    plan_timeout: 1.0         # wait for a trajectory's gait_plan at most this long (wall clock) [s]
-    queue_length: 16          # trajectories that may wait while one is executed
-    frame_id: odom            # world frame of odom, contact_state, measured_zmp, markers
-    base_frame: base_link     # child_frame_id of odom
-    mcap_path: ""             # record the topics this node publishes to this MCAP file; "" = off
+    # a shipped robot's name (default, solo12) or a robot file path; must be the planner's
+    robot: default
+    # physics integration step [s]; range 0.0001 .. 0.01
+    time_step: 0.001
+    # true: run each trajectory at its header.stamp on the node clock; false: as fast as
+    # possible on simulated time, publishing clock
+    real_time: true
+    # joint_states, odom, contact_state, measured_zmp (and clock) per simulated second; at
+    # most 1 / time_step [Hz]; range 1 .. 10000
+    publish_rate: 100.0
+    # measured_zmp_markers per simulated second [Hz]; range 0.1 .. 1000
+    marker_rate: 10.0
+    # joint feed-forward torque: 'plan' (the trajectory's efforts, else inverse dynamics
+    # along its GaitPlan's whole-body motion, else online), 'online' (contact-consistent
+    # inverse dynamics at every step; about 4x slower), 'none' (PD only); one of plan,
+    # online, none
+    feedforward: plan
+    # factor on the robot-scaled PD stiffness kp (kd stays critically damping) [-]; range
+    # 0.01 .. 100
+    gain_scale: 1.0
+    # friction coefficient: a contact force outside its cone is a slip [-]; range 0 .. 10
+    mu: 0.8
+    # a fall: the base lower than this fraction of its standing height [-]; range 0.05 ..
+    # 0.95
+    fall_height_fraction: 0.5
+    # a fall: the base tilted more than this from the vertical [rad]; range 0.01 .. 3
+    fall_tilt: 0.5
+    # how long a trajectory waits for its gait_plan before it runs without a contact schedule
+    # (wall clock) [s]; range 0 .. 60
+    plan_timeout: 1.0
+    # trajectories that may wait while one is executed; range 1 .. 1000
+    queue_length: 16
+    # world frame of odom, contact_state, measured_zmp and markers
+    frame_id: odom
+    # child_frame_id of odom (the base)
+    base_frame: base_link
+    # record the topics this node publishes into this MCAP file (Foxglove opens it; a
+    # relative path is from the node's working directory, an existing file is overwritten);
+    # empty: no recording
+    mcap_path: ''

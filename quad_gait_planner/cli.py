@@ -52,7 +52,7 @@ def main(argv: list[str] | None = None) -> int:
     plan.add_argument("--length", type=float, required=True, help="stride per cycle [m]")
     plan.add_argument("--height", type=float, required=True, help="swing apex height [m]")
     plan.add_argument("--speed", type=float, required=True, help="mean forward speed [m/s]")
-    plan.add_argument("--robot", default="default", help="default, solo12 or a DH robot .yaml")
+    plan.add_argument("--robot", default="default", help="a shipped robot's name (default, solo12) or a robot file path")
     plan.add_argument("--sequence", default="B", choices=sorted(SEQUENCES))
     plan.add_argument("--cycles", type=int, default=1, help="consecutive cycles of this command")
     plan.add_argument("--margin", type=float, default=NlpOptions().zmp_margin,

@@ -33,6 +33,7 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from ...gait.crawl import SEQUENCES, GaitState
+from ...model.robot_model import ROBOT_NAMES
 from ...planning.nlp import NlpOptions
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
@@ -42,7 +43,7 @@ from ..conversions import (base_path_msg, command_from_msg, gait_plan_msg, joint
                               zmp_markers)
 
 PARAMETERS = (
-    ParameterSpec("robot", "default", "robot: 'default' (the paper's), 'solo12', or a DH robot .yaml"),
+    ParameterSpec("robot", "default", f"a shipped robot's name ({', '.join(ROBOT_NAMES)}) or a robot file path"),
     ParameterSpec("sequence", "B", "leg swing sequence of the paper's fig. 7", choices=tuple(sorted(SEQUENCES))),
     ParameterSpec("zmp_margin", 0.03, "required ZMP distance inside the support polygon [m]", 0.0, 0.2),
     ParameterSpec("sample_rate", 100.0, "NLP constraint samples per second in every phase [Hz]", 100.0, 1000.0),

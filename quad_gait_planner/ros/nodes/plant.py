@@ -59,7 +59,7 @@ from ...sim.execution import Execution, PlanSchedule, QueuedTrajectory, Samples,
 from ...sim.config import PlantConfig, default_gains
 from ...sim.events import STATUS_OK, EventKind, PlantEvent
 from ...sim.simulator import PlantSimulator
-from ...model.robot_model import load_robot
+from ...model.robot_model import ROBOT_NAMES, load_robot
 from ..conversions import (MeasuredZmpMarkers, PlantSampleMessages, clock_msg, plan_schedule_from_msg,
                               plant_event_text, plant_status_msg, route_point, seconds_of, split_stamps,
                               trajectory_target_from_msg)
@@ -68,7 +68,7 @@ from ..parameters import ParameterSpec, declare, run_node
 from ...gait.support_polygon import SupportPolygon
 
 PARAMETERS = (
-    ParameterSpec("robot", "default", "robot: 'default' (the paper's), 'solo12', or a DH robot .yaml; "
+    ParameterSpec("robot", "default", f"a shipped robot's name ({', '.join(ROBOT_NAMES)}) or a robot file path; "
                                       "must be the planner's"),
     ParameterSpec("time_step", 0.001, "physics integration step [s]", 1e-4, 0.01),
     ParameterSpec("real_time", True, "true: run each trajectory at its header.stamp on the node clock; "

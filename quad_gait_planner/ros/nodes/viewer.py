@@ -27,12 +27,12 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from ...viz.live_view import LiveView
-from ...model.robot_model import load_robot
+from ...model.robot_model import ROBOT_NAMES, load_robot
 from ...model.robot_file import LEG_NAMES
 from ..parameters import ParameterSpec, declare, run_node
 
 PARAMETERS = (
-    ParameterSpec("robot", "default", "robot: 'default' (the paper's), 'solo12', or a DH robot .yaml; "
+    ParameterSpec("robot", "default", f"a shipped robot's name ({', '.join(ROBOT_NAMES)}) or a robot file path; "
                                       "must be the plant's"),
     ParameterSpec("host", "127.0.0.1", "address the web server listens on ('0.0.0.0': every interface)"),
     ParameterSpec("port", 8080, "web server port (taken: the next free one; 0: any free port)", 0, 65535),
