@@ -15,6 +15,7 @@ minus revision) and how many commands got another answer (per, yh or margin beyo
 
     scripts/with_env.sh python bench/bench_paired.py --base HEAD~1 [--robot default|solo12] [--streams 8]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,7 +37,10 @@ from quad_gait_planner.evaluation.command_streams import VARIED, varied_stream
 ROOT = Path(__file__).resolve().parent.parent
 
 WORKING, BASE = "quad_gait_planner", "quad_gait_planner_base"
-LAYOUTS = (("gait.crawl", "planning.planner", "planning.warm_starts"), ("gait", "planner", "warm_starts"))
+LAYOUTS = (
+    ("gait.crawl", "planning.planner", "planning.warm_starts"),
+    ("gait", "planner", "warm_starts"),
+)
 """The (gait, planner, warm starts) modules in subpackages, and in the flat layout before them."""
 STREAM_LENGTH = 30
 """Commands per varied stream."""
@@ -47,8 +51,11 @@ SKIPPED = 5
 def export_base(revision: str, folder: Path) -> Path:
     """The revision's package as ``folder / BASE`` (and its config, which it reads relative to
     itself); returns that package folder."""
-    archive = subprocess.run(["git", "-C", str(ROOT), "archive", revision, "quad_gait_planner", "config"],
-                             check=True, capture_output=True).stdout
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", revision, "quad_gait_planner", "config"],
+        check=True,
+        capture_output=True,
+    ).stdout
     with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
         tar.extractall(folder, filter="data")
     return (folder / "quad_gait_planner").rename(folder / BASE)
@@ -57,8 +64,9 @@ def export_base(revision: str, folder: Path) -> Path:
 def import_base(package: Path) -> None:
     """Import the exported package folder as the top-level package BASE: its submodules are found
     through the package's own __path__, so the temporary folder need not be on the import path."""
-    spec = importlib.util.spec_from_file_location(BASE, package / "__init__.py",
-                                                  submodule_search_locations=[str(package)])
+    spec = importlib.util.spec_from_file_location(
+        BASE, package / "__init__.py", submodule_search_locations=[str(package)]
+    )
     module = importlib.util.module_from_spec(spec)
     sys.modules[BASE] = module
     spec.loader.exec_module(module)
@@ -71,7 +79,10 @@ def load(package: str, robot: str):
     gait, planner, warm = (importlib.import_module(f"{package}.{name}") for name in names)
     instance = planner.Planner(planner.PlannerConfig(robot=robot))
     fields = VARIED[robot]
-    instance.plan(gait.StepCommand(*(values[-1] for values in fields.values())), gait.GaitState.standing(instance.robot))
+    instance.plan(
+        gait.StepCommand(*(values[-1] for values in fields.values())),
+        gait.GaitState.standing(instance.robot),
+    )
     return gait, planner, warm, instance
 
 
@@ -98,10 +109,16 @@ def plan_once(version, command_fields, run):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--base", required=True, help="git revision to compare the working tree with")
+    parser.add_argument(
+        "--base", required=True, help="git revision to compare the working tree with"
+    )
     parser.add_argument("--robot", choices=sorted(VARIED), default="default")
-    parser.add_argument("--streams", type=int, default=8,
-                        help=f"varied streams of {STREAM_LENGTH} commands (seeds 1..N)")
+    parser.add_argument(
+        "--streams",
+        type=int,
+        default=8,
+        help=f"varied streams of {STREAM_LENGTH} commands (seeds 1..N)",
+    )
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as folder:
         import_base(export_base(args.base, Path(folder)))
@@ -111,13 +128,21 @@ def main() -> None:
         differences, other_answers = [], 0
         for seed in range(1, args.streams + 1):
             fields = varied_stream(args.robot, STREAM_LENGTH, seed)
-            runs = {name: (version[0].GaitState.standing(version[3].robot), version[2].WarmStartMemory(), None)
-                    for name, version in versions.items()}
+            runs = {
+                name: (
+                    version[0].GaitState.standing(version[3].robot),
+                    version[2].WarmStartMemory(),
+                    None,
+                )
+                for name, version in versions.items()
+            }
             print(f"stream {seed}/{args.streams}", file=sys.stderr)
             for index, command in enumerate(fields):
                 answers, elapsed = {}, {}
                 for name in (list(versions) if index % 2 else list(versions)[::-1]):
-                    plan, elapsed[name], runs[name] = plan_once(versions[name], command, runs[name])
+                    plan, elapsed[name], runs[name] = plan_once(
+                        versions[name], command, runs[name]
+                    )
                     answers[name] = (plan.per, plan.yh, plan.recheck_margin)
                     if index >= SKIPPED:
                         times[name].append(elapsed[name] * 1e3)
@@ -126,15 +151,21 @@ def main() -> None:
                     other_answers += 1
                 if index >= SKIPPED:
                     differences.append((elapsed[WORKING] - elapsed[BASE]) * 1e3)
-    print(f"Planner.plan, robot {args.robot}, {args.streams} varied streams of {STREAM_LENGTH} commands "
-          f"(the first {SKIPPED} of each left out)")
+    print(
+        f"Planner.plan, robot {args.robot}, {args.streams} varied streams of {STREAM_LENGTH} commands "
+        f"(the first {SKIPPED} of each left out)"
+    )
     print(f"{'version':<22} {'p50 ms':>8} {'p95 ms':>8} {'mean ms':>8} {'SQP iter.':>10}")
     for name, label in ((BASE, args.base), (WORKING, "working tree")):
         values = np.array(times[name])
-        print(f"{label:<22} {np.percentile(values, 50):>8.1f} {np.percentile(values, 95):>8.1f} "
-              f"{values.mean():>8.1f} {np.mean(iterations[name]):>10.2f}")
-    print(f"working tree - {args.base}: median {np.median(differences):+.2f} ms, mean {np.mean(differences):+.2f} ms "
-          f"per command; {other_answers} of {len(fields) * args.streams} commands answered differently")
+        print(
+            f"{label:<22} {np.percentile(values, 50):>8.1f} {np.percentile(values, 95):>8.1f} "
+            f"{values.mean():>8.1f} {np.mean(iterations[name]):>10.2f}"
+        )
+    print(
+        f"working tree - {args.base}: median {np.median(differences):+.2f} ms, mean {np.mean(differences):+.2f} ms "
+        f"per command; {other_answers} of {len(fields) * args.streams} commands answered differently"
+    )
 
 
 if __name__ == "__main__":

@@ -18,6 +18,7 @@ plus IPOPT's where it took over), and how many commands succeeded.
 
     scripts/with_env.sh python bench/bench_planner.py [--quick] [--robot default|solo12|both]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -31,8 +32,11 @@ from quad_gait_planner.gait.crawl import GaitState, StepCommand
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 
 GRID = {
-    "full": {"length": (0.10, 0.14, 0.18, 0.22), "height": (0.03, 0.045, 0.06),
-             "speed": (0.02, 0.04, 0.06, 0.08)},
+    "full": {
+        "length": (0.10, 0.14, 0.18, 0.22),
+        "height": (0.03, 0.045, 0.06),
+        "speed": (0.02, 0.04, 0.06, 0.08),
+    },
     "quick": {"length": (0.14, 0.20), "height": (0.04, 0.05), "speed": (0.04, 0.05)},
 }
 SCALE = {"default": (1.0, 1.0, 1.0), "solo12": (0.6, 0.8, 0.6)}
@@ -50,9 +54,11 @@ class Row:
 
     def line(self) -> str:
         ms = np.array(self.times) * 1e3
-        return (f"{self.robot:<8} {self.mode:<5} {len(ms):>4d} {np.percentile(ms, 50):>9.1f} "
-                f"{np.percentile(ms, 95):>9.1f} {np.mean(self.iterations):>10.1f} "
-                f"{self.successes:>4d}/{len(ms):<4d}")
+        return (
+            f"{self.robot:<8} {self.mode:<5} {len(ms):>4d} {np.percentile(ms, 50):>9.1f} "
+            f"{np.percentile(ms, 95):>9.1f} {np.mean(self.iterations):>10.1f} "
+            f"{self.successes:>4d}/{len(ms):<4d}"
+        )
 
 
 HEADER = f"{'robot':<8} {'mode':<5} {'n':>4} {'p50 ms':>9} {'p95 ms':>9} {'mean iter':>10} {'success':>9}"
@@ -60,8 +66,12 @@ HEADER = f"{'robot':<8} {'mode':<5} {'n':>4} {'p50 ms':>9} {'p95 ms':>9} {'mean 
 
 def commands_for(robot: str, grid: dict) -> list[StepCommand]:
     sl, sh, sv = SCALE[robot]
-    return [StepCommand(round(length * sl, 4), round(height * sh, 4), round(speed * sv, 4))
-            for length, height, speed in itertools.product(grid["length"], grid["height"], grid["speed"])]
+    return [
+        StepCommand(round(length * sl, 4), round(height * sh, 4), round(speed * sv, 4))
+        for length, height, speed in itertools.product(
+            grid["length"], grid["height"], grid["speed"]
+        )
+    ]
 
 
 def bench_robot(robot: str, grid: dict, verbose: bool) -> tuple[list[Row], dict]:
@@ -96,7 +106,7 @@ def bench_robot(robot: str, grid: dict, verbose: bool) -> tuple[list[Row], dict]
             rows["warm"].iterations.append(warm.iterations)
             rows["warm"].successes += warm.success
         previous = cold
-        planner.plan(command, state)              # builds the speed-search NLP of an infeasible command
+        planner.plan(command, state)  # builds the speed-search NLP of an infeasible command
         started = time.perf_counter()
         plan = planner.plan(command, state)
         rows["plan"].times.append(time.perf_counter() - started)
@@ -107,10 +117,12 @@ def bench_robot(robot: str, grid: dict, verbose: bool) -> tuple[list[Row], dict]
             rows["plan+"].iterations.append(plan.iterations)
             rows["plan+"].successes += 1
         if verbose:
-            print(f"  {robot} L={command.length} H={command.height} V={command.speed} "
-                  f"T={command.step_duration:.3f} s: cold {cold.solve_time * 1e3:.0f} ms/{cold.iterations} it "
-                  f"[{cold.status}], plan {rows['plan'].times[-1] * 1e3:.0f} ms "
-                  f"{'ok' if plan.success else plan.reason[:70]}")
+            print(
+                f"  {robot} L={command.length} H={command.height} V={command.speed} "
+                f"T={command.step_duration:.3f} s: cold {cold.solve_time * 1e3:.0f} ms/{cold.iterations} it "
+                f"[{cold.status}], plan {rows['plan'].times[-1] * 1e3:.0f} ms "
+                f"{'ok' if plan.success else plan.reason[:70]}"
+            )
     return [row for row in rows.values() if row.times], setup
 
 
@@ -126,11 +138,15 @@ def main(argv: list[str] | None = None) -> None:
     for robot in robots:
         rows, setup = bench_robot(robot, grid, args.verbose)
         all_rows += rows
-        print(f"{robot}: Planner() {setup['planner']:.1f} s, {setup['classes']} NLP duration classes "
-              f"built in {setup['nlp builds']:.1f} s (not in the table)")
+        print(
+            f"{robot}: Planner() {setup['planner']:.1f} s, {setup['classes']} NLP duration classes "
+            f"built in {setup['nlp builds']:.1f} s (not in the table)"
+        )
     print()
-    print("solve time per command (cold: no warm start, built NLP; warm: from the previous command's "
-          "solution; plan: Planner.plan end to end)")
+    print(
+        "solve time per command (cold: no warm start, built NLP; warm: from the previous command's "
+        "solution; plan: Planner.plan end to end)"
+    )
     print(HEADER)
     print("-" * len(HEADER))
     for row in all_rows:

@@ -19,6 +19,7 @@ Identical plans are simulated once.  Prints a table per robot and writes the plo
     scripts/with_env.sh python bench/bench_robustness.py [--quick] [--models 6] [--seed 0]
         [--out docs/figures/robustness.png]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,8 +31,13 @@ from pathlib import Path
 import numpy as np
 
 from quad_gait_planner.evaluation.command_streams import COMMANDS
-from quad_gait_planner.evaluation.robustness import (PreparedPlan, Scenario, critical_push,
-                                                     critical_sample, run_trial)
+from quad_gait_planner.evaluation.robustness import (
+    PreparedPlan,
+    Scenario,
+    critical_push,
+    critical_sample,
+    run_trial,
+)
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
 from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
 from quad_gait_planner.planning.nlp import NlpOptions
@@ -49,8 +55,9 @@ QUICK_MARGINS, QUICK_DELTA_V, QUICK_MODELS = (0.0, 0.02, 0.04), (0.0, 0.05, 0.2)
 
 def plan_for(robot, margin: float, command: StepCommand):
     """Plan ``command`` from standing with ZMP margin ``margin`` [m]."""
-    planner = Planner(PlannerConfig(robot=robot.name, nlp=replace(NlpOptions(), zmp_margin=margin)),
-                      robot=robot)
+    planner = Planner(
+        PlannerConfig(robot=robot.name, nlp=replace(NlpOptions(), zmp_margin=margin)), robot=robot
+    )
     return planner, planner.plan(command, GaitState.standing(robot))
 
 
@@ -63,7 +70,9 @@ def fastest_plan(robot, margin: float, typical: StepCommand):
     factor = 0.995
     while not plan.success and plan.max_feasible_speed is not None and factor > 0.95:
         speed = factor * plan.max_feasible_speed
-        plan = planner.plan(StepCommand(typical.length, typical.height, speed), GaitState.standing(robot))
+        plan = planner.plan(
+            StepCommand(typical.length, typical.height, speed), GaitState.standing(robot)
+        )
         factor -= 0.02
     return plan
 
@@ -82,41 +91,62 @@ def main() -> int:
     robots = ROBOT_NAMES if args.robot == "both" else (args.robot,)
     wall = time.perf_counter()
 
-    results = {}   # (robot, kind, margin) -> dict
+    results = {}  # (robot, kind, margin) -> dict
     for name in robots:
         robot = load_robot(name)
         impulses = tuple(robot.total_mass * dv for dv in delta_v)
         scenario = Scenario(impulses, model_count=models, seed=args.seed)
         errors = scenario.model_errors()
-        print(f"\n{name}: {robot.total_mass:.2f} kg, typical command {TYPICAL[name]}, "
-              f"{len(errors)} model errors (seed {args.seed}), impulses "
-              f"{', '.join(f'{j:.3g}' for j in impulses)} N s", flush=True)
-        simulated = {}   # plan identity -> trial outcomes (identical plans are run once)
+        print(
+            f"\n{name}: {robot.total_mass:.2f} kg, typical command {TYPICAL[name]}, "
+            f"{len(errors)} model errors (seed {args.seed}), impulses "
+            f"{', '.join(f'{j:.3g}' for j in impulses)} N s",
+            flush=True,
+        )
+        simulated = {}  # plan identity -> trial outcomes (identical plans are run once)
         for margin in margins:
             for kind in ("typical", "fastest"):
                 start = time.perf_counter()
-                plan = (plan_for(robot, margin, TYPICAL[name])[1] if kind == "typical"
-                        else fastest_plan(robot, margin, TYPICAL[name]))
+                plan = (
+                    plan_for(robot, margin, TYPICAL[name])[1]
+                    if kind == "typical"
+                    else fastest_plan(robot, margin, TYPICAL[name])
+                )
                 planned = time.perf_counter() - start
                 entry = dict(plan=plan, impulses=impulses, outcome=None)
                 results[(name, kind, margin)] = entry
                 if not plan.success:
-                    print(f"  m {margin * 1e3:4.0f} mm {kind:8}: refused ({plan.reason[:90]}...) "
-                          f"[{planned:.1f} s]", flush=True)
+                    print(
+                        f"  m {margin * 1e3:4.0f} mm {kind:8}: refused ({plan.reason[:90]}...) "
+                        f"[{planned:.1f} s]",
+                        flush=True,
+                    )
                     continue
                 key = (round(plan.command.speed, 6), round(plan.per, 6), round(plan.yh, 6))
                 if key not in simulated:
                     prepared = PreparedPlan.of(robot, plan)
-                    simulated[key] = [[run_trial(robot, prepared, error,
-                                                 critical_push(plan, impulse, scenario.push_duration))
-                                       for error in errors] for impulse in impulses]
+                    simulated[key] = [
+                        [
+                            run_trial(
+                                robot,
+                                prepared,
+                                error,
+                                critical_push(plan, impulse, scenario.push_duration),
+                            )
+                            for error in errors
+                        ]
+                        for impulse in impulses
+                    ]
                 entry["outcome"] = simulated[key]
                 clean = [np.mean([t.success for t in row]) for row in simulated[key]]
                 k = critical_sample(plan)
-                print(f"  m {margin * 1e3:4.0f} mm {kind:8}: speed {plan.command.speed:.4f} m/s, "
-                      f"plan margin {plan.recheck_margin * 1e3:5.1f} mm, critical t {plan.samples.time[k]:.2f} "
-                      f"of {plan.samples.time[-1]:.2f} s; success per push "
-                      f"{' '.join(f'{c:.2f}' for c in clean)} [{time.perf_counter() - start:.1f} s]", flush=True)
+                print(
+                    f"  m {margin * 1e3:4.0f} mm {kind:8}: speed {plan.command.speed:.4f} m/s, "
+                    f"plan margin {plan.recheck_margin * 1e3:5.1f} mm, critical t {plan.samples.time[k]:.2f} "
+                    f"of {plan.samples.time[-1]:.2f} s; success per push "
+                    f"{' '.join(f'{c:.2f}' for c in clean)} [{time.perf_counter() - start:.1f} s]",
+                    flush=True,
+                )
 
     for name in robots:
         print_table(name, results, margins, delta_v)
@@ -149,14 +179,19 @@ def print_table(name, results, margins, delta_v) -> None:
             if entry["outcome"] is None:
                 print(f"| {margin * 1e3:.0f} mm | {kind} | — | refused |" + " — |" * len(impulses))
                 continue
-            cells = " | ".join(f"{c:.2f} / {u:.2f}" for c, u in
-                               zip(_fractions(entry, "clean"), _fractions(entry, "upright")))
-            print(f"| {margin * 1e3:.0f} mm | {kind} | {plan.command.speed:.4f} | "
-                  f"{plan.recheck_margin * 1e3:.1f} mm | {cells} |")
+            cells = " | ".join(
+                f"{c:.2f} / {u:.2f}"
+                for c, u in zip(_fractions(entry, "clean"), _fractions(entry, "upright"))
+            )
+            print(
+                f"| {margin * 1e3:.0f} mm | {kind} | {plan.command.speed:.4f} | "
+                f"{plan.recheck_margin * 1e3:.1f} mm | {cells} |"
+            )
 
 
 def plot(results, robots, margins, delta_v, path: Path) -> None:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -174,23 +209,46 @@ def plot(results, robots, margins, delta_v, path: Path) -> None:
                         if fractions:
                             xs.append(margin * 1e3)
                             ys.append(fractions[index])
-                    axis.plot(xs, ys, style, color=colours[index], ms=4, lw=1.2,
-                              label=f"{impulse:.3g} N s ({dv:g} m/s)" if kind == "fastest" else None)
-            refused = [margin * 1e3 for margin in margins
-                       if results[(name, "typical", margin)]["outcome"] is None]
+                    axis.plot(
+                        xs,
+                        ys,
+                        style,
+                        color=colours[index],
+                        ms=4,
+                        lw=1.2,
+                        label=f"{impulse:.3g} N s ({dv:g} m/s)" if kind == "fastest" else None,
+                    )
+            refused = [
+                margin * 1e3
+                for margin in margins
+                if results[(name, "typical", margin)]["outcome"] is None
+            ]
             if refused:
-                axis.axvspan(min(refused) - 2.0, max(refused) + 2.0, color="0.85",
-                             label="typical command refused" if column == 1 else None)
+                axis.axvspan(
+                    min(refused) - 2.0,
+                    max(refused) + 2.0,
+                    color="0.85",
+                    label="typical command refused" if column == 1 else None,
+                )
             axis.set_xlim(min(margins) * 1e3 - 2.0, max(margins) * 1e3 + 2.0)
             axis.set_ylim(-0.05, 1.05)
             axis.set_xlabel("planner ZMP margin parameter m [mm]")
             axis.set_ylabel("no tip, slip or fall" if field == "clean" else "no tip or fall")
-            axis.set_title(f"{name}: solid = fastest accepted speed, dashed = typical command", fontsize=9)
+            axis.set_title(
+                f"{name}: solid = fastest accepted speed, dashed = typical command", fontsize=9
+            )
             axis.grid(alpha=0.3)
-        axes[row, 1].legend(title="push impulse", fontsize=7, title_fontsize=7, loc="center left",
-                            bbox_to_anchor=(1.02, 0.5))
-    figure.suptitle("Success fraction under model error (seeded) and a lateral push at the critical instant",
-                    fontsize=10)
+        axes[row, 1].legend(
+            title="push impulse",
+            fontsize=7,
+            title_fontsize=7,
+            loc="center left",
+            bbox_to_anchor=(1.02, 0.5),
+        )
+    figure.suptitle(
+        "Success fraction under model error (seeded) and a lateral push at the critical instant",
+        fontsize=10,
+    )
     figure.tight_layout()
     figure.savefig(path, dpi=110)
     plt.close(figure)

@@ -6,6 +6,7 @@ is timed ``--repeats`` times and the median is reported.
 
     scripts/with_env.sh python bench/bench_zmp.py [--samples 1000] [--repeats 5]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -52,14 +53,19 @@ def realistic_motion(robot: RobotModel, samples: int) -> WholeBodyMotion:
     foot_p[:, 0, 2] += lift * s**2
     foot_v[:, 0, 2] = lift * w_half * np.sin(2 * w_half * time_s)
     foot_a[:, 0, 2] = 2 * lift * w_half**2 * np.cos(2 * w_half * time_s)
-    return whole_body_motion(robot, leg_geometries(robot), time_s, base_p, base_v, base_a,
-                             foot_p, foot_v, foot_a)
+    return whole_body_motion(
+        robot, leg_geometries(robot), time_s, base_p, base_v, base_a, foot_p, foot_v, foot_a
+    )
 
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--samples", type=int, default=1000, help="samples of the motion (default 1000)")
-    parser.add_argument("--repeats", type=int, default=5, help="timed repeats, median kept (default 5)")
+    parser.add_argument(
+        "--samples", type=int, default=1000, help="samples of the motion (default 1000)"
+    )
+    parser.add_argument(
+        "--repeats", type=int, default=5, help="timed repeats, median kept (default 5)"
+    )
     args = parser.parse_args(argv)
     if args.samples < 1 or args.repeats < 1:
         parser.error("--samples and --repeats must be >= 1")
@@ -79,8 +85,10 @@ def main(argv: list[str] | None = None) -> None:
                 zmp_trajectory(robot, motion.q, motion.v, motion.a, method)
                 times.append(time.perf_counter() - start)
             total = statistics.median(times)
-            print(f"{name:<8} {method:<11} {args.samples:>8d} {total * 1e3:>10.2f} "
-                  f"{total * 1e6 / args.samples:>10.1f}")
+            print(
+                f"{name:<8} {method:<11} {args.samples:>8d} {total * 1e3:>10.2f} "
+                f"{total * 1e6 / args.samples:>10.1f}"
+            )
 
 
 if __name__ == "__main__":

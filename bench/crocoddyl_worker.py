@@ -25,6 +25,7 @@ way, so the problem is exactly the SRDF one translated onto the plant's ground.
 
     .venv-crocoddyl/bin/python bench/crocoddyl_worker.py --out FILE [--runs 7]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -41,8 +42,10 @@ try:
     import pinocchio
     from crocoddyl.utils.quadruped import SimpleQuadrupedalGaitProblem
 except ImportError as error:  # the one command creates the venv; say so when run elsewhere
-    sys.exit(f"crocoddyl_worker.py: {error}; run it with .venv-crocoddyl/bin/python "
-             "(bench/bench_crocoddyl.py creates that venv)")
+    sys.exit(
+        f"crocoddyl_worker.py: {error}; run it with .venv-crocoddyl/bin/python "
+        "(bench/bench_crocoddyl.py creates that venv)"
+    )
 
 # Solo-12's feet in the project's leg order lf, rf, lh, rh (the URDF's FL, FR, HL, HR).
 FEET = ("FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT")
@@ -65,14 +68,19 @@ def build(model, x0, args) -> tuple["crocoddyl.ShootingProblem", float]:
     start = time.perf_counter()
     gait = SimpleQuadrupedalGaitProblem(model, *FEET)
     gait.firstStep = args.first_step == "half"
-    problem = gait.createWalkingProblem(x0, args.length, args.height, args.time_step,
-                                        args.step_knots, args.support_knots)
+    problem = gait.createWalkingProblem(
+        x0, args.length, args.height, args.time_step, args.step_knots, args.support_knots
+    )
     return problem, time.perf_counter() - start
 
 
 def feet_of(node) -> list[bool]:
     """Which feet (FEET order) a running or terminal model holds by a contact or an impulse."""
-    items = node.impulses.impulses if hasattr(node, "impulses") else node.differential.contacts.contacts
+    items = (
+        node.impulses.impulses
+        if hasattr(node, "impulses")
+        else node.differential.contacts.contacts
+    )
     names = [item.key() for item in items]
     return [any(name.startswith(foot) for name in names) for foot in FEET]
 
@@ -81,9 +89,17 @@ def knot_schedule(problem) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
     """(dt [s], impulse flags, contact K x 4) of the problem's running models, and the terminal
     model's contact (4)."""
     impulses = [hasattr(node, "impulses") for node in problem.runningModels]
-    dts = [0.0 if impulse else float(node.dt) for node, impulse in zip(problem.runningModels, impulses)]
+    dts = [
+        0.0 if impulse else float(node.dt)
+        for node, impulse in zip(problem.runningModels, impulses)
+    ]
     contacts = [feet_of(node) for node in problem.runningModels]
-    return np.array(dts), np.array(impulses), np.array(contacts), np.array(feet_of(problem.terminalModel))
+    return (
+        np.array(dts),
+        np.array(impulses),
+        np.array(contacts),
+        np.array(feet_of(problem.terminalModel)),
+    )
 
 
 def main() -> int:
@@ -96,17 +112,21 @@ def main() -> int:
     parser.add_argument("--step-knots", type=int, default=25)
     parser.add_argument("--support-knots", type=int, default=2)
     parser.add_argument("--max-iterations", type=int, default=100)
-    parser.add_argument("--first-step", choices=("full", "half"), default="full",
-                        help="full: every foot steps the whole stride, as the project's planner "
-                             "does from standing; half: the helper's default, whose first rh and rf "
-                             "steps are half a stride")
+    parser.add_argument(
+        "--first-step",
+        choices=("full", "half"),
+        default="full",
+        help="full: every foot steps the whole stride, as the project's planner "
+        "does from standing; half: the helper's default, whose first rh and rf "
+        "steps are half a stride",
+    )
     args = parser.parse_args()
     if args.runs < 1:
         parser.error("--runs: must be at least 1")
 
     model = example_robot_data.load("solo12").model
     x0 = standing_state(model)
-    model.referenceConfigurations["standing"] = x0[:model.nq].copy()
+    model.referenceConfigurations["standing"] = x0[: model.nq].copy()
 
     build_times, cold, warm = [], [], []
     solver = None
@@ -120,8 +140,11 @@ def main() -> int:
         start = time.perf_counter()
         converged = solver.solve(xs_init, us_init, args.max_iterations, False)
         cold.append((time.perf_counter() - start, solver.iter, bool(converged), solver.cost))
-        print(f"  crocoddyl cold solve {run + 1}/{args.runs}: {cold[-1][0]:.3f} s, "
-              f"{solver.iter} iterations, converged {bool(converged)}", flush=True)
+        print(
+            f"  crocoddyl cold solve {run + 1}/{args.runs}: {cold[-1][0]:.3f} s, "
+            f"{solver.iter} iterations, converged {bool(converged)}",
+            flush=True,
+        )
     xs = np.array(solver.xs)
     # Impulse knots have no control: nan there keeps the array rectangular and unmistakable.
     us = np.array([u if len(u) else np.full(model.nv - 6, np.nan) for u in solver.us])
@@ -132,26 +155,47 @@ def main() -> int:
 
     dt, impulse, contact, terminal_contact = knot_schedule(solver.problem)
     meta = {
-        "crocoddyl": crocoddyl.__version__, "pinocchio": pinocchio.__version__,
-        "numpy": np.__version__, "python": platform.python_version(),
-        "threads": int(solver.problem.nthreads), "solver": "FDDP",
-        "length": args.length, "height": args.height, "time_step": args.time_step,
-        "step_knots": args.step_knots, "support_knots": args.support_knots,
-        "first_step": args.first_step, "max_iterations": args.max_iterations,
-        "knots": int(solver.problem.T), "cycle_duration": float(dt.sum()),
+        "crocoddyl": crocoddyl.__version__,
+        "pinocchio": pinocchio.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+        "threads": int(solver.problem.nthreads),
+        "solver": "FDDP",
+        "length": args.length,
+        "height": args.height,
+        "time_step": args.time_step,
+        "step_knots": args.step_knots,
+        "support_knots": args.support_knots,
+        "first_step": args.first_step,
+        "max_iterations": args.max_iterations,
+        "knots": int(solver.problem.T),
+        "cycle_duration": float(dt.sum()),
         "initial_guess": "x0 at every knot, quasi-static controls",
     }
     joint_names = [model.names[j] for j in range(2, model.njoints)]  # after universe, root_joint
-    np.savez(args.out, xs=xs, us=us, dt=dt, impulse=impulse, contact=contact,
-             terminal_contact=terminal_contact,
-             build_time=np.array(build_times),
-             solve_time=np.array([c[0] for c in cold]), iterations=np.array([c[1] for c in cold]),
-             converged=np.array([c[2] for c in cold]), cost=np.array([c[3] for c in cold]),
-             warm_solve_time=np.array([w[0] for w in warm]),
-             warm_iterations=np.array([w[1] for w in warm]),
-             joint_names=np.array(joint_names), foot_names=np.array(FEET),
-             meta=np.array(json.dumps(meta)))
-    print(f"  crocoddyl: {solver.problem.T} knots over {dt.sum():.3f} s, wrote {args.out}", flush=True)
+    np.savez(
+        args.out,
+        xs=xs,
+        us=us,
+        dt=dt,
+        impulse=impulse,
+        contact=contact,
+        terminal_contact=terminal_contact,
+        build_time=np.array(build_times),
+        solve_time=np.array([c[0] for c in cold]),
+        iterations=np.array([c[1] for c in cold]),
+        converged=np.array([c[2] for c in cold]),
+        cost=np.array([c[3] for c in cold]),
+        warm_solve_time=np.array([w[0] for w in warm]),
+        warm_iterations=np.array([w[1] for w in warm]),
+        joint_names=np.array(joint_names),
+        foot_names=np.array(FEET),
+        meta=np.array(json.dumps(meta)),
+    )
+    print(
+        f"  crocoddyl: {solver.problem.T} knots over {dt.sum():.3f} s, wrote {args.out}",
+        flush=True,
+    )
     return 0
 
 

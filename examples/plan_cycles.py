@@ -6,6 +6,7 @@
 Each cycle starts where the one before ended; a command repeated from its own end state is the
 previous plan moved on by a stride (no solve), so only the first cycle takes solver iterations.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -17,7 +18,9 @@ from quad_gait_planner.planning.planner import Planner, PlannerConfig
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", default="default", help="a shipped robot's name or a robot file")
+    parser.add_argument(
+        "--robot", default="default", help="a shipped robot's name or a robot file"
+    )
     parser.add_argument("--cycles", type=int, default=3)
     parser.add_argument("--length", type=float, default=0.2, help="stride per cycle [m]")
     parser.add_argument("--height", type=float, default=0.05, help="swing apex [m]")
@@ -33,9 +36,11 @@ def main(argv: list[str] | None = None) -> int:
         if not plan.success:
             print(f"cycle {cycle}: {plan.reason}")
             return 1
-        print(f"{cycle:>5} {plan.per:.3f} {plan.yh:>7.4f} {plan.step_duration:>6.3f} "
-              f"{plan.recheck_margin * 1000:>13.1f} mm {plan.iterations:>11} "
-              f"{plan.end_state.body_position[0]:>22.4f}")
+        print(
+            f"{cycle:>5} {plan.per:.3f} {plan.yh:>7.4f} {plan.step_duration:>6.3f} "
+            f"{plan.recheck_margin * 1000:>13.1f} mm {plan.iterations:>11} "
+            f"{plan.end_state.body_position[0]:>22.4f}"
+        )
         state, warm_start, previous = plan.end_state, plan.warm_start, plan
     return 0
 

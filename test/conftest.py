@@ -4,6 +4,7 @@ Robots are loaded once per session (Solo-12 takes about a second: example-robot-
 URDF).  Tests must treat them as read-only.  The helpers below are exposed as fixtures so that
 test modules do not import conftest.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -84,12 +85,20 @@ class KeyPoints:
 
     def arguments(self) -> tuple[np.ndarray, ...]:
         """The arguments of motion.whole_body_motion after (robot, geometries)."""
-        return (self.time, self.base_position, self.base_velocity, self.base_acceleration,
-                self.foot_position, self.foot_velocity, self.foot_acceleration)
+        return (
+            self.time,
+            self.base_position,
+            self.base_velocity,
+            self.base_acceleration,
+            self.foot_position,
+            self.foot_velocity,
+            self.foot_acceleration,
+        )
 
 
-def sway_and_swing(robot: RobotModel, time: np.ndarray, duration: float = 1.0,
-                   swing_leg: int = 0) -> KeyPoints:
+def sway_and_swing(
+    robot: RobotModel, time: np.ndarray, duration: float = 1.0, swing_leg: int = 0
+) -> KeyPoints:
     """A smooth key-point trajectory with analytic derivatives, scaled to the robot's size.
 
     The body sways sideways (y = A sin(2 pi t / T)) and drifts forward (x = B (1 - cos(pi t / T)) / 2)

@@ -7,6 +7,7 @@ per (robot, command): the first Planner of a robot compiles C code (cached on di
 and the first plan of a step-duration class builds its NLP (~3 s), so they must not be rebuilt
 per test.  Everything returned here is shared: tests must treat it as read-only.
 """
+
 from __future__ import annotations
 
 from functools import lru_cache
@@ -65,8 +66,14 @@ def chained_plans(robot: str = "default", cycles: int = 3) -> tuple[GaitPlan, ..
 def support_margins(samples, zmp: np.ndarray) -> np.ndarray:
     """Signed distance [m] of each ZMP sample to the support polygon of that sample's stance
     feet (independent of the planner: one SupportPolygon per sample)."""
-    return np.array([SupportPolygon.from_points(samples.foot_position[k][samples.stance[k]][:, :2])
-                     .signed_distance(zmp[k]) for k in range(len(zmp))])
+    return np.array(
+        [
+            SupportPolygon.from_points(
+                samples.foot_position[k][samples.stance[k]][:, :2]
+            ).signed_distance(zmp[k])
+            for k in range(len(zmp))
+        ]
+    )
 
 
 def knee_heights(robot, q: np.ndarray) -> np.ndarray:

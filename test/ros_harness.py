@@ -4,6 +4,7 @@ Each test module gets its own ROS_DOMAIN_ID (from the pid and the module) and lo
 discovery, starts the nodes through their installed executables (the path ``ros2 run``
 resolves through the ament index), and waits only with deadlines.
 """
+
 from __future__ import annotations
 
 import os
@@ -38,13 +39,17 @@ class Client:
         self.node.create_subscription(message_type, topic, bucket.append, depth)
         return bucket
 
-    def wait_for(self, predicate, timeout: float, what: str, process: subprocess.Popen | None = None) -> None:
+    def wait_for(
+        self, predicate, timeout: float, what: str, process: subprocess.Popen | None = None
+    ) -> None:
         """Spin until predicate() holds; fail with ``what`` after ``timeout`` seconds."""
         deadline = time.monotonic() + timeout
         while not predicate():
             if process is not None and process.poll() is not None:
-                pytest.fail(f"node exited with {process.returncode} while waiting for {what}:\n"
-                            f"{stop_node(process)}")
+                pytest.fail(
+                    f"node exited with {process.returncode} while waiting for {what}:\n"
+                    f"{stop_node(process)}"
+                )
             remaining = deadline - time.monotonic()
             if remaining <= 0:
                 log = "" if process is None else "\nnode output:\n" + stop_node(process)[-4000:]

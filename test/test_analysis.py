@@ -3,6 +3,7 @@
 Each test states a physical property the analysis must show, so a wrong ZMP, a wrong phase
 selection or a wrong window bookkeeping makes one fail.
 """
+
 from __future__ import annotations
 
 import json
@@ -11,9 +12,15 @@ import math
 import numpy as np
 import pytest
 
-from quad_gait_planner.evaluation.analysis import (DEFAULT_COMMANDS, CycleCache, analysis_record,
-                                        analyze_per, analyze_robot, fit_peak_model,
-                                        periodic_state)
+from quad_gait_planner.evaluation.analysis import (
+    DEFAULT_COMMANDS,
+    CycleCache,
+    analysis_record,
+    analyze_per,
+    analyze_robot,
+    fit_peak_model,
+    periodic_state,
+)
 from quad_gait_planner.evaluation.analysis_cli import analyze_main
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 
@@ -66,7 +73,7 @@ def test_fit_grows_as_per_shrinks(per_analyses):
     fit, analyses = per_analyses
     assert fit.b > 0.0
     assert fit.r2 > 0.99
-    assert 0.0 < fit.a < 1.0     # the COM lags the body (the feet stay put), so below 1
+    assert 0.0 < fit.a < 1.0  # the COM lags the body (the feet stay put), so below 1
     for per, analysis in analyses.items():
         assert float(fit.factor(per)) == pytest.approx(analysis.line.slope, rel=0.03)
 
@@ -87,7 +94,9 @@ def test_max_yh_increases_with_per_and_hits_the_limit(cycles, per_analyses):
     # Eq. 21: at max yh the exact peak lateral ZMP reaches the support edge.
     window = analyses[0.4].windows[0]
     assert window.max_yh < window.kinematic_yh
-    assert cycles.evaluate(0.4, window.max_yh).peak_lateral == pytest.approx(cycles.limit, rel=0.01)
+    assert cycles.evaluate(0.4, window.max_yh).peak_lateral == pytest.approx(
+        cycles.limit, rel=0.01
+    )
 
 
 def test_windows_are_consistent(per_analyses):
@@ -113,7 +122,7 @@ def test_windows_are_consistent(per_analyses):
 def test_margin_inside_the_window_is_nonnegative(cycles, per_analyses):
     _, analyses = per_analyses
     planner, command = cycles.planner, cycles.command
-    window = analyses[0.4].windows[1]            # 2 cm margin
+    window = analyses[0.4].windows[1]  # 2 cm margin
     yh = 0.5 * (window.min_yh + window.upper)
     state = periodic_state(planner.robot, command, yh)
     _, _, _, margin = planner.evaluate(command, state, 0.4, yh, 2 * RATE)
@@ -127,9 +136,17 @@ def test_margin_inside_the_window_is_nonnegative(cycles, per_analyses):
 
 
 def test_analysis_record_is_plain_json():
-    analysis = analyze_robot("default", rate=50.0, figure_pers=(0.3, 0.7), curve_pers=(),
-                             yhs=(0.02, 0.04), plan=False, routes=False, scan_points=6,
-                             tolerance=1e-3)
+    analysis = analyze_robot(
+        "default",
+        rate=50.0,
+        figure_pers=(0.3, 0.7),
+        curve_pers=(),
+        yhs=(0.02, 0.04),
+        plan=False,
+        routes=False,
+        scan_points=6,
+        tolerance=1e-3,
+    )
     record = json.loads(json.dumps(analysis_record(analysis), allow_nan=False))
     assert record["robot"] == "default"
     assert record["fit"]["b"] > 0.0
@@ -143,10 +160,20 @@ def test_analyze_main_rejects_a_bad_rate(tmp_path):
 
 
 def test_analyze_main_writes_every_output(tmp_path, capsys):
-    assert analyze_main(["--robot", "default", "--rate", "50", "--no-plan", "--out", str(tmp_path)]) == 0
+    assert (
+        analyze_main(["--robot", "default", "--rate", "50", "--no-plan", "--out", str(tmp_path)])
+        == 0
+    )
     names = {path.name for path in tmp_path.iterdir()}
-    for name in ("analysis.json", "default_sweep.csv", "default_windows.csv", "default_fit.csv",
-                 "default_fig8_peak_zmp.png", "default_fig9_max_yh.png", "default_fig13_window.png"):
+    for name in (
+        "analysis.json",
+        "default_sweep.csv",
+        "default_windows.csv",
+        "default_fit.csv",
+        "default_fig8_peak_zmp.png",
+        "default_fig9_max_yh.png",
+        "default_fig13_window.png",
+    ):
         assert name in names
     assert sum(name.startswith("default_route_") for name in names) == 5
     record = json.loads((tmp_path / "analysis.json").read_text())["robots"][0]

@@ -1,4 +1,5 @@
 """batch_eval.BatchFunction against the same CasADi function called the ordinary way."""
+
 from __future__ import annotations
 
 import casadi as ca
@@ -16,7 +17,7 @@ def _function() -> ca.Function:
 def test_matches_the_ordinary_call_for_every_sample_count() -> None:
     function, rng = _function(), np.random.default_rng(0)
     batch = BatchFunction(function, cache_size=2)
-    for count in (1, 7, 400, 7, 33, 1):        # reuses and evicts the cached buffers
+    for count in (1, 7, 400, 7, 33, 1):  # reuses and evicts the cached buffers
         x, y = rng.normal(size=(3, count)), rng.normal(size=(2, count))
         expected = [np.array(out) for out in function(x, y)]
         got = batch(x, y)
@@ -48,9 +49,14 @@ def test_wrong_inputs_are_rejected_naming_the_input() -> None:
 def test_a_batch_split_over_threads_equals_the_ordinary_call() -> None:
     function, rng = _function(), np.random.default_rng(1)
     split = BatchFunction(function, chunks=3)
-    for count in (1, 2 * MIN_CHUNK - 1, 2 * MIN_CHUNK, 3 * MIN_CHUNK + 5):   # some too small to split
+    for count in (
+        1,
+        2 * MIN_CHUNK - 1,
+        2 * MIN_CHUNK,
+        3 * MIN_CHUNK + 5,
+    ):  # some too small to split
         x, y = rng.normal(size=(3, count)), rng.normal(size=(2, count))
         expected = [np.array(out).reshape(-1, count) for out in function(x, y)]
         for e, g in zip(expected, split(x, y)):
             np.testing.assert_array_equal(g, e)
-    assert {chunk for chunk, _ in split._buffers} == {0, 1, 2}    # the large batches were split
+    assert {chunk for chunk, _ in split._buffers} == {0, 1, 2}  # the large batches were split

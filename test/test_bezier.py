@@ -152,7 +152,9 @@ def test_piecewise_evaluation_near_knots_is_continuous() -> None:
     eps = 1e-12
     for knot in curve.breakpoints[1:-1]:
         for evaluate in (curve.position, curve.velocity, curve.acceleration):
-            np.testing.assert_allclose(evaluate(knot - eps), evaluate(knot + eps), rtol=0, atol=1e-6)
+            np.testing.assert_allclose(
+                evaluate(knot - eps), evaluate(knot + eps), rtol=0, atol=1e-6
+            )
 
 
 def test_segment_index_at_breakpoints() -> None:
@@ -162,7 +164,9 @@ def test_segment_index_at_breakpoints() -> None:
     assert curve.segment_index(0.0) == 0
     assert curve.segment_index(1.0) == 1  # a breakpoint belongs to the next segment ...
     assert curve.segment_index(3.0) == 2  # ... except at the end
-    np.testing.assert_array_equal(curve.segment_index([0.5, 1.0, 1.5, 2.999, 3.0]), [0, 1, 1, 2, 2])
+    np.testing.assert_array_equal(
+        curve.segment_index([0.5, 1.0, 1.5, 2.999, 3.0]), [0, 1, 1, 2, 2]
+    )
     assert curve.position([0.0, 1.5, 3.0]).shape == (3, 1)
 
 
@@ -242,18 +246,34 @@ _GOOD = [np.zeros(2)] * 6
         (lambda: bernstein(-1, 0.5), "n"),
         (lambda: bernstein(3, [0.2, -0.5]), "u"),
         (lambda: bernstein_derivative(3, 0.5, -1), "order"),
-        (lambda: piecewise_quintic([0.0, 1.0, 1.0], np.zeros(3), np.zeros(3), np.zeros(3)), "times"),
-        (lambda: piecewise_quintic([0.0, 2.0, 1.0], np.zeros(3), np.zeros(3), np.zeros(3)), "times"),
-        (lambda: piecewise_quintic([0.0], np.zeros(1), np.zeros(1), np.zeros(1)), "times"),
-        (lambda: piecewise_quintic([0.0, 1.0], np.zeros(3), np.zeros(2), np.zeros(2)), "positions"),
         (
-            lambda: piecewise_quintic([0.0, 1.0], np.zeros((2, 3)), np.zeros((2, 2)), np.zeros((2, 3))),
+            lambda: piecewise_quintic([0.0, 1.0, 1.0], np.zeros(3), np.zeros(3), np.zeros(3)),
+            "times",
+        ),
+        (
+            lambda: piecewise_quintic([0.0, 2.0, 1.0], np.zeros(3), np.zeros(3), np.zeros(3)),
+            "times",
+        ),
+        (lambda: piecewise_quintic([0.0], np.zeros(1), np.zeros(1), np.zeros(1)), "times"),
+        (
+            lambda: piecewise_quintic([0.0, 1.0], np.zeros(3), np.zeros(2), np.zeros(2)),
+            "positions",
+        ),
+        (
+            lambda: piecewise_quintic(
+                [0.0, 1.0], np.zeros((2, 3)), np.zeros((2, 2)), np.zeros((2, 3))
+            ),
             "velocities",
         ),
-        (lambda: piecewise_quintic([0.0, 1.0], np.zeros(2), np.zeros(2), [0.0, np.nan]), "accelerations"),
+        (
+            lambda: piecewise_quintic([0.0, 1.0], np.zeros(2), np.zeros(2), [0.0, np.nan]),
+            "accelerations",
+        ),
         (lambda: PiecewiseCurve([]), "segments"),
         (
-            lambda: PiecewiseCurve([cubic(0, 0, 0, 0, 1.0), cubic([0, 0], [0, 0], [0, 0], [0, 0], 1.0)]),
+            lambda: PiecewiseCurve(
+                [cubic(0, 0, 0, 0, 1.0), cubic([0, 0], [0, 0], [0, 0], [0, 0], 1.0)]
+            ),
             "segments",
         ),
     ],

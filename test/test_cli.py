@@ -4,6 +4,7 @@ failing loudly (non-zero exit, reason printed) for infeasible and bad commands.
 All the runs are started at once in a module fixture (each one loads a robot and builds an NLP,
 a few seconds of CPU) and collected as the tests need them.
 """
+
 from __future__ import annotations
 
 import json
@@ -47,9 +48,21 @@ def runs(tmp_path_factory) -> dict[str, tuple[subprocess.CompletedProcess, Path,
     started = {}
     for name, arguments in RUNS.items():
         json_path, plot_path = directory / f"{name}.json", directory / f"{name}.png"
-        command = [*_command_line(), "plan", *arguments, "--json", str(json_path), "--plot", str(plot_path)]
-        started[name] = (subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True),
-                         command, json_path, plot_path)
+        command = [
+            *_command_line(),
+            "plan",
+            *arguments,
+            "--json",
+            str(json_path),
+            "--plot",
+            str(plot_path),
+        ]
+        started[name] = (
+            subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True),
+            command,
+            json_path,
+            plot_path,
+        )
     finished = {}
     for name, (process, command, json_path, plot_path) in started.items():
         try:
@@ -57,15 +70,20 @@ def runs(tmp_path_factory) -> dict[str, tuple[subprocess.CompletedProcess, Path,
         except subprocess.TimeoutExpired:
             process.kill()
             stdout, stderr = process.communicate()
-        finished[name] = (subprocess.CompletedProcess(command, process.returncode, stdout, stderr),
-                          json_path, plot_path)
+        finished[name] = (
+            subprocess.CompletedProcess(command, process.returncode, stdout, stderr),
+            json_path,
+            plot_path,
+        )
     return finished
 
 
 def _strict_json(path: Path) -> dict:
     """The document, refusing NaN and Infinity (not JSON)."""
+
     def refuse(constant):
         raise ValueError(f"{path.name}: {constant} is not valid JSON")
+
     return json.loads(path.read_text(), parse_constant=refuse)
 
 
@@ -94,7 +112,9 @@ def _check_cycle(document: dict, command: dict) -> None:
     quaternion = np.array(samples["base_quaternion"])
     assert base.shape == (count, 3) and quaternion.shape == (count, 4)
     np.testing.assert_allclose(np.linalg.norm(quaternion, axis=1), 1.0, atol=1e-12)
-    np.testing.assert_allclose(quaternion, np.tile([0.0, 0.0, 0.0, 1.0], (count, 1)))   # x y z w, level
+    np.testing.assert_allclose(
+        quaternion, np.tile([0.0, 0.0, 0.0, 1.0], (count, 1))
+    )  # x y z w, level
     for field in ("joint_positions", "joint_velocities", "joint_accelerations"):
         assert np.array(samples[field]).shape == (count, 12), field
     stance = np.array(samples["stance"])
@@ -120,7 +140,9 @@ def _check_cycle(document: dict, command: dict) -> None:
     assert set(table) == TABLE2
     assert table["xh"] == pytest.approx(command["length"] / 4)
     assert table["xh1"] == pytest.approx(parameters["per"] * command["length"] / 4)
-    assert table["xal"] == pytest.approx(command["length"]) and table["zal"] == pytest.approx(command["height"])
+    assert table["xal"] == pytest.approx(command["length"]) and table["zal"] == pytest.approx(
+        command["height"]
+    )
     assert T == pytest.approx(command["length"] / (4 * command["speed"]))
     solver = document["solver"]
     assert solver["status"] == "Solve_Succeeded"
@@ -138,7 +160,9 @@ def test_plan_writes_the_documented_json(runs) -> None:
     assert document["command"] == {"length": 0.2, "height": 0.05, "speed": 0.05}
     _check_walk_document(document, "lf_")
     assert document["cycles"][0]["solver"]["iterations"] > 0, "planned from standing: solved"
-    assert document["joint_names"] == [f"{leg}_{joint}" for leg in LEG_NAMES for joint in ("haa", "hfe", "kfe")]
+    assert document["joint_names"] == [
+        f"{leg}_{joint}" for leg in LEG_NAMES for joint in ("haa", "hfe", "kfe")
+    ]
 
 
 def test_plan_writes_every_cycle_joined_end_to_start(runs) -> None:
@@ -148,13 +172,25 @@ def test_plan_writes_every_cycle_joined_end_to_start(runs) -> None:
     document = _strict_json(json_path)
     _check_walk_document(document, "lf_", cycles=3)
     later = [cycle["solver"]["iterations"] for cycle in document["cycles"][1:]]
-    assert later == [0, 0], "a repeated command from its own end state is the previous plan moved on"
+    assert later == [
+        0,
+        0,
+    ], "a repeated command from its own end state is the previous plan moved on"
     for before, after in zip(document["cycles"], document["cycles"][1:]):
-        for field in ("time", "base_position", "joint_positions", "joint_velocities", "foot_positions"):
-            np.testing.assert_allclose(after["samples"][field][0], before["samples"][field][-1], atol=1e-9,
-                                       err_msg=field)
+        for field in (
+            "time",
+            "base_position",
+            "joint_positions",
+            "joint_velocities",
+            "foot_positions",
+        ):
+            np.testing.assert_allclose(
+                after["samples"][field][0], before["samples"][field][-1], atol=1e-9, err_msg=field
+            )
     first, last = document["cycles"][0]["samples"], document["cycles"][-1]["samples"]
-    assert last["base_position"][-1][0] - first["base_position"][0][0] == pytest.approx(0.6, abs=1e-6)
+    assert last["base_position"][-1][0] - first["base_position"][0][0] == pytest.approx(
+        0.6, abs=1e-6
+    )
 
 
 def test_plan_writes_a_plot(runs) -> None:
@@ -168,8 +204,9 @@ def test_solo12_uses_its_urdf_joint_names(runs) -> None:
     completed, json_path, plot_path = runs["solo12"]
     assert completed.returncode == 0, completed.stdout + completed.stderr
     document = _strict_json(json_path)
-    assert document["joint_names"] == [f"{leg}_{joint}" for leg in ("FL", "FR", "HL", "HR")
-                                       for joint in ("HAA", "HFE", "KFE")]
+    assert document["joint_names"] == [
+        f"{leg}_{joint}" for leg in ("FL", "FR", "HL", "HR") for joint in ("HAA", "HFE", "KFE")
+    ]
     _check_walk_document(document, "FL_")
     assert plot_path.stat().st_size > 10_000
 

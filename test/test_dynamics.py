@@ -3,14 +3,20 @@
 q is drawn by pinocchio.randomConfiguration (base position in [-1, 1] m, random orientation,
 joints within limits), v and a from a normal distribution.
 """
+
 from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from quad_gait_planner.model.dynamics import (coriolis_matrix, gravity_vector, inverse_dynamics,
-                                        mass_matrix, mass_matrix_from_jacobians)
+from quad_gait_planner.model.dynamics import (
+    coriolis_matrix,
+    gravity_vector,
+    inverse_dynamics,
+    mass_matrix,
+    mass_matrix_from_jacobians,
+)
 
 SAMPLES = 8
 
@@ -19,13 +25,19 @@ SAMPLES = 8
 def states(robots, random_q):
     rng = np.random.default_rng(sum(robots.name.encode()))  # fixed per robot
     nv = robots.model.nv
-    return [(random_q(robots, rng), rng.normal(size=nv), rng.normal(size=nv)) for _ in range(SAMPLES)]
+    return [
+        (random_q(robots, rng), rng.normal(size=nv), rng.normal(size=nv)) for _ in range(SAMPLES)
+    ]
 
 
 def test_equation_of_motion_equals_rnea(robots, states) -> None:
     for q, v, a in states:
         tau = inverse_dynamics(robots, q, v, a)
-        lagrange = mass_matrix(robots, q) @ a + coriolis_matrix(robots, q, v) @ v + gravity_vector(robots, q)
+        lagrange = (
+            mass_matrix(robots, q) @ a
+            + coriolis_matrix(robots, q, v) @ v
+            + gravity_vector(robots, q)
+        )
         np.testing.assert_allclose(lagrange, tau, atol=1e-9 * max(1.0, np.abs(tau).max()), rtol=0)
 
 
@@ -55,8 +67,12 @@ def test_mass_matrix_equals_jacobian_form(robots, states) -> None:
     """Paper eq. 5: D = sum_i m_i Jv_i^T Jv_i + Jw_i^T R_i I_i R_i^T Jw_i."""
     for q, _, _ in states:
         inertia = mass_matrix(robots, q)
-        np.testing.assert_allclose(mass_matrix_from_jacobians(robots, q), inertia,
-                                   atol=1e-10 * max(1.0, np.abs(inertia).max()), rtol=0)
+        np.testing.assert_allclose(
+            mass_matrix_from_jacobians(robots, q),
+            inertia,
+            atol=1e-10 * max(1.0, np.abs(inertia).max()),
+            rtol=0,
+        )
 
 
 def test_mass_matrix_derivative_minus_twice_coriolis_is_skew(robots, states) -> None:

@@ -3,23 +3,43 @@ lateral shifts, the table-2 parameters, sampling and the symbolic (CasADi) const
 
 Numeric checks only; no NLP is built here.
 """
+
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from quad_gait_planner.gait.crawl import (PHASES_PER_STEP, SEQUENCES, GaitState, StepCommand,
-                                    cycle_segments, end_state, gait_parameters, leg_side,
-                                    sample_cycle, cycle_keypoints_batch)
+from quad_gait_planner.gait.crawl import (
+    PHASES_PER_STEP,
+    SEQUENCES,
+    GaitState,
+    StepCommand,
+    cycle_segments,
+    end_state,
+    gait_parameters,
+    leg_side,
+    sample_cycle,
+    cycle_keypoints_batch,
+)
 from quad_gait_planner.model.robot_file import LEG_NAMES
 from quad_gait_planner.gait.support_polygon import SupportPolygon
 
 TOL = 1e-9
-KEY_NAMES = ("body position", "body velocity", "body acceleration",
-             "foot positions", "foot velocities", "foot accelerations")
-COMMANDS = (StepCommand(0.2, 0.05, 0.05), StepCommand(0.12, 0.03, 0.08), StepCommand(0.22, 0.06, 0.02))
-PARAMETERS = ((0.1, 0.0), (0.6, 0.05), (0.9, 0.11))   # (per, yh [m])
+KEY_NAMES = (
+    "body position",
+    "body velocity",
+    "body acceleration",
+    "foot positions",
+    "foot velocities",
+    "foot accelerations",
+)
+COMMANDS = (
+    StepCommand(0.2, 0.05, 0.05),
+    StepCommand(0.12, 0.03, 0.08),
+    StepCommand(0.22, 0.06, 0.02),
+)
+PARAMETERS = ((0.1, 0.0), (0.6, 0.05), (0.9, 0.11))  # (per, yh [m])
 
 
 def _array(value) -> np.ndarray:
@@ -29,7 +49,9 @@ def _array(value) -> np.ndarray:
 def assert_keys_equal(left, right, tol: float = TOL, where: str = "") -> None:
     """Two keypoints() tuples equal entry by entry to ``tol``."""
     for name, a, b in zip(KEY_NAMES, left, right):
-        np.testing.assert_allclose(_array(a), _array(b), rtol=0.0, atol=tol, err_msg=f"{where}: {name}")
+        np.testing.assert_allclose(
+            _array(a), _array(b), rtol=0.0, atol=tol, err_msg=f"{where}: {name}"
+        )
 
 
 @pytest.fixture(scope="module", params=("default", "solo12"))
@@ -55,7 +77,9 @@ def test_step_timing(start, sequence, command) -> None:
     assert len(segments) == 4 * PHASES_PER_STEP
     durations = np.array([float(s.duration) for s in segments])
     starts = np.array([float(s.start) for s in segments])
-    np.testing.assert_allclose(starts, np.concatenate([[0.0], np.cumsum(durations)[:-1]]), atol=1e-12)
+    np.testing.assert_allclose(
+        starts, np.concatenate([[0.0], np.cumsum(durations)[:-1]]), atol=1e-12
+    )
     np.testing.assert_allclose(durations.reshape(4, 3).sum(axis=1), T, atol=1e-12)
     np.testing.assert_allclose(durations[0::3], per * T, atol=1e-12)
     np.testing.assert_allclose(durations[1::3], (1 - per) * T / 2, atol=1e-12)
@@ -70,22 +94,27 @@ def test_swing_order_follows_the_sequence(start, sequence) -> None:
     segments = cycle_segments(COMMANDS[0], start, sequence, 0.5, 0.05)
     order = []
     for step in range(4):
-        phase1, phase2, phase3 = segments[3 * step:3 * step + 3]
+        phase1, phase2, phase3 = segments[3 * step : 3 * step + 3]
         assert phase1.swing_leg is None and phase1.stance_legs() == (0, 1, 2, 3)
         assert phase2.swing_leg == phase3.swing_leg is not None
         assert len(phase2.stance_legs()) == 3
         order.append(LEG_NAMES[phase2.swing_leg])
     assert tuple(order) == SEQUENCES[sequence]
-    assert sorted(order) == sorted(LEG_NAMES)          # every leg exactly once per cycle
+    assert sorted(order) == sorted(LEG_NAMES)  # every leg exactly once per cycle
 
 
 def test_documented_sequences() -> None:
-    assert SEQUENCES["B"] == ("lh", "lf", "rh", "rf")   # the paper's choice: same-side pairs
+    assert SEQUENCES["B"] == ("lh", "lf", "rh", "rf")  # the paper's choice: same-side pairs
     assert SEQUENCES["A"] == ("lf", "rf", "lh", "rh")
     assert SEQUENCES["C"] == ("lh", "rf", "rh", "lf")
     with pytest.raises(ValueError, match="sequence"):
-        cycle_segments(COMMANDS[0], GaitState(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((4, 3))),
-                       "D", 0.5, 0.05)
+        cycle_segments(
+            COMMANDS[0],
+            GaitState(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((4, 3))),
+            "D",
+            0.5,
+            0.05,
+        )
 
 
 # --- C2 continuity -----------------------------------------------------------------------------
@@ -96,8 +125,11 @@ def test_c2_at_every_phase_boundary(start, moving, sequence, per, yh, command) -
     for state in (start, moving):
         segments = cycle_segments(command, state, sequence, per, yh)
         for left, right in zip(segments[:-1], segments[1:]):
-            assert_keys_equal(left.keypoints(1.0), right.keypoints(0.0),
-                              where=f"step {left.step} phase {left.phase} -> {right.phase}")
+            assert_keys_equal(
+                left.keypoints(1.0),
+                right.keypoints(0.0),
+                where=f"step {left.step} phase {left.phase} -> {right.phase}",
+            )
 
 
 @pytest.mark.parametrize("sequence", sorted(SEQUENCES))
@@ -105,7 +137,11 @@ def test_c2_at_every_phase_boundary(start, moving, sequence, per, yh, command) -
 def test_c2_across_the_seam_of_two_cycles(start, sequence, per, yh) -> None:
     """end_state of cycle 1 starts cycle 2: same command, and a different length and speed."""
     first = COMMANDS[0]
-    for second, (per2, yh2) in ((first, (per, yh)), (COMMANDS[1], (0.45, 0.08)), (COMMANDS[2], (per, yh))):
+    for second, (per2, yh2) in (
+        (first, (per, yh)),
+        (COMMANDS[1], (0.45, 0.08)),
+        (COMMANDS[2], (per, yh)),
+    ):
         segments1 = cycle_segments(first, start, sequence, per, yh)
         state = end_state(first, start, sequence, per, yh)
         segments2 = cycle_segments(second, state, sequence, per2, yh2)
@@ -124,8 +160,13 @@ def test_c2_across_the_seam_of_two_cycles(start, sequence, per, yh) -> None:
 
 def test_c2_holds_for_a_start_state_with_velocity_and_acceleration(start) -> None:
     """A state that is not a phase boundary of this gait (arbitrary rates) still joins C2."""
-    state = GaitState(start.body_position + [0.3, 0.01, 0.0], np.array([0.04, -0.01, 0.0]),
-                      np.array([0.2, 0.1, 0.0]), start.feet + [0.3, 0.0, 0.0], time=7.0)
+    state = GaitState(
+        start.body_position + [0.3, 0.01, 0.0],
+        np.array([0.04, -0.01, 0.0]),
+        np.array([0.2, 0.1, 0.0]),
+        start.feet + [0.3, 0.0, 0.0],
+        time=7.0,
+    )
     segments = cycle_segments(COMMANDS[0], state, "B", 0.5, 0.05)
     body_p, body_v, body_a, feet_p, _, _ = segments[0].keypoints(0.0)
     np.testing.assert_allclose(_array(body_p), state.body_position, atol=TOL)
@@ -147,7 +188,9 @@ def test_swing_foot_lifts_off_and_lands_without_impact(start, sequence, per, yh)
         _, _, _, feet_p, feet_v, feet_a = land.keypoints(1.0)
         np.testing.assert_allclose(_array(feet_v[leg]), 0.0, atol=TOL)
         np.testing.assert_allclose(_array(feet_a[leg]), 0.0, atol=TOL)
-        np.testing.assert_allclose(_array(feet_p[leg]), lifted + [command.length, 0.0, 0.0], atol=TOL)
+        np.testing.assert_allclose(
+            _array(feet_p[leg]), lifted + [command.length, 0.0, 0.0], atol=TOL
+        )
         _, _, _, _, lift_v, lift_a = lift.keypoints(0.0)
         np.testing.assert_allclose(_array(lift_v[leg]), 0.0, atol=TOL)
         np.testing.assert_allclose(_array(lift_a[leg]), 0.0, atol=TOL)
@@ -166,21 +209,32 @@ def test_stance_feet_do_not_move_and_every_foot_advances_one_stride(start, seque
         swing_step = SEQUENCES[sequence].index(name)
         before = down & (sampled.step < swing_step)
         after = down & (sampled.step > swing_step)
-        np.testing.assert_allclose(sampled.foot_position[before, leg], np.tile(start.feet[leg], (before.sum(), 1)),
-                                   atol=TOL)
-        np.testing.assert_allclose(sampled.foot_position[after, leg],
-                                   np.tile(start.feet[leg] + [command.length, 0, 0], (after.sum(), 1)), atol=TOL)
+        np.testing.assert_allclose(
+            sampled.foot_position[before, leg],
+            np.tile(start.feet[leg], (before.sum(), 1)),
+            atol=TOL,
+        )
+        np.testing.assert_allclose(
+            sampled.foot_position[after, leg],
+            np.tile(start.feet[leg] + [command.length, 0, 0], (after.sum(), 1)),
+            atol=TOL,
+        )
         # In the leg's own step, it is down exactly in phase 1.
         own = sampled.step == swing_step
         landed = sampled.time == sampled.time[-1]  # the cycle's end: the last swing foot is down
         np.testing.assert_array_equal(down[own], (sampled.phase[own] == 1) | landed[own])
         # A swing foot stays in its vertical plane and above the ground.
         swinging = ~down
-        np.testing.assert_allclose(sampled.foot_position[swinging, leg, 1], start.feet[leg, 1], atol=TOL)
+        np.testing.assert_allclose(
+            sampled.foot_position[swinging, leg, 1], start.feet[leg, 1], atol=TOL
+        )
         assert np.all(sampled.foot_position[swinging, leg, 2] >= -TOL)
     # Every foot advances by the stride per cycle.
-    np.testing.assert_allclose(sampled.foot_position[-1] - sampled.foot_position[0],
-                               np.tile([command.length, 0.0, 0.0], (4, 1)), atol=TOL)
+    np.testing.assert_allclose(
+        sampled.foot_position[-1] - sampled.foot_position[0],
+        np.tile([command.length, 0.0, 0.0], (4, 1)),
+        atol=TOL,
+    )
     assert np.all(sampled.stance[0])
     # The cycle's end sample belongs to the last swing phase, whose foot has just landed: it
     # counts as in stance again, at rest on the ground.
@@ -217,7 +271,9 @@ def test_body_advances_a_quarter_stride_per_step(start, moving, sequence, per, y
         for step in range(4):
             phase1 = segments[3 * step]
             assert float(phase1.keypoints(0.0)[0][0]) == pytest.approx(x0 + step * xh, abs=TOL)
-            assert float(phase1.keypoints(1.0)[0][0]) == pytest.approx(x0 + step * xh + per * xh, abs=TOL)
+            assert float(phase1.keypoints(1.0)[0][0]) == pytest.approx(
+                x0 + step * xh + per * xh, abs=TOL
+            )
             body_p, body_v, body_a, *_ = segments[3 * step + 2].keypoints(1.0)
             assert float(body_p[0]) == pytest.approx(x0 + (step + 1) * xh, abs=TOL)
             # Mean speed at every step boundary, no acceleration, level body at constant height.
@@ -242,7 +298,9 @@ def test_no_lateral_body_motion_while_a_leg_swings(start, sequence, per, yh) -> 
     for step, name in enumerate(SEQUENCES[sequence]):
         during = swinging & (sampled.step == step)
         # Away from the swing leg's side by yh, constant during the swing.
-        np.testing.assert_allclose(sampled.body_position[during, 1], y_mid - leg_side(name) * yh, atol=TOL)
+        np.testing.assert_allclose(
+            sampled.body_position[during, 1], y_mid - leg_side(name) * yh, atol=TOL
+        )
 
 
 def _lateral_shifts(segments) -> tuple[int, float]:
@@ -266,7 +324,9 @@ def test_lateral_shifts_per_cycle(start, sequence, from_rest, steady) -> None:
     shifts, travel = _lateral_shifts(first)
     assert shifts == from_rest
     assert travel == pytest.approx(yh + 2 * yh * (from_rest - 1), abs=TOL)
-    second = cycle_segments(command, end_state(command, start, sequence, per, yh), sequence, per, yh)
+    second = cycle_segments(
+        command, end_state(command, start, sequence, per, yh), sequence, per, yh
+    )
     shifts, travel = _lateral_shifts(second)
     assert shifts == steady
     assert travel == pytest.approx(2 * yh * steady, abs=TOL)
@@ -274,13 +334,24 @@ def test_lateral_shifts_per_cycle(start, sequence, from_rest, steady) -> None:
 
 def test_lateral_travel_ranks_the_sequences(start) -> None:
     """The paper chose B "to avoid excessive lateral movements": B travels least from rest."""
-    travel = {s: _lateral_shifts(cycle_segments(COMMANDS[0], start, s, 0.6, 0.05))[1] for s in SEQUENCES}
+    travel = {
+        s: _lateral_shifts(cycle_segments(COMMANDS[0], start, s, 0.6, 0.05))[1] for s in SEQUENCES
+    }
     assert travel["B"] < travel["C"] < travel["A"]
 
 
 def _mean_triangle_area(segments) -> float:
-    return float(np.mean([SupportPolygon.from_points(np.array(s.feet, dtype=float)[list(s.stance_legs()), :2]).area
-                          for s in segments if s.swing_leg is not None]))
+    return float(
+        np.mean(
+            [
+                SupportPolygon.from_points(
+                    np.array(s.feet, dtype=float)[list(s.stance_legs()), :2]
+                ).area
+                for s in segments
+                if s.swing_leg is not None
+            ]
+        )
+    )
 
 
 def test_support_triangles_of_the_sequences(start) -> None:
@@ -291,8 +362,11 @@ def test_support_triangles_of_the_sequences(start) -> None:
     command, per, yh = COMMANDS[0], 0.6, 0.05
     area = {s: _mean_triangle_area(cycle_segments(command, start, s, per, yh)) for s in SEQUENCES}
     assert area["A"] > area["B"] > area["C"]
-    areas_b = [SupportPolygon.from_points(np.array(s.feet, dtype=float)[list(s.stance_legs()), :2]).area
-               for s in cycle_segments(command, start, "B", per, yh) if s.swing_leg is not None]
+    areas_b = [
+        SupportPolygon.from_points(np.array(s.feet, dtype=float)[list(s.stance_legs()), :2]).area
+        for s in cycle_segments(command, start, "B", per, yh)
+        if s.swing_leg is not None
+    ]
     assert np.ptp(areas_b) < 1e-12, "B keeps one triangle size all cycle"
 
 
@@ -322,7 +396,9 @@ def test_gait_parameters(start, per, yh, command) -> None:
     assert float(v1[0]) == pytest.approx(table.xdh1, abs=TOL)
     assert float(a1[0]) == pytest.approx(table.xdd1, abs=TOL)
     assert abs(float(p1[1]) - float(p0[1])) == pytest.approx(table.yh1, abs=TOL)
-    assert float(phase2.keypoints(0.0)[0][1]) == pytest.approx(float(p3[1]), abs=TOL)   # yh2 = yh3 = 0
+    assert float(phase2.keypoints(0.0)[0][1]) == pytest.approx(
+        float(p3[1]), abs=TOL
+    )  # yh2 = yh3 = 0
     assert float(p3[0]) - float(p0[0]) == pytest.approx(table.xh, abs=TOL)
     leg = phase2.swing_leg
     assert float(feet3[leg][0]) - float(feet0[leg][0]) == pytest.approx(table.xal, abs=TOL)
@@ -371,8 +447,14 @@ def test_sample_cycle_matches_keypoints(default_robot, rate, sequence) -> None:
         # The landing sample at the cycle's end has all four feet down again.
         expected_stance = (0, 1, 2, 3) if k == len(sampled.time) - 1 else segment.stance_legs()
         assert tuple(np.flatnonzero(sampled.stance[k])) == expected_stance
-    columns = (sampled.body_position, sampled.body_velocity, sampled.body_acceleration,
-               sampled.foot_position, sampled.foot_velocity, sampled.foot_acceleration)
+    columns = (
+        sampled.body_position,
+        sampled.body_velocity,
+        sampled.body_acceleration,
+        sampled.foot_position,
+        sampled.foot_velocity,
+        sampled.foot_acceleration,
+    )
     for name, column, value in zip(KEY_NAMES, columns, expected):
         np.testing.assert_allclose(column, np.array(value), rtol=0, atol=TOL, err_msg=name)
 
@@ -383,14 +465,19 @@ def test_cycle_keypoints_batch_matches_keypoints(start) -> None:
     rng = np.random.default_rng(3)
     for sequence in sorted(SEQUENCES):
         segments = cycle_segments(COMMANDS[1], start, sequence, 0.3, 0.08)
-        index = np.concatenate([np.repeat(np.arange(len(segments)), 2), rng.integers(0, len(segments), 60)])
+        index = np.concatenate(
+            [np.repeat(np.arange(len(segments)), 2), rng.integers(0, len(segments), 60)]
+        )
         u = np.concatenate([np.tile([0.0, 1.0], len(segments)), rng.uniform(0.0, 1.0, 60)])
         batch = cycle_keypoints_batch(segments, index, u)
         assert batch[0].shape == (len(u), 3) and batch[3].shape == (len(u), 4, 3)
         for k, (i, uk) in enumerate(zip(index, u)):
             segment = segments[i]
-            assert_keys_equal(segment.keypoints(float(uk)), [column[k] for column in batch],
-                              where=f"segment {segment.step}/{segment.phase} u = {uk:.3f}")
+            assert_keys_equal(
+                segment.keypoints(float(uk)),
+                [column[k] for column in batch],
+                where=f"segment {segment.step}/{segment.phase} u = {uk:.3f}",
+            )
 
 
 def test_sample_cycle_on_an_off_grid_cycle(start) -> None:
@@ -414,8 +501,9 @@ def test_rates_are_derivatives_of_positions(start, sequence) -> None:
     h = 1.0 / rate
     sampled = sample_cycle(cycle_segments(command, start, sequence, per, yh), 0.0, rate)
     for name, position, velocity, acceleration in (
-            ("body", sampled.body_position, sampled.body_velocity, sampled.body_acceleration),
-            ("feet", sampled.foot_position, sampled.foot_velocity, sampled.foot_acceleration)):
+        ("body", sampled.body_position, sampled.body_velocity, sampled.body_acceleration),
+        ("feet", sampled.foot_position, sampled.foot_velocity, sampled.foot_acceleration),
+    ):
         p = position
         # Central differences with steps h and 2h at samples 2 .. N-3.
         v_h = (p[3:-1] - p[1:-3]) / (2 * h)
@@ -426,7 +514,7 @@ def test_rates_are_derivatives_of_positions(start, sequence) -> None:
         v, a = velocity[2:-2], acceleration[2:-2]
         # Samples whose 5-point stencil lies inside one phase.
         key = sampled.step * 10 + sampled.phase
-        inside = (key[:-4] == key[4:])
+        inside = key[:-4] == key[4:]
         scale_v, scale_a = np.abs(velocity).max(), np.abs(acceleration).max()
         assert np.abs(v_rich - v)[inside].max() <= 1e-8 * scale_v, name
         assert np.abs(a_rich - a)[inside].max() <= 1e-8 * scale_a, name
@@ -455,22 +543,37 @@ def test_cycle_segments_with_casadi_symbols(start, moving, sequence) -> None:
         function_T = ca.Function("keys_T", [per, yh, T], [ca.vertcat(*rows_T)])
         for per_value, yh_value in ((0.6, 0.05), (0.15, 0.1)):
             numeric = cycle_segments(command, state, sequence, per_value, yh_value)
-            expected = np.concatenate([_flatten_numeric(s.keypoints(u)) for s in numeric for u in fractions])
-            np.testing.assert_allclose(np.array(function(per_value, yh_value)).ravel(), expected,
-                                       rtol=0, atol=1e-10)
+            expected = np.concatenate(
+                [_flatten_numeric(s.keypoints(u)) for s in numeric for u in fractions]
+            )
             np.testing.assert_allclose(
-                np.array(function_T(per_value, yh_value, command.step_duration)).ravel(), expected,
-                rtol=0, atol=1e-10)
+                np.array(function(per_value, yh_value)).ravel(), expected, rtol=0, atol=1e-10
+            )
+            np.testing.assert_allclose(
+                np.array(function_T(per_value, yh_value, command.step_duration)).ravel(),
+                expected,
+                rtol=0,
+                atol=1e-10,
+            )
             # Starts and durations are symbolic too.
             starts = ca.Function("starts", [per, yh], [ca.vertcat(*[s.start for s in symbolic])])
-            np.testing.assert_allclose(np.array(starts(per_value, yh_value)).ravel(),
-                                       [float(s.start) for s in numeric], atol=1e-12)
+            np.testing.assert_allclose(
+                np.array(starts(per_value, yh_value)).ravel(),
+                [float(s.start) for s in numeric],
+                atol=1e-12,
+            )
 
 
 def _flatten(keys) -> list:
     body_p, body_v, body_a, feet_p, feet_v, feet_a = keys
-    return [*body_p, *body_v, *body_a, *[c for f in feet_p for c in f], *[c for f in feet_v for c in f],
-            *[c for f in feet_a for c in f]]
+    return [
+        *body_p,
+        *body_v,
+        *body_a,
+        *[c for f in feet_p for c in f],
+        *[c for f in feet_v for c in f],
+        *[c for f in feet_a for c in f],
+    ]
 
 
 def _flatten_numeric(keys) -> np.ndarray:

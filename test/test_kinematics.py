@@ -3,6 +3,7 @@
 Foot positions are in the body frame (base at the origin, level); pinocchio's frame placements
 with the base at its neutral pose are the reference.
 """
+
 from __future__ import annotations
 
 import casadi
@@ -11,8 +12,13 @@ import pinocchio as pin
 import pytest
 
 from quad_gait_planner.model import dh
-from quad_gait_planner.model.kinematics import (UnreachableError, leg_ik_expression, leg_reach_residuals,
-                                          solve_leg_ik, solve_leg_ik_numeric)
+from quad_gait_planner.model.kinematics import (
+    UnreachableError,
+    leg_ik_expression,
+    leg_reach_residuals,
+    solve_leg_ik,
+    solve_leg_ik_numeric,
+)
 from quad_gait_planner.model.robot_file import JOINT_KINDS
 
 
@@ -49,14 +55,18 @@ def test_dh_fk_equals_pinocchio(default_robot) -> None:
         for index, leg in enumerate(robot.dh_spec.legs):
             q_leg = q[robot.leg_q_indices(index)]
             foot = dh.foot_position(leg, q_leg)
-            worst_foot = max(worst_foot, np.abs(foot - data.oMf[robot.foot_frame_ids[index]].translation).max())
+            worst_foot = max(
+                worst_foot, np.abs(foot - data.oMf[robot.foot_frame_ids[index]].translation).max()
+            )
             frames = dh.leg_frames(leg, q_leg)
             assert len(frames) == 3
             for kind, frame in zip(JOINT_KINDS, frames):
                 placement = data.oMf[model.getFrameId(f"{leg.name}_{kind}_link")]
-                worst_frame = max(worst_frame,
-                                  np.abs(frame[:3, :3] - placement.rotation).max(),
-                                  np.abs(frame[:3, 3] - placement.translation).max())
+                worst_frame = max(
+                    worst_frame,
+                    np.abs(frame[:3, :3] - placement.rotation).max(),
+                    np.abs(frame[:3, 3] - placement.translation).max(),
+                )
                 np.testing.assert_array_equal(frame[3], [0, 0, 0, 1])
             np.testing.assert_array_equal(frames[-1][:3, 3], foot)
     assert worst_foot < 1e-12
@@ -68,14 +78,26 @@ def test_dh_transform_by_hand() -> None:
     row = dh.DHRow(theta_offset=0.1, d=0.2, a=0.3, alpha=0.4)
     q = 0.5
     theta = q + 0.1
-    rz = np.array([[np.cos(theta), -np.sin(theta), 0, 0], [np.sin(theta), np.cos(theta), 0, 0],
-                   [0, 0, 1, 0], [0, 0, 0, 1]])
+    rz = np.array(
+        [
+            [np.cos(theta), -np.sin(theta), 0, 0],
+            [np.sin(theta), np.cos(theta), 0, 0],
+            [0, 0, 1, 0],
+            [0, 0, 0, 1],
+        ]
+    )
     tz = np.eye(4)
     tz[2, 3] = 0.2
     tx = np.eye(4)
     tx[0, 3] = 0.3
-    rx = np.array([[1, 0, 0, 0], [0, np.cos(0.4), -np.sin(0.4), 0], [0, np.sin(0.4), np.cos(0.4), 0],
-                   [0, 0, 0, 1]])
+    rx = np.array(
+        [
+            [1, 0, 0, 0],
+            [0, np.cos(0.4), -np.sin(0.4), 0],
+            [0, np.sin(0.4), np.cos(0.4), 0],
+            [0, 0, 0, 1],
+        ]
+    )
     np.testing.assert_allclose(dh.dh_transform(row, q), rz @ tz @ tx @ rx, atol=1e-15)
 
 
@@ -103,7 +125,8 @@ def test_ik_inverts_fk(robots, geometries_of) -> None:
             # The haa-rotated frame is the right one: in it the foot's pitch-axis component is the
             # leg's constant lateral offset, whatever the joint angles.
             assert np.cos(q_leg[0]) * p[1] + np.sin(q_leg[0]) * p[2] == pytest.approx(
-                geometry.lateral_offset, abs=1e-12)
+                geometry.lateral_offset, abs=1e-12
+            )
             solution = solve_leg_ik(geometry, feet[leg])
             total += 1
             if _on_standing_branch(geometry, feet[leg], q_leg[0]):
@@ -139,8 +162,11 @@ def test_fk_of_ik_reaches_target(robots, geometries_of) -> None:
 def test_ik_standing(robots, geometries_of) -> None:
     feet = _feet(robots, np.concatenate([pin.neutral(robots.model)[:7], robots.q_standing[7:]]))
     for leg, geometry in enumerate(geometries_of(robots)):
-        np.testing.assert_allclose(solve_leg_ik(geometry, feet[leg]),
-                                   robots.q_standing[robots.leg_q_indices(leg)], atol=1e-12)
+        np.testing.assert_allclose(
+            solve_leg_ik(geometry, feet[leg]),
+            robots.q_standing[robots.leg_q_indices(leg)],
+            atol=1e-12,
+        )
 
 
 def test_unreachable_beyond_reach(robots, geometries_of) -> None:
@@ -174,7 +200,9 @@ def test_bad_target_raises(default_robot, geometries_of, target) -> None:
 def test_numeric_ik_agrees_with_closed_form(robots, geometries_of) -> None:
     robot = robots
     rng = np.random.default_rng(4)
-    standing_feet = _feet(robot, np.concatenate([pin.neutral(robot.model)[:7], robot.q_standing[7:]]))
+    standing_feet = _feet(
+        robot, np.concatenate([pin.neutral(robot.model)[:7], robot.q_standing[7:]])
+    )
     scale = float(robot.q_standing[2])
     for leg, geometry in enumerate(geometries_of(robot)):
         guess = robot.q_standing[robot.leg_q_indices(leg)]
@@ -182,12 +210,19 @@ def test_numeric_ik_agrees_with_closed_form(robots, geometries_of) -> None:
             target = standing_feet[leg] + rng.uniform(-0.2, 0.2, 3) * scale
             success, q_numeric, reason = solve_leg_ik_numeric(robot, leg, target, guess)
             assert success, reason
-            np.testing.assert_allclose(q_numeric, solve_leg_ik(geometry, target), atol=1e-9, rtol=0)
+            np.testing.assert_allclose(
+                q_numeric, solve_leg_ik(geometry, target), atol=1e-9, rtol=0
+            )
 
 
 def test_numeric_ik_reports_failure(default_robot) -> None:
-    success, _, reason = solve_leg_ik_numeric(default_robot, 0, np.array([0.25, 0.25, -2.0]),
-                                              default_robot.q_standing[7:10], max_iterations=20)
+    success, _, reason = solve_leg_ik_numeric(
+        default_robot,
+        0,
+        np.array([0.25, 0.25, -2.0]),
+        default_robot.q_standing[7:10],
+        max_iterations=20,
+    )
     assert not success
     assert "no convergence" in reason
 
@@ -197,17 +232,25 @@ def test_casadi_expression_equals_numeric(robots, geometries_of) -> None:
     symbol = casadi.SX.sym("p", 3)
     rng = np.random.default_rng(5)
     for leg, geometry in enumerate(geometries_of(robot)):
-        ik = casadi.Function("ik", [symbol], [casadi.vertcat(*leg_ik_expression(geometry, symbol, casadi))])
-        reach = casadi.Function("reach", [symbol],
-                                [casadi.vertcat(*leg_reach_residuals(geometry, symbol, casadi))])
+        ik = casadi.Function(
+            "ik", [symbol], [casadi.vertcat(*leg_ik_expression(geometry, symbol, casadi))]
+        )
+        reach = casadi.Function(
+            "reach", [symbol], [casadi.vertcat(*leg_reach_residuals(geometry, symbol, casadi))]
+        )
         for _ in range(20):
             q = pin.neutral(robot.model)
             q[robot.joint_q_indices()] = rng.uniform(robot.lower_limit, robot.upper_limit)
             target = _feet(robot, q)[leg]
-            np.testing.assert_allclose(np.array(ik(target)).ravel(), solve_leg_ik(geometry, target),
-                                       atol=1e-12, rtol=0)
-            np.testing.assert_allclose(np.array(reach(target)).ravel(),
-                                       leg_reach_residuals(geometry, target), atol=1e-12, rtol=0)
+            np.testing.assert_allclose(
+                np.array(ik(target)).ravel(), solve_leg_ik(geometry, target), atol=1e-12, rtol=0
+            )
+            np.testing.assert_allclose(
+                np.array(reach(target)).ravel(),
+                leg_reach_residuals(geometry, target),
+                atol=1e-12,
+                rtol=0,
+            )
 
 
 def test_knee_branch_continuous_along_a_sweep(robots, geometries_of) -> None:

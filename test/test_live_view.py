@@ -3,6 +3,7 @@
 A real viser server on a free localhost port, no browser: the checks read the server-side
 handles that viser sends to browsers, for both robots.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -38,9 +39,13 @@ def test_every_named_node_is_in_the_scene(view, server):
     assert set(NODE_NAMES) <= names, f"missing {sorted(set(NODE_NAMES) - names)}"
     assert set(view.handles) == set(NODE_NAMES)
     # Nothing recorded yet: the routes are hidden, the standing robot has all four feet down.
-    assert not any(view.handles[n].visible for n in ("/planned_zmp", "/measured_zmp", "/body_path"))
+    assert not any(
+        view.handles[n].visible for n in ("/planned_zmp", "/measured_zmp", "/body_path")
+    )
     assert view.handles["/support_polygon"].visible
-    assert np.array_equal(view.handles["/robot/feet"].colors, np.tile(COLOURS["foot_contact"], (4, 1)))
+    assert np.array_equal(
+        view.handles["/robot/feet"].colors, np.tile(COLOURS["foot_contact"], (4, 1))
+    )
 
 
 def test_the_drawing_is_the_robots_kinematics(view, robots):
@@ -50,7 +55,9 @@ def test_the_drawing_is_the_robots_kinematics(view, robots):
     feet = feet_of(robot, robot.q_standing)
     ends = legs[:, 1, :]
     for foot in feet:
-        assert np.min(np.linalg.norm(ends - foot, axis=1)) < 1e-5, "a leg segment ends at each foot"
+        assert (
+            np.min(np.linalg.norm(ends - foot, axis=1)) < 1e-5
+        ), "a leg segment ends at each foot"
     assert len(legs) >= 2 * len(feet), "at least thigh and shank per leg"
     assert np.allclose(view.handles["/robot/feet"].points, feet, atol=1e-5)
     base = view.handles["/robot/base"]
@@ -61,15 +68,17 @@ def test_the_drawing_is_the_robots_kinematics(view, robots):
 def test_the_robot_moves_when_the_state_changes(view, robots):
     robot = robots
     q = robot.q_standing.copy()
-    q[0] += 0.3                                     # 0.3 m forward
+    q[0] += 0.3  # 0.3 m forward
     q[3:7] = pin.Quaternion(pin.utils.rpyToMatrix(0.0, 0.0, 0.5)).coeffs()  # yawed 0.5 rad
     leg = robot.leg_q_indices(0)
-    q[leg[1]] += 0.3                                # lf hip and knee bent: the foot lifts
+    q[leg[1]] += 0.3  # lf hip and knee bent: the foot lifts
     q[leg[2]] += 0.3 * np.sign(q[leg[2]])
     before = {name: np.array(view.handles[name].points) for name in ("/robot/legs", "/robot/feet")}
     box_before = np.array(view.handles["/robot/base"].position)
     view.show_robot(q, contact=[False, True, True, True], stamp=1.25)
-    assert np.array_equal(view.handles["/robot/feet"].points, before["/robot/feet"]), "only render() sends"
+    assert np.array_equal(
+        view.handles["/robot/feet"].points, before["/robot/feet"]
+    ), "only render() sends"
     view.render()
     feet = feet_of(robot, q)
     assert np.allclose(view.handles["/robot/feet"].points, feet, atol=1e-5)
@@ -77,18 +86,27 @@ def test_the_robot_moves_when_the_state_changes(view, robots):
     box = np.array(view.handles["/robot/base"].position)
     assert box[0] - box_before[0] == pytest.approx(0.3, abs=0.1)
     wxyz = np.array(view.handles["/robot/base"].wxyz)
-    assert np.allclose(wxyz, [np.cos(0.25), 0.0, 0.0, np.sin(0.25)], atol=1e-6), "viser's w x y z order"
+    assert np.allclose(
+        wxyz, [np.cos(0.25), 0.0, 0.0, np.sin(0.25)], atol=1e-6
+    ), "viser's w x y z order"
     colours = view.handles["/robot/feet"].colors
-    assert tuple(colours[0]) == COLOURS["foot_swing"] and tuple(colours[1]) == COLOURS["foot_contact"]
+    assert (
+        tuple(colours[0]) == COLOURS["foot_swing"] and tuple(colours[1]) == COLOURS["foot_contact"]
+    )
     # The support polygon is the triangle of the three feet still down.
     polygon = view.support_vertices()
     assert len(polygon) == 3
     for vertex in polygon:
         assert np.min(np.linalg.norm(feet[1:, :2] - vertex, axis=1)) < 1e-9
     segments = view.handles["/support_polygon"].points
-    assert segments.shape == (3, 2, 3) and np.allclose(segments[:, 1, :2], np.roll(segments[:, 0, :2], -1, axis=0))
+    assert segments.shape == (3, 2, 3) and np.allclose(
+        segments[:, 1, :2], np.roll(segments[:, 0, :2], -1, axis=0)
+    )
     assert "t = 1.250 s" in view.status.content and "in the air: lf" in view.status.content
-    assert "base x = 0.300 m" in view.status.content or f"base x = {q[0]:.3f} m" in view.status.content
+    assert (
+        "base x = 0.300 m" in view.status.content
+        or f"base x = {q[0]:.3f} m" in view.status.content
+    )
 
 
 def test_routes_grow_and_are_shown(view):
@@ -105,11 +123,15 @@ def test_routes_grow_and_are_shown(view):
     assert np.allclose(planned.points[:, 0, :2], route[:-1], atol=1e-6)
     measured = view.handles["/measured_zmp"]
     assert measured.visible and measured.points.shape == (19, 2, 3)
-    assert measured.points[..., 2].min() > planned.points[..., 2].max(), "drawn above each other, not fighting"
+    assert (
+        measured.points[..., 2].min() > planned.points[..., 2].max()
+    ), "drawn above each other, not fighting"
     assert "measured ZMP: none" in view.status.content
     assert "planned zmp 50, measured zmp 20, body path 2" in view.status.content
     path = view.handles["/body_path"]
-    assert path.visible and np.allclose(path.points[0, :, :2], [[0.0, 0.0], [0.1, 0.0]]), "on the ground"
+    assert path.visible and np.allclose(
+        path.points[0, :, :2], [[0.0, 0.0], [0.1, 0.0]]
+    ), "on the ground"
 
 
 def test_routes_can_wait_for_a_later_render(view):
@@ -117,9 +139,15 @@ def test_routes_can_wait_for_a_later_render(view):
     view.show_robot(view.robot.q_standing, contact=[True, True, True, False])
     view.render(trails=False)
     assert not view.handles["/planned_zmp"].visible, "the route waits"
-    assert tuple(view.handles["/robot/feet"].colors[3]) == COLOURS["foot_swing"], "the robot does not"
+    assert (
+        tuple(view.handles["/robot/feet"].colors[3]) == COLOURS["foot_swing"]
+    ), "the robot does not"
     view.render()
-    assert view.handles["/planned_zmp"].visible and view.handles["/planned_zmp"].points.shape == (1, 2, 3)
+    assert view.handles["/planned_zmp"].visible and view.handles["/planned_zmp"].points.shape == (
+        1,
+        2,
+        3,
+    )
 
 
 def test_bad_input_is_rejected_naming_the_field(view, robots):
@@ -146,7 +174,9 @@ def test_bad_input_is_rejected_naming_the_field(view, robots):
 def test_trail_keeps_spaced_points_and_drops_the_oldest():
     trail = Trail(max_points=5, spacing=0.01)
     trail.extend(np.array([[0.0, 0.0], [0.005, 0.0], [0.02, 0.0], [np.nan, 0.0]]))
-    assert np.allclose(trail.points, [[0.0, 0.0, 0.0], [0.02, 0.0, 0.0]]), "too close and non-finite dropped"
+    assert np.allclose(
+        trail.points, [[0.0, 0.0, 0.0], [0.02, 0.0, 0.0]]
+    ), "too close and non-finite dropped"
     version = trail.version
     trail.extend(np.array([[0.02, 0.0, 0.0]]))
     assert trail.version == version, "nothing kept, nothing to resend"

@@ -1,5 +1,6 @@
 """McapRecorder: messages published on a private domain come back from the MCAP file, decoded
 with mcap_ros2's own reader (ros2msg schemas, CDR messages), without starting the heavy nodes."""
+
 from __future__ import annotations
 
 import warnings
@@ -31,7 +32,7 @@ def _plan(index: int) -> GaitPlan:
     plan.execution_start.sec = 7 + index
     plan.time = [0.0, 0.1, 0.2]
     plan.base_positions = [0.0] * 9
-    plan.base_positions[6] = 0.05 * (index + 1)      # the third sample's x
+    plan.base_positions[6] = 0.05 * (index + 1)  # the third sample's x
     plan.planned_zmp_x = [0.01, 0.02, 0.03]
     plan.planned_zmp_y = [-0.01, 0.0, 0.01]
     plan.contact_mask = [15, 14, 15]
@@ -49,14 +50,25 @@ def test_recorded_messages_read_back(tmp_path):
     path = tmp_path / "run.mcap"
     client = make_client(domain_id(41), "mcap_test")
     try:
-        recorder = McapRecorder(client.node, path, [("step_command", StepCommand), ("gait_plan", GaitPlan),
-                                                   ("joint_states", JointState)])
+        recorder = McapRecorder(
+            client.node,
+            path,
+            [("step_command", StepCommand), ("gait_plan", GaitPlan), ("joint_states", JointState)],
+        )
         qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
-        publishers = {topic: client.node.create_publisher(kind, topic, qos)
-                      for topic, kind in [("step_command", StepCommand), ("gait_plan", GaitPlan),
-                                          ("joint_states", JointState)]}
-        client.wait_for(lambda: all(p.get_subscription_count() > 0 for p in publishers.values()), 10.0,
-                        "the recorder's subscriptions")
+        publishers = {
+            topic: client.node.create_publisher(kind, topic, qos)
+            for topic, kind in [
+                ("step_command", StepCommand),
+                ("gait_plan", GaitPlan),
+                ("joint_states", JointState),
+            ]
+        }
+        client.wait_for(
+            lambda: all(p.get_subscription_count() > 0 for p in publishers.values()),
+            10.0,
+            "the recorder's subscriptions",
+        )
         for index, length in enumerate(LENGTHS):
             publishers["step_command"].publish(StepCommand(length=length, height=0.03, speed=0.05))
             publishers["gait_plan"].publish(_plan(index))
@@ -71,8 +83,10 @@ def test_recorded_messages_read_back(tmp_path):
     with open(path, "rb") as stream:
         summary = make_reader(stream).get_summary()
     assert {s.name: s.encoding for s in summary.schemas.values()} == {
-        "quad_gait_msgs/msg/StepCommand": "ros2msg", "quad_gait_msgs/msg/GaitPlan": "ros2msg",
-        "sensor_msgs/msg/JointState": "ros2msg"}
+        "quad_gait_msgs/msg/StepCommand": "ros2msg",
+        "quad_gait_msgs/msg/GaitPlan": "ros2msg",
+        "sensor_msgs/msg/JointState": "ros2msg",
+    }
     assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
 
     messages = list(read_ros2_messages(str(path)))
@@ -80,7 +94,8 @@ def test_recorded_messages_read_back(tmp_path):
     for message in messages:
         by_topic.setdefault(message.channel.topic, []).append(message.ros_msg)
     assert Counter({t: len(m) for t, m in by_topic.items()}) == Counter(
-        {"/step_command": 3, "/gait_plan": 3, "/joint_states": 5})
+        {"/step_command": 3, "/gait_plan": 3, "/joint_states": 5}
+    )
     assert [m.length for m in by_topic["/step_command"]] == LENGTHS
     plans = by_topic["/gait_plan"]
     assert [p.reason for p in plans] == ["reason 0", "reason 1", "reason 2"]
@@ -90,7 +105,9 @@ def test_recorded_messages_read_back(tmp_path):
     assert list(plans[1].planned_zmp_x) == [0.01, 0.02, 0.03]
     assert list(plans[1].contact_mask) == [15, 14, 15]
     assert abs(plans[2].base_positions[6] - 0.15) < 1e-12
-    assert list(plans[0].leg_names) == ["lf", "rf", "lh", "rh"] and plans[0].header.frame_id == "odom"
+    assert (
+        list(plans[0].leg_names) == ["lf", "rf", "lh", "rh"] and plans[0].header.frame_id == "odom"
+    )
     states = by_topic["/joint_states"]
     assert all(list(s.name) == JOINTS for s in states)
     assert [round(s.position[0], 9) for s in states] == [0.0, 0.1, 0.2, 0.3, 0.4]

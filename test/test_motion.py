@@ -1,6 +1,7 @@
 """Key points -> whole-body motion (paper section 3): q, v and a are consistent with one another
 and put the feet where they were asked to be.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -44,9 +45,15 @@ def test_velocity_is_derivative_of_q(robots, planned) -> None:
     _, motion = planned
     model, step = robots.model, motion.time[1] - motion.time[0]
     interior = range(2, SAMPLES - 2)
-    estimate = np.array([_richardson(pin.difference(model, motion.q[k - 1], motion.q[k + 1]) / (2 * step),
-                                     pin.difference(model, motion.q[k - 2], motion.q[k + 2]) / (4 * step))
-                         for k in interior])
+    estimate = np.array(
+        [
+            _richardson(
+                pin.difference(model, motion.q[k - 1], motion.q[k + 1]) / (2 * step),
+                pin.difference(model, motion.q[k - 2], motion.q[k + 2]) / (4 * step),
+            )
+            for k in interior
+        ]
+    )
     reference = motion.v[2:-2]
     assert np.abs(reference[:, 6:]).max() > 0.5  # the joints move briskly
     np.testing.assert_allclose(estimate, reference, atol=1e-7 * np.abs(reference).max(), rtol=0)
@@ -71,11 +78,16 @@ def test_feet_follow_the_key_points(robots, planned) -> None:
         pin.forwardKinematics(model, data, motion.q[k], motion.v[k])
         pin.updateFramePlacements(model, data)
         for leg, frame in enumerate(robots.foot_frame_ids):
-            worst_position = max(worst_position,
-                                 np.abs(data.oMf[frame].translation - points.foot_position[k, leg]).max())
-            velocity = pin.getFrameVelocity(model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-            worst_velocity = max(worst_velocity,
-                                 np.abs(velocity.linear - points.foot_velocity[k, leg]).max())
+            worst_position = max(
+                worst_position,
+                np.abs(data.oMf[frame].translation - points.foot_position[k, leg]).max(),
+            )
+            velocity = pin.getFrameVelocity(
+                model, data, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )
+            worst_velocity = max(
+                worst_velocity, np.abs(velocity.linear - points.foot_velocity[k, leg]).max()
+            )
     assert worst_position < 1e-9
     assert worst_velocity < 1e-9
     # The swing foot really swings: it leaves the ground by the requested lift.

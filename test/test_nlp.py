@@ -3,6 +3,7 @@ exchange method meeting the ZMP constraint at every sample, exactness of its ZMP
 
 The NLPs come from the shared planners (``planning_fixtures``): one build per duration class.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -35,8 +36,6 @@ def solved(name, nlp):
     result = nlp.solve(COMMANDS[name], standing(name), planner_for(name).config.nlp.zmp_margin)
     assert result.success, result.status
     return result
-
-
 
 
 # --- sampling ------------------------------------------------------------------------------------
@@ -96,10 +95,13 @@ def test_nlp_zmp_is_the_exact_multibody_zmp_at_its_samples(name, nlp, solved) ->
     segments = cycle_segments(command, state, nlp.sequence, solved.per, solved.yh)
     keys = [segments[index].keypoints(u) for index, u in nlp.zmp_layout]
     columns = [np.array([np.array(k[j], dtype=float) for k in keys]) for j in range(6)]
-    time = np.array([float(segments[i].start) + u * float(segments[i].duration) for i, u in nlp.zmp_layout])
+    time = np.array(
+        [float(segments[i].start) + u * float(segments[i].duration) for i, u in nlp.zmp_layout]
+    )
     motion = whole_body_motion(planner.robot, planner.geometries, time, *columns)
-    np.testing.assert_allclose(planned, zmp_trajectory(planner.robot, motion.q, motion.v, motion.a),
-                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        planned, zmp_trajectory(planner.robot, motion.q, motion.v, motion.a), rtol=0, atol=1e-9
+    )
 
 
 def test_the_required_margin_does_not_move_the_optimum(name, nlp, solved) -> None:
@@ -130,11 +132,17 @@ def test_the_checks_rows_are_the_nlps_rows(name, nlp, solved) -> None:
     values = nlp._check(x, command, state, base)
     slots = nlp.exchange.select_zmp_slots(values["zmp"], None)
     kinematic_slots = nlp.exchange.select_kinematic_slots(values, {}, None)
-    _, g = nlp.sqp_solver.get_function("nlp_fg")(x, nlp._round_parameters(base, slots, kinematic_slots))
+    _, g = nlp.sqp_solver.get_function("nlp_fg")(
+        x, nlp._round_parameters(base, slots, kinematic_slots)
+    )
     g = np.array(g).ravel()
     count = len(slots)
-    np.testing.assert_allclose(g[:count], values["zmp"][slots[:, 0] * EDGES + slots[:, 1]] - x[3], atol=1e-12)
-    np.testing.assert_allclose(g[count:], nlp.exchange.kinematic_rows(values, kinematic_slots), atol=1e-10)
+    np.testing.assert_allclose(
+        g[:count], values["zmp"][slots[:, 0] * EDGES + slots[:, 1]] - x[3], atol=1e-12
+    )
+    np.testing.assert_allclose(
+        g[count:], nlp.exchange.kinematic_rows(values, kinematic_slots), atol=1e-10
+    )
 
 
 def test_kinematic_slots_hold_each_familys_lowest_sample_of_every_phase(name, nlp, solved) -> None:
@@ -150,20 +158,32 @@ def test_kinematic_slots_hold_each_familys_lowest_sample_of_every_phase(name, nl
     for family in ("joint_limits", "reach", "knee_clearance"):
         per_sample = values[family].reshape(len(nlp.kinematic_layout), -1).min(axis=1)
         for phase in range(SEGMENTS_PER_CYCLE):
-            start, length = nlp.exchange.kinematic_phase_starts[phase], nlp.exchange.kinematic_phase_lengths[phase]
-            chosen = kinematic_slots[phase * nlp.kinematic_slots:(phase + 1) * nlp.kinematic_slots]
+            start, length = (
+                nlp.exchange.kinematic_phase_starts[phase],
+                nlp.exchange.kinematic_phase_lengths[phase],
+            )
+            chosen = kinematic_slots[
+                phase * nlp.kinematic_slots : (phase + 1) * nlp.kinematic_slots
+            ]
             assert np.all((chosen >= start) & (chosen < start + length))
-            assert per_sample[chosen].min() <= per_sample[start:start + length].min() + 1e-3
+            assert per_sample[chosen].min() <= per_sample[start : start + length].min() + 1e-3
     # Slots moved off the lowest reach sample of the phase nearest its bound: no longer hold.
     reach = values["reach"].reshape(len(nlp.kinematic_layout), -1).min(axis=1)
-    rows = nlp.exchange.kinematic_rows(values, kinematic_slots)[SEGMENTS_PER_CYCLE:2 * SEGMENTS_PER_CYCLE]
+    rows = nlp.exchange.kinematic_rows(values, kinematic_slots)[
+        SEGMENTS_PER_CYCLE : 2 * SEGMENTS_PER_CYCLE
+    ]
     phase = int(np.argmin(rows))
-    start, length = nlp.exchange.kinematic_phase_starts[phase], nlp.exchange.kinematic_phase_lengths[phase]
+    start, length = (
+        nlp.exchange.kinematic_phase_starts[phase],
+        nlp.exchange.kinematic_phase_lengths[phase],
+    )
     samples = np.arange(start, start + length)
-    farthest = samples[np.argsort(reach[samples])[-nlp.kinematic_slots:]]
-    assert reach[samples].min() < reach[farthest].min() - 1e-3 and rows[phase] < 0.05   # the case exists
+    farthest = samples[np.argsort(reach[samples])[-nlp.kinematic_slots :]]
+    assert (
+        reach[samples].min() < reach[farthest].min() - 1e-3 and rows[phase] < 0.05
+    )  # the case exists
     moved = kinematic_slots.copy()
-    moved[phase * nlp.kinematic_slots:(phase + 1) * nlp.kinematic_slots] = farthest
+    moved[phase * nlp.kinematic_slots : (phase + 1) * nlp.kinematic_slots] = farthest
     assert not nlp.exchange.kinematic_slots_hold(values, moved, {})
 
 
@@ -173,15 +193,32 @@ def _slots_phase_by_phase(nlp: GaitNlp, zmp_rows: np.ndarray, previous) -> np.nd
     for segment, samples in enumerate(nlp.exchange.zmp_phase_samples):
         values = margins[samples]
         ones = np.ones((1, EDGES), bool)
-        inner = np.vstack([ones, values[1:] <= values[:-1]]) & np.vstack([values[:-1] <= values[1:], ones])
-        lowest_minima = np.argsort(np.where(inner, values, np.inf), axis=None, kind="stable")[:count]
+        inner = np.vstack([ones, values[1:] <= values[:-1]]) & np.vstack(
+            [values[:-1] <= values[1:], ones]
+        )
+        lowest_minima = np.argsort(np.where(inner, values, np.inf), axis=None, kind="stable")[
+            :count
+        ]
         offsets = [0] + [d for r in range(1, nlp.options.slot_neighbours + 1) for d in (-r, r)]
-        wanted = [(k + d, e) for k, e in zip(*np.unravel_index(lowest_minima, values.shape))
-                  if inner[k, e] for d in offsets]
+        wanted = [
+            (k + d, e)
+            for k, e in zip(*np.unravel_index(lowest_minima, values.shape))
+            if inner[k, e]
+            for d in offsets
+        ]
         if previous is not None:
-            wanted += [(int(np.searchsorted(samples, k)), e) for k, e in previous[segment * count:(segment + 1) * count]]
-        wanted += zip(*np.unravel_index(np.argsort(values, axis=None, kind="stable")[:3 * count], values.shape))
-        chosen = list(dict.fromkeys((int(k), int(e)) for k, e in wanted if 0 <= k < len(samples)))[:count]
+            wanted += [
+                (int(np.searchsorted(samples, k)), e)
+                for k, e in previous[segment * count : (segment + 1) * count]
+            ]
+        wanted += zip(
+            *np.unravel_index(
+                np.argsort(values, axis=None, kind="stable")[: 3 * count], values.shape
+            )
+        )
+        chosen = list(dict.fromkeys((int(k), int(e)) for k, e in wanted if 0 <= k < len(samples)))[
+            :count
+        ]
         slots += [(samples[k], e) for k, e in chosen]
     return np.array(slots, dtype=int)
 
@@ -193,17 +230,24 @@ def test_slot_selection_follows_its_rule_in_every_phase(name, nlp, solved) -> No
     command, state = COMMANDS[name], standing(name)
     base = nlp.parameters(command, state)
     rng = np.random.default_rng(0)
-    rows = [nlp._check(x, command, state, base)["zmp"] for x in (solved.warm_start[0], np.array([0.6, 0.06, command.step_duration, 0.0]))]
+    rows = [
+        nlp._check(x, command, state, base)["zmp"]
+        for x in (solved.warm_start[0], np.array([0.6, 0.06, command.step_duration, 0.0]))
+    ]
     rows += [np.round(rows[0] + rng.normal(0.0, 0.01, rows[0].shape), 2) for _ in range(5)]
     previous = nlp.exchange.zmp_slots_at(solved.warm_start[3])
     for zmp_rows in rows:
         for earlier in (None, previous):
-            np.testing.assert_array_equal(nlp.exchange.select_zmp_slots(zmp_rows, earlier),
-                                          _slots_phase_by_phase(nlp, zmp_rows, earlier))
+            np.testing.assert_array_equal(
+                nlp.exchange.select_zmp_slots(zmp_rows, earlier),
+                _slots_phase_by_phase(nlp, zmp_rows, earlier),
+            )
 
 
 def test_warm_start_gives_the_same_answer_in_fewer_iterations(name, nlp, solved) -> None:
-    warm = nlp.solve(COMMANDS[name], standing(name), nlp.options.zmp_margin, warm_start=solved.warm_start)
+    warm = nlp.solve(
+        COMMANDS[name], standing(name), nlp.options.zmp_margin, warm_start=solved.warm_start
+    )
     assert warm.success
     assert warm.per == pytest.approx(solved.per, abs=1e-6)
     assert warm.yh == pytest.approx(solved.yh, abs=1e-6)
@@ -233,11 +277,19 @@ def test_sqp_and_ipopt_find_the_same_optimum_of_the_same_rows(name, nlp, solved)
     same NLP (the solution's ZMP rows fixed) from the same cold start to the same point."""
     command, state = COMMANDS[name], standing(name)
     base = nlp.parameters(command, state)
-    p = nlp._round_parameters(base, nlp.exchange.zmp_slots_at(solved.warm_start[3]),
-                              nlp.exchange.kinematic_slots_at(solved.warm_start[4]))
+    p = nlp._round_parameters(
+        base,
+        nlp.exchange.zmp_slots_at(solved.warm_start[3]),
+        nlp.exchange.kinematic_slots_at(solved.warm_start[4]),
+    )
     T, margin = command.step_duration, nlp.options.zmp_margin
     (per_low, per_high), yh_max = nlp.options.per_bounds, nlp.options.yh_max
-    bounds = {"lbx": [per_low, 0.0, T, 0.0], "ubx": [per_high, yh_max, T, 1.0], "lbg": nlp.lbg, "ubg": nlp.ubg}
+    bounds = {
+        "lbx": [per_low, 0.0, T, 0.0],
+        "ubx": [per_high, yh_max, T, 1.0],
+        "lbg": nlp.lbg,
+        "ubg": nlp.ubg,
+    }
     start = [0.6, 0.4 * yh_max, T, margin]
     sqp = np.array(nlp.sqp_solver(x0=start, p=p, **bounds)["x"]).ravel()
     assert nlp.sqp_solver.stats()["success"]
@@ -251,22 +303,34 @@ def test_sqp_and_ipopt_find_the_same_optimum_of_the_same_rows(name, nlp, solved)
 def _kinematically_feasible(name: str, per: float, yh: float) -> bool:
     """Reach (with the NLP's margins), knee clearance and joint limits at 1 kHz."""
     planner, command, state = planner_for(name), COMMANDS[name], standing(name)
-    sampled = sample_cycle(cycle_segments(command, state, planner.config.sequence, per, yh), 0.0, 1000.0)
+    sampled = sample_cycle(
+        cycle_segments(command, state, planner.config.sequence, per, yh), 0.0, 1000.0
+    )
     count = len(sampled.time)
     function = _keypoints(name)
-    outputs = function.map(count).call([sampled.body_position.T, sampled.body_velocity.T, sampled.body_acceleration.T,
-                                        sampled.foot_position.reshape(count, 12).T,
-                                        sampled.foot_velocity.reshape(count, 12).T,
-                                        sampled.foot_acceleration.reshape(count, 12).T])
+    outputs = function.map(count).call(
+        [
+            sampled.body_position.T,
+            sampled.body_velocity.T,
+            sampled.body_acceleration.T,
+            sampled.foot_position.reshape(count, 12).T,
+            sampled.foot_velocity.reshape(count, 12).T,
+            sampled.foot_acceleration.reshape(count, 12).T,
+        ]
+    )
     outputs = {key: np.array(out).T for key, out in zip(function.name_out(), outputs)}
     joints, reach, knee = outputs["joints"], outputs["reach"], outputs["knee_clearance"]
     options, robot = planner.config.nlp, planner.robot
     if not np.all(np.isfinite(joints)):
         return False
     knee_angle = reach[:, [k for k in range(12) if k % 3]]
-    return bool(reach.min() >= 0.0 and knee_angle.min() >= options.reach_margin
-                and knee.min() >= options.knee_clearance
-                and np.all(joints >= robot.lower_limit) and np.all(joints <= robot.upper_limit))
+    return bool(
+        reach.min() >= 0.0
+        and knee_angle.min() >= options.reach_margin
+        and knee.min() >= options.knee_clearance
+        and np.all(joints >= robot.lower_limit)
+        and np.all(joints <= robot.upper_limit)
+    )
 
 
 _KEYPOINTS: dict = {}
@@ -296,11 +360,15 @@ def test_the_optimum_is_locally_maximal(name, nlp) -> None:
     for d_per in (-0.02, 0.0, 0.02):
         for d_yh in (-0.005, 0.0, 0.005):
             per, yh = plan.per + d_per, plan.yh + d_yh
-            if (d_per, d_yh) == (0.0, 0.0) or not (low <= per <= high and 0.0 <= yh <= nlp.options.yh_max):
+            if (d_per, d_yh) == (0.0, 0.0) or not (
+                low <= per <= high and 0.0 <= yh <= nlp.options.yh_max
+            ):
                 continue
             if not _kinematically_feasible(name, per, yh):
                 continue
-            gains[(d_per, d_yh)] = planner.evaluate(command, state, per, yh, 1000.0)[3].min() - best
+            gains[(d_per, d_yh)] = (
+                planner.evaluate(command, state, per, yh, 1000.0)[3].min() - best
+            )
             checked += 1
     assert checked >= 3, "too few feasible neighbours to test optimality"
     assert max(gains.values()) <= bias, gains
@@ -315,8 +383,12 @@ def test_bad_nlp_arguments_raise_naming_the_field() -> None:
         GaitNlp(planner.robot, planner.geometries, "B", 1.0, NlpOptions(), mode="fast")
     nlp = planner.nlp(DEFAULT_COMMAND.step_duration)
     with pytest.raises(ValueError, match="step_duration"):
-        nlp.solve(DEFAULT_COMMAND, standing("default"), 0.02,
-                  step_duration_bounds=(1.0, 2 * nlp.max_step_duration))
+        nlp.solve(
+            DEFAULT_COMMAND,
+            standing("default"),
+            0.02,
+            step_duration_bounds=(1.0, 2 * nlp.max_step_duration),
+        )
 
 
 def test_an_infeasible_margin_is_reported_with_the_worst_sample() -> None:
@@ -326,9 +398,18 @@ def test_an_infeasible_margin_is_reported_with_the_worst_sample() -> None:
     planner = planner_for("default")
     nlp = planner.nlp(DEFAULT_COMMAND.step_duration)
     best = reference_plan("default").min_margin
-    result = nlp.solve(DEFAULT_COMMAND, standing("default"), best + 0.03,
-                       warm_start=reference_plan("default").warm_start)
+    result = nlp.solve(
+        DEFAULT_COMMAND,
+        standing("default"),
+        best + 0.03,
+        warm_start=reference_plan("default").warm_start,
+    )
     assert result.min_margin == pytest.approx(best, abs=1e-4)
     family, segment, u, amount, edge = nlp.worst_violation(result, best + 0.03)
-    assert family == "zmp" and 0 <= segment < SEGMENTS_PER_CYCLE and 0.0 <= u <= 1.0 and 0 <= edge < EDGES
+    assert (
+        family == "zmp"
+        and 0 <= segment < SEGMENTS_PER_CYCLE
+        and 0.0 <= u <= 1.0
+        and 0 <= edge < EDGES
+    )
     assert amount == pytest.approx(0.03, abs=1e-4)

@@ -1,5 +1,6 @@
 """The nodes' recording option: planner and plant started with ``mcap_path`` write the topics they
 publish into MCAP files, finished when the nodes stop; the files are read back with mcap_ros2."""
+
 from __future__ import annotations
 
 import warnings
@@ -21,7 +22,7 @@ with warnings.catch_warnings():  # the module warns that McapReader + DecoderFac
 
 DOMAIN = domain_id(47)
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-READY_TIMEOUT = 300.0   # [s] the planner's first start on a machine compiles its C code
+READY_TIMEOUT = 300.0  # [s] the planner's first start on a machine compiles its C code
 ANSWER_TIMEOUT = 120.0  # [s] one command planned and executed
 LENGTH, HEIGHT, SPEED = 0.2, 0.05, 0.05
 
@@ -47,16 +48,26 @@ def test_planner_and_plant_record_their_published_topics(tmp_path):
         status = client.collect(PlantStatus, "plant_status")
         commands = client.node.create_publisher(StepCommand, "step_command", RELIABLE)
         # gait_plan's readers: the plant, the planner's own recorder and this client
-        client.wait_for(lambda: commands.get_subscription_count() > 0
-                        and client.node.count_subscribers("gait_plan") >= 3
-                        and client.node.count_publishers("plant_status") > 0, READY_TIMEOUT,
-                        "the planner and plant nodes", planner)
+        client.wait_for(
+            lambda: commands.get_subscription_count() > 0
+            and client.node.count_subscribers("gait_plan") >= 3
+            and client.node.count_publishers("plant_status") > 0,
+            READY_TIMEOUT,
+            "the planner and plant nodes",
+            planner,
+        )
         commands.publish(StepCommand(length=LENGTH, height=HEIGHT, speed=SPEED))
         client.wait_for(lambda: len(plans) > 0, ANSWER_TIMEOUT, "the GaitPlan", planner)
         plan = plans[0]
         assert plan.success, plan.reason
-        client.wait_for(lambda: any(s.state == "done" and s.trajectory_stamp == plan.execution_start
-                                    for s in status), ANSWER_TIMEOUT, "the plant's summary", plant)
+        client.wait_for(
+            lambda: any(
+                s.state == "done" and s.trajectory_stamp == plan.execution_start for s in status
+            ),
+            ANSWER_TIMEOUT,
+            "the plant's summary",
+            plant,
+        )
         client.spin_for(1.0)  # the nodes' own subscriptions take the last burst of samples
     finally:
         close_client(client)
@@ -67,27 +78,48 @@ def test_planner_and_plant_record_their_published_topics(tmp_path):
 
     recorded, schemas = read_back(planner_file)
     assert Counter({topic: len(messages) for topic, messages in recorded.items()}) == Counter(
-        {"/gait_plan": 1, "/joint_trajectory": 1, "/zmp_markers": 1, "/planned_path": 1})
+        {"/gait_plan": 1, "/joint_trajectory": 1, "/zmp_markers": 1, "/planned_path": 1}
+    )
     assert set(schemas.values()) == {"ros2msg"} and "quad_gait_msgs/msg/GaitPlan" in schemas
     kept = recorded["/gait_plan"][0]
     assert kept.success and kept.command.length == pytest.approx(LENGTH)
     assert (kept.per, kept.yh, kept.min_zmp_margin) == (plan.per, plan.yh, plan.min_zmp_margin)
-    assert (kept.execution_start.sec, kept.execution_start.nanosec) == (plan.execution_start.sec,
-                                                                      plan.execution_start.nanosec)
-    assert list(kept.planned_zmp_y) == list(plan.planned_zmp_y) and len(kept.base_positions) == 3 * len(plan.time)
+    assert (kept.execution_start.sec, kept.execution_start.nanosec) == (
+        plan.execution_start.sec,
+        plan.execution_start.nanosec,
+    )
+    assert list(kept.planned_zmp_y) == list(plan.planned_zmp_y) and len(
+        kept.base_positions
+    ) == 3 * len(plan.time)
     trajectory = recorded["/joint_trajectory"][0]
     assert list(trajectory.joint_names) == list(load_robot("default").joint_names)
-    assert (trajectory.header.stamp.sec, trajectory.header.stamp.nanosec) == (plan.execution_start.sec,
-                                                                              plan.execution_start.nanosec)
-    assert {m.ns for m in recorded["/zmp_markers"][0].markers} >= {"planned_zmp", "planned_support_polygon"}
+    assert (trajectory.header.stamp.sec, trajectory.header.stamp.nanosec) == (
+        plan.execution_start.sec,
+        plan.execution_start.nanosec,
+    )
+    assert {m.ns for m in recorded["/zmp_markers"][0].markers} >= {
+        "planned_zmp",
+        "planned_support_polygon",
+    }
 
     recorded, schemas = read_back(plant_file)
-    assert set(recorded) == {"/plant_status", "/joint_states", "/odom", "/contact_state", "/measured_zmp",
-                             "/measured_zmp_markers", "/clock"}
+    assert set(recorded) == {
+        "/plant_status",
+        "/joint_states",
+        "/odom",
+        "/contact_state",
+        "/measured_zmp",
+        "/measured_zmp_markers",
+        "/clock",
+    }
     states = [s.state for s in recorded["/plant_status"]]
     assert states.count("executing") == 1 and states.count("done") == 1, states
     done = next(s for s in recorded["/plant_status"] if s.state == "done")
-    assert done.trajectory_stamp.sec == plan.execution_start.sec and (done.tips, done.slips, done.falls) == (0, 0, 0)
+    assert done.trajectory_stamp.sec == plan.execution_start.sec and (
+        done.tips,
+        done.slips,
+        done.falls,
+    ) == (0, 0, 0)
     assert done.distance == pytest.approx(LENGTH, rel=0.05)
     # 4 s of walking sampled at publish_rate 100 Hz: every sample of the burst was recorded
     samples = round(done.duration * 100)

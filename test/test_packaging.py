@@ -23,6 +23,7 @@ LEG_NAMES = ["lf", "rf", "lh", "rh"]
 # (a) custom messages
 # --------------------------------------------------------------------------
 
+
 def _step_command():
     from quad_gait_msgs.msg import StepCommand
 
@@ -127,6 +128,7 @@ def test_gait_plan_contact_mask_bits():
 # (b) ament index and console scripts (what `ros2 run` resolves)
 # --------------------------------------------------------------------------
 
+
 def test_package_registered_in_ament_index():
     from ament_index_python.packages import get_package_prefix, get_package_share_directory
 
@@ -142,7 +144,9 @@ def test_console_script_where_ros2_run_looks(exe):
     from ament_index_python.packages import get_package_prefix
 
     path = Path(get_package_prefix(PACKAGE_NAME)) / "lib" / PACKAGE_NAME / exe
-    assert path.is_file(), f"{path} missing (setup.cfg must install scripts to $base/lib/{PACKAGE_NAME})"
+    assert (
+        path.is_file()
+    ), f"{path} missing (setup.cfg must install scripts to $base/lib/{PACKAGE_NAME})"
     assert os.access(path, os.X_OK), f"{path} is not executable"
     shebang = path.read_text().splitlines()[0]
     assert shebang.startswith("#!")
@@ -199,8 +203,11 @@ def ros_imports(source: str, module_package: str = PACKAGE_NAME) -> list[tuple[i
         else:
             continue
         for name in names:
-            if is_forbidden_import(name.split(".")[0]) or name == ROS_PACKAGE \
-                    or name.startswith(ROS_PACKAGE + "."):
+            if (
+                is_forbidden_import(name.split(".")[0])
+                or name == ROS_PACKAGE
+                or name.startswith(ROS_PACKAGE + ".")
+            ):
                 found.append((node.lineno, name))
     return sorted(found)
 
@@ -229,8 +236,13 @@ def test_ros_import_checker_detects_violations():
         (10, "geometry_msgs.msg"),
         (11, "quad_gait_planner.ros.nodes"),
     ]
-    assert ros_imports("import numpy\nfrom .zmp import zmp\nfrom ..model import dh\n",
-                       "quad_gait_planner.gait") == []
+    assert (
+        ros_imports(
+            "import numpy\nfrom .zmp import zmp\nfrom ..model import dh\n",
+            "quad_gait_planner.gait",
+        )
+        == []
+    )
 
 
 def _package_modules() -> list[Path]:

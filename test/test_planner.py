@@ -2,6 +2,7 @@
 with pinocchio), chained cycles, Solo-12, infeasible commands with the largest feasible speed,
 bad commands rejected before any solve, configuration errors, and the three sequences.
 """
+
 from __future__ import annotations
 
 import math
@@ -11,10 +12,24 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from planning_fixtures import (COMMANDS, DEFAULT_COMMAND, INFEASIBLE_COMMAND, chained_plans,
-                               planner_for, reference_plan, standing, support_margins)
-from quad_gait_planner.gait.crawl import (SEQUENCES, SampledCycle, StepCommand, cycle_segments, end_state,
-                                    sample_cycle)
+from planning_fixtures import (
+    COMMANDS,
+    DEFAULT_COMMAND,
+    INFEASIBLE_COMMAND,
+    chained_plans,
+    planner_for,
+    reference_plan,
+    standing,
+    support_margins,
+)
+from quad_gait_planner.gait.crawl import (
+    SEQUENCES,
+    SampledCycle,
+    StepCommand,
+    cycle_segments,
+    end_state,
+    sample_cycle,
+)
 from quad_gait_planner.gait.motion import whole_body_motion
 from quad_gait_planner.planning.plan_io import walk_to_dict
 from quad_gait_planner.planning.planner import CommandError, Planner, PlannerConfig
@@ -41,10 +56,20 @@ def pinocchio_recheck(plan):
     whole_body_motion (pinocchio IK rates) -> zmp_trajectory -> SupportPolygon.signed_distance."""
     planner = planner_for("default")
     state = standing("default")
-    sampled = sample_cycle(cycle_segments(DEFAULT_COMMAND, state, "B", plan.per, plan.yh), state.time, 1000.0)
-    motion = whole_body_motion(planner.robot, planner.geometries, sampled.time, sampled.body_position,
-                               sampled.body_velocity, sampled.body_acceleration, sampled.foot_position,
-                               sampled.foot_velocity, sampled.foot_acceleration)
+    sampled = sample_cycle(
+        cycle_segments(DEFAULT_COMMAND, state, "B", plan.per, plan.yh), state.time, 1000.0
+    )
+    motion = whole_body_motion(
+        planner.robot,
+        planner.geometries,
+        sampled.time,
+        sampled.body_position,
+        sampled.body_velocity,
+        sampled.body_acceleration,
+        sampled.foot_position,
+        sampled.foot_velocity,
+        sampled.foot_acceleration,
+    )
     zmp = zmp_trajectory(planner.robot, motion.q, motion.v, motion.a)
     return sampled, motion, zmp, support_margins(sampled, zmp)
 
@@ -69,7 +94,8 @@ def test_recheck_at_1khz_agrees_with_pinocchio(plan, pinocchio_recheck) -> None:
     assert abs(margins.min() - plan.recheck_margin) <= 1e-6
     # The planner's own dense evaluation, sample by sample.
     samples, _, dense_zmp, dense_margin = planner_for("default").evaluate(
-        DEFAULT_COMMAND, standing("default"), plan.per, plan.yh, 1000.0)
+        DEFAULT_COMMAND, standing("default"), plan.per, plan.yh, 1000.0
+    )
     np.testing.assert_allclose(samples.time, sampled.time, atol=1e-12)
     np.testing.assert_allclose(dense_zmp, zmp, rtol=0, atol=TOL)
     np.testing.assert_allclose(dense_margin, margins, rtol=0, atol=TOL)
@@ -87,8 +113,13 @@ def test_plan_output_is_the_dense_motion_at_the_output_rate(plan, pinocchio_rech
     np.testing.assert_allclose(plan.samples.foot_position, sampled.foot_position[keep], atol=TOL)
     for field in ("q", "v", "a"):
         reference = getattr(motion, field)[keep]
-        np.testing.assert_allclose(getattr(plan.motion, field), reference, rtol=0,
-                                   atol=TOL * max(1.0, np.abs(reference).max()), err_msg=field)
+        np.testing.assert_allclose(
+            getattr(plan.motion, field),
+            reference,
+            rtol=0,
+            atol=TOL * max(1.0, np.abs(reference).max()),
+            err_msg=field,
+        )
     np.testing.assert_allclose(plan.zmp, zmp[keep], atol=TOL)
     np.testing.assert_allclose(plan.margin, margins[keep], atol=TOL)
     expected_end = end_state(DEFAULT_COMMAND, standing("default"), "B", plan.per, plan.yh)
@@ -119,14 +150,27 @@ def test_chained_cycles_are_continuous(name) -> None:
         # and the same joint motion.
         a, b = before.samples, after.samples
         assert a.time[-1] == pytest.approx(b.time[0], abs=1e-12)
-        for field in ("body_position", "body_velocity", "body_acceleration", "foot_position",
-                      "foot_velocity", "foot_acceleration"):
-            np.testing.assert_allclose(getattr(a, field)[-1], getattr(b, field)[0], atol=TOL, err_msg=field)
+        for field in (
+            "body_position",
+            "body_velocity",
+            "body_acceleration",
+            "foot_position",
+            "foot_velocity",
+            "foot_acceleration",
+        ):
+            np.testing.assert_allclose(
+                getattr(a, field)[-1], getattr(b, field)[0], atol=TOL, err_msg=field
+            )
         for field in ("q", "v", "a"):
             left, right = getattr(before.motion, field)[-1], getattr(after.motion, field)[0]
-            np.testing.assert_allclose(left, right, atol=TOL * max(1.0, np.abs(left).max()), err_msg=field)
-        np.testing.assert_allclose(after.samples.body_position[-1, 0] - before.samples.body_position[-1, 0],
-                                   command.length, atol=TOL)
+            np.testing.assert_allclose(
+                left, right, atol=TOL * max(1.0, np.abs(left).max()), err_msg=field
+            )
+        np.testing.assert_allclose(
+            after.samples.body_position[-1, 0] - before.samples.body_position[-1, 0],
+            command.length,
+            atol=TOL,
+        )
         # Warm-started from the previous cycle: fewer iterations than the cold first cycle.
         assert after.iterations < plans[0].iterations
 
@@ -143,12 +187,17 @@ def test_solo12_plans_with_its_urdf_joint_names() -> None:
     document = walk_to_dict([plan], planner.robot)
     assert document["joint_names"] == urdf_names
     assert document["robot"] == planner.robot.name
-    assert np.array(document["cycles"][0]["samples"]["joint_positions"]).shape == (len(plan.samples.time), 12)
+    assert np.array(document["cycles"][0]["samples"]["joint_positions"]).shape == (
+        len(plan.samples.time),
+        12,
+    )
 
 
 # --- an infeasible command -------------------------------------------------------------------------
-REASON = re.compile(r"zmp: the ZMP is (?P<amount>\d+\.\d+) m short of the (?P<margin>\d+\.\d+) m margin "
-                    r"at t = (?P<time>\d+\.\d+) s \(step (?P<step>\d), phase (?P<phase>\d)")
+REASON = re.compile(
+    r"zmp: the ZMP is (?P<amount>\d+\.\d+) m short of the (?P<margin>\d+\.\d+) m margin "
+    r"at t = (?P<time>\d+\.\d+) s \(step (?P<step>\d), phase (?P<phase>\d)"
+)
 
 
 @pytest.fixture(scope="module")
@@ -166,10 +215,15 @@ def test_infeasible_command_names_zmp_time_step_phase_and_amount(infeasible) -> 
     step, phase, t = int(match["step"]), int(match["phase"]), float(match["time"])
     assert 1 <= step <= 4 and 1 <= phase <= 3
     # The time lies in the named step and phase of the returned (infeasible) parameters.
-    segment = cycle_segments(INFEASIBLE_COMMAND, standing("default"), "B", infeasible.per,
-                             infeasible.yh)[3 * (step - 1) + phase - 1]
-    assert float(segment.start) - 1e-3 <= t <= float(segment.start) + float(segment.duration) + 1e-3
-    assert infeasible.samples is None and infeasible.motion is None and infeasible.end_state is None
+    segment = cycle_segments(
+        INFEASIBLE_COMMAND, standing("default"), "B", infeasible.per, infeasible.yh
+    )[3 * (step - 1) + phase - 1]
+    assert (
+        float(segment.start) - 1e-3 <= t <= float(segment.start) + float(segment.duration) + 1e-3
+    )
+    assert (
+        infeasible.samples is None and infeasible.motion is None and infeasible.end_state is None
+    )
     assert infeasible.iterations > 0
 
 
@@ -192,20 +246,28 @@ def test_a_zmp_peak_the_re_check_finds_without_a_re_solve_is_named_with_its_shor
     plan fails at the 1 kHz re-check, naming the ZMP, its shortfall there and when."""
     robot = planner_for("default").robot
     sparse = replace(planner_for("default").config.nlp, sample_rate=10.0)
-    first = Planner(PlannerConfig(nlp=sparse, max_retries=0), robot=robot).plan(DEFAULT_COMMAND, standing("default"))
+    first = Planner(PlannerConfig(nlp=sparse, max_retries=0), robot=robot).plan(
+        DEFAULT_COMMAND, standing("default")
+    )
     assert first.success, first.reason
     required = first.min_margin - 1e-5
-    assert first.recheck_margin < required - 2e-4                     # the case exists
-    planner = Planner(PlannerConfig(nlp=replace(sparse, zmp_margin=required), max_retries=0), robot=robot)
+    assert first.recheck_margin < required - 2e-4  # the case exists
+    planner = Planner(
+        PlannerConfig(nlp=replace(sparse, zmp_margin=required), max_retries=0), robot=robot
+    )
     plan = planner.plan(DEFAULT_COMMAND, standing("default"))
     assert not plan.success
-    match = re.fullmatch(r"infeasible at the 1000 Hz re-check after 0 re-solves: zmp: the ZMP is (\d+\.\d+) m "
-                         r"short of the (\d+\.\d+) m margin at t = (\d+\.\d+) s", plan.reason)
+    match = re.fullmatch(
+        r"infeasible at the 1000 Hz re-check after 0 re-solves: zmp: the ZMP is (\d+\.\d+) m "
+        r"short of the (\d+\.\d+) m margin at t = (\d+\.\d+) s",
+        plan.reason,
+    )
     assert match, plan.reason
     # The required margin does not move the plan-mode optimum: the shortfall is the first plan's.
     assert float(match[1]) == pytest.approx(required - first.recheck_margin, abs=1e-4)
     assert float(match[2]) == pytest.approx(required, abs=1e-3)
     assert 0.0 <= float(match[3]) <= 4 * DEFAULT_COMMAND.step_duration
+
 
 # --- bad commands --------------------------------------------------------------------------------
 BAD_COMMANDS = [
@@ -221,8 +283,8 @@ BAD_COMMANDS = [
     (StepCommand(0.3, 0.05, 0.05), "length", "largest stride is {max_length}"),
     (StepCommand(0.2, 0.7, 0.05), "height", "largest swing height is"),
     (StepCommand(0.2, 1e6, 0.05), "height", "largest swing height is"),
-    (StepCommand(0.2, 0.05, 1.0), "speed", "0.0050-0.2000 m/s"),      # T = 0.05 s: too short
-    (StepCommand(0.2, 0.05, 1e-4), "speed", "0.0050-0.2000 m/s"),     # T = 500 s: too long
+    (StepCommand(0.2, 0.05, 1.0), "speed", "0.0050-0.2000 m/s"),  # T = 0.05 s: too short
+    (StepCommand(0.2, 0.05, 1e-4), "speed", "0.0050-0.2000 m/s"),  # T = 500 s: too long
     (StepCommand(0.2, 0.05, 1e300), "speed", "0.0050-0.2000 m/s"),
     (StepCommand("0.2", 0.05, 0.05), "length", "must be a number, got str"),
     (StepCommand(0.2, True, 0.05), "height", "must be a number, got bool"),
@@ -230,8 +292,11 @@ BAD_COMMANDS = [
 ]
 
 
-@pytest.mark.parametrize("command, field, limit", BAD_COMMANDS,
-                         ids=[f"{f}-{c.length}-{c.height}-{c.speed}" for c, f, _ in BAD_COMMANDS])
+@pytest.mark.parametrize(
+    "command, field, limit",
+    BAD_COMMANDS,
+    ids=[f"{f}-{c.length}-{c.height}-{c.speed}" for c, f, _ in BAD_COMMANDS],
+)
 def test_bad_commands_are_rejected_before_any_solve(command, field, limit, monkeypatch) -> None:
     planner = planner_for("default")
 
@@ -270,21 +335,26 @@ def test_planner_keeps_working_after_bad_commands(plan) -> None:
         assert not planner.plan(command, standing("default")).success
     again = planner.plan(DEFAULT_COMMAND, standing("default"))
     assert again.success
-    assert again.per == pytest.approx(plan.per, abs=1e-9) and again.yh == pytest.approx(plan.yh, abs=1e-9)
+    assert again.per == pytest.approx(plan.per, abs=1e-9) and again.yh == pytest.approx(
+        plan.yh, abs=1e-9
+    )
 
 
 # --- configuration ----------------------------------------------------------------------------------
-@pytest.mark.parametrize("changes, field", [
-    ({"sequence": "D"}, "sequence"),
-    ({"sequence": "b"}, "sequence"),
-    ({"recheck_rate": 1050.0}, "recheck_rate"),
-    ({"recheck_rate": 50.0}, "recheck_rate"),
-    ({"recheck_rate": 0.0}, "recheck_rate"),
-    ({"output_rate": -100.0}, "output_rate"),
-    ({"output_rate": 0.0}, "output_rate"),
-    ({"recheck_rate": float("nan")}, "recheck_rate"),
-    ({"min_step_duration": 20.0}, "min_step_duration"),
-])
+@pytest.mark.parametrize(
+    "changes, field",
+    [
+        ({"sequence": "D"}, "sequence"),
+        ({"sequence": "b"}, "sequence"),
+        ({"recheck_rate": 1050.0}, "recheck_rate"),
+        ({"recheck_rate": 50.0}, "recheck_rate"),
+        ({"recheck_rate": 0.0}, "recheck_rate"),
+        ({"output_rate": -100.0}, "output_rate"),
+        ({"output_rate": 0.0}, "output_rate"),
+        ({"recheck_rate": float("nan")}, "recheck_rate"),
+        ({"min_step_duration": 20.0}, "min_step_duration"),
+    ],
+)
 def test_planner_config_validation(changes, field) -> None:
     with pytest.raises(ValueError, match=field):
         Planner(PlannerConfig(**changes), robot=planner_for("default").robot)
@@ -293,8 +363,11 @@ def test_planner_config_validation(changes, field) -> None:
 # --- the three sequences ---------------------------------------------------------------------------
 def _smallest_triangle(feet_samples) -> float:
     """Smallest support-triangle area [m^2] over the samples with a leg in the air."""
-    areas = [SupportPolygon.from_points(feet[stance][:, :2]).area
-             for feet, stance in zip(feet_samples.foot_position, feet_samples.stance) if stance.sum() == 3]
+    areas = [
+        SupportPolygon.from_points(feet[stance][:, :2]).area
+        for feet, stance in zip(feet_samples.foot_position, feet_samples.stance)
+        if stance.sum() == 3
+    ]
     return float(min(areas))
 
 
@@ -322,19 +395,32 @@ def test_sequence_comparison(sequence_plans, capsys) -> None:
         else:
             # Infeasible is an answer too, if it says why and how fast would work.
             assert plan.reason.startswith("infeasible") and REASON.search(plan.reason), plan.reason
-            assert plan.max_feasible_speed is None or plan.max_feasible_speed < DEFAULT_COMMAND.speed
-            sampled = sample_cycle(cycle_segments(DEFAULT_COMMAND, state, sequence, plan.per, plan.yh), 0.0, 100.0)
+            assert (
+                plan.max_feasible_speed is None or plan.max_feasible_speed < DEFAULT_COMMAND.speed
+            )
+            sampled = sample_cycle(
+                cycle_segments(DEFAULT_COMMAND, state, sequence, plan.per, plan.yh), 0.0, 100.0
+            )
         travel = float(np.abs(np.diff(sampled.body_position[:, 1])).sum())
-        table[sequence] = dict(success=plan.success, per=plan.per, yh=plan.yh, margin=plan.min_margin,
-                               area=_smallest_triangle(sampled), travel=travel, shifts=_shifts(sampled),
-                               max_speed=plan.max_feasible_speed)
+        table[sequence] = dict(
+            success=plan.success,
+            per=plan.per,
+            yh=plan.yh,
+            margin=plan.min_margin,
+            area=_smallest_triangle(sampled),
+            travel=travel,
+            shifts=_shifts(sampled),
+            max_speed=plan.max_feasible_speed,
+        )
     with capsys.disabled():
         print("\nsequence comparison, default robot, command", DEFAULT_COMMAND)
         for sequence, row in table.items():
-            print(f"  {sequence}: success={row['success']} per={row['per']:.3f} yh={row['yh'] * 1000:.1f} mm "
-                  f"margin={row['margin'] * 1000:.1f} mm smallest triangle={row['area']:.4f} m^2 "
-                  f"lateral travel={row['travel'] * 1000:.0f} mm shifts={row['shifts']} "
-                  f"max feasible speed={row['max_speed']}")
+            print(
+                f"  {sequence}: success={row['success']} per={row['per']:.3f} yh={row['yh'] * 1000:.1f} mm "
+                f"margin={row['margin'] * 1000:.1f} mm smallest triangle={row['area']:.4f} m^2 "
+                f"lateral travel={row['travel'] * 1000:.0f} mm shifts={row['shifts']} "
+                f"max feasible speed={row['max_speed']}"
+            )
     # What must hold whatever the solver picks: every sequence lifts one leg at a time, so the
     # smallest triangle is at most half the standing rectangle; A alternates sides each step.
     rectangle = SupportPolygon.from_points(state.feet[:, :2]).area
@@ -354,22 +440,37 @@ def test_sequence_comparison(sequence_plans, capsys) -> None:
 # --- a command repeated from where its own cycle ended ------------------------------------------
 def _assert_same_plan(moved, planned) -> None:
     """Every field of two plans equal: numbers within TOL, arrays elementwise."""
-    for name in ("success", "reason", "sequence", "command", "step_duration", "max_feasible_speed"):
+    for name in (
+        "success",
+        "reason",
+        "sequence",
+        "command",
+        "step_duration",
+        "max_feasible_speed",
+    ):
         assert getattr(moved, name) == getattr(planned, name), name
     for name in ("per", "yh", "min_margin", "recheck_margin"):
         assert getattr(moved, name) == pytest.approx(getattr(planned, name), abs=TOL), name
     for name in SampledCycle.__dataclass_fields__:
-        np.testing.assert_allclose(getattr(moved.samples, name), getattr(planned.samples, name), rtol=0, atol=TOL)
+        np.testing.assert_allclose(
+            getattr(moved.samples, name), getattr(planned.samples, name), rtol=0, atol=TOL
+        )
     for name in ("time", "q", "v", "a"):
-        np.testing.assert_allclose(getattr(moved.motion, name), getattr(planned.motion, name), rtol=0, atol=TOL)
+        np.testing.assert_allclose(
+            getattr(moved.motion, name), getattr(planned.motion, name), rtol=0, atol=TOL
+        )
     np.testing.assert_allclose(moved.zmp, planned.zmp, rtol=0, atol=TOL)
     np.testing.assert_allclose(moved.margin, planned.margin, rtol=0, atol=TOL)
     for name in ("body_position", "body_velocity", "body_acceleration", "feet", "time"):
-        np.testing.assert_allclose(getattr(moved.end_state, name), getattr(planned.end_state, name), rtol=0, atol=TOL)
+        np.testing.assert_allclose(
+            getattr(moved.end_state, name), getattr(planned.end_state, name), rtol=0, atol=TOL
+        )
 
 
 @pytest.mark.parametrize("robot", ("default", "solo12"))
-def test_a_repeated_command_from_where_its_cycle_ended_is_the_previous_plan_moved_on(robot) -> None:
+def test_a_repeated_command_from_where_its_cycle_ended_is_the_previous_plan_moved_on(
+    robot,
+) -> None:
     """Given the previous plan, the third cycle of a walk is that plan moved on by a stride, and
     it equals the third cycle planned (solved and re-checked at 1 kHz) from scratch."""
     planner, command = planner_for(robot), COMMANDS[robot]
@@ -387,7 +488,9 @@ def test_a_previous_plan_of_another_problem_is_not_moved_on() -> None:
     planner, command = planner_for("default"), DEFAULT_COMMAND
     _, second = chained_plans("default", cycles=2)
     other = StepCommand(command.length, command.height * 0.9, command.speed)
-    pushed = replace(second.end_state, body_velocity=second.end_state.body_velocity + [0.01, 0.0, 0.0])
+    pushed = replace(
+        second.end_state, body_velocity=second.end_state.body_velocity + [0.01, 0.0, 0.0]
+    )
     for next_command, state in ((other, second.end_state), (command, pushed)):
         with_previous = planner.plan(next_command, state, second.warm_start, previous=second)
         assert with_previous.solve_time > 0.0

@@ -1,4 +1,5 @@
 """The planner node as a separate process: commands in, one GaitPlan each, trajectories out."""
+
 from __future__ import annotations
 
 import math
@@ -33,8 +34,13 @@ def session():
     trajectories = client.collect(JointTrajectory, "joint_trajectory")
     markers = client.collect(MarkerArray, "zmp_markers")
     publisher = client.node.create_publisher(StepCommand, "step_command", RELIABLE)
-    client.wait_for(lambda: publisher.get_subscription_count() > 0 and
-                    client.node.count_publishers("gait_plan") > 0, 120, "the planner node", process)
+    client.wait_for(
+        lambda: publisher.get_subscription_count() > 0
+        and client.node.count_publishers("gait_plan") > 0,
+        120,
+        "the planner node",
+        process,
+    )
     try:
         yield Session((client, process, publisher, plans, trajectories, markers))
     finally:
@@ -61,11 +67,16 @@ def test_a_command_yields_a_valid_trajectory_and_plan(session):
     assert plan.min_zmp_margin >= 0.02 - 1e-4
     assert plan.command.length == pytest.approx(0.2)
     assert len(plan.time) == len(plan.planned_zmp_x) == len(plan.contact_mask) > 300
-    assert (len(plan.base_positions), len(plan.base_orientations), len(plan.foot_positions)) == \
-        (3 * len(plan.time), 4 * len(plan.time), 12 * len(plan.time))
+    assert (len(plan.base_positions), len(plan.base_orientations), len(plan.foot_positions)) == (
+        3 * len(plan.time),
+        4 * len(plan.time),
+        12 * len(plan.time),
+    )
     assert list(plan.leg_names) == ["lf", "rf", "lh", "rh"]
     assert {bin(m).count("1") for m in plan.contact_mask} == {3, 4}
-    client.wait_for(lambda: len(trajectories) > before and len(markers) > 0, 10, "the trajectory", process)
+    client.wait_for(
+        lambda: len(trajectories) > before and len(markers) > 0, 10, "the trajectory", process
+    )
     trajectory = trajectories[-1]
     assert list(trajectory.joint_names) == list(load_robot("default").joint_names)
     times = [p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in trajectory.points]
@@ -90,13 +101,26 @@ def test_an_infeasible_command_gets_a_reason_and_no_trajectory(session):
     assert len(trajectories) == before
 
 
-@pytest.mark.parametrize("length, height, speed, field", [
-    (math.nan, 0.05, 0.05, "length"), (math.inf, 0.05, 0.05, "length"), (-0.2, 0.05, 0.05, "length"),
-    (0.0, 0.05, 0.05, "length"), (1e9, 0.05, 0.05, "length"), (0.2, math.nan, 0.05, "height"),
-    (0.2, -math.inf, 0.05, "height"), (0.2, 5.0, 0.05, "height"), (0.2, 0.05, 0.0, "speed"),
-    (0.2, 0.05, -1.0, "speed"), (0.2, 0.05, 1e6, "speed"), (0.2, 0.05, 1e-6, "speed")])
-def test_bad_commands_are_rejected_naming_the_field_and_the_node_keeps_serving(session, length, height,
-                                                                                speed, field):
+@pytest.mark.parametrize(
+    "length, height, speed, field",
+    [
+        (math.nan, 0.05, 0.05, "length"),
+        (math.inf, 0.05, 0.05, "length"),
+        (-0.2, 0.05, 0.05, "length"),
+        (0.0, 0.05, 0.05, "length"),
+        (1e9, 0.05, 0.05, "length"),
+        (0.2, math.nan, 0.05, "height"),
+        (0.2, -math.inf, 0.05, "height"),
+        (0.2, 5.0, 0.05, "height"),
+        (0.2, 0.05, 0.0, "speed"),
+        (0.2, 0.05, -1.0, "speed"),
+        (0.2, 0.05, 1e6, "speed"),
+        (0.2, 0.05, 1e-6, "speed"),
+    ],
+)
+def test_bad_commands_are_rejected_naming_the_field_and_the_node_keeps_serving(
+    session, length, height, speed, field
+):
     client, process, _, _, trajectories, _ = session
     before = len(trajectories)
     plan = send(session, length, height, speed)
@@ -116,8 +140,11 @@ def test_the_node_still_plans_after_bad_commands(session):
 from hypothesis import HealthCheck, Phase, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
-WILD = st.one_of(st.floats(allow_nan=True, allow_infinity=True),
-                 st.sampled_from([0.0, -0.0, 1e-300, 1e300]), st.floats(-1.0, 1.0))
+WILD = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0.0, -0.0, 1e-300, 1e300]),
+    st.floats(-1.0, 1.0),
+)
 # The plausible command is the default one: chained after itself it stays feasible and each
 # solve is warm (~0.3 s); other valid commands chained at random often need the slow
 # largest-feasible-speed search (seconds each), which other tests cover.
@@ -128,8 +155,14 @@ KNOWN_PREFIXES = ("length:", "height:", "speed:", "infeasible", "reach:", "queue
 COMMANDS = st.one_of(*([st.tuples(WILD, WILD, WILD)] * 39), PLAUSIBLE)
 
 
-@settings(max_examples=1000, deadline=None, derandomize=True, database=None, phases=[Phase.generate],
-          suppress_health_check=list(HealthCheck))
+@settings(
+    max_examples=1000,
+    deadline=None,
+    derandomize=True,
+    database=None,
+    phases=[Phase.generate],
+    suppress_health_check=list(HealthCheck),
+)
 @given(command=COMMANDS)
 def test_every_random_command_is_planned_or_rejected_with_a_reason(session, command):
     length, height, speed = command
@@ -141,7 +174,9 @@ def test_every_random_command_is_planned_or_rejected_with_a_reason(session, comm
         assert 0.0 < plan.per < 1.0 and plan.yh >= 0.0
         assert plan.min_zmp_margin >= 0.02 - 1e-4
         assert plan.step_duration == pytest.approx(length / (4 * speed))
-        client.wait_for(lambda: len(trajectories) > before, 10, "the trajectory of a feasible plan", process)
+        client.wait_for(
+            lambda: len(trajectories) > before, 10, "the trajectory of a feasible plan", process
+        )
     else:
         assert plan.reason.startswith(KNOWN_PREFIXES), plan.reason
         assert len(plan.time) == 0

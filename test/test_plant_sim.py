@@ -1,6 +1,7 @@
 """The plant simulator: standing, the contact forces' sign and frame against the equation of
 motion, release and touchdown, a fall, a planned gait cycle, and input validation.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -24,6 +25,7 @@ GRAVITY = 9.81
 
 # --- helpers -------------------------------------------------------------------------------
 
+
 def _standing_feet(robot) -> np.ndarray:
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, robot.q_standing)
@@ -32,7 +34,9 @@ def _standing_feet(robot) -> np.ndarray:
     return feet
 
 
-def _pose(robot, geometries, base: np.ndarray, rotation: np.ndarray, feet: np.ndarray) -> np.ndarray:
+def _pose(
+    robot, geometries, base: np.ndarray, rotation: np.ndarray, feet: np.ndarray
+) -> np.ndarray:
     """The configuration with the base at (base, rotation) and the feet at ``feet`` (world)."""
     q = pin.neutral(robot.model)
     q[:3] = base
@@ -45,8 +49,9 @@ def _pose(robot, geometries, base: np.ndarray, rotation: np.ndarray, feet: np.nd
 def _constant_target(robot, q: np.ndarray, duration: float) -> JointTrajectoryTarget:
     time = np.linspace(0.0, duration, 11)
     joints = np.tile(q[robot.joint_q_indices()], (len(time), 1))
-    return JointTrajectoryTarget(time, robot.joint_names, joints, np.zeros_like(joints),
-                                 np.zeros_like(joints))
+    return JointTrajectoryTarget(
+        time, robot.joint_names, joints, np.zeros_like(joints), np.zeros_like(joints)
+    )
 
 
 def _smoothstep(s: np.ndarray) -> np.ndarray:
@@ -54,12 +59,14 @@ def _smoothstep(s: np.ndarray) -> np.ndarray:
     return s * s * s * (10.0 - 15.0 * s + 6.0 * s * s)
 
 
-def _leg_motion(robot, geometries, base, feet_path: np.ndarray, time: np.ndarray) -> JointTrajectoryTarget:
+def _leg_motion(
+    robot, geometries, base, feet_path: np.ndarray, time: np.ndarray
+) -> JointTrajectoryTarget:
     """Joint targets putting the feet on ``feet_path`` (N x 4 x 3, world) under a fixed level base."""
     positions = np.empty((len(time), 12))
     for k in range(len(time)):
         for leg, geometry in enumerate(geometries):
-            positions[k, 3 * leg:3 * leg + 3] = solve_leg_ik(geometry, feet_path[k, leg] - base)
+            positions[k, 3 * leg : 3 * leg + 3] = solve_leg_ik(geometry, feet_path[k, leg] - base)
     velocities = np.gradient(positions, time, axis=0)
     accelerations = np.gradient(velocities, time, axis=0)
     return JointTrajectoryTarget(time, robot.joint_names, positions, velocities, accelerations)
@@ -70,6 +77,7 @@ def _kinds(report) -> list[str]:
 
 
 # --- (a) standing --------------------------------------------------------------------------
+
 
 def test_standing_still_for_one_second(robots) -> None:
     sim = PlantSimulator(robots)
@@ -102,15 +110,18 @@ def test_step_interface_and_state(default_robot) -> None:
 
 # --- (b) contact forces against the equation of motion -------------------------------------
 
+
 @pytest.fixture(scope="module")
 def leaning_pose(geometries_of):
     """A static pose per robot: base shifted and turned (yaw, roll, pitch), feet on the ground."""
+
     def make(robot):
         feet = _standing_feet(robot)
         height = robot.q_standing[2]
         base = robot.q_standing[:3] + np.array([0.06, -0.04, -0.05]) * height
         rotation = pin.rpy.rpyToMatrix(0.05, -0.04, 0.3)
         return _pose(robot, geometries_of(robot), base, rotation, feet)
+
     return make
 
 
@@ -122,7 +133,9 @@ def _reference_terms(robot, q: np.ndarray):
     gravity = pin.computeGeneralizedGravity(model, data, q).copy()
     pin.computeJointJacobians(model, data, q)
     pin.framesForwardKinematics(model, data, q)
-    jacobians = [pin.getFrameJacobian(model, data, f, LWA)[:3].copy() for f in robot.foot_frame_ids]
+    jacobians = [
+        pin.getFrameJacobian(model, data, f, LWA)[:3].copy() for f in robot.foot_frame_ids
+    ]
     feet = np.array([data.oMf[f].translation for f in robot.foot_frame_ids])
     com = pin.centerOfMass(model, data, q).copy()
     return mass_matrix, gravity, jacobians, feet, com
@@ -158,7 +171,7 @@ def test_contact_forces_satisfy_the_equation_of_motion_when_moving(robots, leani
     offsets = np.tile([0.05, -0.08, 0.1], 4)
     step = sim.step(q[robots.joint_q_indices()] + offsets, np.zeros(12), np.zeros(12))
     mass_matrix, gravity, jacobians, _, _ = _reference_terms(robots, q)
-    acceleration = step.v / sim.config.time_step   # from rest, semi-implicit Euler
+    acceleration = step.v / sim.config.time_step  # from rest, semi-implicit Euler
     assert np.max(np.abs(acceleration)) > 1.0
     generalized = sum(j.T @ f for j, f in zip(jacobians, step.contact_force))
     applied = np.concatenate([np.zeros(6), step.torque])
@@ -180,8 +193,9 @@ def test_force_distribution_reproduces_the_wrench() -> None:
         moment = np.cross(lever, force) + np.array([0.0, 0.0, rng.uniform(-5, 5)])
         forces = np.array(distribute_wrench(force, moment, origin, points.tolist()))
         np.testing.assert_allclose(forces.sum(axis=0), force, atol=1e-9)
-        np.testing.assert_allclose(np.cross(points - origin, forces).sum(axis=0), moment,
-                                   atol=1e-9)
+        np.testing.assert_allclose(
+            np.cross(points - origin, forces).sum(axis=0), moment, atol=1e-9
+        )
         if n >= 3:
             share = support_weights(points[:, :2].tolist(), centre)
             assert min(share) >= -1e-12
@@ -190,8 +204,9 @@ def test_force_distribution_reproduces_the_wrench() -> None:
 
 def test_motion_feedforward_holds_a_static_pose(robots, leaning_pose) -> None:
     q = leaning_pose(robots)
-    torque = motion_feedforward(robots, q[None], np.zeros((1, 18)), np.zeros((1, 18)),
-                                np.ones((1, 4), dtype=bool))[0]
+    torque = motion_feedforward(
+        robots, q[None], np.zeros((1, 18)), np.zeros((1, 18)), np.ones((1, 4), dtype=bool)
+    )[0]
     sim = PlantSimulator(robots)
     sim.reset(q)
     step = sim.step(q[robots.joint_q_indices()], np.zeros(12), np.zeros(12), effort=torque)
@@ -215,7 +230,7 @@ def _lift_front_left(robot, geometries):
     feet = _standing_feet(robot)
     time = np.arange(0.0, 0.6 + 1e-9, 0.001)
     shift = _smoothstep(time / 0.3)[:, None] * (_shifted_base(robot, feet) - robot.q_standing[:3])
-    path = np.tile(feet, (len(time), 1, 1)) - shift[:, None, :]   # feet relative to a fixed base
+    path = np.tile(feet, (len(time), 1, 1)) - shift[:, None, :]  # feet relative to a fixed base
     path[:, 0, 2] += LIFT * robot.q_standing[2] * _smoothstep((time - 0.35) / 0.1)
     return _leg_motion(robot, geometries, robot.q_standing[:3], path, time)
 
@@ -273,10 +288,12 @@ def test_lowered_foot_touches_down_and_becomes_a_contact(robots, geometries_of) 
 
 # --- (e) a fall ----------------------------------------------------------------------------
 
+
 def test_limp_robot_falls(default_robot) -> None:
     config = PlantConfig(kp=0.0, kd=0.0, feedforward=False)
-    report = PlantSimulator(default_robot, config).run(_constant_target(default_robot,
-                                                                         default_robot.q_standing, 2.0))
+    report = PlantSimulator(default_robot, config).run(
+        _constant_target(default_robot, default_robot.q_standing, 2.0)
+    )
     assert report.status == "fell" and "fell" in report.reason
     falls = report.events_of("fall")
     assert len(falls) == 1 and report.events[-1] == falls[0]
@@ -323,8 +340,9 @@ def test_planned_cycle_with_planned_feedforward(planned_cycle, default_robot) ->
     plan = planned_cycle
     target = JointTrajectoryTarget.from_motion(default_robot, plan.motion, plan.samples.stance)
     schedule = ContactSchedule.from_samples(plan.samples)
-    report = PlantSimulator(default_robot).run(target, schedule, initial_q=plan.motion.q[0],
-                                               initial_v=plan.motion.v[0])
+    report = PlantSimulator(default_robot).run(
+        target, schedule, initial_q=plan.motion.q[0], initial_v=plan.motion.v[0]
+    )
     _check_walk(report, default_robot)
     assert report.time[-1] == pytest.approx(plan.motion.time[-1])
 
@@ -332,15 +350,19 @@ def test_planned_cycle_with_planned_feedforward(planned_cycle, default_robot) ->
 def test_planned_cycle_with_online_feedforward(planned_cycle, default_robot) -> None:
     plan = planned_cycle
     target = JointTrajectoryTarget.from_motion(default_robot, plan.motion)
-    report = PlantSimulator(default_robot).run(target, ContactSchedule.from_samples(plan.samples),
-                                               initial_q=plan.motion.q[0],
-                                               initial_v=plan.motion.v[0])
+    report = PlantSimulator(default_robot).run(
+        target,
+        ContactSchedule.from_samples(plan.samples),
+        initial_q=plan.motion.q[0],
+        initial_v=plan.motion.v[0],
+    )
     _check_walk(report, default_robot)
     joint_error = report.q[:, 7:] - target.sample(report.time)[0]
     assert np.max(np.abs(joint_error)) < 0.01
 
 
 # --- interpolation between trajectory samples ----------------------------------------------
+
 
 def _polynomial_target(degree: int, times: np.ndarray):
     """A target whose 12 joints follow random polynomials of ``degree`` exactly at ``times``,
@@ -349,22 +371,26 @@ def _polynomial_target(degree: int, times: np.ndarray):
     polynomials = [np.polynomial.Polynomial(rng.normal(size=degree + 1)) for _ in range(12)]
 
     def at(t, order=0):
-        return np.column_stack([poly.deriv(order)(t) if order else poly(t) for poly in polynomials])
+        return np.column_stack(
+            [poly.deriv(order)(t) if order else poly(t) for poly in polynomials]
+        )
 
-    target = JointTrajectoryTarget(times, tuple(f"j{k}" for k in range(12)), at(times), at(times, 1), at(times, 2))
+    target = JointTrajectoryTarget(
+        times, tuple(f"j{k}" for k in range(12)), at(times), at(times, 1), at(times, 2)
+    )
     return target, at
 
 
 @pytest.mark.parametrize("method, degree", [("quintic", 5), ("hermite", 3), ("linear", 1)])
 def test_interpolation_reproduces_polynomials_of_its_degree(method, degree) -> None:
-    times = np.array([0.0, 0.07, 0.1, 0.25, 0.3])        # uneven intervals
+    times = np.array([0.0, 0.07, 0.1, 0.25, 0.3])  # uneven intervals
     target, at = _polynomial_target(degree, times)
     between = np.linspace(0.0, 0.3, 61)
     q, v, a, efforts = target.sample(between, method)
     np.testing.assert_allclose(q, at(between), atol=1e-10)
-    if method != "linear":                                # velocities are the interpolant's derivative
+    if method != "linear":  # velocities are the interpolant's derivative
         np.testing.assert_allclose(v, at(between, 1), atol=1e-9)
-    if method == "quintic":                               # and so are its accelerations
+    if method == "quintic":  # and so are its accelerations
         np.testing.assert_allclose(a, at(between, 2), atol=1e-7)
     assert efforts is None
 
@@ -374,8 +400,13 @@ def test_quintic_velocity_and_acceleration_are_its_derivatives() -> None:
     times = np.linspace(0.0, 0.4, 9)
     rates = np.tile(3.0 * np.cos(3.0 * times)[:, None], (1, 12))
     curvature = np.tile(-9.0 * np.sin(3.0 * times)[:, None], (1, 12))
-    target = JointTrajectoryTarget(times, tuple(f"j{k}" for k in range(12)),
-                                   np.tile(np.sin(3.0 * times)[:, None], (1, 12)), rates, curvature)
+    target = JointTrajectoryTarget(
+        times,
+        tuple(f"j{k}" for k in range(12)),
+        np.tile(np.sin(3.0 * times)[:, None], (1, 12)),
+        rates,
+        curvature,
+    )
     t, h = np.linspace(0.013, 0.387, 40), 1e-5
     q_plus, v_plus, _, _ = target.sample(t + h, "quintic")
     q_minus, v_minus, _, _ = target.sample(t - h, "quintic")
@@ -391,13 +422,16 @@ def test_quintic_follows_a_planned_motion_closer_than_cubic(default_robot, plann
     plan = planner.plan(planned_cycle.command, planned_cycle.start_state)
     exact = JointTrajectoryTarget.from_motion(default_robot, plan.motion)
     target = JointTrajectoryTarget.from_motion(default_robot, planned_cycle.motion)
-    error = {method: np.abs(target.sample(exact.time, method)[0] - exact.positions).max()
-             for method in ("quintic", "hermite")}
+    error = {
+        method: np.abs(target.sample(exact.time, method)[0] - exact.positions).max()
+        for method in ("quintic", "hermite")
+    }
     assert error["quintic"] < 5e-5 < error["hermite"]
     assert error["quintic"] < error["hermite"] / 4
 
 
 # --- (g) input validation ------------------------------------------------------------------
+
 
 def _good_arrays(count: int = 5):
     time = np.linspace(0.0, 0.1, count)
@@ -420,26 +454,39 @@ def test_trajectory_columns_are_reordered_by_name(default_robot) -> None:
     time = np.linspace(0.0, 0.2, 5)
     joints = np.tile(default_robot.q_standing[default_robot.joint_q_indices()], (5, 1))
     order = np.random.default_rng(0).permutation(12)
-    shuffled = JointTrajectoryTarget(time, [default_robot.joint_names[i] for i in order],
-                                     joints[:, order], np.zeros((5, 12)), np.zeros((5, 12)))
+    shuffled = JointTrajectoryTarget(
+        time,
+        [default_robot.joint_names[i] for i in order],
+        joints[:, order],
+        np.zeros((5, 12)),
+        np.zeros((5, 12)),
+    )
     np.testing.assert_array_equal(shuffled.for_robot(default_robot).positions, joints)
     assert PlantSimulator(default_robot).run(shuffled).events == ()
 
 
-@pytest.mark.parametrize("field, change", [
-    ("time", lambda a: {**a, "time": np.array([0.0, 0.1, 0.1, 0.2, 0.3])}),
-    ("time", lambda a: {**a, "time": np.array([0.0, 0.2, 0.1, 0.3, 0.4])}),
-    ("time", lambda a: {**a, "time": np.array([0.0, np.nan, 0.2, 0.3, 0.4])}),
-    ("positions", lambda a: {**a, "positions": np.where(np.eye(5, 12) > 0, np.nan, 0.0)}),
-    ("positions", lambda a: {**a, "positions": np.zeros((5, 11))}),
-    ("velocities", lambda a: {**a, "velocities": np.zeros((4, 12))}),
-    ("accelerations", lambda a: {**a, "accelerations": np.full((5, 12), np.inf)}),
-    ("efforts", lambda a: {**a, "efforts": np.zeros((5, 3))}),
-])
+@pytest.mark.parametrize(
+    "field, change",
+    [
+        ("time", lambda a: {**a, "time": np.array([0.0, 0.1, 0.1, 0.2, 0.3])}),
+        ("time", lambda a: {**a, "time": np.array([0.0, 0.2, 0.1, 0.3, 0.4])}),
+        ("time", lambda a: {**a, "time": np.array([0.0, np.nan, 0.2, 0.3, 0.4])}),
+        ("positions", lambda a: {**a, "positions": np.where(np.eye(5, 12) > 0, np.nan, 0.0)}),
+        ("positions", lambda a: {**a, "positions": np.zeros((5, 11))}),
+        ("velocities", lambda a: {**a, "velocities": np.zeros((4, 12))}),
+        ("accelerations", lambda a: {**a, "accelerations": np.full((5, 12), np.inf)}),
+        ("efforts", lambda a: {**a, "efforts": np.zeros((5, 3))}),
+    ],
+)
 def test_bad_trajectory_is_rejected_naming_the_field(default_robot, field, change) -> None:
     time, zeros = _good_arrays()
-    arguments = {"time": time, "joint_names": default_robot.joint_names, "positions": zeros,
-                 "velocities": zeros, "accelerations": zeros}
+    arguments = {
+        "time": time,
+        "joint_names": default_robot.joint_names,
+        "positions": zeros,
+        "velocities": zeros,
+        "accelerations": zeros,
+    }
     with pytest.raises(ValueError, match=rf"^{field}: "):
         JointTrajectoryTarget(**change(arguments))
 
@@ -464,7 +511,7 @@ def test_bad_schedule_config_and_state_are_rejected(default_robot) -> None:
 
 def test_schedule_counts_a_transition_interval_as_swing() -> None:
     stance = np.ones((3, 4), dtype=bool)
-    stance[2:, 0] = False   # lf lifts somewhere between 0.01 and 0.02 s
+    stance[2:, 0] = False  # lf lifts somewhere between 0.01 and 0.02 s
     schedule = ContactSchedule(np.array([0.0, 0.01, 0.02]), stance)
     planned = schedule.stance_at(np.array([0.005, 0.01, 0.015, 0.025]))
     assert planned[:, 0].tolist() == [True, True, False, False]

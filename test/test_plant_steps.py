@@ -1,4 +1,5 @@
 """PlantSimulator.steps (many steps per call, as the real-time node uses it) against step and run."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -26,7 +27,7 @@ def walk():
     target = JointTrajectoryTarget.from_motion(robot, plan.motion)
     schedule = ContactSchedule.from_samples(plan.samples)
     config = PlantConfig()
-    ends = target.time[0] + config.time_step * np.arange(1, 1201)      # the first 1.2 s
+    ends = target.time[0] + config.time_step * np.arange(1, 1201)  # the first 1.2 s
     q, v, a, _ = target.sample(ends, config.interpolation)
     stance = schedule.stance_at(ends - 0.5 * config.time_step)
     return robot, config, target, q, v, a, stance
@@ -41,11 +42,16 @@ def test_steps_equal_the_same_steps_one_at_a_time(walk) -> None:
     for sim in (one, many):
         sim.reset(start.copy())
     singles = [one.step(q[k], v[k], a[k], stance[k]) for k in range(len(q))]
-    reports = [many.steps(q[k:k + 100], v[k:k + 100], a[k:k + 100], stance[k:k + 100])
-               for k in range(0, len(q), 100)]
+    reports = [
+        many.steps(q[k : k + 100], v[k : k + 100], a[k : k + 100], stance[k : k + 100])
+        for k in range(0, len(q), 100)
+    ]
     for name in FIELDS:
-        np.testing.assert_array_equal(np.concatenate([getattr(r, name) for r in reports]),
-                                      np.array([getattr(s, name) for s in singles]), err_msg=name)
+        np.testing.assert_array_equal(
+            np.concatenate([getattr(r, name) for r in reports]),
+            np.array([getattr(s, name) for s in singles]),
+            err_msg=name,
+        )
     events = [e for r in reports for e in r.events]
     assert events == [e for s in singles for e in s.events]
     assert {e.kind.value for e in events} >= {"liftoff", "touchdown"}

@@ -1,6 +1,7 @@
 """The README's commands and code, exercised: every fenced block is run verbatim, or checked
 the way it can be here (a ROS install's commands against what they resolve), and a command no
 handler knows fails the test.  The demo's printed table must be the README's."""
+
 from __future__ import annotations
 
 import re
@@ -22,7 +23,10 @@ pytestmark = pytest.mark.slow
 
 def fenced_blocks(text: str) -> list[tuple[str, str]]:
     """(language, body) of every fenced block."""
-    return [(found.group(1), found.group(2)) for found in re.finditer(r"^```(\w*)\n(.*?)^```$", text, re.M | re.S)]
+    return [
+        (found.group(1), found.group(2))
+        for found in re.finditer(r"^```(\w*)\n(.*?)^```$", text, re.M | re.S)
+    ]
 
 
 def commands(text: str) -> list[str]:
@@ -34,14 +38,23 @@ def commands(text: str) -> list[str]:
     return lines
 
 
-def run(command: str | list[str], cwd: Path, timeout: float = TIMEOUT) -> subprocess.CompletedProcess:
+def run(
+    command: str | list[str], cwd: Path, timeout: float = TIMEOUT
+) -> subprocess.CompletedProcess:
     """A command in the project environment, from ``cwd``."""
     argv = shlex.split(command) if isinstance(command, str) else command
     if argv[0] == "scripts/with_env.sh":
         argv = argv[1:]
-    completed = subprocess.run([str(REPO_ROOT / "scripts" / "with_env.sh"), *argv], cwd=cwd, text=True,
-                               capture_output=True, timeout=timeout)
-    assert completed.returncode == 0, f"{command}\n{completed.stdout[-3000:]}\n{completed.stderr[-3000:]}"
+    completed = subprocess.run(
+        [str(REPO_ROOT / "scripts" / "with_env.sh"), *argv],
+        cwd=cwd,
+        text=True,
+        capture_output=True,
+        timeout=timeout,
+    )
+    assert (
+        completed.returncode == 0
+    ), f"{command}\n{completed.stdout[-3000:]}\n{completed.stderr[-3000:]}"
     return completed
 
 
@@ -64,7 +77,9 @@ def check_pip_pins(command: str, tmp_path: Path) -> None:
     pins = requirement_pins()
     for word in shlex.split(command)[2:]:
         name, version = re.match(r"^([A-Za-z0-9_.\-]+)(.*)$", word).groups()
-        assert pins.get(name) == version, f"README installs {word}, requirements.txt has {name}{pins.get(name)}"
+        assert (
+            pins.get(name) == version
+        ), f"README installs {word}, requirements.txt has {name}{pins.get(name)}"
 
 
 def check_ros2_run(command: str, tmp_path: Path) -> None:
@@ -83,7 +98,11 @@ def check_colcon_build(command: str, tmp_path: Path) -> None:
 def check_workspace_setup(command: str, tmp_path: Path) -> None:
     """The ROS install's workspace commands (mkdir, clone, sourcing): nothing to resolve here but
     that they name this repository and the standard Jazzy prefix."""
-    assert "quad_gait_planner" in command or "/opt/ros/jazzy" in command or command == "source install/setup.bash"
+    assert (
+        "quad_gait_planner" in command
+        or "/opt/ros/jazzy" in command
+        or command == "source install/setup.bash"
+    )
 
 
 def run_verbatim(command: str, tmp_path: Path) -> None:
@@ -93,7 +112,9 @@ def run_verbatim(command: str, tmp_path: Path) -> None:
         assert (tmp_path / "out" / "plan.json").stat().st_size > 10_000
         assert (tmp_path / "out" / "plan.png").read_bytes()[:4] == b"\x89PNG"
     if "quad-gait analyze" in command:
-        assert (tmp_path / "out" / "analysis").is_dir() and any((tmp_path / "out" / "analysis").iterdir())
+        assert (tmp_path / "out" / "analysis").is_dir() and any(
+            (tmp_path / "out" / "analysis").iterdir()
+        )
 
 
 HANDLERS = [
@@ -101,8 +122,10 @@ HANDLERS = [
     (r"^pip install ", check_pip_pins),
     (r"^ros2 run quad_gait_planner \w+$", check_ros2_run),
     (r"^colcon build --paths ", check_colcon_build),
-    (r"^(mkdir -p ~/ws/src && cd ~/ws/src && git clone|cd ~/ws && source|source install/setup.bash)",
-     check_workspace_setup),
+    (
+        r"^(mkdir -p ~/ws/src && cd ~/ws/src && git clone|cd ~/ws && source|source install/setup.bash)",
+        check_workspace_setup,
+    ),
     (r"^scripts/with_env.sh quad-gait (plan|analyze) ", run_verbatim),
 ]
 
@@ -118,13 +141,20 @@ def test_readme_python_runs_verbatim(tmp_path):
     blocks = [body for language, body in fenced_blocks(README) if language == "python"]
     assert blocks
     for body in blocks:
-        completed = subprocess.run([str(REPO_ROOT / "scripts" / "with_env.sh"), sys.executable, "-c", body],
-                                   cwd=tmp_path, text=True, capture_output=True, timeout=TIMEOUT)
+        completed = subprocess.run(
+            [str(REPO_ROOT / "scripts" / "with_env.sh"), sys.executable, "-c", body],
+            cwd=tmp_path,
+            text=True,
+            capture_output=True,
+            timeout=TIMEOUT,
+        )
         assert completed.returncode == 0, completed.stderr[-3000:]
         assert completed.stdout.startswith("True "), completed.stdout
 
 
-@pytest.mark.parametrize("example", sorted((REPO_ROOT / "examples").glob("*.py")), ids=lambda path: path.name)
+@pytest.mark.parametrize(
+    "example", sorted((REPO_ROOT / "examples").glob("*.py")), ids=lambda path: path.name
+)
 def test_examples_run(example, tmp_path):
     completed = run([sys.executable, str(example)], tmp_path)
     assert completed.stdout.strip(), f"{example.name} printed nothing"
@@ -136,18 +166,28 @@ MEASURED_MARGIN = 10
 
 def table_rows(text: str) -> list[list[str]]:
     """The demo table's rows (those starting with the command's number), as words."""
-    return [line.split() for line in text.splitlines() if re.match(r"^\s*\d+\s+\d+\.\d{3}\s", line)]
+    return [
+        line.split() for line in text.splitlines() if re.match(r"^\s*\d+\s+\d+\.\d{3}\s", line)
+    ]
 
 
 def test_demo_prints_the_readme_table(tmp_path):
-    expected = next(table_rows(body) for language, body in fenced_blocks(README)
-                    if language == "" and table_rows(body))
+    expected = next(
+        table_rows(body)
+        for language, body in fenced_blocks(README)
+        if language == "" and table_rows(body)
+    )
     completed = run(["demo", "--out", str(tmp_path / "demo")], tmp_path)
     printed = table_rows(completed.stdout)
     assert len(printed) == len(expected), completed.stdout
     for got, want in zip(printed, expected):
         assert len(got) == len(want) == 16, (got, want)
         # the measured margin (column 10) sits near a rounding boundary: 47.15 mm prints either way
-        assert float(got[MEASURED_MARGIN]) == pytest.approx(float(want[MEASURED_MARGIN]), abs=0.11), (got, want)
-        assert got[:MEASURED_MARGIN] + got[MEASURED_MARGIN + 1:] == want[:MEASURED_MARGIN] + want[MEASURED_MARGIN + 1:]
+        assert float(got[MEASURED_MARGIN]) == pytest.approx(
+            float(want[MEASURED_MARGIN]), abs=0.11
+        ), (got, want)
+        assert (
+            got[:MEASURED_MARGIN] + got[MEASURED_MARGIN + 1 :]
+            == want[:MEASURED_MARGIN] + want[MEASURED_MARGIN + 1 :]
+        )
     assert (tmp_path / "demo" / "default" / "demo.mcap").stat().st_size > 0

@@ -4,6 +4,7 @@ Each test copies config/robots/<name>.yaml to a temporary folder, edits the text
 one physical change), plans the robot's reference command with
 ``Planner(PlannerConfig(robot=str(path)))`` and checks that the edit reached the plan.
 """
+
 from __future__ import annotations
 
 import shutil
@@ -35,9 +36,15 @@ def test_default_copy_with_narrower_hips(tmp_path: Path) -> None:
     original = reference_plan("default")
     haa = slice(7, 19, 3)
     assert np.abs(original.motion.q[:, haa]).max() > 0.42
-    path = _edited_copy("default", tmp_path, "narrow_hips",
-                        ("[-0.6, -1.7, -2.8]", "[-0.4, -1.7, -2.8]"), ("[0.6, 1.7, -0.05]", "[0.4, 1.7, -0.05]"),
-                        ("[-0.6, -1.7, 0.05]", "[-0.4, -1.7, 0.05]"), ("[0.6, 1.7, 2.8]", "[0.4, 1.7, 2.8]"))
+    path = _edited_copy(
+        "default",
+        tmp_path,
+        "narrow_hips",
+        ("[-0.6, -1.7, -2.8]", "[-0.4, -1.7, -2.8]"),
+        ("[0.6, 1.7, -0.05]", "[0.4, 1.7, -0.05]"),
+        ("[-0.6, -1.7, 0.05]", "[-0.4, -1.7, 0.05]"),
+        ("[0.6, 1.7, 2.8]", "[0.4, 1.7, 2.8]"),
+    )
     planner = Planner(PlannerConfig(robot=str(path)))
     robot = planner.robot
     assert robot.name == "narrow_hips"
@@ -53,14 +60,17 @@ def test_solo12_copy_with_a_crouched_standing_pose(tmp_path: Path) -> None:
     # The standing pose from explicit joint angles instead of the SRDF's: knees bent further
     # (hfe 0.9, kfe 1.8 rad instead of 0.8, 1.6), so the base stands lower.
     original = reference_plan("solo12")
-    crouched = ("joints: {lf: [0.1, 0.9, -1.8], rf: [-0.1, 0.9, -1.8], lh: [0.1, -0.9, 1.8], "
-                "rh: [-0.1, -0.9, 1.8]}")
+    crouched = (
+        "joints: {lf: [0.1, 0.9, -1.8], rf: [-0.1, 0.9, -1.8], lh: [0.1, -0.9, 1.8], "
+        "rh: [-0.1, -0.9, 1.8]}"
+    )
     path = _edited_copy("solo12", tmp_path, "solo12_crouched", ("reference: standing", crouched))
     planner = Planner(PlannerConfig(robot=str(path)))
     robot = planner.robot
     assert robot.name == "solo12_crouched"
-    np.testing.assert_array_equal(robot.q_standing[7:], [0.1, 0.9, -1.8, -0.1, 0.9, -1.8,
-                                                         0.1, -0.9, 1.8, -0.1, -0.9, 1.8])
+    np.testing.assert_array_equal(
+        robot.q_standing[7:], [0.1, 0.9, -1.8, -0.1, 0.9, -1.8, 0.1, -0.9, 1.8, -0.1, -0.9, 1.8]
+    )
     standing_height = original.motion.q[0, 2]
     assert robot.q_standing[2] < standing_height - 0.02  # lower by about 24 mm
     plan = planner.plan(SOLO12_COMMAND, GaitState.standing(robot))

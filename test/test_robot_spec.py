@@ -5,6 +5,7 @@ writing it to a temporary file).  The copy is a JSON round trip rather than copy
 the file's legs share their dh/links lists through a YAML anchor, and deepcopy would keep that
 sharing, so a change meant for one leg would show up in all of them.
 """
+
 from __future__ import annotations
 
 import json
@@ -60,8 +61,10 @@ def test_default_standing_pose(default_robot) -> None:
     # COM height from pinocchio, and independently as the mass-weighted mean of the link COMs.
     assert 0.26 <= default_robot.standing_com_height() <= 0.28
     model = default_robot.model
-    weighted = sum(model.inertias[j].mass * data.oMi[j].act(model.inertias[j].lever)
-                   for j in range(1, model.njoints))
+    weighted = sum(
+        model.inertias[j].mass * data.oMi[j].act(model.inertias[j].lever)
+        for j in range(1, model.njoints)
+    )
     assert weighted[2] / 30.0 == pytest.approx(default_robot.standing_com_height(), abs=1e-12)
     # Feet on the ground, directly below the hips, at y = +-0.25 m (lf, rf, lh, rh).
     np.testing.assert_allclose(feet[:, 2], 0.0, atol=1e-12)
@@ -76,16 +79,21 @@ def test_default_standing_pose(default_robot) -> None:
 
 def test_default_model_matches_file(default_robot) -> None:
     assert default_robot.model.nq == 19 and default_robot.model.nv == 18
-    assert default_robot.joint_names == tuple(f"{leg}_{kind}" for leg in LEG_NAMES
-                                              for kind in ("haa", "hfe", "kfe"))
+    assert default_robot.joint_names == tuple(
+        f"{leg}_{kind}" for leg in LEG_NAMES for kind in ("haa", "hfe", "kfe")
+    )
     raw = _raw()
     for index, leg in enumerate(LEG_NAMES):
-        np.testing.assert_array_equal(default_robot.lower_limit[3 * index:3 * index + 3],
-                                      raw["legs"][leg]["lower_limit"])
-        np.testing.assert_array_equal(default_robot.upper_limit[3 * index:3 * index + 3],
-                                      raw["legs"][leg]["upper_limit"])
-        np.testing.assert_array_equal(default_robot.q_standing[default_robot.leg_q_indices(index)],
-                                      raw["legs"][leg]["standing"])
+        np.testing.assert_array_equal(
+            default_robot.lower_limit[3 * index : 3 * index + 3], raw["legs"][leg]["lower_limit"]
+        )
+        np.testing.assert_array_equal(
+            default_robot.upper_limit[3 * index : 3 * index + 3], raw["legs"][leg]["upper_limit"]
+        )
+        np.testing.assert_array_equal(
+            default_robot.q_standing[default_robot.leg_q_indices(index)],
+            raw["legs"][leg]["standing"],
+        )
 
 
 # --- bad input fails at load, naming the field -------------------------------------------
@@ -145,8 +153,12 @@ def _misspelt_top_key(raw):
 
 BAD_INPUTS = [
     pytest.param(_negative_mass, r"legs\.lf\.links\[1\]\.mass", "positive", id="negative-mass"),
-    pytest.param(_not_positive_definite, r"legs\.lh\.links\[2\]\.inertia", "positive definite",
-                 id="inertia-not-pd"),
+    pytest.param(
+        _not_positive_definite,
+        r"legs\.lh\.links\[2\]\.inertia",
+        "positive definite",
+        id="inertia-not-pd",
+    ),
     pytest.param(_not_symmetric, r"^body\.inertia", "symmetric", id="inertia-not-symmetric"),
     pytest.param(_short_dh_row, r"legs\.rf\.dh\[0\]", "4 numbers", id="dh-row-length"),
     pytest.param(_missing_body_mass, r"^body\.mass", "missing", id="missing-body-mass"),
@@ -154,10 +166,18 @@ BAD_INPUTS = [
     pytest.param(_standing_outside_limits, r"legs\.lf\.standing", "limits", id="standing-outside"),
     pytest.param(_limits_inverted, r"legs\.lh\.lower_limit", "upper_limit", id="limits-inverted"),
     pytest.param(_nonfinite_mount, r"legs\.rh\.mount\.xyz", "finite", id="mount-nan"),
-    pytest.param(_mass_is_bool, r"^body\.mass", "expected a number, got True (bool)", id="mass-bool"),
-    pytest.param(_number_as_text, r"legs\.rf\.standing\[1\]", "got '0.63' (str)", id="number-as-text"),
-    pytest.param(_misspelt_leg_key, r"legs\.lh\.lower_limits", "did you mean 'lower_limit'?",
-                 id="unknown-leg-key"),
+    pytest.param(
+        _mass_is_bool, r"^body\.mass", "expected a number, got True (bool)", id="mass-bool"
+    ),
+    pytest.param(
+        _number_as_text, r"legs\.rf\.standing\[1\]", "got '0.63' (str)", id="number-as-text"
+    ),
+    pytest.param(
+        _misspelt_leg_key,
+        r"legs\.lh\.lower_limits",
+        "did you mean 'lower_limit'?",
+        id="unknown-leg-key",
+    ),
     pytest.param(_misspelt_top_key, r"^bdy", "did you mean 'body'?", id="unknown-top-key"),
 ]
 
@@ -219,7 +239,9 @@ def test_yaml_syntax_error_names_the_file(tmp_path: Path) -> None:
 
 
 def test_not_a_mapping() -> None:
-    with pytest.raises(RobotSpecError, match=r"^expected a mapping of robot fields, got \[1, 2, 3\]"):
+    with pytest.raises(
+        RobotSpecError, match=r"^expected a mapping of robot fields, got \[1, 2, 3\]"
+    ):
         robot_spec.parse_dh_robot([1, 2, 3])
 
 
@@ -250,9 +272,14 @@ def test_config_dir_in_the_source_tree_and_installed(tmp_path: Path) -> None:
     assert robot_spec.CONFIG_DIR == source and robot_spec.ROBOTS_DIR == source / "robots"
     # A module file with no config folder beside its package: the installed share folder.
     installed = Path(get_package_share_directory("quad_gait_planner")) / "config"
-    assert robot_spec._find_config_dir(tmp_path / "site" / "quad_gait_planner" / "model" / "x.py") == installed
+    assert (
+        robot_spec._find_config_dir(tmp_path / "site" / "quad_gait_planner" / "model" / "x.py")
+        == installed
+    )
     for name in ("default", "solo12"):
-        assert (installed / "robots" / f"{name}.yaml").read_text() == (source / "robots" / f"{name}.yaml").read_text()
+        assert (installed / "robots" / f"{name}.yaml").read_text() == (
+            source / "robots" / f"{name}.yaml"
+        ).read_text()
 
 
 def test_foot_radius_lifts_the_standing_pose(tmp_path: Path, default_robot) -> None:
@@ -288,9 +315,15 @@ def _solo_copy(folder: Path, *replacements: tuple[str, str], name: str = "solo12
 
 
 def _without_legs() -> tuple[tuple[str, str], ...]:
-    lines = [line for line in SOLO_FILE.read_text().splitlines(keepends=True)
-             if line.startswith("legs:") or line.startswith("  lf:") or line.startswith("  rf:")
-             or line.startswith("  lh:") or line.startswith("  rh:")]
+    lines = [
+        line
+        for line in SOLO_FILE.read_text().splitlines(keepends=True)
+        if line.startswith("legs:")
+        or line.startswith("  lf:")
+        or line.startswith("  rf:")
+        or line.startswith("  lh:")
+        or line.startswith("  rh:")
+    ]
     return tuple((line, "") for line in lines)
 
 
@@ -304,7 +337,9 @@ def _same_robot(robot, reference, root_limits: bool = True) -> None:
     assert robot.foot_frame_ids == reference.foot_frame_ids
     assert robot.leg_joint_ids == reference.leg_joint_ids
     for field in ("q_standing", "lower_limit", "upper_limit", "effort_limit", "velocity_limit"):
-        np.testing.assert_array_equal(getattr(robot, field), getattr(reference, field), err_msg=field)
+        np.testing.assert_array_equal(
+            getattr(robot, field), getattr(reference, field), err_msg=field
+        )
 
 
 def test_solo12_file(solo12_robot) -> None:
@@ -312,13 +347,18 @@ def test_solo12_file(solo12_robot) -> None:
     assert isinstance(spec, robot_spec.UrdfRobotSpec) and solo12_robot.dh_spec is None
     assert spec.source.example_robot_data == "solo12" and spec.file == "solo12.yaml"
     assert solo12_robot.name == "solo12" and solo12_robot.foot_radius == 0.0
-    assert solo12_robot.joint_names == tuple(f"{prefix}_{kind}" for prefix in ("FL", "FR", "HL", "HR")
-                                             for kind in ("HAA", "HFE", "KFE"))
+    assert solo12_robot.joint_names == tuple(
+        f"{prefix}_{kind}" for prefix in ("FL", "FR", "HL", "HR") for kind in ("HAA", "HFE", "KFE")
+    )
     model, joints = solo12_robot.model, solo12_robot.joint_q_indices()
     np.testing.assert_array_equal(joints, np.arange(7, 19))
     # The file's limits (front / hind triples) are the model's, written over the URDF's placeholders.
-    np.testing.assert_array_equal(solo12_robot.lower_limit, [-0.9, -1.8, -2.8] * 2 + [-0.9, -1.8, 0.05] * 2)
-    np.testing.assert_array_equal(solo12_robot.upper_limit, [0.9, 1.8, -0.05] * 2 + [0.9, 1.8, 2.8] * 2)
+    np.testing.assert_array_equal(
+        solo12_robot.lower_limit, [-0.9, -1.8, -2.8] * 2 + [-0.9, -1.8, 0.05] * 2
+    )
+    np.testing.assert_array_equal(
+        solo12_robot.upper_limit, [0.9, 1.8, -0.05] * 2 + [0.9, 1.8, 2.8] * 2
+    )
     np.testing.assert_array_equal(model.lowerPositionLimit[joints], solo12_robot.lower_limit)
     np.testing.assert_array_equal(model.upperPositionLimit[joints], solo12_robot.upper_limit)
     np.testing.assert_array_equal(model.effortLimit[joints - 1], np.full(12, 2.7))
@@ -343,54 +383,111 @@ def test_solo12_from_urdf_files_by_relative_path(tmp_path: Path, solo12_robot) -
     urdf, srdf = Path(loader.df_path).resolve(), Path(loader.srdf_path).resolve()
     folder = tmp_path / "robots"
     folder.mkdir()
-    relative = {key: os.path.relpath(value, folder)
-                for key, value in (("urdf", urdf), ("srdf", srdf), ("root", urdf.parents[3]))}
-    path = _solo_copy(folder, ("example_robot_data: solo12", f"urdf: {relative['urdf']}\n  srdf: "
-                               f"{relative['srdf']}\n  package_root: {relative['root']}"))
+    relative = {
+        key: os.path.relpath(value, folder)
+        for key, value in (("urdf", urdf), ("srdf", srdf), ("root", urdf.parents[3]))
+    }
+    path = _solo_copy(
+        folder,
+        (
+            "example_robot_data: solo12",
+            f"urdf: {relative['urdf']}\n  srdf: "
+            f"{relative['srdf']}\n  package_root: {relative['root']}",
+        ),
+    )
     robot = load_robot(str(path))
     assert robot.spec.source.urdf == urdf and robot.spec.source.package_root == urdf.parents[3]
     _same_robot(robot, solo12_robot, root_limits=False)
 
 
 URDF_BAD_FILES = [
-    pytest.param([("knee: FL_KFE", "knee: FL_KNE")],
-                 r"legs\.lf\.knee: no joint 'FL_KNE' in the URDF \(joints: FL_HAA, FL_HFE, FL_KFE, FR_HAA, .*HR_KFE\)$",
-                 id="misnamed-joint"),
-    pytest.param([("knee: FL_KFE", "knee: FR_KFE")],
-                 r"legs\.lf\.knee: joint 'FR_KFE' is not the knee joint of the foot 'FL_FOOT' \(its joints "
-                 r"from the base: FL_HAA, FL_HFE, FL_KFE\)", id="joint-of-another-leg"),
-    pytest.param([("foot: HR_FOOT", "foot: HR_TOE")],
-                 r"legs\.rh\.foot: no frame 'HR_TOE' in the URDF \(frames: .*HR_LOWER_LEG, HR_ANKLE, HR_FOOT\)$",
-                 id="misnamed-foot"),
-    pytest.param([("effort_limit:", "effort_limits:")],
-                 r"effort_limits: unknown key; did you mean 'effort_limit'\?", id="unknown-key"),
-    pytest.param([("hip_flexion: HL_HFE", "hip_flex: HL_HFE")],
-                 r"legs\.lh\.hip_flex: unknown key; did you mean 'hip_flexion'\?", id="unknown-leg-key"),
-    pytest.param([("kind: urdf", "kind: urdff")], r"kind: expected one of .*did you mean 'urdf'\?",
-                 id="unknown-kind"),
-    pytest.param([("foot_radius: 0.0", "foot_radius: true")],
-                 r"foot_radius: expected a number, got True \(bool\)", id="bool-radius"),
-    pytest.param([("effort_limit: [2.7, 2.7, 2.7]", "effort_limit: [2.7, yes, 2.7]")],
-                 r"effort_limit\[1\]: expected a number, got True \(bool\)", id="bool-limit"),
-    pytest.param([("upper_limit: {front: [0.9,", "upper_limit: {front: [-0.95,")],
-                 r"lower_limit: must be below upper_limit, lf\.haa has -0\.9 >= -0\.95", id="limits-reversed"),
-    pytest.param([("effort_limit: [2.7, 2.7, 2.7]", "effort_limit: {front: [2.7, 2.7, 2.7]}")],
-                 r"effort_limit\.hind: missing field", id="leg-values-half"),
-    pytest.param([("reference: standing", "joints: [0.0, 0.8, 1.6]")],
-                 r"standing: lf\.kfe = 1\.6 is outside the joint limits \[-2\.8, -0\.05\]", id="standing-outside"),
-    pytest.param([("reference: standing", "reference: sitting")],
-                 r"standing\.reference: no reference configuration 'sitting' in the SRDF \(has: standing, "
-                 r"straight_standing\)", id="unknown-reference"),
-    pytest.param([("reference: standing", "reference: standing\n  joints: [0.0, 0.8, -1.6]")],
-                 r"standing: give exactly one of reference", id="two-standing-sources"),
-    pytest.param([("example_robot_data: solo12", "example_robot_data: solo13")],
-                 r"model\.example_robot_data: no robot 'solo13' in example-robot-data \(robots: .*solo12",
-                 id="unknown-example-robot"),
-    pytest.param([("example_robot_data: solo12", "example_robot_data: ur5")],
-                 r"model: expected a free-flyer root and 12 one-DOF joints", id="not-a-quadruped"),
-    pytest.param([("example_robot_data: solo12", "urdf: urdf/missing.urdf")],
-                 r"model\.urdf: no file '.*/urdf/missing\.urdf'", id="missing-urdf"),
-    pytest.param([("name: solo12", "name: [solo")], r"not valid YAML at line \d+, column \d+", id="yaml-syntax"),
+    pytest.param(
+        [("knee: FL_KFE", "knee: FL_KNE")],
+        r"legs\.lf\.knee: no joint 'FL_KNE' in the URDF \(joints: FL_HAA, FL_HFE, FL_KFE, FR_HAA, .*HR_KFE\)$",
+        id="misnamed-joint",
+    ),
+    pytest.param(
+        [("knee: FL_KFE", "knee: FR_KFE")],
+        r"legs\.lf\.knee: joint 'FR_KFE' is not the knee joint of the foot 'FL_FOOT' \(its joints "
+        r"from the base: FL_HAA, FL_HFE, FL_KFE\)",
+        id="joint-of-another-leg",
+    ),
+    pytest.param(
+        [("foot: HR_FOOT", "foot: HR_TOE")],
+        r"legs\.rh\.foot: no frame 'HR_TOE' in the URDF \(frames: .*HR_LOWER_LEG, HR_ANKLE, HR_FOOT\)$",
+        id="misnamed-foot",
+    ),
+    pytest.param(
+        [("effort_limit:", "effort_limits:")],
+        r"effort_limits: unknown key; did you mean 'effort_limit'\?",
+        id="unknown-key",
+    ),
+    pytest.param(
+        [("hip_flexion: HL_HFE", "hip_flex: HL_HFE")],
+        r"legs\.lh\.hip_flex: unknown key; did you mean 'hip_flexion'\?",
+        id="unknown-leg-key",
+    ),
+    pytest.param(
+        [("kind: urdf", "kind: urdff")],
+        r"kind: expected one of .*did you mean 'urdf'\?",
+        id="unknown-kind",
+    ),
+    pytest.param(
+        [("foot_radius: 0.0", "foot_radius: true")],
+        r"foot_radius: expected a number, got True \(bool\)",
+        id="bool-radius",
+    ),
+    pytest.param(
+        [("effort_limit: [2.7, 2.7, 2.7]", "effort_limit: [2.7, yes, 2.7]")],
+        r"effort_limit\[1\]: expected a number, got True \(bool\)",
+        id="bool-limit",
+    ),
+    pytest.param(
+        [("upper_limit: {front: [0.9,", "upper_limit: {front: [-0.95,")],
+        r"lower_limit: must be below upper_limit, lf\.haa has -0\.9 >= -0\.95",
+        id="limits-reversed",
+    ),
+    pytest.param(
+        [("effort_limit: [2.7, 2.7, 2.7]", "effort_limit: {front: [2.7, 2.7, 2.7]}")],
+        r"effort_limit\.hind: missing field",
+        id="leg-values-half",
+    ),
+    pytest.param(
+        [("reference: standing", "joints: [0.0, 0.8, 1.6]")],
+        r"standing: lf\.kfe = 1\.6 is outside the joint limits \[-2\.8, -0\.05\]",
+        id="standing-outside",
+    ),
+    pytest.param(
+        [("reference: standing", "reference: sitting")],
+        r"standing\.reference: no reference configuration 'sitting' in the SRDF \(has: standing, "
+        r"straight_standing\)",
+        id="unknown-reference",
+    ),
+    pytest.param(
+        [("reference: standing", "reference: standing\n  joints: [0.0, 0.8, -1.6]")],
+        r"standing: give exactly one of reference",
+        id="two-standing-sources",
+    ),
+    pytest.param(
+        [("example_robot_data: solo12", "example_robot_data: solo13")],
+        r"model\.example_robot_data: no robot 'solo13' in example-robot-data \(robots: .*solo12",
+        id="unknown-example-robot",
+    ),
+    pytest.param(
+        [("example_robot_data: solo12", "example_robot_data: ur5")],
+        r"model: expected a free-flyer root and 12 one-DOF joints",
+        id="not-a-quadruped",
+    ),
+    pytest.param(
+        [("example_robot_data: solo12", "urdf: urdf/missing.urdf")],
+        r"model\.urdf: no file '.*/urdf/missing\.urdf'",
+        id="missing-urdf",
+    ),
+    pytest.param(
+        [("name: solo12", "name: [solo")],
+        r"not valid YAML at line \d+, column \d+",
+        id="yaml-syntax",
+    ),
 ]
 
 
@@ -410,9 +507,13 @@ def test_urdf_leg_order_must_be_the_planners(tmp_path: Path) -> None:
     # ANYmal's URDF orders its legs LF, LH, RF, RH in q; the planner and the plant index q[7:] as
     # lf, rf, lh, rh, so such a model is refused rather than planned wrongly.
     path = tmp_path / "anymal.yaml"
-    path.write_text("kind: urdf\nname: anymal\nmodel: {example_robot_data: anymal}\n"
-                    "standing: {reference: standing}\n")
+    path.write_text(
+        "kind: urdf\nname: anymal\nmodel: {example_robot_data: anymal}\n"
+        "standing: {reference: standing}\n"
+    )
     with pytest.raises(RobotSpecError) as caught:
         load_robot(str(path))
-    assert re.match(r"anymal\.yaml: legs: the URDF orders the joints LF_HAA, LF_HFE, LF_KFE, LH_HAA, .* in q; ",
-                    str(caught.value)), str(caught.value)
+    assert re.match(
+        r"anymal\.yaml: legs: the URDF orders the joints LF_HAA, LF_HFE, LF_KFE, LH_HAA, .* in q; ",
+        str(caught.value),
+    ), str(caught.value)

@@ -4,6 +4,7 @@ The gait here is the default robot's planned cycle evaluated at its known soluti
 ``Planner.evaluate`` (no NLP solve, so the test stays fast): the trials only need a consistent
 plan with its samples, motion, ZMP and margins.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -13,12 +14,20 @@ import pytest
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
 from quad_gait_planner.planning.planner import GaitPlan, Planner, PlannerConfig
 from quad_gait_planner.sim.simulator import PlantSimulator
-from quad_gait_planner.evaluation.robustness import (ROOT_JOINT, ModelError, ModelErrorBounds, PreparedPlan,
-                                          Scenario, critical_push, critical_sample,
-                                          perturbed_model, run_trial)
+from quad_gait_planner.evaluation.robustness import (
+    ROOT_JOINT,
+    ModelError,
+    ModelErrorBounds,
+    PreparedPlan,
+    Scenario,
+    critical_push,
+    critical_sample,
+    perturbed_model,
+    run_trial,
+)
 
 COMMAND = StepCommand(0.2, 0.05, 0.05)
-PER, YH = 0.583, 0.1123   # the planner's solution for COMMAND (README, sequence B)
+PER, YH = 0.583, 0.1123  # the planner's solution for COMMAND (README, sequence B)
 
 
 @pytest.fixture(scope="module")
@@ -26,8 +35,19 @@ def cycle(default_robot) -> GaitPlan:
     planner = Planner(PlannerConfig(robot="default"), robot=default_robot)
     state = GaitState.standing(default_robot)
     samples, motion, zmp, margin = planner.evaluate(COMMAND, state, PER, YH, 100.0)
-    return GaitPlan(command=COMMAND, success=True, reason="ok", sequence="B", per=PER, yh=YH,
-                    samples=samples, motion=motion, zmp=zmp, margin=margin, start_state=state)
+    return GaitPlan(
+        command=COMMAND,
+        success=True,
+        reason="ok",
+        sequence="B",
+        per=PER,
+        yh=YH,
+        samples=samples,
+        motion=motion,
+        zmp=zmp,
+        margin=margin,
+        start_state=state,
+    )
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +59,9 @@ def _masses(model: pin.Model) -> np.ndarray:
     return np.array([inertia.mass for inertia in model.inertias])
 
 
-def test_perturbed_model_has_the_requested_masses_and_com_and_the_nominal_is_untouched(robots) -> None:
+def test_perturbed_model_has_the_requested_masses_and_com_and_the_nominal_is_untouched(
+    robots,
+) -> None:
     nominal = robots.model
     masses, body_lever = _masses(nominal), nominal.inertias[ROOT_JOINT].lever.copy()
     body_rotational = nominal.inertias[ROOT_JOINT].inertia.copy()
@@ -48,10 +70,16 @@ def test_perturbed_model_has_the_requested_masses_and_com_and_the_nominal_is_unt
     model = perturbed_model(robots, error)
 
     assert model.inertias[ROOT_JOINT].mass == pytest.approx(1.2 * masses[ROOT_JOINT], rel=1e-12)
-    np.testing.assert_allclose(model.inertias[ROOT_JOINT].lever, body_lever + [0.02, -0.01, 0.0], atol=1e-15)
-    np.testing.assert_allclose(model.inertias[ROOT_JOINT].inertia, 1.2 * body_rotational, rtol=1e-12)
+    np.testing.assert_allclose(
+        model.inertias[ROOT_JOINT].lever, body_lever + [0.02, -0.01, 0.0], atol=1e-15
+    )
+    np.testing.assert_allclose(
+        model.inertias[ROOT_JOINT].inertia, 1.2 * body_rotational, rtol=1e-12
+    )
     joints = [joint for leg in robots.leg_joint_ids for joint in leg]
-    np.testing.assert_allclose(_masses(model)[joints], masses[joints] * np.array(scales), rtol=1e-12)
+    np.testing.assert_allclose(
+        _masses(model)[joints], masses[joints] * np.array(scales), rtol=1e-12
+    )
     # The nominal model is unchanged and the kinematics are the same.
     np.testing.assert_array_equal(_masses(nominal), masses)
     np.testing.assert_array_equal(nominal.inertias[ROOT_JOINT].lever, body_lever)
@@ -62,7 +90,9 @@ def test_perturbed_model_has_the_requested_masses_and_com_and_the_nominal_is_unt
 def test_drawn_model_errors_stay_within_bounds_and_are_seeded() -> None:
     bounds = ModelErrorBounds()
     errors = Scenario((0.0,), model_count=50, seed=3).model_errors()
-    assert [e.describe() for e in errors] == [e.describe() for e in Scenario((0.0,), 50, 3).model_errors()]
+    assert [e.describe() for e in errors] == [
+        e.describe() for e in Scenario((0.0,), 50, 3).model_errors()
+    ]
     body = np.array([e.body_mass_scale for e in errors])
     links = np.array([e.link_mass_scales for e in errors])
     offsets = np.array([e.body_com_offset for e in errors])
@@ -79,14 +109,23 @@ def test_plant_rejects_a_model_of_another_structure(default_robot, solo12_robot)
 
 def _run(robot, prepared, **options):
     force = options.pop("force", None)
-    return PlantSimulator(robot, **options).run(prepared.target, prepared.schedule, prepared.initial_q,
-                                                prepared.initial_v, base_force=force)
+    return PlantSimulator(robot, **options).run(
+        prepared.target,
+        prepared.schedule,
+        prepared.initial_q,
+        prepared.initial_v,
+        base_force=force,
+    )
 
 
 def test_zero_error_and_zero_push_reproduce_the_nominal_run(default_robot, prepared) -> None:
     nominal = _run(default_robot, prepared)
-    zero = _run(default_robot, prepared, plant_model=perturbed_model(default_robot, ModelError()),
-                force=critical_push(prepared.plan, 0.0).force_at)
+    zero = _run(
+        default_robot,
+        prepared,
+        plant_model=perturbed_model(default_robot, ModelError()),
+        force=critical_push(prepared.plan, 0.0).force_at,
+    )
     np.testing.assert_array_equal(zero.q, nominal.q)
     np.testing.assert_array_equal(zero.contact_force, nominal.contact_force)
     assert zero.events == nominal.events
@@ -121,21 +160,32 @@ def test_push_acts_only_inside_its_window_with_its_impulse(default_robot, prepar
     # Over the window the robot's lateral momentum changes by the push's impulse plus the
     # ground's lateral impulse (no impact in this window, whose impulse the forces would miss:
     # phase 1, four feet down, and a push too small to lift a foot).
-    first = int(np.flatnonzero(before)[-1])              # the state at the window's start
-    last = first + int(round(push.duration / 0.001))     # ... and at its end
+    first = int(np.flatnonzero(before)[-1])  # the state at the window's start
+    last = first + int(round(push.duration / 0.001))  # ... and at its end
     window = (push.start, push.start + push.duration + 1e-9)
-    assert not [e for e in pushed.events if e.kind in ("touchdown", "liftoff") and window[0] < e.time <= window[1]]
+    assert not [
+        e
+        for e in pushed.events
+        if e.kind in ("touchdown", "liftoff") and window[0] < e.time <= window[1]
+    ]
     # Compared with the unpushed run, so that the integrator's own O(dt) momentum drift cancels.
     change, ground = [], []
     for report in (pushed, nominal):
-        change.append(_lateral_momentum(default_robot, report.q[last], report.v[last])
-                      - _lateral_momentum(default_robot, report.q[first], report.v[first]))
-        ground.append(0.001 * report.contact_force[first + 1:last + 1, :, 1].sum())
-    assert change[0] - change[1] == pytest.approx(push.force[1] * push.duration + ground[0] - ground[1],
-                                                  abs=0.02 * push.impulse)
+        change.append(
+            _lateral_momentum(default_robot, report.q[last], report.v[last])
+            - _lateral_momentum(default_robot, report.q[first], report.v[first])
+        )
+        ground.append(0.001 * report.contact_force[first + 1 : last + 1, :, 1].sum())
+    assert change[0] - change[1] == pytest.approx(
+        push.force[1] * push.duration + ground[0] - ground[1], abs=0.02 * push.impulse
+    )
 
 
 def test_large_push_is_a_tip_or_fall(default_robot, prepared) -> None:
-    trial = run_trial(default_robot, prepared, None,
-                      critical_push(prepared.plan, impulse=1.0 * default_robot.total_mass))
+    trial = run_trial(
+        default_robot,
+        prepared,
+        None,
+        critical_push(prepared.plan, impulse=1.0 * default_robot.total_mass),
+    )
     assert not trial.success and trial.tips + trial.falls > 0, trial

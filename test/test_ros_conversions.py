@@ -1,5 +1,6 @@
 """Messages <-> core values: what the nodes publish holds exactly the plan's numbers, and the
 plant reads the trajectory (in bulk or point by point) and the plan back."""
+
 from __future__ import annotations
 
 import math
@@ -40,8 +41,12 @@ def robot():
 
 def test_split_stamps_is_split_of_every_entry():
     rng = np.random.default_rng(3)
-    values = np.concatenate([rng.uniform(0.0, 1e4, 2000), [0.0, 0.9999999995, 1.9999999996, 2.5e-10, 7.0,
-                                                             12.5 + 5e-10, 1e-9 * 1.5, 1e-9 * 2.5]])
+    values = np.concatenate(
+        [
+            rng.uniform(0.0, 1e4, 2000),
+            [0.0, 0.9999999995, 1.9999999996, 2.5e-10, 7.0, 12.5 + 5e-10, 1e-9 * 1.5, 1e-9 * 2.5],
+        ]
+    )
     whole, nanoseconds = rc.split_stamps(values)
     assert list(zip(whole, nanoseconds)) == [rc._split(float(v)) for v in values]
     assert all(0 <= n < 1_000_000_000 for n in nanoseconds)
@@ -50,12 +55,14 @@ def test_split_stamps_is_split_of_every_entry():
 def test_joint_trajectory_holds_the_plans_joint_motion(plan, robot):
     message = round_trip(rc.joint_trajectory_msg(plan, robot, 12.5, "odom"))
     motion = plan.trajectory
-    assert motion.time[[0, -1]].tolist() == plan.motion.time[[0, -1]].tolist()   # the plan's span
+    assert motion.time[[0, -1]].tolist() == plan.motion.time[[0, -1]].tolist()  # the plan's span
     assert seconds(message.header.stamp) == pytest.approx(12.5, abs=1e-9)
     assert list(message.joint_names) == list(robot.joint_names)
-    for column, field, values in (("q", "positions", motion.q[:, robot.joint_q_indices()]),
-                                  ("v", "velocities", motion.v[:, robot.joint_v_indices()]),
-                                  ("a", "accelerations", motion.a[:, robot.joint_v_indices()])):
+    for column, field, values in (
+        ("q", "positions", motion.q[:, robot.joint_q_indices()]),
+        ("v", "velocities", motion.v[:, robot.joint_v_indices()]),
+        ("a", "accelerations", motion.a[:, robot.joint_v_indices()]),
+    ):
         got = np.array([getattr(point, field) for point in message.points])
         assert np.array_equal(got, values), column
     assert all(len(point.effort) == 0 for point in message.points)
@@ -78,18 +85,31 @@ def test_gait_plan_holds_the_plans_series(plan):
 
 
 def test_the_plants_schedule_is_read_from_the_plan_message(plan):
-    time, base, stance = rc.plan_schedule_from_msg(round_trip(rc.gait_plan_msg(plan, StepCommandMsg(), 1.0, "odom", 7.25)))
+    time, base, stance = rc.plan_schedule_from_msg(
+        round_trip(rc.gait_plan_msg(plan, StepCommandMsg(), 1.0, "odom", 7.25))
+    )
     assert np.array_equal(time, plan.motion.time - plan.motion.time[0])
-    assert np.array_equal(base, plan.motion.q[:, :7]) and np.array_equal(stance, plan.samples.stance)
+    assert np.array_equal(base, plan.motion.q[:, :7]) and np.array_equal(
+        stance, plan.samples.stance
+    )
 
 
-@pytest.mark.parametrize("spoil, error", [
-    (lambda m: setattr(m, "base_positions", m.base_positions[:-3]), "base_positions: expected"),
-    (lambda m: setattr(m, "base_orientations", m.base_orientations[:-1]), "base_orientations: expected"),
-    (lambda m: setattr(m, "contact_mask", m.contact_mask[1:]), "contact_mask: expected"),
-    (lambda m: setattr(m, "time", m.time[:1]), "time: need at least 2 samples"),
-    (lambda m: setattr(m, "leg_names", ["a", "b", "c", "d"]), "leg_names: expected"),
-])
+@pytest.mark.parametrize(
+    "spoil, error",
+    [
+        (
+            lambda m: setattr(m, "base_positions", m.base_positions[:-3]),
+            "base_positions: expected",
+        ),
+        (
+            lambda m: setattr(m, "base_orientations", m.base_orientations[:-1]),
+            "base_orientations: expected",
+        ),
+        (lambda m: setattr(m, "contact_mask", m.contact_mask[1:]), "contact_mask: expected"),
+        (lambda m: setattr(m, "time", m.time[:1]), "time: need at least 2 samples"),
+        (lambda m: setattr(m, "leg_names", ["a", "b", "c", "d"]), "leg_names: expected"),
+    ],
+)
 def test_a_bad_plan_names_its_field(plan, spoil, error):
     message = rc.gait_plan_msg(plan, StepCommandMsg(), 1.0, "odom", 2.0)
     spoil(message)
@@ -101,11 +121,24 @@ def test_base_path_stamps_each_pose_at_its_time(plan):
     path = round_trip(rc.base_path_msg(plan, 3.25, "odom"))
     motion = plan.motion
     assert isinstance(path, Path) and len(path.poses) == len(motion.time)
-    assert [(p.header.stamp.sec, p.header.stamp.nanosec) for p in path.poses] == \
-        [rc._split(3.25 + float(t) - float(motion.time[0])) for t in motion.time]
+    assert [(p.header.stamp.sec, p.header.stamp.nanosec) for p in path.poses] == [
+        rc._split(3.25 + float(t) - float(motion.time[0])) for t in motion.time
+    ]
     assert {p.header.frame_id for p in path.poses} == {"odom"}
-    poses = np.array([(p.pose.position.x, p.pose.position.y, p.pose.position.z, p.pose.orientation.x,
-                       p.pose.orientation.y, p.pose.orientation.z, p.pose.orientation.w) for p in path.poses])
+    poses = np.array(
+        [
+            (
+                p.pose.position.x,
+                p.pose.position.y,
+                p.pose.position.z,
+                p.pose.orientation.x,
+                p.pose.orientation.y,
+                p.pose.orientation.z,
+                p.pose.orientation.w,
+            )
+            for p in path.poses
+        ]
+    )
     assert np.array_equal(poses, motion.q[:, :7])
 
 
@@ -115,11 +148,15 @@ def test_zmp_markers_draw_the_route_polygons_and_com(plan):
     assert (route.ns, com.ns) == ("planned_zmp", "planned_com_ground")
     assert np.array_equal([(p.x, p.y) for p in route.points], plan.zmp[:, :2])
     assert {p.z for p in route.points} == {0.002}
-    assert np.array_equal([(p.x, p.y, p.z) for p in com.points],
-                          np.column_stack([plan.samples.body_position[:, :2], np.zeros(len(com.points))]))
+    assert np.array_equal(
+        [(p.x, p.y, p.z) for p in com.points],
+        np.column_stack([plan.samples.body_position[:, :2], np.zeros(len(com.points))]),
+    )
     polygons = markers[1:-1]
     assert polygons and all(m.ns == "planned_support_polygon" for m in polygons)
-    assert all((m.points[0].x, m.points[0].y) == (m.points[-1].x, m.points[-1].y) for m in polygons)
+    assert all(
+        (m.points[0].x, m.points[0].y) == (m.points[-1].x, m.points[-1].y) for m in polygons
+    )
 
 
 def test_a_regular_trajectory_converts_as_point_by_point(plan, robot):
@@ -140,18 +177,36 @@ def test_a_regular_trajectory_converts_as_point_by_point(plan, robot):
 
 def _trajectory(robot, count=3):
     message = JointTrajectory(joint_names=list(robot.joint_names))
-    message.points = [rc.JointTrajectoryPoint(positions=[0.1] * 12, velocities=[0.0] * 12,
-                                              time_from_start=rc.duration_msg(0.1 * k)) for k in range(count)]
+    message.points = [
+        rc.JointTrajectoryPoint(
+            positions=[0.1] * 12, velocities=[0.0] * 12, time_from_start=rc.duration_msg(0.1 * k)
+        )
+        for k in range(count)
+    ]
     return message
 
 
-@pytest.mark.parametrize("spoil, error", [
-    (lambda m: setattr(m.points[1], "time_from_start", rc.duration_msg(0.0)),
-     "points[1].time_from_start: 0.000000000 s is not after"),
-    (lambda m: setattr(m.points[2], "velocities", [0.0] * 11), "points[2].velocities: expected 12 values"),
-    (lambda m: setattr(m.points[1], "effort", [1.0] * 12), "points[1].effort: expected 0 values"),
-    (lambda m: setattr(m.points[0], "positions", [math.nan] + [0.0] * 11), "points[0].positions: non-finite"),
-])
+@pytest.mark.parametrize(
+    "spoil, error",
+    [
+        (
+            lambda m: setattr(m.points[1], "time_from_start", rc.duration_msg(0.0)),
+            "points[1].time_from_start: 0.000000000 s is not after",
+        ),
+        (
+            lambda m: setattr(m.points[2], "velocities", [0.0] * 11),
+            "points[2].velocities: expected 12 values",
+        ),
+        (
+            lambda m: setattr(m.points[1], "effort", [1.0] * 12),
+            "points[1].effort: expected 0 values",
+        ),
+        (
+            lambda m: setattr(m.points[0], "positions", [math.nan] + [0.0] * 11),
+            "points[0].positions: non-finite",
+        ),
+    ],
+)
 def test_a_bad_trajectory_names_its_first_offending_field(robot, spoil, error):
     message = _trajectory(robot)
     assert rc._regular_columns(message.points, 12) is not None
@@ -172,6 +227,7 @@ def test_optional_efforts_and_accelerations(robot):
 
 def test_a_failed_plan_carries_its_reason_and_no_series(plan):
     from dataclasses import replace
+
     failed = replace(plan, success=False, reason="too fast")
     message = round_trip(rc.gait_plan_msg(failed, StepCommandMsg(), 1.0, "odom"))
     assert isinstance(message, GaitPlan) and not message.success and message.reason == "too fast"

@@ -27,8 +27,7 @@ DISCOVERY_DEADLINE_S = 20.0  # first discovery takes ~3 s on loopback
 DOMAIN_ID = os.getpid() % 100 + 1  # 1..100
 TOPIC = f"qgp_transport_test_{os.getpid()}"
 
-PUBLISHER = textwrap.dedent(
-    """
+PUBLISHER = textwrap.dedent("""
     import sys, time
     import rclpy
     from quad_gait_msgs.msg import StepCommand
@@ -49,8 +48,7 @@ PUBLISHER = textwrap.dedent(
     finally:
         node.destroy_node()
         rclpy.shutdown()
-    """
-)
+    """)
 
 
 def wait_for(executor, predicate, timeout_s: float, what: str, on_timeout=lambda: "") -> None:

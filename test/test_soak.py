@@ -7,6 +7,7 @@ growth bound is the full soak's target, 20 MB, which a leak of 0.2 MB or more pe
 breaks.  The mix is seeded and the solves deterministic, so the planner's one-time step (its
 speed-search NLP, built the first time a solve stalls) either happens in every run or in none.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -23,7 +24,9 @@ COMMANDS = 100
 def test_a_short_soak_loses_nothing_and_does_not_grow():
     result = run_soak(COMMANDS, seed=1, progress=None, domain=domain_id(53))
     assert len(result.outcome) == COMMANDS
-    assert result.lost == 0, [k for k, outcome in enumerate(result.outcome) if outcome != "executed"]
+    assert result.lost == 0, [
+        k for k, outcome in enumerate(result.outcome) if outcome != "executed"
+    ]
     assert result.count("executed") == COMMANDS, sorted(set(result.outcome))
     done = np.array(result.done)
     assert done[:, :3].sum() == 0, "no tip, slip or fall"
@@ -35,5 +38,6 @@ def test_a_short_soak_loses_nothing_and_does_not_grow():
         assert result.growth(name) <= GROWTH_TARGET, (
             f"{name}: RSS grew {result.growth(name):.1f} MB after the warm-up; its largest rise, "
             f"{step:.1f} MB after command {after}, is a cache filling if it is most of it "
-            f"(docs/soak.md), a leak if the growth is steady: {result.rss[name]}")
+            f"(docs/soak.md), a leak if the growth is steady: {result.rss[name]}"
+        )
     assert np.isfinite(result.latency).all()

@@ -96,14 +96,17 @@ def test_hulls_are_kept_by_value_not_by_array() -> None:
     not be handed out for the array's new points, and an edited array must get its own hull."""
     points = np.array(UNIT_SQUARE, dtype=float)
     square = SupportPolygon.from_points(points)
-    points[2] = (3.0, 3.0)                       # the same array object, now other points
+    points[2] = (3.0, 3.0)  # the same array object, now other points
     stretched = SupportPolygon.from_points(points)
     assert square.area == pytest.approx(1.0)
-    assert stretched.area == pytest.approx(SupportPolygon(np.array(
-        [(0.0, 0.0), (1.0, 0.0), (3.0, 3.0), (0.0, 1.0)])).area)
-    np.testing.assert_array_equal(SupportPolygon.from_points(UNIT_SQUARE).vertices, square.vertices)
+    assert stretched.area == pytest.approx(
+        SupportPolygon(np.array([(0.0, 0.0), (1.0, 0.0), (3.0, 3.0), (0.0, 1.0)])).area
+    )
+    np.testing.assert_array_equal(
+        SupportPolygon.from_points(UNIT_SQUARE).vertices, square.vertices
+    )
     with pytest.raises(ValueError):
-        square.vertices[0, 0] = 5.0              # what is shared cannot be edited
+        square.vertices[0, 0] = 5.0  # what is shared cannot be edited
     with pytest.raises(ValueError):
         square.edge_halfplanes()[0][0, 0] = 5.0
 
@@ -123,7 +126,9 @@ def test_halfplanes_are_unit_inward_and_match_inside_distance() -> None:
         weights = rng.dirichlet(np.ones(k), size=200)
         inside = weights @ polygon.vertices
         halfplane_min = np.min(inside @ normals.T - offsets, axis=1)
-        np.testing.assert_allclose(halfplane_min, polygon.signed_distance(inside), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            halfplane_min, polygon.signed_distance(inside), rtol=0, atol=1e-12
+        )
         assert np.all(halfplane_min >= -1e-12)
 
 
@@ -165,7 +170,9 @@ def test_single_point_is_degenerate() -> None:
     assert point.signed_distance((4.0, 6.0)) == pytest.approx(-5.0)
     np.testing.assert_allclose(point.centroid, [1.0, 2.0])
     normals, offsets = point.edge_halfplanes()
-    assert np.min(np.array([4.0, 6.0]) @ normals.T - offsets) == pytest.approx(-4.0)  # -max(|dx|, |dy|)
+    assert np.min(np.array([4.0, 6.0]) @ normals.T - offsets) == pytest.approx(
+        -4.0
+    )  # -max(|dx|, |dy|)
 
 
 @pytest.mark.parametrize(
@@ -188,7 +195,9 @@ def test_constructor_rejects_non_convex_or_clockwise_vertices() -> None:
     with pytest.raises(ValueError, match="vertices"):
         SupportPolygon(np.array(UNIT_SQUARE[::-1]))  # clockwise
     with pytest.raises(ValueError, match="vertices"):
-        SupportPolygon(np.array([(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (1.0, 1.0)]))  # collinear vertex
+        SupportPolygon(
+            np.array([(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (1.0, 1.0)])
+        )  # collinear vertex
     with pytest.raises(ValueError, match="vertices"):
         SupportPolygon(np.array([(0.0, 0.0), (0.0, 0.0)]))
 

@@ -6,6 +6,7 @@ too) and along a whole planned trajectory; and ``keypoint_function`` (key points
 joints and their exact rates, reach residuals, knee heights) equals the numeric pipeline
 ``motion.whole_body_motion`` + ``zmp_centroidal`` on the same key points.
 """
+
 from __future__ import annotations
 
 import casadi as ca
@@ -16,7 +17,11 @@ import pytest
 from planning_fixtures import COMMANDS, knee_heights, planner_for, reference_plan, standing
 from quad_gait_planner.gait.crawl import cycle_segments, sample_cycle
 from quad_gait_planner.gait.motion import whole_body_motion
-from quad_gait_planner.planning.symbolic_model import keypoint_function, symbolic_bodies, zmp_function
+from quad_gait_planner.planning.symbolic_model import (
+    keypoint_function,
+    symbolic_bodies,
+    zmp_function,
+)
 from quad_gait_planner.gait.zmp import zmp_centroidal, zmp_trajectory
 
 TOL = 1e-9
@@ -53,17 +58,28 @@ def plan(name):
 @pytest.fixture(scope="module")
 def dense_keypoints(name, plan):
     """The plan's cycle at 1 kHz: key points and the keypoint function's outputs there."""
-    return sample_cycle(cycle_segments(COMMANDS[name], standing(name), plan.sequence, plan.per, plan.yh),
-                        0.0, 1000.0)
+    return sample_cycle(
+        cycle_segments(COMMANDS[name], standing(name), plan.sequence, plan.per, plan.yh),
+        0.0,
+        1000.0,
+    )
 
 
 def _keypoint_outputs(function: ca.Function, sampled) -> dict[str, np.ndarray]:
     """keypoint_function mapped over samples: every output by name, as N x rows."""
     count = len(sampled.time)
-    inputs = [sampled.body_position.T, sampled.body_velocity.T, sampled.body_acceleration.T,
-              sampled.foot_position.reshape(count, 12).T, sampled.foot_velocity.reshape(count, 12).T,
-              sampled.foot_acceleration.reshape(count, 12).T]
-    return {name: np.array(out).T for name, out in zip(function.name_out(), function.map(count).call(inputs))}
+    inputs = [
+        sampled.body_position.T,
+        sampled.body_velocity.T,
+        sampled.body_acceleration.T,
+        sampled.foot_position.reshape(count, 12).T,
+        sampled.foot_velocity.reshape(count, 12).T,
+        sampled.foot_acceleration.reshape(count, 12).T,
+    ]
+    return {
+        name: np.array(out).T
+        for name, out in zip(function.name_out(), function.map(count).call(inputs))
+    }
 
 
 def _random_state(robot, random_q, rng, scale: float = 1.0):
@@ -113,7 +129,9 @@ def test_symbolic_bodies_match_pinocchio_kinematics(planner, random_q) -> None:
     """Joint placements, body COM positions, angular velocities and accelerations (world)."""
     robot = planner.robot
     model = robot.model
-    q_sym, v_sym, a_sym = (ca.SX.sym(n, size) for n, size in (("q", model.nq), ("v", model.nv), ("a", model.nv)))
+    q_sym, v_sym, a_sym = (
+        ca.SX.sym(n, size) for n, size in (("q", model.nq), ("v", model.nv), ("a", model.nv))
+    )
     placements, bodies = symbolic_bodies(robot, q_sym, v_sym, a_sym)
     outputs = [ca.vertcat(ca.reshape(R, 9, 1), p) for R, p in placements[1:]]
     outputs += [ca.vertcat(b.position, b.omega, b.alpha, b.acceleration) for b in bodies]
@@ -126,7 +144,9 @@ def test_symbolic_bodies_match_pinocchio_kinematics(planner, random_q) -> None:
         pin.forwardKinematics(model, data, q, v, a)
         for joint in range(1, model.njoints):
             placement = data.oMi[joint]
-            np.testing.assert_allclose(values[:9, joint - 1], placement.rotation.ravel(order="F"), atol=TOL)
+            np.testing.assert_allclose(
+                values[:9, joint - 1], placement.rotation.ravel(order="F"), atol=TOL
+            )
             np.testing.assert_allclose(values[9:12, joint - 1], placement.translation, atol=TOL)
             body = values[:, model.njoints - 2 + joint]
             lever = model.inertias[joint].lever
@@ -135,8 +155,11 @@ def test_symbolic_bodies_match_pinocchio_kinematics(planner, random_q) -> None:
             np.testing.assert_allclose(body[3:6], rotation @ data.v[joint].angular, atol=TOL)
             np.testing.assert_allclose(body[6:9], rotation @ data.a[joint].angular, atol=TOL)
             point_velocity = data.v[joint].linear + np.cross(data.v[joint].angular, lever)
-            point_acceleration = (data.a[joint].linear + np.cross(data.a[joint].angular, lever)
-                                  + np.cross(data.v[joint].angular, point_velocity))
+            point_acceleration = (
+                data.a[joint].linear
+                + np.cross(data.a[joint].angular, lever)
+                + np.cross(data.v[joint].angular, point_velocity)
+            )
             np.testing.assert_allclose(body[9:12], rotation @ point_acceleration, atol=1e-8)
 
 
@@ -153,7 +176,9 @@ def test_symbolic_zmp_along_a_planned_trajectory(planner, zmp_of, plan) -> None:
 
 
 # --- keypoint_function ---------------------------------------------------------------------------
-def test_keypoint_function_equals_the_numeric_pipeline(planner, keypoints_of, dense_keypoints) -> None:
+def test_keypoint_function_equals_the_numeric_pipeline(
+    planner, keypoints_of, dense_keypoints
+) -> None:
     """zmp, joints, joint_velocities, joint_accelerations against whole_body_motion + pinocchio."""
     robot = planner.robot
     sampled = dense_keypoints
@@ -162,18 +187,31 @@ def test_keypoint_function_equals_the_numeric_pipeline(planner, keypoints_of, de
     rates, accelerations = outputs["joint_velocities"], outputs["joint_accelerations"]
     # A family's output is the quantity it bounds: the joint limits' are the joints themselves.
     np.testing.assert_array_equal(outputs["joint_limits"], joints)
-    motion = whole_body_motion(robot, planner.geometries, sampled.time, sampled.body_position,
-                               sampled.body_velocity, sampled.body_acceleration, sampled.foot_position,
-                               sampled.foot_velocity, sampled.foot_acceleration)
+    motion = whole_body_motion(
+        robot,
+        planner.geometries,
+        sampled.time,
+        sampled.body_position,
+        sampled.body_velocity,
+        sampled.body_acceleration,
+        sampled.foot_position,
+        sampled.foot_velocity,
+        sampled.foot_acceleration,
+    )
     joint_q, joint_v = robot.joint_q_indices(), robot.joint_v_indices()
     np.testing.assert_allclose(joints, motion.q[:, joint_q], rtol=0, atol=TOL)
     # Rates and accelerations relative to their peak (the swing leg's knee reaches hundreds of
     # rad/s^2 near full extension on the default robot).
-    for name, symbolic, numeric in (("joint_velocities", rates, motion.v[:, joint_v]),
-                                    ("joint_accelerations", accelerations, motion.a[:, joint_v])):
-        np.testing.assert_allclose(symbolic, numeric, rtol=0, atol=TOL * max(1.0, np.abs(numeric).max()),
-                                   err_msg=name)
-    np.testing.assert_allclose(zmp, zmp_trajectory(robot, motion.q, motion.v, motion.a), rtol=0, atol=TOL)
+    for name, symbolic, numeric in (
+        ("joint_velocities", rates, motion.v[:, joint_v]),
+        ("joint_accelerations", accelerations, motion.a[:, joint_v]),
+    ):
+        np.testing.assert_allclose(
+            symbolic, numeric, rtol=0, atol=TOL * max(1.0, np.abs(numeric).max()), err_msg=name
+        )
+    np.testing.assert_allclose(
+        zmp, zmp_trajectory(robot, motion.q, motion.v, motion.a), rtol=0, atol=TOL
+    )
     # The key points drive the base directly: level body at the body key point.
     np.testing.assert_array_equal(motion.q[:, :3], sampled.body_position)
 
@@ -199,14 +237,16 @@ def test_reach_residuals_hold_along_a_valid_plan(planner, keypoints_of, dense_ke
     outputs = _keypoint_outputs(keypoints_of, dense_keypoints)
     joints, reach, knee = outputs["joints"], outputs["reach"], outputs["knee_clearance"]
     np.testing.assert_array_equal(outputs["reach_residuals"], reach)
-    assert outputs["swing_clearance"].min() >= 0.0          # no foot below the ground
+    assert outputs["swing_clearance"].min() >= 0.0  # no foot below the ground
     options = planner.config.nlp
     assert reach.min() >= 0.0
     knee_angle_residuals = reach[:, [k for k in range(12) if k % 3]]
     assert knee_angle_residuals.min() >= options.reach_margin - 1e-6
     assert knee.min() >= options.knee_clearance - 1e-6
     robot = planner.robot
-    assert np.all(joints >= robot.lower_limit - 1e-9) and np.all(joints <= robot.upper_limit + 1e-9)
+    assert np.all(joints >= robot.lower_limit - 1e-9) and np.all(
+        joints <= robot.upper_limit + 1e-9
+    )
 
 
 def test_reach_residual_goes_negative_out_of_reach(name, keypoints_of) -> None:
@@ -215,8 +255,16 @@ def test_reach_residual_goes_negative_out_of_reach(name, keypoints_of) -> None:
     feet = np.array(state.feet, dtype=float)
     feet[0, 2] -= 1.0
     zero3, zero12 = np.zeros(3), np.zeros(12)
-    outputs = keypoints_of.call(dict(body_p=state.body_position, body_v=zero3, body_a=zero3, feet_p=feet.ravel(),
-                                     feet_v=zero12, feet_a=zero12))
+    outputs = keypoints_of.call(
+        dict(
+            body_p=state.body_position,
+            body_v=zero3,
+            body_a=zero3,
+            feet_p=feet.ravel(),
+            feet_v=zero12,
+            feet_a=zero12,
+        )
+    )
     reach = np.array(outputs["reach"]).ravel()
     assert reach[:3].min() < 0.0
     assert reach[3:].min() > 0.0

@@ -1,6 +1,7 @@
 """The joint trajectory's points: the quintic through the kept samples, interpolated as the plant
 does (``JointTrajectoryTarget.sample``), stays within the tolerance of every sample; and the
 quintic's weights (``quintic.basis``) agree with its coefficients and with finite differences."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -22,20 +23,31 @@ COMMANDS = {"default": StepCommand(0.2, 0.05, 0.05), "solo12": StepCommand(0.1, 
 def misses(time, positions, velocities, accelerations, rows):
     """The largest miss (angle, rate, acceleration) at every sample of the plant's quintic
     through the samples ``rows``."""
-    target = JointTrajectoryTarget(time[rows], tuple(f"j{k}" for k in range(positions.shape[1])),
-                                   positions[rows], velocities[rows], accelerations[rows])
-    return tuple(float(np.abs(value - exact).max())
-                 for value, exact in zip(target.sample(time)[:3], (positions, velocities, accelerations)))
+    target = JointTrajectoryTarget(
+        time[rows],
+        tuple(f"j{k}" for k in range(positions.shape[1])),
+        positions[rows],
+        velocities[rows],
+        accelerations[rows],
+    )
+    return tuple(
+        float(np.abs(value - exact).max())
+        for value, exact in zip(target.sample(time)[:3], (positions, velocities, accelerations))
+    )
 
 
 def test_basis_weights_are_the_quintics_values_and_derivatives() -> None:
     rng = np.random.default_rng(0)
     h = 0.037
-    ends = rng.normal(size=(6, 3))                       # p0, v0, a0, p1, v1, a1 of 3 joints
+    ends = rng.normal(size=(6, 3))  # p0, v0, a0, p1, v1, a1 of 3 joints
     c = quintic.coefficients(np.full((1, 1), h), *(row[None] for row in ends))
     s = np.linspace(0.0, 1.0, 11)[:, None]
-    expected = quintic.evaluate(ends[0][None], tuple(np.repeat(k, 11, axis=0) for k in c), np.full((11, 1), h), s)
-    conditions = np.stack([ends[0], h * ends[1], h * h * ends[2], ends[3], h * ends[4], h * h * ends[5]])
+    expected = quintic.evaluate(
+        ends[0][None], tuple(np.repeat(k, 11, axis=0) for k in c), np.full((11, 1), h), s
+    )
+    conditions = np.stack(
+        [ends[0], h * ends[1], h * h * ends[2], ends[3], h * ends[4], h * h * ends[5]]
+    )
     value, first, second = quintic.basis(s[:, 0])
     for got, scale, want in zip((value, first, second), (1.0, h, h * h), expected):
         np.testing.assert_allclose(got @ conditions / scale, want, atol=1e-9)
@@ -60,10 +72,12 @@ def test_points_keep_the_planned_motion_within_tolerance(robot) -> None:
     assert rows[0] == 0 and rows[-1] == len(time) - 1 and np.all(np.diff(rows) > 0)
     assert np.diff(time[rows]).max() <= 0.1 + 1e-9
     assert all(miss <= limit for miss, limit in zip(misses(time, *motion, rows), TOLERANCE))
-    assert len(rows) < len(plan.motion.time) / 4             # measured: 80 of 4001 samples (401 at 100 Hz)
+    assert len(rows) < len(plan.motion.time) / 4  # measured: 80 of 4001 samples (401 at 100 Hz)
     # What the planner publishes: those samples of its own motion, over the plan's span.
     np.testing.assert_array_equal(plan.trajectory.time, time[rows])
-    np.testing.assert_array_equal(plan.trajectory.q[:, planner.robot.joint_q_indices()], dense.joints[rows])
+    np.testing.assert_array_equal(
+        plan.trajectory.q[:, planner.robot.joint_q_indices()], dense.joints[rows]
+    )
     # Each tolerance binds on its own: a tighter one keeps more samples.
     for which in range(3):
         tighter = list(TOLERANCE)
@@ -74,15 +88,22 @@ def test_points_keep_the_planned_motion_within_tolerance(robot) -> None:
 def test_a_quintic_motion_keeps_the_spacing_grid_and_a_bump_gets_points_of_its_own() -> None:
     time = np.linspace(0.0, 2.0, 2001)
     polynomial = np.polynomial.Polynomial([0.1, -0.3, 0.2, 0.05, -0.02, 0.004])
-    motion = [np.column_stack([polynomial.deriv(order)(time) if order else polynomial(time)] * 2)
-              for order in range(3)]
+    motion = [
+        np.column_stack([polynomial.deriv(order)(time) if order else polynomial(time)] * 2)
+        for order in range(3)
+    ]
     rows = quintic_points(time, *motion, TOLERANCE, 0.1)
-    np.testing.assert_array_equal(rows, np.arange(0, 2001, 100))      # a quintic is interpolated exactly
+    np.testing.assert_array_equal(
+        rows, np.arange(0, 2001, 100)
+    )  # a quintic is interpolated exactly
     # A narrow bump (20 ms wide) in one joint at t = 1.23 s: the extra points are all beside it.
     width, centre = 0.01, 1.23
-    bump = [np.exp(-((time - centre) / width) ** 2),
-            -2 * (time - centre) / width ** 2 * np.exp(-((time - centre) / width) ** 2),
-            (4 * (time - centre) ** 2 / width ** 4 - 2 / width ** 2) * np.exp(-((time - centre) / width) ** 2)]
+    bump = [
+        np.exp(-(((time - centre) / width) ** 2)),
+        -2 * (time - centre) / width**2 * np.exp(-(((time - centre) / width) ** 2)),
+        (4 * (time - centre) ** 2 / width**4 - 2 / width**2)
+        * np.exp(-(((time - centre) / width) ** 2)),
+    ]
     for order in range(3):
         motion[order][:, 1] += 1e-3 * bump[order]
     bumped = quintic_points(time, *motion, TOLERANCE, 0.1)
@@ -92,10 +113,12 @@ def test_a_quintic_motion_keeps_the_spacing_grid_and_a_bump_gets_points_of_its_o
 
 
 def test_an_uneven_last_step_is_kept_at_both_ends() -> None:
-    time = np.append(np.arange(0.0, 0.3, 0.001), 0.2994)              # the cycle's end off the grid
-    motion = [np.column_stack([np.sin(3 * time), np.cos(2 * time)]),
-              np.column_stack([3 * np.cos(3 * time), -2 * np.sin(2 * time)]),
-              np.column_stack([-9 * np.sin(3 * time), -4 * np.cos(2 * time)])]
+    time = np.append(np.arange(0.0, 0.3, 0.001), 0.2994)  # the cycle's end off the grid
+    motion = [
+        np.column_stack([np.sin(3 * time), np.cos(2 * time)]),
+        np.column_stack([3 * np.cos(3 * time), -2 * np.sin(2 * time)]),
+        np.column_stack([-9 * np.sin(3 * time), -4 * np.cos(2 * time)]),
+    ]
     rows = quintic_points(time, *motion, TOLERANCE, 0.1)
     assert {len(time) - 2, len(time) - 1} <= set(rows.tolist())
     assert all(miss <= limit for miss, limit in zip(misses(time, *motion, rows), TOLERANCE))
@@ -122,16 +145,40 @@ def test_the_plant_executes_the_points_as_it_executes_every_output_sample(robot)
         plan = planner.plan(COMMANDS[robot], GaitState.standing(planner.robot))
         start, trajectory = plan.motion.time[0], plan.trajectory
         joints_q, joints_v = planner.robot.joint_q_indices(), planner.robot.joint_v_indices()
-        target = JointTrajectoryTarget(trajectory.time - start, tuple(planner.robot.joint_names),
-                                       trajectory.q[:, joints_q], trajectory.v[:, joints_v], trajectory.a[:, joints_v])
-        schedule = PlanSchedule(plan.motion.time - start, plan.motion.q[:, :7], plan.samples.stance)
+        target = JointTrajectoryTarget(
+            trajectory.time - start,
+            tuple(planner.robot.joint_names),
+            trajectory.q[:, joints_q],
+            trajectory.v[:, joints_v],
+            trajectory.a[:, joints_v],
+        )
+        schedule = PlanSchedule(
+            plan.motion.time - start, plan.motion.q[:, :7], plan.samples.stance
+        )
         config = PlantConfig(kp=default_gains(planner.robot)[0].tolist())
-        execution = Execution.prepare(QueuedTrajectory(target, 0.0, None, 0.0), schedule, "", planner.robot,
-                                      "plan", 0.0, 0.0, config, 0.0)
-        assert execution.note == "contact schedule and inverse-dynamics feed-forward of its gait_plan"
-        report = PlantSimulator(planner.robot, config).run(execution.target, execution.schedule,
-                                                           initial_q=plan.motion.q[0], initial_v=plan.motion.v[0])
+        execution = Execution.prepare(
+            QueuedTrajectory(target, 0.0, None, 0.0),
+            schedule,
+            "",
+            planner.robot,
+            "plan",
+            0.0,
+            0.0,
+            config,
+            0.0,
+        )
+        assert (
+            execution.note == "contact schedule and inverse-dynamics feed-forward of its gait_plan"
+        )
+        report = PlantSimulator(planner.robot, config).run(
+            execution.target,
+            execution.schedule,
+            initial_q=plan.motion.q[0],
+            initial_v=plan.motion.v[0],
+        )
         assert not report.events_of("tip", "slip", "fall")
         executed[points] = report.q
     assert len(executed["uniform"]) == len(executed["adaptive"])
-    assert np.abs(executed["uniform"][:, 7:] - executed["adaptive"][:, 7:]).max() < 1e-4   # measured: 3e-5 rad
+    assert (
+        np.abs(executed["uniform"][:, 7:] - executed["adaptive"][:, 7:]).max() < 1e-4
+    )  # measured: 3e-5 rad

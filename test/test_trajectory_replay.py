@@ -3,6 +3,7 @@
 No crocoddyl needed: a solution is built here with crocoddyl's conventions (symplectic Euler
 knots with held controls, a zero-duration impulse knot at a touchdown) on the default robot.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -11,11 +12,15 @@ import pytest
 from quad_gait_planner.sim.config import PlantConfig
 from quad_gait_planner.sim.simulator import PlantSimulator
 from quad_gait_planner.model.robot_model import load_robot
-from quad_gait_planner.evaluation.trajectory_replay import (ShootingSolution, hold_controls, knot_motion,
-                                                 replay_trajectory)
+from quad_gait_planner.evaluation.trajectory_replay import (
+    ShootingSolution,
+    hold_controls,
+    knot_motion,
+    replay_trajectory,
+)
 
 DT = 0.01
-IMPULSE = 4          # knot index of the impulse
+IMPULSE = 4  # knot index of the impulse
 KNOTS = 9
 ALPHA = np.linspace(-0.5, 0.6, 12)  # [rad/s^2] the joints' constant acceleration
 
@@ -35,12 +40,12 @@ def synthetic(robot, alpha=ALPHA):
     for k in range(KNOTS):
         x = x.copy()
         if k == IMPULSE:
-            x[nq + 6:] *= 0.5
+            x[nq + 6 :] *= 0.5
             dt.append(0.0)
             impulse.append(True)
         else:
-            x[nq + 6:] += DT * alpha
-            x[7:nq] += DT * x[nq + 6:]
+            x[nq + 6 :] += DT * alpha
+            x[7:nq] += DT * x[nq + 6 :]
             dt.append(DT)
             impulse.append(False)
         xs.append(x)
@@ -48,8 +53,9 @@ def synthetic(robot, alpha=ALPHA):
     us[IMPULSE] = np.nan
     contact = np.ones((KNOTS, 4), dtype=bool)
     contact[:IMPULSE, 3] = False  # rh swings until the impact
-    return ShootingSolution(np.array(xs), us, np.array(dt), np.array(impulse), contact,
-                            np.ones(4, dtype=bool))
+    return ShootingSolution(
+        np.array(xs), us, np.array(dt), np.array(impulse), contact, np.ones(4, dtype=bool)
+    )
 
 
 def test_knot_motion_drops_the_pre_impact_state_and_recovers_the_acceleration(robot):
@@ -97,7 +103,9 @@ def test_replay_with_controls_hands_the_plant_the_held_torques(robot):
     np.testing.assert_allclose(efforts[:, 0], knot_of_step, atol=1e-9)
     # Positions pass through the knots (Hermite interpolation), in the robot's joint order.
     at_knots = np.searchsorted(target.time, motion.time - 1e-9)
-    np.testing.assert_allclose(target.positions[at_knots], motion.q[:, robot.joint_q_indices()], atol=1e-12)
+    np.testing.assert_allclose(
+        target.positions[at_knots], motion.q[:, robot.joint_q_indices()], atol=1e-12
+    )
     assert schedule.stance_at(np.array([0.015]))[0].tolist() == [True, True, True, False]
 
 
@@ -107,9 +115,14 @@ def test_replay_with_inverse_dynamics_holds_a_standing_robot(robot):
     model = robot.model
     x = np.concatenate([robot.q_standing, np.zeros(model.nv)])
     knots = 20
-    solution = ShootingSolution(np.tile(x, (knots + 1, 1)), np.zeros((knots, 12)), np.full(knots, DT),
-                                np.zeros(knots, dtype=bool), np.ones((knots, 4), dtype=bool),
-                                np.ones(4, dtype=bool))
+    solution = ShootingSolution(
+        np.tile(x, (knots + 1, 1)),
+        np.zeros((knots, 12)),
+        np.full(knots, DT),
+        np.zeros(knots, dtype=bool),
+        np.ones((knots, 4), dtype=bool),
+        np.ones(4, dtype=bool),
+    )
     target, schedule, _ = replay_trajectory(robot, solution, "inverse_dynamics")
     assert target.efforts is not None and np.abs(target.efforts).max() > 0.1  # gravity is carried
     report = PlantSimulator(robot, PlantConfig()).run(target, schedule, initial_q=robot.q_standing)
@@ -126,14 +139,17 @@ def test_bad_solutions_are_rejected_with_the_field_named(robot):
     with pytest.raises(ValueError, match="dt: knot 4"):
         ShootingSolution(good.xs, good.us, dt, good.impulse, good.contact, good.terminal_contact)
     with pytest.raises(ValueError, match="xs"):
-        ShootingSolution(good.xs[:-1], good.us, good.dt, good.impulse, good.contact, good.terminal_contact)
+        ShootingSolution(
+            good.xs[:-1], good.us, good.dt, good.impulse, good.contact, good.terminal_contact
+        )
     us = good.us.copy()
     us[0, 0] = np.nan
     with pytest.raises(ValueError, match="us"):
         ShootingSolution(good.xs, us, good.dt, good.impulse, good.contact, good.terminal_contact)
     with pytest.raises(ValueError, match="feedforward"):
         replay_trajectory(robot, good, "pd_only")
-    wrong = ShootingSolution(good.xs[:, :-1], good.us, good.dt, good.impulse, good.contact,
-                             good.terminal_contact)
+    wrong = ShootingSolution(
+        good.xs[:, :-1], good.us, good.dt, good.impulse, good.contact, good.terminal_contact
+    )
     with pytest.raises(ValueError, match="xs: 36 columns"):
         replay_trajectory(robot, wrong)

@@ -11,6 +11,7 @@ package that viser brings), not by a test tool whose browser download would need
 The test skips only when chromium is not installed (``scripts/install_chromium.sh``, run by
 ``make test``, installs it where it can).  Every wait has a deadline.
 """
+
 from __future__ import annotations
 
 import base64
@@ -30,9 +31,11 @@ from PIL import Image
 
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 if not (os.path.isfile(CHROMIUM) and os.access(CHROMIUM, os.X_OK)):
-    pytest.skip(f"{CHROMIUM} is not installed (Debian package chromium; scripts/install_chromium.sh installs it "
-                "when it can, and says why not in log/chromium-install.log): the browser test cannot run",
-                allow_module_level=True)
+    pytest.skip(
+        f"{CHROMIUM} is not installed (Debian package chromium; scripts/install_chromium.sh installs it "
+        "when it can, and says why not in log/chromium-install.log): the browser test cannot run",
+        allow_module_level=True,
+    )
 
 from quad_gait_msgs.msg import PlantStatus, StepCommand  # noqa: E402
 from rclpy.qos import QoSProfile, ReliabilityPolicy  # noqa: E402
@@ -45,20 +48,32 @@ pytestmark = [pytest.mark.ros, pytest.mark.browser]
 
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 COMMAND = (0.2, 0.05, 0.05)  # length [m], height [m], speed [m/s]: the default robot's reference
-READY_TIMEOUT = 300.0        # [s] the planner's first start on a machine compiles its C code
-WALK_TIMEOUT = 120.0         # [s] one command planned, executed and shown
-PAGE_TIMEOUT = 30.0          # [s] chromium up, the page loaded and connected
-SETTLE_TIMEOUT = 10.0        # [s] for the page to stop changing after the notice is dismissed
-WIDTH, HEIGHT = 1280, 800    # [px] the browser's viewport
-STATUS = (r"base x = (-?\d+\.\d+) m, y = (-?\d+\.\d+) m, z = (-?\d+\.\d+) m.*?"
-          r"points: planned zmp (\d+), measured zmp (\d+), body path (\d+)")
+READY_TIMEOUT = 300.0  # [s] the planner's first start on a machine compiles its C code
+WALK_TIMEOUT = 120.0  # [s] one command planned, executed and shown
+PAGE_TIMEOUT = 30.0  # [s] chromium up, the page loaded and connected
+SETTLE_TIMEOUT = 10.0  # [s] for the page to stop changing after the notice is dismissed
+WIDTH, HEIGHT = 1280, 800  # [px] the browser's viewport
+STATUS = (
+    r"base x = (-?\d+\.\d+) m, y = (-?\d+\.\d+) m, z = (-?\d+\.\d+) m.*?"
+    r"points: planned zmp (\d+), measured zmp (\d+), body path (\d+)"
+)
 """The numbers of the viewer's status panel (LiveView.status_text)."""
 # Off the network for good: without these flags chromium keeps trying to reach Google's hosts.
 # SwiftShader: software WebGL (no GPU here); Chromium wants the opt-in since it deprecated the
 # silent fallback.
-CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--use-angle=swiftshader", "--enable-unsafe-swiftshader", f"--window-size={WIDTH},{HEIGHT}")
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--use-angle=swiftshader",
+    "--enable-unsafe-swiftshader",
+    f"--window-size={WIDTH},{HEIGHT}",
+)
 
 
 class Browser:
@@ -69,26 +84,46 @@ class Browser:
 
         self.profile = tempfile.mkdtemp(prefix="viewer-chromium-")
         self.log = open(os.path.join(self.profile, "chromium.log"), "w")
-        self.process = subprocess.Popen([CHROMIUM, *CHROMIUM_FLAGS, f"--user-data-dir={self.profile}",
-                                         "--remote-debugging-port=0", "about:blank"],
-                                        stdout=self.log, stderr=subprocess.STDOUT)
+        self.process = subprocess.Popen(
+            [
+                CHROMIUM,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={self.profile}",
+                "--remote-debugging-port=0",
+                "about:blank",
+            ],
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
+        )
         # Chromium writes the port it chose into the profile once it listens.
-        active, deadline = os.path.join(self.profile, "DevToolsActivePort"), time.monotonic() + timeout
+        active, deadline = (
+            os.path.join(self.profile, "DevToolsActivePort"),
+            time.monotonic() + timeout,
+        )
         port = None
         while port is None:
             if self.process.poll() is not None or time.monotonic() > deadline:
                 self.close()
-                pytest.fail(f"chromium did not start its DevTools server within {timeout:.0f} s:\n{self.output()}")
+                pytest.fail(
+                    f"chromium did not start its DevTools server within {timeout:.0f} s:\n{self.output()}"
+                )
             if os.path.exists(active):
                 lines = open(active).read().split()
                 port = lines[0] if lines else None
             time.sleep(0.05)
-        targets = json.load(urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=timeout))
+        targets = json.load(
+            urllib.request.urlopen(f"http://127.0.0.1:{port}/json/list", timeout=timeout)
+        )
         page = next(t for t in targets if t["type"] == "page")
         self.socket = connect(page["webSocketDebuggerUrl"], max_size=None, open_timeout=timeout)
         self.next_id = 0
-        self.call("Emulation.setDeviceMetricsOverride", width=WIDTH, height=HEIGHT, deviceScaleFactor=1,
-                  mobile=False)
+        self.call(
+            "Emulation.setDeviceMetricsOverride",
+            width=WIDTH,
+            height=HEIGHT,
+            deviceScaleFactor=1,
+            mobile=False,
+        )
 
     def output(self) -> str:
         self.log.flush()
@@ -118,13 +153,17 @@ class Browser:
         """Poll the page's text (hidden panels included) until ``pattern`` matches."""
         deadline = time.monotonic() + timeout
         while True:
-            text = self.evaluate("document.body ? document.body.textContent : ''")  # null while loading
+            text = self.evaluate(
+                "document.body ? document.body.textContent : ''"
+            )  # null while loading
             match = re.search(pattern, text or "", re.DOTALL)
             if match:
                 return match
             if time.monotonic() > deadline:
-                pytest.fail(f"timed out after {timeout:.0f} s waiting for {what} in the page; its text "
-                            f"ends:\n{(text or '')[-800:]}")
+                pytest.fail(
+                    f"timed out after {timeout:.0f} s waiting for {what} in the page; its text "
+                    f"ends:\n{(text or '')[-800:]}"
+                )
             time.sleep(0.2)
 
     def wait_for_status(self, predicate, timeout: float, what: str) -> dict:
@@ -138,7 +177,9 @@ class Browser:
             if predicate(values):
                 return values
             if time.monotonic() > deadline:
-                pytest.fail(f"timed out after {timeout:.0f} s waiting for {what}; the page shows {values}")
+                pytest.fail(
+                    f"timed out after {timeout:.0f} s waiting for {what}; the page shows {values}"
+                )
             time.sleep(0.2)
 
     def screenshot(self) -> np.ndarray:
@@ -167,9 +208,11 @@ def colour_pixels(image: np.ndarray, colour: tuple[int, int, int], tolerance: in
 def stack():
     """planner, plant and viewer processes and the test's client, on a private domain."""
     domain = domain_id(41)
-    processes = {"viewer": start_node("viewer", domain, "-p", "port:=0"),
-                 "planner": start_node("planner", domain),
-                 "plant": start_node("plant", domain, "-p", "real_time:=false")}
+    processes = {
+        "viewer": start_node("viewer", domain, "-p", "port:=0"),
+        "planner": start_node("planner", domain),
+        "plant": start_node("plant", domain, "-p", "real_time:=false"),
+    }
     client = make_client(domain, "viewer_browser_test")
     try:
         yield client, processes
@@ -187,7 +230,9 @@ def viewer_url(process, timeout: float) -> str:
         if match:
             return match.group(1)
         if process.poll() is not None or time.monotonic() > deadline:
-            pytest.fail(f"the viewer did not report its address within {timeout:.0f} s:\n{stop_node(process)[-3000:]}")
+            pytest.fail(
+                f"the viewer did not report its address within {timeout:.0f} s:\n{stop_node(process)[-3000:]}"
+            )
         time.sleep(0.1)
 
 
@@ -199,36 +244,57 @@ def test_the_browser_shows_the_robot_walking(stack, tmp_path):
     try:
         browser.call("Page.navigate", url=url)
         # The client's scene tree (in its settings panel) lists the top-level scene nodes.
-        tree = browser.wait_for_text(r"Scene tree(.*?/body_path)", PAGE_TIMEOUT, "the scene tree").group(1)
+        tree = browser.wait_for_text(
+            r"Scene tree(.*?/body_path)", PAGE_TIMEOUT, "the scene tree"
+        ).group(1)
         for name in (n for n in NODE_NAMES if n.count("/") == 1):  # children are folded away
             assert name in tree, f"{name} is not in the client's scene tree: {tree}"
-        browser.wait_for_text(r"robot default at t = -.*?base x = 0\.000 m", PAGE_TIMEOUT,
-                              "the standing robot in the status panel")
+        browser.wait_for_text(
+            r"robot default at t = -.*?base x = 0\.000 m",
+            PAGE_TIMEOUT,
+            "the standing robot in the status panel",
+        )
         page_ready = time.monotonic()
 
         # Now walk: one command, planned, executed by the plant, shown in the open page.
         status = client.collect(PlantStatus, "plant_status")
         commands = client.node.create_publisher(StepCommand, "step_command", RELIABLE)
-        client.wait_for(lambda: commands.get_subscription_count() > 0
-                        and client.node.count_subscribers("joint_trajectory") > 0
-                        and client.node.count_subscribers("contact_state") > 0,
-                        READY_TIMEOUT, "the planner, plant and viewer")
+        client.wait_for(
+            lambda: commands.get_subscription_count() > 0
+            and client.node.count_subscribers("joint_trajectory") > 0
+            and client.node.count_subscribers("contact_state") > 0,
+            READY_TIMEOUT,
+            "the planner, plant and viewer",
+        )
         commanded = time.monotonic()
         length, height, speed = COMMAND
         commands.publish(StepCommand(length=length, height=height, speed=speed))
-        client.wait_for(lambda: any(s.state == "done" for s in status), WALK_TIMEOUT, "the plant's done summary")
+        client.wait_for(
+            lambda: any(s.state == "done" for s in status),
+            WALK_TIMEOUT,
+            "the plant's done summary",
+        )
         done = next(s for s in status if s.state == "done")
         assert (done.tips, done.slips, done.falls) == (0, 0, 0), done.events
         # The viewer redraws at its update_rate: wait until the page shows the whole cycle.
-        shown = browser.wait_for_status(lambda v: v["x"] > 0.9 * length and v["planned"] > 50
-                                        and v["measured"] > 50 and v["path"] > 20,
-                                        WALK_TIMEOUT, "the walked cycle in the status panel")
-        assert shown["x"] == pytest.approx(done.distance, abs=0.03), "the page shows where the plant's robot is"
+        shown = browser.wait_for_status(
+            lambda v: v["x"] > 0.9 * length
+            and v["planned"] > 50
+            and v["measured"] > 50
+            and v["path"] > 20,
+            WALK_TIMEOUT,
+            "the walked cycle in the status panel",
+        )
+        assert shown["x"] == pytest.approx(
+            done.distance, abs=0.03
+        ), "the page shows where the plant's robot is"
         assert shown["z"] == pytest.approx(0.29, abs=0.03), "standing height of the default robot"
 
         # Dismiss viser's "software WebGL" notice, then look at what was rendered.
-        browser.evaluate("document.querySelectorAll('.mantine-Notification-closeButton')"
-                         ".forEach(button => button.click())")
+        browser.evaluate(
+            "document.querySelectorAll('.mantine-Notification-closeButton')"
+            ".forEach(button => button.click())"
+        )
         # The notice's closing fade washes the whole canvas out for a moment (its length varies):
         # look once two screenshots a quarter second apart are the same.
         time.sleep(1.0)
@@ -245,14 +311,24 @@ def test_the_browser_shows_the_robot_walking(stack, tmp_path):
         background = np.all(image >= 245, axis=2)  # white page, light grid
         assert np.mean(~background) > 0.03, f"the screenshot ({shot}) is nearly blank"
         distinct = len(np.unique(image.reshape(-1, 3) // 8, axis=0))
-        assert distinct > 200, f"only {distinct} colour classes in the screenshot ({shot}): nothing rendered?"
-        counts = {name: colour_pixels(image, COLOURS[name]) for name in
-                  ("legs", "planned_zmp", "measured_zmp", "support_polygon", "body_path")}
+        assert (
+            distinct > 200
+        ), f"only {distinct} colour classes in the screenshot ({shot}): nothing rendered?"
+        counts = {
+            name: colour_pixels(image, COLOURS[name])
+            for name in ("legs", "planned_zmp", "measured_zmp", "support_polygon", "body_path")
+        }
         missing = [name for name, count in counts.items() if count < 30]
         assert not missing, f"not drawn (pixels of each colour: {counts}); see {shot}"
-        orange = (image[..., 0].astype(int) - image[..., 2] > 80) & (image[..., 1] > 100) & (image[..., 1] < 220)
+        orange = (
+            (image[..., 0].astype(int) - image[..., 2] > 80)
+            & (image[..., 1] > 100)
+            & (image[..., 1] < 220)
+        )
         assert np.sum(orange) > 2000, f"the see-through orange body is missing; see {shot}"
-        print(f"viewer up in {page_ready - started:.1f} s; walk shown {time.monotonic() - commanded:.1f} s "
-              f"after the command; colour pixels {counts}")
+        print(
+            f"viewer up in {page_ready - started:.1f} s; walk shown {time.monotonic() - commanded:.1f} s "
+            f"after the command; colour pixels {counts}"
+        )
     finally:
         browser.close()

@@ -1,6 +1,7 @@
 """The Zero Moment Point (paper section 4-1): two exact methods, the cart-table approximation,
 hand-checked cases and the batch interface.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -8,8 +9,14 @@ import pinocchio as pin
 import pytest
 
 from quad_gait_planner.gait.motion import whole_body_motion
-from quad_gait_planner.gait.zmp import (link_momentum_rates, zmp_cart_table, zmp_centroidal,
-                                   zmp_from_momentum_rates, zmp_link_sum, zmp_trajectory)
+from quad_gait_planner.gait.zmp import (
+    link_momentum_rates,
+    zmp_cart_table,
+    zmp_centroidal,
+    zmp_from_momentum_rates,
+    zmp_link_sum,
+    zmp_trajectory,
+)
 
 EXACT = (zmp_centroidal, zmp_link_sum)
 
@@ -73,7 +80,9 @@ def test_pure_translation_matches_cart_table(robots, random_q) -> None:
         com = _com(robots, q)
         expected = com[:2] - com[2] * acceleration[:2] / 9.81
         for method in EXACT + (zmp_cart_table,):
-            np.testing.assert_allclose(method(robots, q, np.zeros(nv), a), expected, atol=1e-9, rtol=0)
+            np.testing.assert_allclose(
+                method(robots, q, np.zeros(nv), a), expected, atol=1e-9, rtol=0
+            )
         # The momentum rates themselves, by hand.
         _, linear_rate, angular_rate = link_momentum_rates(robots, q, np.zeros(nv), a)
         mass = robots.total_mass
@@ -93,17 +102,25 @@ def test_cart_table_differs_for_a_swinging_leg(robots) -> None:
 
 
 def test_trajectory_shape_and_per_sample(robots, motion) -> None:
-    functions = {"centroidal": zmp_centroidal, "link_sum": zmp_link_sum, "cart_table": zmp_cart_table}
+    functions = {
+        "centroidal": zmp_centroidal,
+        "link_sum": zmp_link_sum,
+        "cart_table": zmp_cart_table,
+    }
     q_all, v_all, a_all = motion.q[::4], motion.v[::4], motion.a[::4]
     for method, function in functions.items():
         for ground in (0.0, 0.05):
             batch = zmp_trajectory(robots, q_all, v_all, a_all, method, ground)
             assert batch.shape == (len(q_all), 2)
-            single = np.array([function(robots, q, v, a, ground) for q, v, a in zip(q_all, v_all, a_all)])
+            single = np.array(
+                [function(robots, q, v, a, ground) for q, v, a in zip(q_all, v_all, a_all)]
+            )
             np.testing.assert_array_equal(batch, single)
     # The default method is the centroidal one; a single sample (1-d arrays) gives shape (1, 2).
-    np.testing.assert_array_equal(zmp_trajectory(robots, motion.q, motion.v, motion.a),
-                                  zmp_trajectory(robots, motion.q, motion.v, motion.a, "centroidal"))
+    np.testing.assert_array_equal(
+        zmp_trajectory(robots, motion.q, motion.v, motion.a),
+        zmp_trajectory(robots, motion.q, motion.v, motion.a, "centroidal"),
+    )
     one = zmp_trajectory(robots, motion.q[5], motion.v[5], motion.a[5])
     assert one.shape == (1, 2)
 
@@ -130,10 +147,12 @@ def test_momentum_formula_by_hand() -> None:
     y = (M g c_y + dH_x + z_g dP_y) / (M g + dP_z) = (19.62 + 0.3 + 2 z_g) / 101.1.
     """
     args = (10.0, np.array([0.1, 0.2, 0.5]), np.array([1.0, 2.0, 3.0]), np.array([0.3, -0.4, 0.0]))
-    np.testing.assert_allclose(zmp_from_momentum_rates(*args, 0.0, 9.81),
-                               [10.21 / 101.1, 19.92 / 101.1], atol=1e-15)
-    np.testing.assert_allclose(zmp_from_momentum_rates(*args, 0.1, 9.81),
-                               [10.31 / 101.1, 20.12 / 101.1], atol=1e-15)
+    np.testing.assert_allclose(
+        zmp_from_momentum_rates(*args, 0.0, 9.81), [10.21 / 101.1, 19.92 / 101.1], atol=1e-15
+    )
+    np.testing.assert_allclose(
+        zmp_from_momentum_rates(*args, 0.1, 9.81), [10.31 / 101.1, 20.12 / 101.1], atol=1e-15
+    )
     # The moment of the ground reaction about that point has no horizontal component.
     mass, com, linear_rate, angular_rate = args
     for ground in (0.0, 0.1):

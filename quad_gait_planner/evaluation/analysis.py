@@ -18,6 +18,7 @@ cart-table ZMP of the same motion is kept beside it.  Data in, data out: every f
 Units: metres, seconds, radians; world frame (REP 103, y to the left).  Leg names as LEG_NAMES;
 the paper's leg numbers are not used.
 """
+
 from __future__ import annotations
 
 import math
@@ -71,8 +72,12 @@ def periodic_state(robot: RobotModel, command: StepCommand, yh: float) -> GaitSt
     position = standing.body_position.copy()
     position[1] = mid_line + yh
     velocity = np.array([command.length / (4.0 * command.step_duration), 0.0, 0.0])
-    return GaitState(body_position=position, body_velocity=velocity,
-                     body_acceleration=np.zeros(3), feet=standing.feet.copy())
+    return GaitState(
+        body_position=position,
+        body_velocity=velocity,
+        body_acceleration=np.zeros(3),
+        feet=standing.feet.copy(),
+    )
 
 
 def lateral_limit(state: GaitState) -> float:
@@ -154,8 +159,11 @@ class CycleCache:
 
     def _sample(self, per: float, yh: float):
         state = periodic_state(self.planner.robot, self.command, yh)
-        sampled = sample_cycle(cycle_segments(self.command, state, self.planner.config.sequence,
-                                              per, yh), state.time, self.rate)
+        sampled = sample_cycle(
+            cycle_segments(self.command, state, self.planner.config.sequence, per, yh),
+            state.time,
+            self.rate,
+        )
         return state, sampled
 
     def _reachable(self, sampled) -> bool:
@@ -172,7 +180,9 @@ class CycleCache:
         # Checked first: beyond reach the compiled IK gives NaN and evaluate fails on the polygon.
         if not self._reachable(sampled):
             return None
-        sampled, motion, zmp, margin = self.planner.evaluate(self.command, state, per, yh, self.rate)
+        sampled, motion, zmp, margin = self.planner.evaluate(
+            self.command, state, per, yh, self.rate
+        )
         return state, sampled, motion, zmp, margin
 
     def evaluate(self, per: float, yh: float) -> CycleEvaluation:
@@ -188,18 +198,29 @@ class CycleCache:
             robot = self.planner.robot
             mid_line = float(np.mean(np.asarray(state.feet)[:, 1]))
             joints = motion.q[:, robot.joint_q_indices()]
-            excess = float(np.max(np.maximum(robot.lower_limit - joints, joints - robot.upper_limit)))
+            excess = float(
+                np.max(np.maximum(robot.lower_limit - joints, joints - robot.upper_limit))
+            )
             shifting = _shifting_mask(sampled)
             swing = sampled.phase >= 2
-            cart = zmp_trajectory(robot, motion.q[shifting], motion.v[shifting], motion.a[shifting],
-                                  method="cart_table")
+            cart = zmp_trajectory(
+                robot,
+                motion.q[shifting],
+                motion.v[shifting],
+                motion.a[shifting],
+                method="cart_table",
+            )
             result = CycleEvaluation(
-                per=per, yh=yh, reachable=True, joint_excess=excess,
+                per=per,
+                yh=yh,
+                reachable=True,
+                joint_excess=excess,
                 peak_lateral=float(np.max(np.abs(zmp[shifting, 1] - mid_line))),
                 peak_lateral_cart=float(np.max(np.abs(cart[:, 1] - mid_line))),
                 min_shift_margin=float(np.min(margin[shifting])),
                 min_swing_margin=float(np.min(margin[swing])),
-                min_margin=float(np.min(margin)))
+                min_margin=float(np.min(margin)),
+            )
         self._memo[key] = result
         return result
 
@@ -209,17 +230,28 @@ class CycleCache:
         if full is None:
             raise ValueError(f"yh: {yh:.4f} m at per {per:.2f} puts a foot out of reach")
         state, sampled, motion, zmp, margin = full
-        cart = zmp_trajectory(self.planner.robot, motion.q, motion.v, motion.a, method="cart_table")
+        cart = zmp_trajectory(
+            self.planner.robot, motion.q, motion.v, motion.a, method="cart_table"
+        )
         polygons = []
         for step, phase in sorted(set(zip(sampled.step.tolist(), sampled.phase.tolist()))):
             first = int(np.flatnonzero((sampled.step == step) & (sampled.phase == phase))[0])
             points = sampled.foot_position[first][sampled.stance[first]][:, :2]
             polygons.append((step, phase, SupportPolygon.from_points(points).vertices.copy()))
-        return ZmpRoute(per=per, yh=yh, time=sampled.time, zmp=zmp, zmp_cart=cart,
-                        body=sampled.body_position[:, :2].copy(), margin=margin,
-                        step=sampled.step, phase=sampled.phase,
-                        mid_line=float(np.mean(np.asarray(state.feet)[:, 1])), limit=self.limit,
-                        polygons=tuple(polygons))
+        return ZmpRoute(
+            per=per,
+            yh=yh,
+            time=sampled.time,
+            zmp=zmp,
+            zmp_cart=cart,
+            body=sampled.body_position[:, :2].copy(),
+            margin=margin,
+            step=sampled.step,
+            phase=sampled.phase,
+            mid_line=float(np.mean(np.asarray(state.feet)[:, 1])),
+            limit=self.limit,
+            polygons=tuple(polygons),
+        )
 
 
 def _shifting_mask(sampled) -> np.ndarray:
@@ -275,9 +307,16 @@ def peak_line(cycles: CycleCache, per: float, yhs: Sequence[float]) -> PeakLine:
         raise ValueError(f"yhs: fewer than two reachable yh at per {per}")
     slope, r2 = _line_through_origin(x[ok], peak[ok])
     slope_cart, r2_cart = _line_through_origin(x[ok], cart[ok])
-    return PeakLine(per=float(per), yh=tuple(map(float, x)), peak=tuple(map(float, peak)),
-                    peak_cart=tuple(map(float, cart)), slope=slope, r2=r2,
-                    slope_cart=slope_cart, r2_cart=r2_cart)
+    return PeakLine(
+        per=float(per),
+        yh=tuple(map(float, x)),
+        peak=tuple(map(float, peak)),
+        peak_cart=tuple(map(float, cart)),
+        slope=slope,
+        r2=r2,
+        slope_cart=slope_cart,
+        r2_cart=r2_cart,
+    )
 
 
 # --- (b) the fit of eq. 20 --------------------------------------------------------------------
@@ -307,8 +346,9 @@ class PeakFit:
         return limit / self.factor(per)
 
 
-PAPER_FIT = PeakFit(a=PAPER_A, b=PAPER_B, r2=math.nan, max_relative_error=math.nan, points=0,
-                    source="paper")
+PAPER_FIT = PeakFit(
+    a=PAPER_A, b=PAPER_B, r2=math.nan, max_relative_error=math.nan, points=0, source="paper"
+)
 
 
 def fit_peak_model(lines: Sequence[PeakLine], source: str = "exact") -> PeakFit:
@@ -326,13 +366,20 @@ def fit_peak_model(lines: Sequence[PeakLine], source: str = "exact") -> PeakFit:
     (a, b), *_ = np.linalg.lstsq(matrix, target, rcond=None)
     fitted = matrix @ np.array([a, b])
     r2 = 1.0 - float(np.sum((target - fitted) ** 2)) / float(np.sum((target - target.mean()) ** 2))
-    return PeakFit(a=float(a), b=float(b), r2=r2,
-                   max_relative_error=float(np.max(np.abs(fitted - target) / target)),
-                   points=len(values), source=source)
+    return PeakFit(
+        a=float(a),
+        b=float(b),
+        r2=r2,
+        max_relative_error=float(np.max(np.abs(fitted - target) / target)),
+        points=len(values),
+        source=source,
+    )
 
 
 # --- (c)-(e) limits on yh and the feasible window ----------------------------------------------
-def _bisect(predicate: Callable[[float], bool], good: float, bad: float, tolerance: float) -> float:
+def _bisect(
+    predicate: Callable[[float], bool], good: float, bad: float, tolerance: float
+) -> float:
     """The boundary between ``good`` (predicate true) and ``bad`` (false), to ``tolerance``;
     returns the last good value."""
     while abs(bad - good) > tolerance:
@@ -341,7 +388,9 @@ def _bisect(predicate: Callable[[float], bool], good: float, bad: float, toleran
     return good
 
 
-def kinematic_limit(cycles: CycleCache, per: float, upper: float, tolerance: float = 1e-4) -> float:
+def kinematic_limit(
+    cycles: CycleCache, per: float, upper: float, tolerance: float = 1e-4
+) -> float:
     """Largest yh [m] in [0, upper] with every foot reachable and every joint within its limits
     over the cycle (assumes one boundary; 0 if even yh = 0 fails)."""
     feasible = lambda yh: cycles.evaluate(per, yh).kinematic_ok  # noqa: E731
@@ -370,8 +419,14 @@ class SwingLimits:
     best_yh: float
 
 
-def swing_limits(cycles: CycleCache, per: float, margins: Sequence[float], upper: float,
-                 scan_points: int = 21, tolerance: float = 1e-4) -> tuple[SwingLimits, ...]:
+def swing_limits(
+    cycles: CycleCache,
+    per: float,
+    margins: Sequence[float],
+    upper: float,
+    scan_points: int = 21,
+    tolerance: float = 1e-4,
+) -> tuple[SwingLimits, ...]:
     """Smallest (and largest) yh [m] in [0, upper] keeping the swing-phase margin >= each margin.
 
     A scan of ``scan_points`` yh brackets the boundaries, then bisection on the evaluated margin
@@ -384,17 +439,31 @@ def swing_limits(cycles: CycleCache, per: float, margins: Sequence[float], upper
     results = []
     for margin in margins:
         ok = swing >= margin
-        predicate = lambda yh, m=margin: cycles.evaluate(per, yh).min_swing_margin >= m  # noqa: E731
+        predicate = (
+            lambda yh, m=margin: cycles.evaluate(per, yh).min_swing_margin >= m
+        )  # noqa: E731
         if not ok.any():
             low = high = math.nan
         else:
             first, last = int(np.argmax(ok)), len(ok) - 1 - int(np.argmax(ok[::-1]))
-            low = 0.0 if first == 0 else _bisect(predicate, grid[first], grid[first - 1], tolerance)
-            high = (grid[last] if last == len(grid) - 1
-                    else _bisect(predicate, grid[last], grid[last + 1], tolerance))
-        results.append(SwingLimits(per=float(per), margin=float(margin), min_yh=float(low),
-                                   upper_yh=float(high), best_margin=float(swing[best]),
-                                   best_yh=float(grid[best])))
+            low = (
+                0.0 if first == 0 else _bisect(predicate, grid[first], grid[first - 1], tolerance)
+            )
+            high = (
+                grid[last]
+                if last == len(grid) - 1
+                else _bisect(predicate, grid[last], grid[last + 1], tolerance)
+            )
+        results.append(
+            SwingLimits(
+                per=float(per),
+                margin=float(margin),
+                min_yh=float(low),
+                upper_yh=float(high),
+                best_margin=float(swing[best]),
+                best_yh=float(grid[best]),
+            )
+        )
     return tuple(results)
 
 
@@ -448,19 +517,32 @@ class PerAnalysis:
     kinematic_yh: float
 
 
-def analyze_per(cycles: CycleCache, per: float, yhs: Sequence[float], margins: Sequence[float],
-                fit: Optional[PeakFit] = None, scan_points: int = 21,
-                tolerance: float = 1e-4) -> PerAnalysis:
+def analyze_per(
+    cycles: CycleCache,
+    per: float,
+    yhs: Sequence[float],
+    margins: Sequence[float],
+    fit: Optional[PeakFit] = None,
+    scan_points: int = 21,
+    tolerance: float = 1e-4,
+) -> PerAnalysis:
     """(a), (c), (d) and (e) at one per; the fitted max yh is NaN without ``fit``."""
     line = peak_line(cycles, per, yhs)
     kinematic = kinematic_limit(cycles, per, cycles.limit, tolerance)
     swing = swing_limits(cycles, per, margins, kinematic, scan_points, tolerance)
     windows = tuple(
-        FeasibleWindow(per=float(per), margin=float(m), limit=cycles.limit - m,
-                       max_yh=(cycles.limit - m) / line.slope,
-                       max_yh_fit=float(fit.max_yh(cycles.limit - m, per)) if fit else math.nan,
-                       min_yh=s.min_yh, swing_upper_yh=s.upper_yh, kinematic_yh=kinematic)
-        for m, s in zip(margins, swing))
+        FeasibleWindow(
+            per=float(per),
+            margin=float(m),
+            limit=cycles.limit - m,
+            max_yh=(cycles.limit - m) / line.slope,
+            max_yh_fit=float(fit.max_yh(cycles.limit - m, per)) if fit else math.nan,
+            min_yh=s.min_yh,
+            swing_upper_yh=s.upper_yh,
+            kinematic_yh=kinematic,
+        )
+        for m, s in zip(margins, swing)
+    )
     return PerAnalysis(line=line, windows=windows, swing=swing, kinematic_yh=kinematic)
 
 
@@ -484,24 +566,45 @@ class NlpCheck:
     inside: tuple[bool, ...] = ()
 
 
-def nlp_check(cycles: CycleCache, yhs: Sequence[float], margins: Sequence[float], fit: PeakFit,
-              scan_points: int = 21, tolerance: float = 1e-4) -> NlpCheck:
+def nlp_check(
+    cycles: CycleCache,
+    yhs: Sequence[float],
+    margins: Sequence[float],
+    fit: PeakFit,
+    scan_points: int = 21,
+    tolerance: float = 1e-4,
+) -> NlpCheck:
     """Plan the command and test the solution's (per, yh) against our window at that per."""
     planner = cycles.planner
     started = time.perf_counter()
     plan = planner.plan(cycles.command, GaitState.standing(planner.robot))
     elapsed = time.perf_counter() - started
     if not plan.success:
-        return NlpCheck(success=False, reason=plan.reason, per=plan.per, yh=plan.yh,
-                        recheck_margin=plan.recheck_margin, solve_time=elapsed)
+        return NlpCheck(
+            success=False,
+            reason=plan.reason,
+            per=plan.per,
+            yh=plan.yh,
+            recheck_margin=plan.recheck_margin,
+            solve_time=elapsed,
+        )
     at = analyze_per(cycles, plan.per, yhs, margins, fit, scan_points, tolerance)
-    return NlpCheck(success=True, reason=plan.reason, per=plan.per, yh=plan.yh,
-                    recheck_margin=plan.recheck_margin, solve_time=elapsed, windows=at.windows,
-                    inside=tuple(w.contains(plan.yh) for w in at.windows))
+    return NlpCheck(
+        success=True,
+        reason=plan.reason,
+        per=plan.per,
+        yh=plan.yh,
+        recheck_margin=plan.recheck_margin,
+        solve_time=elapsed,
+        windows=at.windows,
+        inside=tuple(w.contains(plan.yh) for w in at.windows),
+    )
 
 
 # --- everything for one robot -----------------------------------------------------------------
-def route_choices(windows: Sequence[FeasibleWindow], limit: float) -> tuple[tuple[float, float], ...]:
+def route_choices(
+    windows: Sequence[FeasibleWindow], limit: float
+) -> tuple[tuple[float, float], ...]:
     """The (per, yh) of the route plots, like fig. 14-16: per 0.2 at 0.08 and 0.2 of the lateral
     limit (0.02 and 0.05 m on the default robot), per 0.4 in the middle of its window, per 0.8 at
     a third and two thirds of its window.  ``windows``: the windows to use at per 0.4 and 0.8
@@ -566,12 +669,21 @@ def default_yhs(limit: float, count: int = 8) -> tuple[float, ...]:
     return tuple(round(limit * 0.04 * (k + 1), 6) for k in range(count))
 
 
-def analyze_robot(robot: str = "default", command: Optional[StepCommand] = None,
-                  rate: float = 200.0, figure_pers: Sequence[float] = FIGURE_PERS,
-                  curve_pers: Sequence[float] = CURVE_PERS, yhs: Optional[Sequence[float]] = None,
-                  margins: Optional[Sequence[float]] = None, plan: bool = True,
-                  routes: bool = True, scan_points: int = 21, tolerance: float = 1e-4,
-                  planner: Optional[Planner] = None, progress: Progress = None) -> RobotAnalysis:
+def analyze_robot(
+    robot: str = "default",
+    command: Optional[StepCommand] = None,
+    rate: float = 200.0,
+    figure_pers: Sequence[float] = FIGURE_PERS,
+    curve_pers: Sequence[float] = CURVE_PERS,
+    yhs: Optional[Sequence[float]] = None,
+    margins: Optional[Sequence[float]] = None,
+    plan: bool = True,
+    routes: bool = True,
+    scan_points: int = 21,
+    tolerance: float = 1e-4,
+    planner: Optional[Planner] = None,
+    progress: Progress = None,
+) -> RobotAnalysis:
     """Run (a)-(f) for one robot.
 
     command: default ``DEFAULT_COMMANDS[robot]``; rate [Hz] of the evaluated cycles; yhs [m]: the
@@ -585,8 +697,10 @@ def analyze_robot(robot: str = "default", command: Optional[StepCommand] = None,
     margins = tuple(margins) if margins is not None else (0.0, planner.config.nlp.zmp_margin)
     cycles = CycleCache(planner, command, rate)
     yhs = tuple(yhs) if yhs is not None else default_yhs(cycles.limit)
-    say(f"{robot}: command length {command.length} m, height {command.height} m, speed "
-        f"{command.speed} m/s (T = {command.step_duration:.3f} s), lateral limit {cycles.limit:.4f} m")
+    say(
+        f"{robot}: command length {command.length} m, height {command.height} m, speed "
+        f"{command.speed} m/s (T = {command.step_duration:.3f} s), lateral limit {cycles.limit:.4f} m"
+    )
 
     lines = []
     for per in figure_pers:
@@ -594,8 +708,10 @@ def analyze_robot(robot: str = "default", command: Optional[StepCommand] = None,
         say(f"  (a) per {per:.2f}: peak = {lines[-1].slope:.4f} yh (R^2 {lines[-1].r2:.6f})")
     fit = fit_peak_model(lines, "exact")
     fit_cart = fit_peak_model(lines, "cart_table")
-    say(f"  (b) fit: a = {fit.a:.4f}, b = {fit.b:.4f}, R^2 = {fit.r2:.6f} "
-        f"(cart-table a = {fit_cart.a:.4f}, b = {fit_cart.b:.4f})")
+    say(
+        f"  (b) fit: a = {fit.a:.4f}, b = {fit.b:.4f}, R^2 = {fit.r2:.6f} "
+        f"(cart-table a = {fit_cart.a:.4f}, b = {fit_cart.b:.4f})"
+    )
 
     all_pers = sorted({round(float(p), 6) for p in (*figure_pers, *curve_pers)})
     analyses = []
@@ -603,16 +719,21 @@ def analyze_robot(robot: str = "default", command: Optional[StepCommand] = None,
         analyses.append(analyze_per(cycles, per, yhs, margins, fit, scan_points, tolerance))
         windows = ", ".join(
             f"m={w.margin:.2f}: [{w.min_yh:.4f}, {w.max_yh:.4f}]{'' if w.feasible else ' empty'}"
-            for w in analyses[-1].windows)
-        say(f"  (c-e) per {per:.2f} ({index + 1}/{len(all_pers)}): {windows}; "
-            f"kinematic {analyses[-1].kinematic_yh:.4f} m; {cycles.evaluations} cycles so far")
+            for w in analyses[-1].windows
+        )
+        say(
+            f"  (c-e) per {per:.2f} ({index + 1}/{len(all_pers)}): {windows}; "
+            f"kinematic {analyses[-1].kinematic_yh:.4f} m; {cycles.evaluations} cycles so far"
+        )
 
     nlp = None
     if plan:
         say("  (e) solving the NLP (the first solve of a step-duration class may compile C code)")
         nlp = nlp_check(cycles, yhs, margins, fit, scan_points, tolerance)
-        say(f"      plan: success {nlp.success}, per {nlp.per:.4f}, yh {nlp.yh:.4f} m, "
-            f"inside {nlp.inside} ({nlp.solve_time:.1f} s){'' if nlp.success else ': ' + nlp.reason}")
+        say(
+            f"      plan: success {nlp.success}, per {nlp.per:.4f}, yh {nlp.yh:.4f} m, "
+            f"inside {nlp.inside} ({nlp.solve_time:.1f} s){'' if nlp.success else ': ' + nlp.reason}"
+        )
 
     route_list = []
     if routes:
@@ -624,14 +745,26 @@ def analyze_robot(robot: str = "default", command: Optional[StepCommand] = None,
                 picked.append(feasible[-1] if feasible else item.windows[0])
         for per, yh in route_choices(picked, cycles.limit):
             route_list.append(cycles.route(per, yh))
-            say(f"  (f) route per {per:.2f}, yh {yh:.4f} m: smallest margin "
-                f"{float(np.min(route_list[-1].margin)):+.4f} m")
+            say(
+                f"  (f) route per {per:.2f}, yh {yh:.4f} m: smallest margin "
+                f"{float(np.min(route_list[-1].margin)):+.4f} m"
+            )
 
-    return RobotAnalysis(robot=robot, command=command, rate=rate, limit=cycles.limit,
-                         margins=margins, pers=tuple(analyses), fit=fit, fit_cart=fit_cart,
-                         nlp=nlp, routes=tuple(route_list), evaluations=cycles.evaluations,
-                         runtime=time.perf_counter() - started,
-                         figure_pers=tuple(float(p) for p in figure_pers))
+    return RobotAnalysis(
+        robot=robot,
+        command=command,
+        rate=rate,
+        limit=cycles.limit,
+        margins=margins,
+        pers=tuple(analyses),
+        fit=fit,
+        fit_cart=fit_cart,
+        nlp=nlp,
+        routes=tuple(route_list),
+        evaluations=cycles.evaluations,
+        runtime=time.perf_counter() - started,
+        figure_pers=tuple(float(p) for p in figure_pers),
+    )
 
 
 # --- plain data for JSON / CSV ------------------------------------------------------------------
@@ -641,47 +774,98 @@ def _number(value: float) -> float | None:
 
 def window_record(window: FeasibleWindow) -> dict:
     """A window as a flat dict (NaN -> None), with its derived fields."""
-    return {"per": window.per, "margin": window.margin, "limit": window.limit,
-            "min_yh": _number(window.min_yh), "max_yh": _number(window.max_yh),
-            "max_yh_fit": _number(window.max_yh_fit), "swing_upper_yh": _number(window.swing_upper_yh),
-            "kinematic_yh": _number(window.kinematic_yh), "upper": _number(window.upper),
-            "feasible": window.feasible, "feasible_all": window.feasible_all}
+    return {
+        "per": window.per,
+        "margin": window.margin,
+        "limit": window.limit,
+        "min_yh": _number(window.min_yh),
+        "max_yh": _number(window.max_yh),
+        "max_yh_fit": _number(window.max_yh_fit),
+        "swing_upper_yh": _number(window.swing_upper_yh),
+        "kinematic_yh": _number(window.kinematic_yh),
+        "upper": _number(window.upper),
+        "feasible": window.feasible,
+        "feasible_all": window.feasible_all,
+    }
 
 
 def analysis_record(analysis: RobotAnalysis) -> dict:
     """Every number of a RobotAnalysis as JSON-ready plain data (units: m, s, Hz; NaN -> None)."""
+
     def fit_record(fit: PeakFit) -> dict:
-        return {"a": fit.a, "b": fit.b, "r2": _number(fit.r2),
-                "max_relative_error": _number(fit.max_relative_error), "points": fit.points,
-                "source": fit.source}
+        return {
+            "a": fit.a,
+            "b": fit.b,
+            "r2": _number(fit.r2),
+            "max_relative_error": _number(fit.max_relative_error),
+            "points": fit.points,
+            "source": fit.source,
+        }
 
     nlp = None
     if analysis.nlp is not None:
         n = analysis.nlp
-        nlp = {"success": n.success, "reason": n.reason, "per": _number(n.per), "yh": _number(n.yh),
-               "recheck_margin": _number(n.recheck_margin), "solve_time": n.solve_time,
-               "windows": [window_record(w) for w in n.windows], "inside": list(n.inside)}
+        nlp = {
+            "success": n.success,
+            "reason": n.reason,
+            "per": _number(n.per),
+            "yh": _number(n.yh),
+            "recheck_margin": _number(n.recheck_margin),
+            "solve_time": n.solve_time,
+            "windows": [window_record(w) for w in n.windows],
+            "inside": list(n.inside),
+        }
     return {
         "robot": analysis.robot,
-        "command": {"length": analysis.command.length, "height": analysis.command.height,
-                    "speed": analysis.command.speed, "step_duration": analysis.command.step_duration},
-        "rate": analysis.rate, "lateral_limit": analysis.limit, "margins": list(analysis.margins),
-        "fit": fit_record(analysis.fit), "fit_cart_table": fit_record(analysis.fit_cart),
+        "command": {
+            "length": analysis.command.length,
+            "height": analysis.command.height,
+            "speed": analysis.command.speed,
+            "step_duration": analysis.command.step_duration,
+        },
+        "rate": analysis.rate,
+        "lateral_limit": analysis.limit,
+        "margins": list(analysis.margins),
+        "fit": fit_record(analysis.fit),
+        "fit_cart_table": fit_record(analysis.fit_cart),
         "paper_fit": {"a": PAPER_A, "b": PAPER_B, "limit": PAPER_LIMIT},
-        "lines": [{"per": p.line.per, "yh": list(p.line.yh),
-                   "peak": [_number(v) for v in p.line.peak],
-                   "peak_cart_table": [_number(v) for v in p.line.peak_cart],
-                   "slope": p.line.slope, "r2": _number(p.line.r2),
-                   "slope_cart_table": p.line.slope_cart, "r2_cart_table": _number(p.line.r2_cart)}
-                  for p in analysis.pers],
-        "swing": [{"per": s.per, "margin": s.margin, "min_yh": _number(s.min_yh),
-                   "upper_yh": _number(s.upper_yh), "best_margin": _number(s.best_margin),
-                   "best_yh": s.best_yh} for p in analysis.pers for s in p.swing],
+        "lines": [
+            {
+                "per": p.line.per,
+                "yh": list(p.line.yh),
+                "peak": [_number(v) for v in p.line.peak],
+                "peak_cart_table": [_number(v) for v in p.line.peak_cart],
+                "slope": p.line.slope,
+                "r2": _number(p.line.r2),
+                "slope_cart_table": p.line.slope_cart,
+                "r2_cart_table": _number(p.line.r2_cart),
+            }
+            for p in analysis.pers
+        ],
+        "swing": [
+            {
+                "per": s.per,
+                "margin": s.margin,
+                "min_yh": _number(s.min_yh),
+                "upper_yh": _number(s.upper_yh),
+                "best_margin": _number(s.best_margin),
+                "best_yh": s.best_yh,
+            }
+            for p in analysis.pers
+            for s in p.swing
+        ],
         "windows": [window_record(w) for p in analysis.pers for w in p.windows],
         "nlp": nlp,
-        "routes": [{"per": r.per, "yh": r.yh, "min_margin": float(np.min(r.margin)),
-                    "min_swing_margin": float(np.min(r.margin[r.phase >= 2])),
-                    "peak_lateral": float(np.max(np.abs(r.zmp[:, 1] - r.mid_line)))}
-                   for r in analysis.routes],
-        "evaluations": analysis.evaluations, "runtime": analysis.runtime,
+        "routes": [
+            {
+                "per": r.per,
+                "yh": r.yh,
+                "min_margin": float(np.min(r.margin)),
+                "min_swing_margin": float(np.min(r.margin[r.phase >= 2])),
+                "peak_lateral": float(np.max(np.abs(r.zmp[:, 1] - r.mid_line))),
+            }
+            for r in analysis.routes
+        ],
+        "evaluations": analysis.evaluations,
+        "runtime": analysis.runtime,
     }

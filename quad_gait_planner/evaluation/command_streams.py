@@ -5,6 +5,7 @@ caller turns into a ``gait.crawl.StepCommand`` or a ``quad_gait_msgs/StepCommand
 A stream draws each field independently from a table of values with a seeded generator, so the
 same (table, count, seed) is the same stream in every process and on every machine.
 """
+
 from __future__ import annotations
 
 from typing import Mapping, Sequence
@@ -28,8 +29,11 @@ VARIED: dict[str, dict[str, tuple[float, ...]]] = {
 """Per robot, the values a varied command draws each field from [m, m, m/s]: every combination is
 feasible, so that each solve of a varied stream starts from another command's answer."""
 
-SOAK_MIX: dict[str, tuple[float, ...]] = {"length": (0.2,), "height": (0.04, 0.05, 0.06),
-                                          "speed": (0.045, 0.05)}
+SOAK_MIX: dict[str, tuple[float, ...]] = {
+    "length": (0.2,),
+    "height": (0.04, 0.05, 0.06),
+    "speed": (0.045, 0.05),
+}
 """The soak's values per field [m, m, m/s] (default robot; steps of 1.0 and 1.11 s).  Every
 combination chains feasibly after any other in a warm solve; a longer stride after a shorter one
 (0.16 or 0.18 -> 0.2 m) or a faster step (0.055 m/s) sometimes costs the planner 10-20 s of
@@ -38,7 +42,8 @@ re-solving, which would measure the mix rather than the nodes."""
 
 def draw_commands(values: Mapping[str, Sequence[float]], count: int, seed: int) -> list[Command]:
     """``count`` commands, each field drawn independently and uniformly from ``values[field]``
-    with ``numpy.random.default_rng(seed)`` (fields drawn in FIELDS order, command after command)."""
+    with ``numpy.random.default_rng(seed)`` (fields drawn in FIELDS order, command after command).
+    """
     rng = np.random.default_rng(seed)
     return [tuple(float(rng.choice(values[key])) for key in FIELDS) for _ in range(count)]
 

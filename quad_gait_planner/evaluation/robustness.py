@@ -11,6 +11,7 @@ would.  A trial succeeds when the run has no tip, slip or fall.
 Units SI; forces in world axes (REP 103: x forward, y left, z up); the body's centre-of-mass
 offset in the base frame.
 """
+
 from __future__ import annotations
 
 import math
@@ -34,6 +35,7 @@ ROOT_JOINT = 1
 
 
 # --- model error ---------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class ModelErrorBounds:
@@ -61,14 +63,24 @@ class ModelError:
 
     def __post_init__(self) -> None:
         scales = (self.body_mass_scale,) + tuple(self.link_mass_scales)
-        if len(self.link_mass_scales) != 12 or not all(math.isfinite(s) and s > 0.0 for s in scales):
-            raise ValueError(f"link_mass_scales: expected 12 positive factors (and a positive "
-                             f"body_mass_scale), got {self.body_mass_scale}, {self.link_mass_scales}")
-        if len(self.body_com_offset) != 3 or not all(math.isfinite(c) for c in self.body_com_offset):
-            raise ValueError(f"body_com_offset: expected 3 finite numbers, got {self.body_com_offset}")
+        if len(self.link_mass_scales) != 12 or not all(
+            math.isfinite(s) and s > 0.0 for s in scales
+        ):
+            raise ValueError(
+                f"link_mass_scales: expected 12 positive factors (and a positive "
+                f"body_mass_scale), got {self.body_mass_scale}, {self.link_mass_scales}"
+            )
+        if len(self.body_com_offset) != 3 or not all(
+            math.isfinite(c) for c in self.body_com_offset
+        ):
+            raise ValueError(
+                f"body_com_offset: expected 3 finite numbers, got {self.body_com_offset}"
+            )
 
     @classmethod
-    def draw(cls, rng: np.random.Generator, bounds: ModelErrorBounds = ModelErrorBounds()) -> "ModelError":
+    def draw(
+        cls, rng: np.random.Generator, bounds: ModelErrorBounds = ModelErrorBounds()
+    ) -> "ModelError":
         """A random error within ``bounds``: uniform mass factors; the COM offset horizontal
         (the part that moves the ZMP), in a uniformly random direction, its length uniform in
         [0, bounds.body_com_offset]."""
@@ -80,19 +92,23 @@ class ModelError:
     def describe(self) -> str:
         """One line: body mass, link mass range, COM offset."""
         offset = np.asarray(self.body_com_offset)
-        return (f"body mass x{self.body_mass_scale:.3f}, links x{min(self.link_mass_scales):.3f}.."
-                f"{max(self.link_mass_scales):.3f}, body COM +({offset[0] * 1e3:.1f}, "
-                f"{offset[1] * 1e3:.1f}, {offset[2] * 1e3:.1f}) mm")
+        return (
+            f"body mass x{self.body_mass_scale:.3f}, links x{min(self.link_mass_scales):.3f}.."
+            f"{max(self.link_mass_scales):.3f}, body COM +({offset[0] * 1e3:.1f}, "
+            f"{offset[1] * 1e3:.1f}, {offset[2] * 1e3:.1f}) mm"
+        )
 
 
 def perturbed_model(robot: RobotModel, error: ModelError) -> pin.Model:
     """A copy of ``robot.model`` with ``error`` applied to its inertias; ``robot`` is untouched."""
     model = pin.Model(robot.model)
     body = model.inertias[ROOT_JOINT]
-    model.inertias[ROOT_JOINT] = pin.Inertia(body.mass * error.body_mass_scale,
-                                             body.lever + np.asarray(error.body_com_offset, dtype=float),
-                                             body.inertia * error.body_mass_scale)
-    joints = [joint for leg in robot.leg_joint_ids for joint in leg]   # robot joint order
+    model.inertias[ROOT_JOINT] = pin.Inertia(
+        body.mass * error.body_mass_scale,
+        body.lever + np.asarray(error.body_com_offset, dtype=float),
+        body.inertia * error.body_mass_scale,
+    )
+    joints = [joint for leg in robot.leg_joint_ids for joint in leg]  # robot joint order
     for joint, scale in zip(joints, error.link_mass_scales):
         link = model.inertias[joint]
         model.inertias[joint] = pin.Inertia(link.mass * scale, link.lever, link.inertia * scale)
@@ -100,6 +116,7 @@ def perturbed_model(robot: RobotModel, error: ModelError) -> pin.Model:
 
 
 # --- the push ------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Push:
@@ -131,7 +148,7 @@ def outward_lateral(plan: GaitPlan, sample: int) -> float:
     to the planned ZMP at ``sample``, i.e. the push that eats that margin."""
     normals, offsets = plan.samples.support_polygon(sample).edge_halfplanes()
     distances = normals @ plan.zmp[sample] - offsets
-    outward = -normals[int(np.argmin(distances))]   # the normals point inward
+    outward = -normals[int(np.argmin(distances))]  # the normals point inward
     # An edge parallel to y (a pure fore-aft margin) cannot be pushed laterally: push left.
     return -1.0 if outward[1] < 0.0 else 1.0
 
@@ -140,15 +157,20 @@ def critical_push(plan: GaitPlan, impulse: float, duration: float = 0.1) -> Push
     """A lateral push of ``impulse`` [N s] over ``duration`` [s] centred on the plan's most
     critical sample (kept inside the plan's time span), toward the nearest polygon edge."""
     if not (impulse >= 0.0 and duration > 0.0):
-        raise ValueError(f"impulse: must be >= 0 over a positive duration, got {impulse}, {duration}")
+        raise ValueError(
+            f"impulse: must be >= 0 over a positive duration, got {impulse}, {duration}"
+        )
     sample = critical_sample(plan)
     time = plan.samples.time
-    start = min(max(float(time[sample]) - 0.5 * duration, float(time[0])), float(time[-1]) - duration)
+    start = min(
+        max(float(time[sample]) - 0.5 * duration, float(time[0])), float(time[-1]) - duration
+    )
     side = outward_lateral(plan, sample)
     return Push(start, duration, (0.0, side * impulse / duration, 0.0))
 
 
 # --- one trial -----------------------------------------------------------------------------
+
 
 @dataclass(frozen=True, eq=False)
 class PreparedPlan:
@@ -167,8 +189,13 @@ class PreparedPlan:
         if not plan.success:
             raise ValueError(f"plan: only a successful plan can be executed ({plan.reason})")
         target = JointTrajectoryTarget.from_motion(robot, plan.motion, plan.samples.stance)
-        return cls(plan, target, ContactSchedule.from_samples(plan.samples),
-                   plan.motion.q[0].copy(), plan.motion.v[0].copy())
+        return cls(
+            plan,
+            target,
+            ContactSchedule.from_samples(plan.samples),
+            plan.motion.q[0].copy(),
+            plan.motion.v[0].copy(),
+        )
 
 
 @dataclass(frozen=True)
@@ -191,13 +218,23 @@ class TrialResult:
 _PROBLEMS = (EventKind.TIP, EventKind.SLIP, EventKind.FALL)
 
 
-def run_trial(robot: RobotModel, prepared: PreparedPlan, error: Optional[ModelError] = None,
-              push: Optional[Push] = None, config: PlantConfig = PlantConfig()) -> TrialResult:
+def run_trial(
+    robot: RobotModel,
+    prepared: PreparedPlan,
+    error: Optional[ModelError] = None,
+    push: Optional[Push] = None,
+    config: PlantConfig = PlantConfig(),
+) -> TrialResult:
     """Execute ``prepared`` in the plant with ``error`` (None: the nominal model) and ``push``."""
     plant_model = None if error is None else perturbed_model(robot, error)
     simulator = PlantSimulator(robot, config, plant_model=plant_model)
-    report = simulator.run(prepared.target, prepared.schedule, prepared.initial_q, prepared.initial_v,
-                           base_force=None if push is None else push.force_at)
+    report = simulator.run(
+        prepared.target,
+        prepared.schedule,
+        prepared.initial_q,
+        prepared.initial_v,
+        base_force=None if push is None else push.force_at,
+    )
     problems = [e for e in report.events if e.kind in _PROBLEMS]
     counts = {kind: sum(e.kind == kind for e in problems) for kind in _PROBLEMS}
     first = ""
@@ -207,15 +244,21 @@ def run_trial(robot: RobotModel, prepared: PreparedPlan, error: Optional[ModelEr
     # The plant node's own account of the CoP margin, over the steps with three or four feet down.
     margins = cop_margins(report)
     margins = margins[(report.contact.sum(axis=1) >= 3) & np.isfinite(margins)]
-    return TrialResult(success=not problems and report.status == STATUS_OK,
-                       tips=counts[EventKind.TIP], slips=counts[EventKind.SLIP],
-                       falls=counts[EventKind.FALL] + int(report.status not in (STATUS_OK, "fell")),
-                       status=report.status, reason=report.reason, first=first,
-                       min_cop_margin=float(margins.min()) if len(margins) else math.nan,
-                       walked=float(report.q[-1, 0] - report.initial_q[0]))
+    return TrialResult(
+        success=not problems and report.status == STATUS_OK,
+        tips=counts[EventKind.TIP],
+        slips=counts[EventKind.SLIP],
+        falls=counts[EventKind.FALL] + int(report.status not in (STATUS_OK, "fell")),
+        status=report.status,
+        reason=report.reason,
+        first=first,
+        min_cop_margin=float(margins.min()) if len(margins) else math.nan,
+        walked=float(report.q[-1, 0] - report.initial_q[0]),
+    )
 
 
 # --- a sweep's bookkeeping -----------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Scenario:

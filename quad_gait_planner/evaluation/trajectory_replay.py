@@ -18,6 +18,7 @@ zero-order controls and ``ActionModelImpulseFwdDynamics``):
 
 Units SI; legs in ``LEG_NAMES`` order (lf, rf, lh, rh).
 """
+
 from __future__ import annotations
 
 import math
@@ -61,22 +62,34 @@ class ShootingSolution:
         if dt.ndim != 1 or knots < 1:
             raise ValueError(f"dt: expected K >= 1 durations, got shape {dt.shape}")
         if xs.ndim != 2 or xs.shape[0] != knots + 1 or not np.all(np.isfinite(xs)):
-            raise ValueError(f"xs: expected {knots + 1} finite states (K + 1), got shape {xs.shape}")
+            raise ValueError(
+                f"xs: expected {knots + 1} finite states (K + 1), got shape {xs.shape}"
+            )
         if us.shape != (knots, 12):
             raise ValueError(f"us: expected shape {knots} x 12, got {us.shape}")
         if impulse.shape != (knots,) or contact.shape != (knots, 4) or terminal.shape != (4,):
-            raise ValueError(f"impulse, contact, terminal_contact: expected shapes ({knots},), "
-                             f"({knots}, 4), (4,); got {impulse.shape}, {contact.shape}, {terminal.shape}")
+            raise ValueError(
+                f"impulse, contact, terminal_contact: expected shapes ({knots},), "
+                f"({knots}, 4), (4,); got {impulse.shape}, {contact.shape}, {terminal.shape}"
+            )
         if not np.all(np.isfinite(dt)) or np.any(dt < 0.0):
             raise ValueError("dt: durations must be finite and >= 0")
         if np.any((dt == 0.0) != impulse):
             k = int(np.argmax((dt == 0.0) != impulse))
-            raise ValueError(f"dt: knot {k} lasts {dt[k]} s but impulse is {bool(impulse[k])}; "
-                             "exactly the impulse knots last 0 s")
+            raise ValueError(
+                f"dt: knot {k} lasts {dt[k]} s but impulse is {bool(impulse[k])}; "
+                "exactly the impulse knots last 0 s"
+            )
         if not np.all(np.isfinite(us[~impulse])):
             raise ValueError("us: the controls of non-impulse knots must be finite")
-        for name, value in (("xs", xs), ("us", us), ("dt", dt), ("impulse", impulse),
-                            ("contact", contact), ("terminal_contact", terminal)):
+        for name, value in (
+            ("xs", xs),
+            ("us", us),
+            ("dt", dt),
+            ("impulse", impulse),
+            ("contact", contact),
+            ("terminal_contact", terminal),
+        ):
             value.flags.writeable = False
             object.__setattr__(self, name, value)
 
@@ -121,8 +134,9 @@ def knot_motion(solution: ShootingSolution, nq: int) -> KnotMotion:
     return KnotMotion(WholeBodyMotion(start[keep], q.copy(), v.copy(), a), stance, control)
 
 
-def hold_controls(knot_time: np.ndarray, control: np.ndarray, times: np.ndarray,
-                  time_step: float) -> np.ndarray:
+def hold_controls(
+    knot_time: np.ndarray, control: np.ndarray, times: np.ndarray, time_step: float
+) -> np.ndarray:
     """Zero-order hold of ``control`` (N x J, held from knot_time[i] to knot_time[i+1]) read the
     way the plant reads a trajectory: the sample at time t is the torque of the plant step that
     ends at t, i.e. of the knot holding t - time_step / 2 (M x J)."""
@@ -131,9 +145,12 @@ def hold_controls(knot_time: np.ndarray, control: np.ndarray, times: np.ndarray,
     return np.asarray(control)[index]
 
 
-def replay_trajectory(robot: RobotModel, solution: ShootingSolution, feedforward: str = "controls",
-                      time_step: float = 0.001) -> tuple[JointTrajectoryTarget, ContactSchedule,
-                                                         WholeBodyMotion]:
+def replay_trajectory(
+    robot: RobotModel,
+    solution: ShootingSolution,
+    feedforward: str = "controls",
+    time_step: float = 0.001,
+) -> tuple[JointTrajectoryTarget, ContactSchedule, WholeBodyMotion]:
     """(trajectory, contact schedule, knot motion) for ``PlantSimulator.run``.
 
     feedforward "controls": the solution's own torques as the trajectory's efforts, on a grid
@@ -151,8 +168,10 @@ def replay_trajectory(robot: RobotModel, solution: ShootingSolution, feedforward
         raise ValueError(f"time_step: must be a positive finite float, got {time_step!r}")
     model = robot.model
     if solution.xs.shape[1] != model.nq + model.nv:
-        raise ValueError(f"xs: {solution.xs.shape[1]} columns, but robot {robot.name!r} has "
-                         f"nq + nv = {model.nq + model.nv}")
+        raise ValueError(
+            f"xs: {solution.xs.shape[1]} columns, but robot {robot.name!r} has "
+            f"nq + nv = {model.nq + model.nv}"
+        )
     knots = knot_motion(solution, model.nq)
     motion = knots.motion
     schedule = ContactSchedule(motion.time, knots.stance)
@@ -164,5 +183,7 @@ def replay_trajectory(robot: RobotModel, solution: ShootingSolution, feedforward
     fine[-1] = motion.time[-1]  # the end exactly, whatever the rounding
     positions, velocities, accelerations, _ = coarse.sample(fine, "hermite")
     efforts = hold_controls(motion.time, knots.control, fine, time_step)
-    target = JointTrajectoryTarget(fine, coarse.joint_names, positions, velocities, accelerations, efforts)
+    target = JointTrajectoryTarget(
+        fine, coarse.joint_names, positions, velocities, accelerations, efforts
+    )
     return target, schedule, motion

@@ -138,7 +138,9 @@ def bernstein_derivative(n: int, u: ArrayLike, order: int = 1) -> FloatArray:
     return math.perm(n, order) * (reduced @ differences)
 
 
-def quintic_control_points(x0: Any, v0: Any, a0: Any, x1: Any, v1: Any, a1: Any, duration: Any) -> list[Any]:
+def quintic_control_points(
+    x0: Any, v0: Any, a0: Any, x1: Any, v1: Any, a1: Any, duration: Any
+) -> list[Any]:
     """Return the 6 control points of the quintic with the given boundary state.
 
     From c'(0) = 5 (P1 - P0) / D and c''(0) = 20 (P2 - 2 P1 + P0) / D^2 (and the
@@ -183,15 +185,18 @@ def _symbolic_weights(n: int, u: Any, order: int) -> list[Any]:
     """``bernstein_derivative(n, u, order)`` for one casadi-symbolic u: a weight expression per
     control point."""
     m = n - order
-    basis = [math.comb(m, i) * u ** i * (1 - u) ** (m - i) for i in range(m + 1)]
+    basis = [math.comb(m, i) * u**i * (1 - u) ** (m - i) for i in range(m + 1)]
     differences = np.diff(np.eye(n + 1), n=order, axis=0)
     return [math.perm(n, order) * _symbolic_sum(differences[:, j], basis) for j in range(n + 1)]
 
 
 def _symbolic_sum(weights: Sequence[Any], points: Sequence[Any]) -> Any:
     """sum_i weights[i] * points[i] for symbolic weights (zero numeric weights skipped)."""
-    terms = [(float(w) if isinstance(w, (float, np.floating)) else w) * point
-             for w, point in zip(weights, points) if not (isinstance(w, (float, np.floating)) and w == 0.0)]
+    terms = [
+        (float(w) if isinstance(w, (float, np.floating)) else w) * point
+        for w, point in zip(weights, points)
+        if not (isinstance(w, (float, np.floating)) and w == 0.0)
+    ]
     total = terms[0] if terms else 0.0
     for term in terms[1:]:
         total = total + term
@@ -214,7 +219,9 @@ def quintic_eval(control_points: Sequence[Any], u: float, duration: Any) -> tupl
         (position [m], velocity [m/s], acceleration [m/s^2]) at t = u * duration.
     """
     if len(control_points) != 6:
-        raise ValueError(f"control_points must hold 6 points for a quintic, got {len(control_points)}")
+        raise ValueError(
+            f"control_points must hold 6 points for a quintic, got {len(control_points)}"
+        )
     if isinstance(duration, (int, float, np.number)):
         _positive_duration(duration)
     if type(u).__module__.startswith("casadi"):
@@ -289,7 +296,9 @@ class BezierCurve:
         return (weights @ self.control_points) / self.duration**order
 
 
-def cubic(p0: ArrayLike, p1: ArrayLike, p2: ArrayLike, p3: ArrayLike, duration: float) -> BezierCurve:
+def cubic(
+    p0: ArrayLike, p1: ArrayLike, p2: ArrayLike, p3: ArrayLike, duration: float
+) -> BezierCurve:
     """Return the cubic c(u) = sum_i P_i B_i^3(u) of the paper, traversed in ``duration`` [s].
 
     Its end velocities are 3 (P1 - P0) / D and 3 (P3 - P2) / D (paper eq. 13).
@@ -432,13 +441,19 @@ def piecewise_quintic(
         raise ValueError("times must be strictly increasing")
     knots = []
     k = knot_times.size
-    named = (("positions", positions), ("velocities", velocities), ("accelerations", accelerations))
+    named = (
+        ("positions", positions),
+        ("velocities", velocities),
+        ("accelerations", accelerations),
+    )
     for name, values in named:
         array = _finite_array(values, name)
         if array.ndim == 1:
             array = array[:, None]
         if array.ndim != 2 or array.shape[0] != k:
-            raise ValueError(f"{name} must have shape ({k}, dim) or ({k},), got {np.shape(values)}")
+            raise ValueError(
+                f"{name} must have shape ({k}, dim) or ({k},), got {np.shape(values)}"
+            )
         if knots and array.shape != knots[0].shape:
             raise ValueError(
                 f"{name} has shape {np.shape(values)} but positions has shape {np.shape(positions)}"

@@ -18,6 +18,7 @@ between consecutive cycles.
 The construction is written in plain arithmetic on (per, yh, T), so the same code gives numbers
 for a plan and CasADi expressions for the NLP.  World frame (REP 103), SI units.
 """
+
 from __future__ import annotations
 
 import math
@@ -34,7 +35,7 @@ from .support_polygon import SupportPolygon
 
 SEQUENCES: dict[str, tuple[str, ...]] = {
     "A": ("lf", "rf", "lh", "rh"),
-    "B": ("lh", "lf", "rh", "rf"),   # the paper's choice: one lateral shift per same-side pair
+    "B": ("lh", "lf", "rh", "rf"),  # the paper's choice: one lateral shift per same-side pair
     "C": ("lh", "rf", "rh", "lf"),
 }
 """Swing order of each sequence of the paper's fig. 7, legs named as in LEG_NAMES."""
@@ -108,8 +109,12 @@ class GaitState:
         pin.framesForwardKinematics(robot.model, data, robot.q_standing)
         feet = np.array([data.oMf[f].translation for f in robot.foot_frame_ids])
         feet[:, 2] = 0.0
-        return GaitState(body_position=robot.q_standing[:3].copy(), body_velocity=np.zeros(3),
-                         body_acceleration=np.zeros(3), feet=feet)
+        return GaitState(
+            body_position=robot.q_standing[:3].copy(),
+            body_velocity=np.zeros(3),
+            body_acceleration=np.zeros(3),
+            feet=feet,
+        )
 
 
 @dataclass(frozen=True)
@@ -168,13 +173,22 @@ class Segment:
         return body[0], body[1], body[2], feet_p, feet_v, feet_a
 
 
-_BEZIER_TO_POWER = np.array([[math.comb(5, i) * math.comb(5 - i, j - i) * (-1) ** (j - i) if j >= i else 0
-                              for i in range(6)] for j in range(6)], dtype=float)
+_BEZIER_TO_POWER = np.array(
+    [
+        [
+            math.comb(5, i) * math.comb(5 - i, j - i) * (-1) ** (j - i) if j >= i else 0
+            for i in range(6)
+        ]
+        for j in range(6)
+    ],
+    dtype=float,
+)
 """Quintic Bezier control points -> coefficients of u^0..u^5 (B_i^5 expanded)."""
 
 
-def cycle_keypoints_batch(segments: Sequence[Segment], index: np.ndarray,
-                          u: np.ndarray) -> tuple[np.ndarray, ...]:
+def cycle_keypoints_batch(
+    segments: Sequence[Segment], index: np.ndarray, u: np.ndarray
+) -> tuple[np.ndarray, ...]:
     """``Segment.keypoints`` for samples of many numeric segments at once: sample k is segment
     ``index[k]`` at phase fraction ``u[k]``.  Returns body p, v, a (m x 3) and feet p, v, a
     (m x 4 x 3).
@@ -186,10 +200,18 @@ def cycle_keypoints_batch(segments: Sequence[Segment], index: np.ndarray,
     a constant curve (its rates come out as exact zeros).
     """
     index, u = np.asarray(index, dtype=int), np.clip(np.asarray(u, dtype=float), 0.0, 1.0)
-    curves = np.array([[s.body_x, s.body_y if s.phase == 1 else [0.0] * 6,
-                        *([s.swing_x, s.swing_z] if s.swing_leg is not None else [[0.0] * 6] * 2)]
-                       for s in segments], dtype=float)                   # segments x 4 x 6
-    coefficients = curves @ _BEZIER_TO_POWER.T                            # in powers of u
+    curves = np.array(
+        [
+            [
+                s.body_x,
+                s.body_y if s.phase == 1 else [0.0] * 6,
+                *([s.swing_x, s.swing_z] if s.swing_leg is not None else [[0.0] * 6] * 2),
+            ]
+            for s in segments
+        ],
+        dtype=float,
+    )  # segments x 4 x 6
+    coefficients = curves @ _BEZIER_TO_POWER.T  # in powers of u
     # A constant y is set in the power basis itself: converted, its rates would be round-off,
     # not the exact zeros of a body that does not move sideways while a leg swings.
     for k, segment in enumerate(segments):
@@ -203,10 +225,12 @@ def cycle_keypoints_batch(segments: Sequence[Segment], index: np.ndarray,
     # Horner's rule on the position's, velocity's and acceleration's polynomials (no powers), in
     # place, on coefficients gathered power-major (each power's m x 4 block contiguous).
     results = []
-    power_major = np.ascontiguousarray(coefficients.transpose(2, 0, 1))    # 6 x segments x 4
-    for order, scale in enumerate((1.0, durations, durations ** 2)):
+    power_major = np.ascontiguousarray(coefficients.transpose(2, 0, 1))  # 6 x segments x 4
+    for order, scale in enumerate((1.0, durations, durations**2)):
         factors = np.array([math.perm(i, order) for i in range(order, 6)], dtype=float)
-        chosen = np.take(power_major[order:] * factors[:, None, None], index, axis=1)  # (6 - order) x m x 4
+        chosen = np.take(
+            power_major[order:] * factors[:, None, None], index, axis=1
+        )  # (6 - order) x m x 4
         value = chosen[-1].copy()
         for i in range(chosen.shape[0] - 2, -1, -1):
             value *= fractions
@@ -221,7 +245,9 @@ def cycle_keypoints_batch(segments: Sequence[Segment], index: np.ndarray,
     feet = np.zeros((3, m, len(LEG_NAMES), 3))
     feet[0] = np.take(np.array([s.feet for s in segments], dtype=float), index, axis=0)
     swing_leg = np.array([-1 if s.swing_leg is None else s.swing_leg for s in segments])[index]
-    swing_y = np.array([float(s.swing_y) if s.swing_leg is not None else 0.0 for s in segments])[index]
+    swing_y = np.array([float(s.swing_y) if s.swing_leg is not None else 0.0 for s in segments])[
+        index
+    ]
     rows = np.flatnonzero(swing_leg >= 0)
     legs = swing_leg[rows]
     for k, values in enumerate((position, velocity, acceleration)):
@@ -231,26 +257,56 @@ def cycle_keypoints_batch(segments: Sequence[Segment], index: np.ndarray,
     return body[0], body[1], body[2], feet[0], feet[1], feet[2]
 
 
-def keypoint_columns(body_p: np.ndarray, body_v: np.ndarray, body_a: np.ndarray, feet_p: np.ndarray,
-                     feet_v: np.ndarray, feet_a: np.ndarray) -> list[np.ndarray]:
+def keypoint_columns(
+    body_p: np.ndarray,
+    body_v: np.ndarray,
+    body_a: np.ndarray,
+    feet_p: np.ndarray,
+    feet_v: np.ndarray,
+    feet_a: np.ndarray,
+) -> list[np.ndarray]:
     """Key points of m samples (body m x 3, feet m x 4 x 3) as the symbolic model's six inputs,
     one sample per column (3 x m for the body, 12 x m for the feet)."""
     count = len(body_p)
-    return [body_p.T, body_v.T, body_a.T, feet_p.reshape(count, 12).T, feet_v.reshape(count, 12).T,
-            feet_a.reshape(count, 12).T]
+    return [
+        body_p.T,
+        body_v.T,
+        body_a.T,
+        feet_p.reshape(count, 12).T,
+        feet_v.reshape(count, 12).T,
+        feet_a.reshape(count, 12).T,
+    ]
 
 
-def gait_parameters(command: StepCommand, per: float, yh: float, previous_yh: float) -> GaitParameters:
+def gait_parameters(
+    command: StepCommand, per: float, yh: float, previous_yh: float
+) -> GaitParameters:
     """The table-2 values of the first step of a cycle for given free parameters (numbers)."""
     step_duration = command.step_duration
     xh = command.length / 4.0
-    return GaitParameters(step_duration=step_duration, per=per, xh=xh, xh1=per * xh,
-                          xdh1=xh / step_duration, xdd1=0.0, yh1=yh + previous_yh, yh2=0.0,
-                          yh3=0.0, xal=command.length, zal=command.height)
+    return GaitParameters(
+        step_duration=step_duration,
+        per=per,
+        xh=xh,
+        xh1=per * xh,
+        xdh1=xh / step_duration,
+        xdd1=0.0,
+        yh1=yh + previous_yh,
+        yh2=0.0,
+        yh3=0.0,
+        xal=command.length,
+        zal=command.height,
+    )
 
 
-def cycle_segments(command: StepCommand, state: GaitState, sequence: str, per: Any, yh: Any,
-                   step_duration: Any = None) -> list[Segment]:
+def cycle_segments(
+    command: StepCommand,
+    state: GaitState,
+    sequence: str,
+    per: Any,
+    yh: Any,
+    step_duration: Any = None,
+) -> list[Segment]:
     """The 12 phase segments of one gait cycle from ``state``, for free parameters per and yh [m].
 
     Plain arithmetic on every input, so per, yh, step_duration [s] (default: the command's T),
@@ -260,7 +316,9 @@ def cycle_segments(command: StepCommand, state: GaitState, sequence: str, per: A
     state's velocity and acceleration carry over, so the seam is C2).
     """
     if sequence not in SEQUENCES:
-        raise ValueError(f"sequence: unknown sequence {sequence!r}; expected one of {list(SEQUENCES)}")
+        raise ValueError(
+            f"sequence: unknown sequence {sequence!r}; expected one of {list(SEQUENCES)}"
+        )
     T = command.step_duration if step_duration is None else step_duration
     length, height = command.length, command.height
     xh = length / 4.0
@@ -280,8 +338,25 @@ def cycle_segments(command: StepCommand, state: GaitState, sequence: str, per: A
         body_x1 = quintic_control_points(x, vx, ax, x + per * xh, speed, 0.0, d1)
         body_y1 = quintic_control_points(y, vy, ay, y_target, 0.0, 0.0, d1)
         body_x23 = quintic_control_points(x + per * xh, speed, 0.0, x + xh, speed, 0.0, d_swing)
-        segments.append(Segment(step, 1, start, d1, body_x1, d1, 0.0, 1.0, body_y1, body_z,
-                                None, None, None, None, [list(f) for f in feet]))
+        segments.append(
+            Segment(
+                step,
+                1,
+                start,
+                d1,
+                body_x1,
+                d1,
+                0.0,
+                1.0,
+                body_y1,
+                body_z,
+                None,
+                None,
+                None,
+                None,
+                [list(f) for f in feet],
+            )
+        )
         # Phases 2 and 3: the swing foot follows a minimum-jerk forward motion and a lift whose
         # apex acceleration (-24 h / T_swing^2) is that of the smooth bump 64 h s^3 (1 - s)^3.
         lift_x, lift_y = feet[leg][0], feet[leg][1]
@@ -295,23 +370,46 @@ def cycle_segments(command: StepCommand, state: GaitState, sequence: str, per: A
         swing_z3 = quintic_control_points(height, 0.0, apex_az, 0.0, 0.0, 0.0, half)
         flat_y = [y_target] * 6
         for phase, sx, sz, u0 in ((2, swing_x2, swing_z2, 0.0), (3, swing_x3, swing_z3, 0.5)):
-            segments.append(Segment(step, phase, start + d1 + (phase - 2) * half, half, body_x23,
-                                    d_swing, u0, 0.5, flat_y, body_z, leg, sx, lift_y, sz,
-                                    [list(f) for f in feet]))
+            segments.append(
+                Segment(
+                    step,
+                    phase,
+                    start + d1 + (phase - 2) * half,
+                    half,
+                    body_x23,
+                    d_swing,
+                    u0,
+                    0.5,
+                    flat_y,
+                    body_z,
+                    leg,
+                    sx,
+                    lift_y,
+                    sz,
+                    [list(f) for f in feet],
+                )
+            )
         feet[leg][0] = feet[leg][0] + length
         x, vx, ax, y, vy, ay = x + xh, speed, 0.0, y_target, 0.0, 0.0
     return segments
 
 
-def end_state(command: StepCommand, state: GaitState, sequence: str, per: float, yh: float) -> GaitState:
+def end_state(
+    command: StepCommand, state: GaitState, sequence: str, per: float, yh: float
+) -> GaitState:
     """The state after one cycle with numeric parameters (the next cycle's start)."""
-    body_p, body_v, body_a, _, _, _ = cycle_segments(command, state, sequence, per, yh)[-1].keypoints(1.0)
+    body_p, body_v, body_a, _, _, _ = cycle_segments(command, state, sequence, per, yh)[
+        -1
+    ].keypoints(1.0)
     feet = np.array(state.feet, dtype=float)
     feet[:, 0] += command.length
-    return GaitState(body_position=np.array(body_p, dtype=float),
-                     body_velocity=np.array(body_v, dtype=float),
-                     body_acceleration=np.array(body_a, dtype=float), feet=feet,
-                     time=state.time + 4.0 * command.step_duration)
+    return GaitState(
+        body_position=np.array(body_p, dtype=float),
+        body_velocity=np.array(body_v, dtype=float),
+        body_acceleration=np.array(body_a, dtype=float),
+        feet=feet,
+        time=state.time + 4.0 * command.step_duration,
+    )
 
 
 def sample_fractions(duration_bound: float, rate: float) -> np.ndarray:
@@ -342,8 +440,9 @@ class SampledCycle:
         return SupportPolygon.from_points(self.foot_position[k][self.stance[k]][:, :2])
 
 
-def sample_cycle(segments: Sequence[Segment], start_time: float, rate: float,
-                 include_end: bool = True) -> SampledCycle:
+def sample_cycle(
+    segments: Sequence[Segment], start_time: float, rate: float, include_end: bool = True
+) -> SampledCycle:
     """Evaluate numeric segments at ``rate`` [Hz] on a uniform time grid, plus the cycle's end.
 
     A sample exactly on a phase boundary belongs to the later phase; the end belongs to the
@@ -366,6 +465,6 @@ def sample_cycle(segments: Sequence[Segment], start_time: float, rate: float,
     phase = np.array([segment.phase for segment in segments])[owner]
     swing_leg = np.array([-1 if s.swing_leg is None else s.swing_leg for s in segments])[owner]
     landed = np.flatnonzero((phase == PHASES_PER_STEP) & (u >= 1.0 - 1e-9) & (swing_leg >= 0))
-    stance[landed, swing_leg[landed]] = True        # the swing foot is down again at the phase's end
+    stance[landed, swing_leg[landed]] = True  # the swing foot is down again at the phase's end
     columns = [*keys, stance, np.array([segment.step for segment in segments])[owner], phase]
     return SampledCycle(start_time + times, *columns)

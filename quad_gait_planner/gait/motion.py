@@ -7,6 +7,7 @@ joint angles follow from the closed-form IK; the joint rates from the leg Jacobi
 q'_leg = J^-1 (p'_foot - p'_body), and the joint accelerations from
 q''_leg = J^-1 (p''_foot - p''_body - J' q'_leg).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,10 +29,17 @@ class WholeBodyMotion:
     a: np.ndarray
 
 
-def whole_body_motion(robot: RobotModel, geometries: tuple[LegGeometry, ...], time: np.ndarray,
-                      base_position: np.ndarray, base_velocity: np.ndarray,
-                      base_acceleration: np.ndarray, foot_position: np.ndarray,
-                      foot_velocity: np.ndarray, foot_acceleration: np.ndarray) -> WholeBodyMotion:
+def whole_body_motion(
+    robot: RobotModel,
+    geometries: tuple[LegGeometry, ...],
+    time: np.ndarray,
+    base_position: np.ndarray,
+    base_velocity: np.ndarray,
+    base_acceleration: np.ndarray,
+    foot_position: np.ndarray,
+    foot_velocity: np.ndarray,
+    foot_acceleration: np.ndarray,
+) -> WholeBodyMotion:
     """Joint motion of a level body at base_* (N x 3 [m, m/s, m/s^2]) with feet at foot_* (N x 4 x 3).
 
     Raises UnreachableError naming the leg and the time when a foot is out of reach.
@@ -42,7 +50,7 @@ def whole_body_motion(robot: RobotModel, geometries: tuple[LegGeometry, ...], ti
     v = np.zeros((count, model.nv))
     a = np.zeros((count, model.nv))
     q[:, :3] = base_position
-    v[:, :3] = base_velocity     # free-flyer velocity is in the base frame: level body -> world
+    v[:, :3] = base_velocity  # free-flyer velocity is in the base frame: level body -> world
     a[:, :3] = base_acceleration
     leg_q = [robot.leg_q_indices(leg) for leg in range(len(geometries))]
     leg_v = [robot.leg_v_indices(leg) for leg in range(len(geometries))]
@@ -54,19 +62,25 @@ def whole_body_motion(robot: RobotModel, geometries: tuple[LegGeometry, ...], ti
                 raise UnreachableError(f"t = {time[k]:.3f} s: {error}") from None
         pin.computeJointJacobians(model, data, q[k])
         pin.framesForwardKinematics(model, data, q[k])
-        jacobians = [pin.getFrameJacobian(model, data, robot.foot_frame_ids[leg],
-                                          pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3, leg_v[leg]]
-                     for leg in range(len(geometries))]
+        jacobians = [
+            pin.getFrameJacobian(
+                model, data, robot.foot_frame_ids[leg], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )[:3, leg_v[leg]]
+            for leg in range(len(geometries))
+        ]
         for leg in range(len(geometries)):
-            v[k, leg_v[leg]] = np.linalg.solve(jacobians[leg],
-                                               foot_velocity[k, leg] - base_velocity[k])
+            v[k, leg_v[leg]] = np.linalg.solve(
+                jacobians[leg], foot_velocity[k, leg] - base_velocity[k]
+            )
         # J' q' of each foot: its classical acceleration when only the joint rates act.
         v_joints = v[k].copy()
         v_joints[:6] = 0.0
         pin.forwardKinematics(model, data, q[k], v_joints, np.zeros(model.nv))
         for leg in range(len(geometries)):
-            drift = pin.getFrameClassicalAcceleration(model, data, robot.foot_frame_ids[leg],
-                                                      pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear
+            drift = pin.getFrameClassicalAcceleration(
+                model, data, robot.foot_frame_ids[leg], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            ).linear
             a[k, leg_v[leg]] = np.linalg.solve(
-                jacobians[leg], foot_acceleration[k, leg] - base_acceleration[k] - drift)
+                jacobians[leg], foot_acceleration[k, leg] - base_acceleration[k] - drift
+            )
     return WholeBodyMotion(time=np.asarray(time, dtype=float), q=q, v=v, a=a)

@@ -4,13 +4,21 @@ does between points that carry all three).
 
 In s = (t - t0) / h on an interval of length h, the quintic is p0 + c1 s + ... + c5 s^5.
 """
+
 from __future__ import annotations
 
 import numpy as np
 
 
-def coefficients(h: np.ndarray, p0: np.ndarray, v0: np.ndarray, a0: np.ndarray,
-                 p1: np.ndarray, v1: np.ndarray, a1: np.ndarray) -> tuple[np.ndarray, ...]:
+def coefficients(
+    h: np.ndarray,
+    p0: np.ndarray,
+    v0: np.ndarray,
+    a0: np.ndarray,
+    p1: np.ndarray,
+    v1: np.ndarray,
+    a1: np.ndarray,
+) -> tuple[np.ndarray, ...]:
     """(c1, ..., c5) of each interval's quintic (rows: intervals, h a column): c1 and c2 come
     from its start, c3..c5 from what is left to reach at its end, in position, in rate times h
     and in curvature times h^2."""
@@ -18,12 +26,18 @@ def coefficients(h: np.ndarray, p0: np.ndarray, v0: np.ndarray, a0: np.ndarray,
     rest_p = p1 - p0 - c1 - c2
     rest_v = h * v1 - c1 - 2.0 * c2
     rest_a = h * h * a1 - 2.0 * c2
-    return (c1, c2, 10.0 * rest_p - 4.0 * rest_v + 0.5 * rest_a, -15.0 * rest_p + 7.0 * rest_v - rest_a,
-            6.0 * rest_p - 3.0 * rest_v + 0.5 * rest_a)
+    return (
+        c1,
+        c2,
+        10.0 * rest_p - 4.0 * rest_v + 0.5 * rest_a,
+        -15.0 * rest_p + 7.0 * rest_v - rest_a,
+        6.0 * rest_p - 3.0 * rest_v + 0.5 * rest_a,
+    )
 
 
-def evaluate(p0: np.ndarray, c: tuple[np.ndarray, ...], h: np.ndarray,
-             s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def evaluate(
+    p0: np.ndarray, c: tuple[np.ndarray, ...], h: np.ndarray, s: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Position, velocity and acceleration at fractions s (a column) of the quintics with start
     positions p0, coefficients c and lengths h (a column), row by row."""
     c1, c2, c3, c4, c5 = c
@@ -45,8 +59,8 @@ def basis(s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     second's / h^2."""
     s = np.asarray(s, dtype=float)[..., None]
     k = np.arange(1, 6)
-    value = (s ** k) @ _UNIT_COEFFICIENTS
-    value[..., 0] += 1.0                     # p0 itself, outside c1..c5
+    value = (s**k) @ _UNIT_COEFFICIENTS
+    value[..., 0] += 1.0  # p0 itself, outside c1..c5
     first = (k * s ** (k - 1)) @ _UNIT_COEFFICIENTS
     second = (k * (k - 1) * s ** np.maximum(k - 2, 0)) @ _UNIT_COEFFICIENTS
     return value, first, second

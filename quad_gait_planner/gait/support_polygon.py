@@ -230,7 +230,9 @@ class SupportPolygon:
             result = -_distance_to_edges(points, self.vertices, following)
         return float(result[0]) if is_single else result
 
-    def contains(self, point_or_points: ArrayLike, tolerance: float = 1e-12) -> bool | NDArray[np.bool_]:
+    def contains(
+        self, point_or_points: ArrayLike, tolerance: float = 1e-12
+    ) -> bool | NDArray[np.bool_]:
         """Return whether ground point(s) (x, y) [m] lie in the closed polygon, within ``tolerance`` [m] >= 0.
 
         The default tolerance absorbs round-off for points on an edge. A bool for
@@ -261,7 +263,9 @@ def _edge_halfplanes(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
         return normals, np.sum(normals * anchors, axis=1)
     edges = np.roll(vertices, -1, axis=0) - vertices
     # The left normal (-e_y, e_x) of a counter-clockwise edge points into the polygon.
-    normals = np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1)[:, None]
+    normals = (
+        np.stack([-edges[:, 1], edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1)[:, None]
+    )
     return normals, np.sum(normals * vertices, axis=1)
 
 

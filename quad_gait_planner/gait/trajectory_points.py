@@ -7,6 +7,7 @@ a 4 s cycle as closely as 401 evenly spaced ones at 100 Hz, and the message's co
 serializing, delivering and taking it: most of the time from a plan to its receipt) shrinks
 with its points.
 """
+
 from __future__ import annotations
 
 import math
@@ -16,9 +17,14 @@ import numpy as np
 from . import quintic
 
 
-def quintic_points(time: np.ndarray, positions: np.ndarray, velocities: np.ndarray,
-                   accelerations: np.ndarray, tolerance: tuple[float, float, float],
-                   max_spacing: float) -> np.ndarray:
+def quintic_points(
+    time: np.ndarray,
+    positions: np.ndarray,
+    velocities: np.ndarray,
+    accelerations: np.ndarray,
+    tolerance: tuple[float, float, float],
+    max_spacing: float,
+) -> np.ndarray:
     """Indices of the samples to keep, increasing, the first and the last included.
 
     time (N, increasing, evenly spaced but for any shorter last step) [s]; positions,
@@ -48,8 +54,13 @@ def quintic_points(time: np.ndarray, positions: np.ndarray, velocities: np.ndarr
     return np.flatnonzero(kept)
 
 
-def _misses(time: np.ndarray, motion: tuple[np.ndarray, ...], tolerance: tuple[float, float, float],
-            start: np.ndarray, end: np.ndarray) -> np.ndarray:
+def _misses(
+    time: np.ndarray,
+    motion: tuple[np.ndarray, ...],
+    tolerance: tuple[float, float, float],
+    start: np.ndarray,
+    end: np.ndarray,
+) -> np.ndarray:
     """Per evenly sampled interval (start, end): whether the quintic between its ends misses one
     of the samples strictly inside it by more than the tolerance.  Intervals of one length are
     evaluated together: the weights of their samples' fractions (``quintic.basis``) times each
@@ -60,11 +71,19 @@ def _misses(time: np.ndarray, motion: tuple[np.ndarray, ...], tolerance: tuple[f
     for length in np.unique(lengths[lengths >= 2]).tolist():
         group = np.flatnonzero(lengths == length)
         first, last = start[group], end[group]
-        inside = first[:, None] + np.arange(1, length)                   # intervals x samples
-        h = (time[last] - time[first])[:, None, None]                     # intervals x 1 x 1
-        conditions = np.stack([positions[first], h[:, 0] * velocities[first], h[:, 0] ** 2 * accelerations[first],
-                               positions[last], h[:, 0] * velocities[last], h[:, 0] ** 2 * accelerations[last]],
-                              axis=1)                                      # intervals x 6 x J
+        inside = first[:, None] + np.arange(1, length)  # intervals x samples
+        h = (time[last] - time[first])[:, None, None]  # intervals x 1 x 1
+        conditions = np.stack(
+            [
+                positions[first],
+                h[:, 0] * velocities[first],
+                h[:, 0] ** 2 * accelerations[first],
+                positions[last],
+                h[:, 0] * velocities[last],
+                h[:, 0] ** 2 * accelerations[last],
+            ],
+            axis=1,
+        )  # intervals x 6 x J
         weights = quintic.basis(np.arange(1, length) / length)
         for weight, scale, exact, limit in zip(weights, (1.0, h, h * h), motion, tolerance):
             error = np.abs(weight @ (conditions / scale) - exact[inside]).max(axis=(1, 2))

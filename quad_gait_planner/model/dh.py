@@ -4,6 +4,7 @@ This is the paper's own kinematics, kept independent of pinocchio so that the tw
 compared: A_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i), theta_i = q_i + theta_offset_i, and
 H = A_1(q_1) ... A_n(q_n).
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -16,12 +17,14 @@ def dh_transform(row: DHRow, q: float) -> np.ndarray:
     theta = q + row.theta_offset
     ct, st = np.cos(theta), np.sin(theta)
     ca, sa = np.cos(row.alpha), np.sin(row.alpha)
-    return np.array([
-        [ct, -st * ca, st * sa, row.a * ct],
-        [st, ct * ca, -ct * sa, row.a * st],
-        [0.0, sa, ca, row.d],
-        [0.0, 0.0, 0.0, 1.0],
-    ])
+    return np.array(
+        [
+            [ct, -st * ca, st * sa, row.a * ct],
+            [st, ct * ca, -ct * sa, row.a * st],
+            [0.0, sa, ca, row.d],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def rpy_matrix(rpy: np.ndarray) -> np.ndarray:

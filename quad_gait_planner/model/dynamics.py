@@ -5,6 +5,7 @@ q is the pinocchio configuration (nq = 19: base position, base quaternion x y z 
 q' and q'' are tangent vectors (nv = 18: base linear and angular velocity in the base frame,
 12 joint rates).  Units: kg, m, s, rad; D in kg m^2 (mixed), torques in N and N m.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -50,7 +51,7 @@ def mass_matrix_from_jacobians(robot: RobotModel, q: np.ndarray) -> np.ndarray:
         jacobian = pin.getJointJacobian(model, data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         jv, jw = jacobian[:3], jacobian[3:]
         lever = placement.rotation @ body.lever  # joint origin -> body COM, world axes
-        jv_com = jv - pin.skew(lever) @ jw       # v_com = v_origin + w x lever
+        jv_com = jv - pin.skew(lever) @ jw  # v_com = v_origin + w x lever
         inertia_world = placement.rotation @ body.inertia @ placement.rotation.T
         inertia_matrix += body.mass * jv_com.T @ jv_com + jw.T @ inertia_world @ jw
     return inertia_matrix

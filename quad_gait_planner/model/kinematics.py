@@ -13,6 +13,7 @@ The knee branch (and the side of the foot below the hip) is the one of the stand
 configuration, for every target.  The same formulas are written against an ``ops`` namespace so
 that the CasADi NLP can evaluate them symbolically (``leg_ik_expression``).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -29,8 +30,15 @@ class UnreachableError(ValueError):
     """An IK target the leg cannot reach; the message names the leg, the target and why."""
 
 
-NUMPY_OPS = SimpleNamespace(sqrt=np.sqrt, atan2=np.arctan2, acos=np.arccos, cos=np.cos, sin=np.sin,
-                            fmax=np.maximum, fmin=np.minimum)
+NUMPY_OPS = SimpleNamespace(
+    sqrt=np.sqrt,
+    atan2=np.arctan2,
+    acos=np.arccos,
+    cos=np.cos,
+    sin=np.sin,
+    fmax=np.maximum,
+    fmin=np.minimum,
+)
 """Math functions used by the generic IK expression, numpy flavour (casadi has the same names)."""
 
 ACOS_GUARD = 1e-12
@@ -78,12 +86,16 @@ class LegGeometry:
         points.append(data.oMf[robot.foot_frame_ids[leg]].translation.copy())
         signs = []
         for joint, axis in ((haa, 0), (hfe, 1), (kfe, 1)):
-            jacobian = pin.getJointJacobian(model, data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            jacobian = pin.getJointJacobian(
+                model, data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+            )
             direction = jacobian[3:, model.idx_vs[joint]]
             if abs(abs(direction[axis]) - 1.0) > 1e-9:
-                raise ValueError(f"{robot.name} leg {robot.leg_names[leg]}: joint axis "
-                                 f"{direction.round(6).tolist()} is not along body "
-                                 f"{'xyz'[axis]}; no closed-form IK (use solve_leg_ik_numeric)")
+                raise ValueError(
+                    f"{robot.name} leg {robot.leg_names[leg]}: joint axis "
+                    f"{direction.round(6).tolist()} is not along body "
+                    f"{'xyz'[axis]}; no closed-form IK (use solve_leg_ik_numeric)"
+                )
             signs.append(float(np.sign(direction[axis])))
         r1, r2, r3 = (points[i + 1] - points[i] for i in range(3))
         # Fix both branches from the standing configuration, then keep them for every target.
@@ -94,12 +106,15 @@ class LegGeometry:
         q_standing = q_body[robot.leg_q_indices(leg)]
         for foot_below in (-1.0, 1.0):
             for knee_branch in (1.0, -1.0):
-                candidate = LegGeometry(robot.leg_names[leg], points[0], *signs, r1, r2, r3,
-                                        foot_below, knee_branch)
+                candidate = LegGeometry(
+                    robot.leg_names[leg], points[0], *signs, r1, r2, r3, foot_below, knee_branch
+                )
                 if np.allclose(solve_leg_ik(candidate, foot_standing), q_standing, atol=1e-9):
                     return candidate
-        raise ValueError(f"{robot.name} leg {robot.leg_names[leg]}: the closed form does not "
-                         "reproduce the standing configuration")
+        raise ValueError(
+            f"{robot.name} leg {robot.leg_names[leg]}: the closed form does not "
+            "reproduce the standing configuration"
+        )
 
 
 def _leg_plane(g: LegGeometry, foot: Any, ops: Any) -> tuple[Any, ...]:
@@ -149,7 +164,6 @@ def leg_reach_residuals(g: LegGeometry, foot: Any, ops: Any = NUMPY_OPS) -> tupl
     return py * py + pz * pz - w * w, 1.0 - cos_gamma, 1.0 + cos_gamma
 
 
-
 _REACH_TOLERANCE = 1e-12
 
 
@@ -161,12 +175,16 @@ def solve_leg_ik(g: LegGeometry, foot: np.ndarray) -> np.ndarray:
     """
     foot = np.asarray(foot, dtype=float)
     if foot.shape != (3,) or not np.all(np.isfinite(foot)):
-        raise UnreachableError(f"leg {g.leg_name}: foot target must be 3 finite numbers, got {foot}")
+        raise UnreachableError(
+            f"leg {g.leg_name}: foot target must be 3 finite numbers, got {foot}"
+        )
     lateral, outer, inner = leg_reach_residuals(g, foot, NUMPY_OPS)
     where = f"leg {g.leg_name}: target {np.round(foot, 4).tolist()} m"
     if lateral < -_REACH_TOLERANCE:
-        raise UnreachableError(f"{where} is closer to the abduction axis than the leg's lateral "
-                               f"offset {abs(g.lateral_offset):.4f} m")
+        raise UnreachableError(
+            f"{where} is closer to the abduction axis than the leg's lateral "
+            f"offset {abs(g.lateral_offset):.4f} m"
+        )
     if outer < -_REACH_TOLERANCE:
         raise UnreachableError(f"{where} is beyond the leg's reach (fully stretched)")
     if inner < -_REACH_TOLERANCE:
@@ -174,9 +192,15 @@ def solve_leg_ik(g: LegGeometry, foot: np.ndarray) -> np.ndarray:
     return np.array(leg_ik_expression(g, foot, NUMPY_OPS), dtype=float)
 
 
-def solve_leg_ik_numeric(robot: RobotModel, leg: int, foot: np.ndarray, q_leg_guess: np.ndarray,
-                         tolerance: float = 1e-12, max_iterations: int = 100,
-                         damping: float = 1e-6) -> tuple[bool, np.ndarray, str]:
+def solve_leg_ik_numeric(
+    robot: RobotModel,
+    leg: int,
+    foot: np.ndarray,
+    q_leg_guess: np.ndarray,
+    tolerance: float = 1e-12,
+    max_iterations: int = 100,
+    damping: float = 1e-6,
+) -> tuple[bool, np.ndarray, str]:
     """Damped least-squares IK for legs without a closed form (or to cross-check it).
 
     foot [m] in the body frame, base at the origin with identity orientation.  Returns
@@ -194,8 +218,9 @@ def solve_leg_ik_numeric(robot: RobotModel, leg: int, foot: np.ndarray, q_leg_gu
         error = np.asarray(foot, dtype=float) - data.oMf[frame].translation
         if np.linalg.norm(error) < tolerance:
             return True, q[iq].copy(), f"converged in {iteration} iterations"
-        jacobian = pin.computeFrameJacobian(model, data, q, frame,
-                                            pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[:3, iv]
+        jacobian = pin.computeFrameJacobian(
+            model, data, q, frame, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )[:3, iv]
         step = jacobian.T @ np.linalg.solve(jacobian @ jacobian.T + damping * np.eye(3), error)
         q[iq] += step
     return False, q[iq].copy(), f"no convergence: residual {np.linalg.norm(error):.3g} m"

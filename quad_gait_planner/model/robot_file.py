@@ -50,6 +50,7 @@ always lf, rf, lh, rh (left-front, right-front, left-hind, right-hind).
     lower_limit, upper_limit [rad], effort_limit [N m], velocity_limit [rad/s]: leg values, each
                    optional: where omitted the URDF's limits are kept.
 """
+
 from __future__ import annotations
 
 import difflib
@@ -87,6 +88,7 @@ def _find_config_dir(module_file: Path = Path(__file__)) -> Path:
         return source
     try:
         from ament_index_python.packages import get_package_share_directory
+
         return Path(get_package_share_directory("quad_gait_planner")) / "config"
     except (ImportError, LookupError, ValueError):
         # Neither exists: keep the source path so that a load names where it looked.
@@ -236,22 +238,33 @@ def joint_label(index: int) -> str:
     return f"{LEG_NAMES[index // 3]}.{JOINT_KINDS[index % 3]}"
 
 
-def check_limits(lower: np.ndarray, upper: np.ndarray, effort: np.ndarray, velocity: np.ndarray,
-                 standing: np.ndarray, where: str = "") -> None:
+def check_limits(
+    lower: np.ndarray,
+    upper: np.ndarray,
+    effort: np.ndarray,
+    velocity: np.ndarray,
+    standing: np.ndarray,
+    where: str = "",
+) -> None:
     """Refuse lower >= upper, a standing angle outside them, and non-positive effort/velocity.
 
     where: prefix of the field names (e.g. "legs.lf."); index i of each array is joint i, named
     by joint_label when the arrays hold all 12 joints.
     """
+
     def name(i: int) -> str:
         return joint_label(i) if len(lower) == 12 else JOINT_KINDS[i]
 
     for i in np.flatnonzero(lower >= upper)[:1]:
-        raise RobotSpecError(f"{where}lower_limit: must be below upper_limit, {name(i)} has "
-                             f"{lower[i]} >= {upper[i]}")
+        raise RobotSpecError(
+            f"{where}lower_limit: must be below upper_limit, {name(i)} has "
+            f"{lower[i]} >= {upper[i]}"
+        )
     for i in np.flatnonzero((standing < lower) | (standing > upper))[:1]:
-        raise RobotSpecError(f"{where}standing: {name(i)} = {standing[i]} is outside the joint limits "
-                             f"[{lower[i]}, {upper[i]}]")
+        raise RobotSpecError(
+            f"{where}standing: {name(i)} = {standing[i]} is outside the joint limits "
+            f"[{lower[i]}, {upper[i]}]"
+        )
     for key, values in (("effort_limit", effort), ("velocity_limit", velocity)):
         for i in np.flatnonzero(values <= 0.0)[:1]:
             raise RobotSpecError(f"{where}{key}: must be positive, {name(i)} has {values[i]}")
@@ -273,7 +286,8 @@ def _link(raw: Any, where: str) -> LinkInertia:
     eigenvalues = np.linalg.eigvalsh(inertia)
     if eigenvalues.min() <= 0.0:
         raise RobotSpecError(
-            f"{where}.inertia: must be positive definite, smallest eigenvalue {eigenvalues.min():.3g}")
+            f"{where}.inertia: must be positive definite, smallest eigenvalue {eigenvalues.min():.3g}"
+        )
     # A physical inertia also obeys the triangle inequality of its principal moments.
     if eigenvalues[0] + eigenvalues[1] < eigenvalues[2] * (1.0 - 1e-9):
         raise RobotSpecError(f"{where}.inertia: principal moments violate the triangle inequality")
@@ -283,7 +297,9 @@ def _link(raw: Any, where: str) -> LinkInertia:
 def _rows(raw: Mapping[str, Any], key: str, where: str) -> list:
     rows = require(raw, key, where)
     if not isinstance(rows, list) or len(rows) != len(JOINT_KINDS):
-        raise RobotSpecError(f"{where}.{key}: expected {len(JOINT_KINDS)} entries, got {shown(rows)}")
+        raise RobotSpecError(
+            f"{where}.{key}: expected {len(JOINT_KINDS)} entries, got {shown(rows)}"
+        )
     return rows
 
 
@@ -291,17 +307,32 @@ def _dh_leg(name: str, raw: Any) -> LegSpec:
     where = f"legs.{name}"
     raw = mapping(raw, where, ("mount", "dh", "links", "standing") + LIMIT_FIELDS)
     mount = mapping(require(raw, "mount", where), f"{where}.mount", ("xyz", "rpy"))
-    dh = tuple(DHRow(*vector(row, 4, f"{where}.dh[{i}]")) for i, row in enumerate(_rows(raw, "dh", where)))
-    links = tuple(_link(link, f"{where}.links[{i}]") for i, link in enumerate(_rows(raw, "links", where)))
-    values = {key: vector(require(raw, key, where), 3, f"{where}.{key}")
-              for key in ("standing",) + LIMIT_FIELDS}
-    check_limits(values["lower_limit"], values["upper_limit"], values["effort_limit"],
-                 values["velocity_limit"], values["standing"], f"{where}.")
+    dh = tuple(
+        DHRow(*vector(row, 4, f"{where}.dh[{i}]")) for i, row in enumerate(_rows(raw, "dh", where))
+    )
+    links = tuple(
+        _link(link, f"{where}.links[{i}]") for i, link in enumerate(_rows(raw, "links", where))
+    )
+    values = {
+        key: vector(require(raw, key, where), 3, f"{where}.{key}")
+        for key in ("standing",) + LIMIT_FIELDS
+    }
+    check_limits(
+        values["lower_limit"],
+        values["upper_limit"],
+        values["effort_limit"],
+        values["velocity_limit"],
+        values["standing"],
+        f"{where}.",
+    )
     return LegSpec(
         name=name,
         mount_xyz=vector(require(mount, "xyz", f"{where}.mount"), 3, f"{where}.mount.xyz"),
         mount_rpy=vector(require(mount, "rpy", f"{where}.mount"), 3, f"{where}.mount.rpy"),
-        dh=dh, links=links, **values)
+        dh=dh,
+        links=links,
+        **values,
+    )
 
 
 def _top_level(raw: Any, allowed: tuple[str, ...], kind: str) -> Mapping[str, Any]:
@@ -318,7 +349,9 @@ def _legs(raw: Mapping[str, Any], required: bool) -> Mapping[str, Any]:
     legs = mapping(legs, "legs", LEG_NAMES)
     missing = [leg for leg in LEG_NAMES if leg not in legs]
     if required and missing:
-        raise RobotSpecError(f"legs: expected exactly the legs {list(LEG_NAMES)}, got {sorted(legs)}")
+        raise RobotSpecError(
+            f"legs: expected exactly the legs {list(LEG_NAMES)}, got {sorted(legs)}"
+        )
     return legs
 
 
@@ -332,7 +365,8 @@ def parse_dh_robot(raw: Any) -> DHRobotSpec:
         description=str(raw.get("description", "")),
         body=_link(require(raw, "body", ""), "body"),
         legs=tuple(_dh_leg(leg, legs[leg]) for leg in LEG_NAMES),
-        foot_radius=_foot_radius(raw))
+        foot_radius=_foot_radius(raw),
+    )
 
 
 # --- kind: urdf -------------------------------------------------------------------------------
@@ -349,19 +383,27 @@ def _path(value: Any, where: str, folder: Path, is_dir: bool = False) -> Path:
 def _source(raw: Any, folder: Path) -> UrdfSource:
     raw = mapping(raw, "model", ("example_robot_data", "urdf", "package_root", "srdf"))
     if ("example_robot_data" in raw) == ("urdf" in raw):
-        raise RobotSpecError("model: give exactly one of example_robot_data (a robot name) and "
-                             "urdf (a file)")
+        raise RobotSpecError(
+            "model: give exactly one of example_robot_data (a robot name) and " "urdf (a file)"
+        )
     if "example_robot_data" in raw:
         for key in ("package_root", "srdf"):
             if key in raw:
-                raise RobotSpecError(f"model.{key}: only with model.urdf (example-robot-data "
-                                     "brings its own)")
-        return UrdfSource(example_robot_data=text(raw["example_robot_data"], "model.example_robot_data"))
+                raise RobotSpecError(
+                    f"model.{key}: only with model.urdf (example-robot-data " "brings its own)"
+                )
+        return UrdfSource(
+            example_robot_data=text(raw["example_robot_data"], "model.example_robot_data")
+        )
     return UrdfSource(
         urdf=_path(raw["urdf"], "model.urdf", folder),
-        package_root=_path(raw["package_root"], "model.package_root", folder, is_dir=True)
-        if "package_root" in raw else None,
-        srdf=_path(raw["srdf"], "model.srdf", folder) if "srdf" in raw else None)
+        package_root=(
+            _path(raw["package_root"], "model.package_root", folder, is_dir=True)
+            if "package_root" in raw
+            else None
+        ),
+        srdf=_path(raw["srdf"], "model.srdf", folder) if "srdf" in raw else None,
+    )
 
 
 def _urdf_leg(raw: Any, leg: str) -> UrdfLegNames:
@@ -373,8 +415,10 @@ def _urdf_leg(raw: Any, leg: str) -> UrdfLegNames:
 def _standing(raw: Any) -> tuple[Optional[str], Optional[np.ndarray]]:
     raw = mapping(raw, "standing", ("reference", "joints"))
     if len(raw) != 1:
-        raise RobotSpecError("standing: give exactly one of reference (an SRDF reference "
-                             "configuration name) and joints (leg values [rad])")
+        raise RobotSpecError(
+            "standing: give exactly one of reference (an SRDF reference "
+            "configuration name) and joints (leg values [rad])"
+        )
     if "reference" in raw:
         return text(raw["reference"], "standing.reference"), None
     return None, _leg_values(raw["joints"], "standing.joints")
@@ -390,16 +434,25 @@ def parse_urdf_robot(raw: Any, folder: Path = Path("."), file: str = "") -> Urdf
     prefixes = None
     if "leg_prefixes" in raw:
         given = mapping(raw["leg_prefixes"], "leg_prefixes", LEG_NAMES)
-        prefixes = {leg: text(require(given, leg, "leg_prefixes"), f"leg_prefixes.{leg}")
-                    for leg in LEG_NAMES}
+        prefixes = {
+            leg: text(require(given, leg, "leg_prefixes"), f"leg_prefixes.{leg}")
+            for leg in LEG_NAMES
+        }
     legs = _legs(raw, required=False)
     reference, joints = _standing(require(raw, "standing", ""))
     limits = {key: _leg_values(raw[key], key) if key in raw else None for key in LIMIT_FIELDS}
     return UrdfRobotSpec(
-        name=name, description=str(raw.get("description", "")), file=file,
-        source=_source(require(raw, "model", ""), folder), leg_prefixes=prefixes,
+        name=name,
+        description=str(raw.get("description", "")),
+        file=file,
+        source=_source(require(raw, "model", ""), folder),
+        leg_prefixes=prefixes,
         legs=tuple(_urdf_leg(legs.get(leg, {}), leg) for leg in LEG_NAMES),
-        standing_reference=reference, standing_joints=joints, foot_radius=_foot_radius(raw), **limits)
+        standing_reference=reference,
+        standing_joints=joints,
+        foot_radius=_foot_radius(raw),
+        **limits,
+    )
 
 
 # --- files ------------------------------------------------------------------------------------

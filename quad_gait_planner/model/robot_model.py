@@ -7,6 +7,7 @@ model with the limits it lacks (urdf_robot.py; ``solo12`` from example-robot-dat
 Every robot has a free-flyer root joint (q = [x, y, z, qx, qy, qz, qw, 12 joints], v of size
 18) and the 12 actuated joints in the order lf, rf, lh, rh x haa, hfe, kfe.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -16,8 +17,15 @@ from typing import Optional
 import numpy as np
 import pinocchio as pin
 
-from .robot_file import (LEG_NAMES, ROBOTS_DIR, DHRobotSpec, RobotSpec, RobotSpecError, load_robot_file,
-                         shipped_robot_names)
+from .robot_file import (
+    LEG_NAMES,
+    ROBOTS_DIR,
+    DHRobotSpec,
+    RobotSpec,
+    RobotSpecError,
+    load_robot_file,
+    shipped_robot_names,
+)
 
 ROBOT_NAMES: tuple[str, ...] = shipped_robot_names()
 """The shipped robots: the stems of config/robots/*.yaml, sorted."""
@@ -85,8 +93,9 @@ class RobotModel:
         return float(pin.centerOfMass(self.model, data, self.q_standing)[2])
 
 
-def place_on_ground(model: pin.Model, q: np.ndarray, foot_frame_ids: tuple[int, ...],
-                    foot_radius: float = 0.0) -> np.ndarray:
+def place_on_ground(
+    model: pin.Model, q: np.ndarray, foot_frame_ids: tuple[int, ...], foot_radius: float = 0.0
+) -> np.ndarray:
     """q with the base height shifted so that the lowest foot frame is at z = foot_radius [m]."""
     data = model.createData()
     pin.framesForwardKinematics(model, data, q)
@@ -103,8 +112,10 @@ def robot_file_path(name_or_path: str) -> Path:
     path = Path(name_or_path)
     if path.suffix in (".yaml", ".yml") and path.is_file():
         return path
-    raise RobotSpecError(f"robot: unknown robot name {name_or_path!r}; expected one of "
-                         f"{list(ROBOT_NAMES)} (files in {ROBOTS_DIR}) or a path to a robot .yaml file")
+    raise RobotSpecError(
+        f"robot: unknown robot name {name_or_path!r}; expected one of "
+        f"{list(ROBOT_NAMES)} (files in {ROBOTS_DIR}) or a path to a robot .yaml file"
+    )
 
 
 def build_robot(spec: RobotSpec) -> RobotModel:

@@ -4,6 +4,7 @@
 level).  YAML's own types are what is checked: a number must be an int or float (not a bool,
 which Python counts as an int, nor a string), a mapping's keys must be known.
 """
+
 from __future__ import annotations
 
 import difflib

@@ -11,6 +11,7 @@ A FunctionBuffer evaluates without holding Python's GIL, so a large batch is spl
 (4,001 samples) then uses a free second core, and costs no more than one thread when that core
 is busy.
 """
+
 from __future__ import annotations
 
 import os
@@ -32,7 +33,9 @@ def _helper_pool() -> ThreadPoolExecutor:
     """The threads that evaluate every chunk but the first (shared by all batch functions)."""
     global _pool
     if _pool is None:
-        _pool = ThreadPoolExecutor(max_workers=max(1, DEFAULT_CHUNKS - 1), thread_name_prefix="batch-eval")
+        _pool = ThreadPoolExecutor(
+            max_workers=max(1, DEFAULT_CHUNKS - 1), thread_name_prefix="batch-eval"
+        )
     return _pool
 
 
@@ -80,12 +83,16 @@ class BatchFunction:
 
     def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
         if len(inputs) != self.function.n_in():
-            raise ValueError(f"{self.function.name()}: expected {self.function.n_in()} inputs, got {len(inputs)}")
+            raise ValueError(
+                f"{self.function.name()}: expected {self.function.n_in()} inputs, got {len(inputs)}"
+            )
         count = np.shape(inputs[0])[1]
         for k, value in enumerate(inputs):
             if np.shape(value) != (self.function.size1_in(k), count):
-                raise ValueError(f"{self.function.name()}: input {k} has shape {np.shape(value)}, "
-                                 f"expected {(self.function.size1_in(k), count)}")
+                raise ValueError(
+                    f"{self.function.name()}: input {k} has shape {np.shape(value)}, "
+                    f"expected {(self.function.size1_in(k), count)}"
+                )
         chunks = max(1, min(self.chunks, count // MIN_CHUNK))
         bounds = np.linspace(0, count, chunks + 1).astype(int)
         parts = []
@@ -99,13 +106,15 @@ class BatchFunction:
         for run in [parts[0].run] + [helper.result for helper in helpers]:
             try:
                 run()
-            except RuntimeError as error:     # wait for every chunk before reporting one
+            except RuntimeError as error:  # wait for every chunk before reporting one
                 failures.append(error)
         if failures:
             raise RuntimeError(f"{self.function.name()}: {failures[0]}")
         if chunks == 1:
             return [output.copy() for output in parts[0].outputs]
-        return [np.hstack([part.outputs[k] for part in parts]) for k in range(self.function.n_out())]
+        return [
+            np.hstack([part.outputs[k] for part in parts]) for k in range(self.function.n_out())
+        ]
 
     def _buffers_for(self, chunk: int, count: int) -> _MappedBuffers:
         key = (chunk, count)

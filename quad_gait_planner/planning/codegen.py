@@ -7,6 +7,7 @@ with 1..N directions (the ones a colored Jacobian asks for) is generated, compil
 and cached under a key of the function's serialized form, the flags and the CasADi version; the
 result is loaded with ``casadi.external``, which finds the derivatives by their names.
 """
+
 from __future__ import annotations
 
 import hashlib
@@ -48,15 +49,21 @@ def _compile_library(parts: list[ca.Function], library: Path) -> None:
 
         def compile_one(source: Path) -> Path:
             target = source.with_suffix(".o")
-            subprocess.run([compiler, *COMPILER_FLAGS, "-c", str(source), "-o", str(target)],
-                           check=True, capture_output=True)
+            subprocess.run(
+                [compiler, *COMPILER_FLAGS, "-c", str(source), "-o", str(target)],
+                check=True,
+                capture_output=True,
+            )
             return target
 
         with ThreadPoolExecutor(max_workers=os.cpu_count() or 1) as pool:
             objects = list(pool.map(compile_one, sources))
         staging = Path(build) / library.name
-        subprocess.run([compiler, "-shared", *map(str, objects), "-o", str(staging)],
-                       check=True, capture_output=True)
+        subprocess.run(
+            [compiler, "-shared", *map(str, objects), "-o", str(staging)],
+            check=True,
+            capture_output=True,
+        )
         library.parent.mkdir(parents=True, exist_ok=True)
         # Atomic: a concurrent process either sees the whole library or none.
         temporary = library.with_suffix(f".{os.getpid()}.tmp")
@@ -64,8 +71,11 @@ def _compile_library(parts: list[ca.Function], library: Path) -> None:
         os.replace(temporary, library)
 
 
-def compiled(function: ca.Function, directions: tuple[int, ...] = FORWARD_DIRECTIONS,
-             cache_dir: Path = CACHE_DIR) -> ca.Function:
+def compiled(
+    function: ca.Function,
+    directions: tuple[int, ...] = FORWARD_DIRECTIONS,
+    cache_dir: Path = CACHE_DIR,
+) -> ca.Function:
     """``function`` as compiled C with its forward derivatives of ``directions`` directions, from
     the disk cache if present."""
     library = Path(cache_dir) / f"{function.name()}-{_key(function, directions)}.so"

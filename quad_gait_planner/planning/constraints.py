@@ -22,6 +22,7 @@ A constraint family is one `ConstraintFamily` record (`quad_gait_planner/plannin
    `FAMILIES`; `families_named("zmp", "reach", ...)` selects families by name.  The changed model
    compiles once (cached by content hash); `test/test_constraint_registry.py` adds two toy families.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -46,7 +47,9 @@ SPARE_EDGE_OFFSET = 10.0
 
 def polygon_halfplanes(feet: np.ndarray, stance: tuple[int, ...]) -> np.ndarray:
     """EDGES x 3 rows (n_x, n_y, offset) of the support polygon of the stance feet [m]."""
-    normals, offsets = SupportPolygon.from_points(np.asarray(feet)[list(stance), :2]).edge_halfplanes()
+    normals, offsets = SupportPolygon.from_points(
+        np.asarray(feet)[list(stance), :2]
+    ).edge_halfplanes()
     rows = np.column_stack([normals, offsets])
     # A triangle's spare row repeats an edge moved 10 m outward: never the nearest edge, and never
     # an active constraint that duplicates another (which would make the NLP degenerate).
@@ -85,13 +88,17 @@ class SoftMinimum:
     def numeric(self, slack: np.ndarray) -> np.ndarray:
         """The soft minimum of every row of a numpy array (the numeric twin of ``symbolic``)."""
         low = slack.min(axis=1)
-        return low - np.log(np.exp(-self.sharpness * (slack - low[:, None])).sum(axis=1)) / self.sharpness
+        return (
+            low
+            - np.log(np.exp(-self.sharpness * (slack - low[:, None])).sum(axis=1)) / self.sharpness
+        )
 
 
 @dataclass(frozen=True)
 class RecheckOnly:
     """No NLP rows: checked by the planner's dense re-check alone.  For rows that the gait's
-    variables (per, yh) do not move, so that no solve could mend them; a violation fails the plan."""
+    variables (per, yh) do not move, so that no solve could mend them; a violation fails the plan.
+    """
 
 
 Aggregation = Union[ExchangeRows, SoftMinimum, RecheckOnly]
@@ -140,7 +147,9 @@ class ConstraintFamily:
     def describe(self, robot: "RobotModel", row: int, amount: float, **fields: Any) -> str:
         """``name: reason`` for a violation of ``amount`` [unit] at slack row ``row``."""
         label = self.row_labels(robot)[row] if self.row_labels is not None else str(row)
-        return f"{self.name}: " + self.reason.format(row=label, amount=amount, unit=self.unit, **fields)
+        return f"{self.name}: " + self.reason.format(
+            row=label, amount=amount, unit=self.unit, **fields
+        )
 
 
 # --- the shipped families ----------------------------------------------------------------------
@@ -197,34 +206,85 @@ def _leg_of_each(per_leg: int) -> Callable[["RobotModel"], Sequence[str]]:
 
 
 ZMP = ConstraintFamily(
-    "zmp", EDGES, "m", 0.01, ExchangeRows(), _zmp, _zmp_rows,
-    "the ZMP is {amount:.4f} {unit} short of the {margin:.3f} {unit} margin")
+    "zmp",
+    EDGES,
+    "m",
+    0.01,
+    ExchangeRows(),
+    _zmp,
+    _zmp_rows,
+    "the ZMP is {amount:.4f} {unit} short of the {margin:.3f} {unit} margin",
+)
 JOINT_LIMITS = ConstraintFamily(
-    "joint_limits", 24, "rad", 0.05, SoftMinimum(300.0), _joints, _joint_limit_rows,
-    "joint {row} exceeds its limit by {amount:.4f} {unit}", lambda robot: list(robot.joint_names) * 2)
+    "joint_limits",
+    24,
+    "rad",
+    0.05,
+    SoftMinimum(300.0),
+    _joints,
+    _joint_limit_rows,
+    "joint {row} exceeds its limit by {amount:.4f} {unit}",
+    lambda robot: list(robot.joint_names) * 2,
+)
 REACH = ConstraintFamily(
-    "reach", 12, "-", 0.05, SoftMinimum(1000.0), _reach, _reach_rows,
-    "the foot of leg {row} is out of reach (residual {amount:.4g})", _leg_of_each(3))
+    "reach",
+    12,
+    "-",
+    0.05,
+    SoftMinimum(1000.0),
+    _reach,
+    _reach_rows,
+    "the foot of leg {row} is out of reach (residual {amount:.4g})",
+    _leg_of_each(3),
+)
 KNEE_CLEARANCE = ConstraintFamily(
-    "knee_clearance", 4, "m", 0.01, SoftMinimum(4000.0), _knee_heights, _knee_rows,
-    "the knee of leg {row} is {amount:.4f} {unit} below the clearance", _leg_of_each(1))
+    "knee_clearance",
+    4,
+    "m",
+    0.01,
+    SoftMinimum(4000.0),
+    _knee_heights,
+    _knee_rows,
+    "the knee of leg {row} is {amount:.4f} {unit} below the clearance",
+    _leg_of_each(1),
+)
 SWING_CLEARANCE = ConstraintFamily(
-    "swing_clearance", 4, "m", 0.01, RecheckOnly(), _foot_heights, _foot_rows,
-    "the foot of leg {row} is {amount:.4f} {unit} below the ground", _leg_of_each(1))
+    "swing_clearance",
+    4,
+    "m",
+    0.01,
+    RecheckOnly(),
+    _foot_heights,
+    _foot_rows,
+    "the foot of leg {row} is {amount:.4f} {unit} below the ground",
+    _leg_of_each(1),
+)
 
-FAMILIES: tuple[ConstraintFamily, ...] = (ZMP, JOINT_LIMITS, REACH, KNEE_CLEARANCE, SWING_CLEARANCE)
+FAMILIES: tuple[ConstraintFamily, ...] = (
+    ZMP,
+    JOINT_LIMITS,
+    REACH,
+    KNEE_CLEARANCE,
+    SWING_CLEARANCE,
+)
 """The shipped families, in the order the re-check tries them (the ZMP first: it is the NLP's
 objective and its exchange)."""
-REGISTRY: Mapping[str, ConstraintFamily] = MappingProxyType({family.name: family for family in FAMILIES})
+REGISTRY: Mapping[str, ConstraintFamily] = MappingProxyType(
+    {family.name: family for family in FAMILIES}
+)
 """The shipped families by name."""
 
 
-def families_named(*names: str, registry: Mapping[str, ConstraintFamily] = REGISTRY) -> tuple[ConstraintFamily, ...]:
+def families_named(
+    *names: str, registry: Mapping[str, ConstraintFamily] = REGISTRY
+) -> tuple[ConstraintFamily, ...]:
     """The families of ``registry`` with these names, in this order (a switch by name: leave a
     name out to plan without that family)."""
     unknown = [name for name in names if name not in registry]
     if unknown:
-        raise ValueError(f"families: unknown constraint families {unknown}; expected some of {list(registry)}")
+        raise ValueError(
+            f"families: unknown constraint families {unknown}; expected some of {list(registry)}"
+        )
     return tuple(registry[name] for name in names)
 
 
@@ -239,7 +299,9 @@ def check_families(families: Sequence[ConstraintFamily]) -> None:
     if len(set(names)) != len(names):
         raise ValueError(f"families: names must be distinct, got {names}")
     if not isinstance(families[0].aggregation, ExchangeRows):
-        raise ValueError(f"families: the first family must be the ZMP's (ExchangeRows), got {names[0]!r}")
+        raise ValueError(
+            f"families: the first family must be the ZMP's (ExchangeRows), got {names[0]!r}"
+        )
     for family in families:
         where = f"families: {family.name!r}"
         if not family.name.isidentifier():
@@ -247,13 +309,24 @@ def check_families(families: Sequence[ConstraintFamily]) -> None:
         if family is not families[0] and isinstance(family.aggregation, ExchangeRows):
             raise ValueError(f"{where}: only the first family (the ZMP's) has ExchangeRows")
         if not isinstance(family.aggregation, (ExchangeRows, SoftMinimum, RecheckOnly)):
-            raise ValueError(f"{where}: aggregation must be ExchangeRows, SoftMinimum or RecheckOnly")
-        if isinstance(family.rows_per_sample, bool) or not isinstance(family.rows_per_sample, int) \
-                or family.rows_per_sample < 1:
-            raise ValueError(f"{where}: rows_per_sample must be a positive integer, got {family.rows_per_sample!r}")
+            raise ValueError(
+                f"{where}: aggregation must be ExchangeRows, SoftMinimum or RecheckOnly"
+            )
+        if (
+            isinstance(family.rows_per_sample, bool)
+            or not isinstance(family.rows_per_sample, int)
+            or family.rows_per_sample < 1
+        ):
+            raise ValueError(
+                f"{where}: rows_per_sample must be a positive integer, got {family.rows_per_sample!r}"
+            )
         if not family.violation_unit > 0.0:
-            raise ValueError(f"{where}: violation_unit must be positive, got {family.violation_unit!r}")
+            raise ValueError(
+                f"{where}: violation_unit must be positive, got {family.violation_unit!r}"
+            )
         if isinstance(family.aggregation, SoftMinimum) and not family.aggregation.sharpness > 0.0:
             raise ValueError(f"{where}: the soft minimum's sharpness must be positive")
     if not any(isinstance(family.aggregation, SoftMinimum) for family in families):
-        raise ValueError("families: at least one SoftMinimum family is needed (the kinematic rows)")
+        raise ValueError(
+            "families: at least one SoftMinimum family is needed (the kinematic rows)"
+        )

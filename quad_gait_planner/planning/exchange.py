@@ -10,6 +10,7 @@ classes as phase fractions (another class has another layout of the same phases)
 A layout is the list of (segment index, phase fraction u) of an NLP's samples, phase by phase,
 the cycle's end last; a phase's samples are consecutive.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -55,10 +56,16 @@ def phase_grid(layout: list[tuple[int, float]]) -> tuple[np.ndarray, np.ndarray,
     starts = np.array([samples[0] for samples in phases])
     lengths = np.array([len(samples) for samples in phases])
     columns = np.arange(lengths.max())
-    return starts, lengths, np.where(columns[None, :] < lengths[:, None], starts[:, None] + columns, len(layout))
+    return (
+        starts,
+        lengths,
+        np.where(columns[None, :] < lengths[:, None], starts[:, None] + columns, len(layout)),
+    )
 
 
-def _first_distinct(codes: np.ndarray, lengths: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+def _first_distinct(
+    codes: np.ndarray, lengths: np.ndarray, count: int
+) -> tuple[np.ndarray, np.ndarray]:
     """Per row of candidate codes in order of preference, the first ``count`` distinct ones in
     [0, lengths[row]): (row, code) of each, row-major (a candidate outside is skipped)."""
     codes = np.where((codes >= 0) & (codes < lengths[:, None]), codes, -1)
@@ -83,16 +90,25 @@ class ExchangeSets:
     sample, the family's rows_per_sample rows each.
     """
 
-    def __init__(self, zmp_layout: list[tuple[int, float]], kinematic_layout: list[tuple[int, float]],
-                 zmp_name: str, zmp_slots: int, slot_neighbours: int, kinematic_slots: int,
-                 kinematic_families: tuple[ConstraintFamily, ...]):
+    def __init__(
+        self,
+        zmp_layout: list[tuple[int, float]],
+        kinematic_layout: list[tuple[int, float]],
+        zmp_name: str,
+        zmp_slots: int,
+        slot_neighbours: int,
+        kinematic_slots: int,
+        kinematic_families: tuple[ConstraintFamily, ...],
+    ):
         self.zmp_name, self.zmp_slots, self.slot_neighbours = zmp_name, zmp_slots, slot_neighbours
         self.kinematic_families = kinematic_families
         self.zmp_phase_samples = phase_samples(zmp_layout)
         self.zmp_phase_starts, self.zmp_phase_lengths, self._zmp_grid = phase_grid(zmp_layout)
         self._zmp_valid = self._zmp_grid < len(zmp_layout)
         self.zmp_fractions = np.array([u for _, u in zmp_layout])
-        self.kinematic_phase_starts, self.kinematic_phase_lengths, self._kinematic_grid = phase_grid(kinematic_layout)
+        self.kinematic_phase_starts, self.kinematic_phase_lengths, self._kinematic_grid = (
+            phase_grid(kinematic_layout)
+        )
         self.kinematic_slots = min(kinematic_slots, int(self.kinematic_phase_lengths.min()))
         self.kinematic_fractions = np.array([u for _, u in kinematic_layout])
 
@@ -111,20 +127,25 @@ class ExchangeSets:
         inner[:, 1:] &= values[:, 1:] <= values[:, :-1]
         inner[:, :-1] &= values[:, :-1] <= values[:, 1:]
         # Candidates as codes sample * EDGES + edge within the phase, in order of preference.
-        lowest_minima = np.argsort(np.where(inner, values, np.inf).reshape(phases, -1), axis=1,
-                                   kind="stable")[:, :count]
+        lowest_minima = np.argsort(
+            np.where(inner, values, np.inf).reshape(phases, -1), axis=1, kind="stable"
+        )[:, :count]
         is_minimum = np.take_along_axis(inner.reshape(phases, -1), lowest_minima, axis=1)
         sample, edge = np.divmod(lowest_minima, EDGES)
         reach = self.slot_neighbours
         offsets = [0] + [d for r in range(1, reach + 1) for d in (-r, r)]
-        neighbours = np.stack([sample + d for d in offsets], axis=2)             # 0, -1, +1, -2, ...
+        neighbours = np.stack([sample + d for d in offsets], axis=2)  # 0, -1, +1, -2, ...
         around = np.where(is_minimum[:, :, None], neighbours * EDGES + edge[:, :, None], -1)
         candidates = [around.reshape(phases, -1)]
         if previous is not None:
             local = previous[:, 0].reshape(phases, count) - self.zmp_phase_starts[:, None]
             candidates.append(local * EDGES + previous[:, 1].reshape(phases, count))
-        candidates.append(np.argsort(values.reshape(phases, -1), axis=1, kind="stable")[:, :3 * count])
-        rows, codes = _first_distinct(np.concatenate(candidates, axis=1), self.zmp_phase_lengths * EDGES, count)
+        candidates.append(
+            np.argsort(values.reshape(phases, -1), axis=1, kind="stable")[:, : 3 * count]
+        )
+        rows, codes = _first_distinct(
+            np.concatenate(candidates, axis=1), self.zmp_phase_lengths * EDGES, count
+        )
         sample, edge = np.divmod(codes, EDGES)
         return np.column_stack([self.zmp_phase_starts[rows] + sample, edge])
 
@@ -137,8 +158,10 @@ class ExchangeSets:
         """``zmp_slot_fractions`` back to (check sample, edge) pairs: each u's nearest sample."""
         count, slots = self.zmp_slots, []
         for phase, samples in enumerate(self.zmp_phase_samples):
-            wanted = fractions[phase * count:(phase + 1) * count]
-            nearest = np.argmin(np.abs(self.zmp_fractions[samples][None, :] - wanted[:, :1]), axis=1)
+            wanted = fractions[phase * count : (phase + 1) * count]
+            nearest = np.argmin(
+                np.abs(self.zmp_fractions[samples][None, :] - wanted[:, :1]), axis=1
+            )
             slots += zip(samples[nearest], wanted[:, 1].astype(int))
         return np.array(slots, dtype=int)
 
@@ -156,49 +179,78 @@ class ExchangeSets:
     def sample_minima(self, values: dict[str, np.ndarray], extra: dict[str, float]) -> np.ndarray:
         """Per kinematic family, every kinematic sample's smallest slack past the family's bound,
         in the family's violation units (families x samples)."""
-        return np.array([(values[f.name].reshape(-1, f.rows_per_sample).min(axis=1) - extra.get(f.name, 0.0))
-                         / f.violation_unit for f in self.kinematic_families])
+        return np.array(
+            [
+                (
+                    values[f.name].reshape(-1, f.rows_per_sample).min(axis=1)
+                    - extra.get(f.name, 0.0)
+                )
+                / f.violation_unit
+                for f in self.kinematic_families
+            ]
+        )
 
-    def select_kinematic_slots(self, values: dict[str, np.ndarray], extra: dict[str, float],
-                               previous: np.ndarray | None) -> np.ndarray:
+    def select_kinematic_slots(
+        self, values: dict[str, np.ndarray], extra: dict[str, float], previous: np.ndarray | None
+    ) -> np.ndarray:
         """The kinematic slots (kinematic_slots sample indices per phase, in phase order): each
         family's lowest sample in the phase with its two neighbours, the family nearest its
         bound first, then the previous slots, then the lowest remaining samples."""
         count, grid = self.kinematic_slots, self._kinematic_grid
         minima = self.sample_minima(values, extra)
-        padded = np.concatenate([minima, np.full((len(minima), 1), np.inf)], axis=1)[:, grid]  # f x phases x n
-        lowest = padded.argmin(axis=2).T                                                        # phases x f
+        padded = np.concatenate([minima, np.full((len(minima), 1), np.inf)], axis=1)[
+            :, grid
+        ]  # f x phases x n
+        lowest = padded.argmin(axis=2).T  # phases x f
         urgency = np.argsort(padded.min(axis=2).T, axis=1, kind="stable")
         lowest = np.take_along_axis(lowest, urgency, axis=1)
         candidates = [np.stack([lowest, lowest - 1, lowest + 1], axis=2).reshape(len(grid), -1)]
         if previous is not None:
-            candidates.append(previous.reshape(len(grid), -1) - self.kinematic_phase_starts[:, None])
+            candidates.append(
+                previous.reshape(len(grid), -1) - self.kinematic_phase_starts[:, None]
+            )
         candidates.append(np.argsort(padded.min(axis=0), axis=1, kind="stable"))
-        rows, local = _first_distinct(np.concatenate(candidates, axis=1), self.kinematic_phase_lengths, count)
+        rows, local = _first_distinct(
+            np.concatenate(candidates, axis=1), self.kinematic_phase_lengths, count
+        )
         return self.kinematic_phase_starts[rows] + local
 
     def kinematic_slots_at(self, fractions: np.ndarray) -> np.ndarray:
         """Kinematic slot fractions u (the same count per phase, of this NLP or of another duration
         class's) back to sample indices: each u's nearest sample of its phase."""
         count, slots = len(fractions) // SEGMENTS_PER_CYCLE, []
-        for phase, (start, length) in enumerate(zip(self.kinematic_phase_starts, self.kinematic_phase_lengths)):
+        for phase, (start, length) in enumerate(
+            zip(self.kinematic_phase_starts, self.kinematic_phase_lengths)
+        ):
             samples = np.arange(start, start + length)
-            wanted = fractions[phase * count:(phase + 1) * count]
-            slots.append(samples[np.argmin(np.abs(self.kinematic_fractions[samples][None, :] - wanted[:, None]), axis=1)])
+            wanted = fractions[phase * count : (phase + 1) * count]
+            slots.append(
+                samples[
+                    np.argmin(
+                        np.abs(self.kinematic_fractions[samples][None, :] - wanted[:, None]),
+                        axis=1,
+                    )
+                ]
+            )
         return np.concatenate(slots)
 
-    def kinematic_rows(self, values: dict[str, np.ndarray], kinematic_slots: np.ndarray) -> np.ndarray:
+    def kinematic_rows(
+        self, values: dict[str, np.ndarray], kinematic_slots: np.ndarray
+    ) -> np.ndarray:
         """The NLP's kinematic rows (per family and phase, its soft minimum over the phase's
         slots, in g's order) from the check's slack rows: the numeric twin of the symbolic rows
         in ``GaitNlp._build``."""
         rows = []
         for family in self.kinematic_families:
             slack = values[family.name].reshape(-1, family.rows_per_sample)[kinematic_slots]
-            rows.append(family.aggregation.numeric(slack.reshape(SEGMENTS_PER_CYCLE, -1)))  # phases x (slots x rows)
+            rows.append(
+                family.aggregation.numeric(slack.reshape(SEGMENTS_PER_CYCLE, -1))
+            )  # phases x (slots x rows)
         return np.concatenate(rows)
 
-    def kinematic_slots_hold(self, values: dict[str, np.ndarray], kinematic_slots: np.ndarray,
-                             extra: dict[str, float]) -> bool:
+    def kinematic_slots_hold(
+        self, values: dict[str, np.ndarray], kinematic_slots: np.ndarray, extra: dict[str, float]
+    ) -> bool:
         """Whether no kinematic sample of a phase falls below that phase's soft minimum over its
         slots (the NLP's row), where the row is within a unit (the family's violation_unit) of
         its bound: then every sample meets what the slots promise (farther from the bound, the
@@ -206,17 +258,29 @@ class ExchangeSets:
         rows = self.kinematic_rows(values, kinematic_slots)
         for k, family in enumerate(self.kinematic_families):
             bound = extra.get(family.name, 0.0)
-            lowest = np.minimum.reduceat(values[family.name].reshape(-1, family.rows_per_sample).min(axis=1),
-                                         self.kinematic_phase_starts)
-            promised = np.minimum(rows[k * SEGMENTS_PER_CYCLE:(k + 1) * SEGMENTS_PER_CYCLE],
-                                  bound + family.violation_unit)
+            lowest = np.minimum.reduceat(
+                values[family.name].reshape(-1, family.rows_per_sample).min(axis=1),
+                self.kinematic_phase_starts,
+            )
+            promised = np.minimum(
+                rows[k * SEGMENTS_PER_CYCLE : (k + 1) * SEGMENTS_PER_CYCLE],
+                bound + family.violation_unit,
+            )
             if np.any(lowest < promised - KINEMATIC_EXCHANGE_TOLERANCE):
                 return False
         return True
 
-    def active_duals(self, duals: tuple[np.ndarray, np.ndarray], x: np.ndarray, lbx: np.ndarray,
-                     ubx: np.ndarray, lbg: np.ndarray, values: dict[str, np.ndarray], slots: np.ndarray,
-                     kinematic_slots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def active_duals(
+        self,
+        duals: tuple[np.ndarray, np.ndarray],
+        x: np.ndarray,
+        lbx: np.ndarray,
+        ubx: np.ndarray,
+        lbg: np.ndarray,
+        values: dict[str, np.ndarray],
+        slots: np.ndarray,
+        kinematic_slots: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Carried multipliers, with those of the constraints not active at the start x set to 0
         (x, its bounds lbx, ubx and the rows' bounds lbg of the round about to be solved).
 
@@ -235,4 +299,6 @@ class ExchangeSets:
     def kinematic_violation(self, values: dict[str, np.ndarray]) -> float:
         """The largest violation of a kinematic family's rows, in the family's violation units
         (0 when none is violated)."""
-        return max(0.0, *(-values[f.name].min() / f.violation_unit for f in self.kinematic_families))
+        return max(
+            0.0, *(-values[f.name].min() / f.violation_unit for f in self.kinematic_families)
+        )

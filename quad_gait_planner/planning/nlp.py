@@ -30,6 +30,7 @@ Parameters p: the command (length, height), the start state (body x, y, z with r
 the support polygons' half-planes, the ZMP rows (phase fraction, half-plane) and the kinematic
 slots (phase fraction), so one NLP serves every command with the same sample counts.
 """
+
 from __future__ import annotations
 
 import time
@@ -40,14 +41,27 @@ from typing import NamedTuple
 import casadi as ca
 import numpy as np
 
-from ..gait.crawl import (SEQUENCES, GaitState, StepCommand, cycle_keypoints_batch,
-                   cycle_segments, keypoint_columns)
+from ..gait.crawl import (
+    SEQUENCES,
+    GaitState,
+    StepCommand,
+    cycle_keypoints_batch,
+    cycle_segments,
+    keypoint_columns,
+)
 from .batch_eval import BatchFunction
 from .codegen import compiled
 from ..model.kinematics import LegGeometry
 from ..model.robot_model import RobotModel
-from .constraints import (EDGES, FAMILIES, ConstraintFamily, RowContext, SoftMinimum, check_families,
-                          polygon_halfplanes)
+from .constraints import (
+    EDGES,
+    FAMILIES,
+    ConstraintFamily,
+    RowContext,
+    SoftMinimum,
+    check_families,
+    polygon_halfplanes,
+)
 from .exchange import SEGMENTS_PER_CYCLE, ExchangeSets, layout, sample_count
 from .symbolic_model import keypoint_function
 
@@ -137,17 +151,28 @@ class Violation(NamedTuple):
 class GaitNlp:
     """The NLP for one robot, sequence and constraint-sample count; built once, solved often."""
 
-    def __init__(self, robot: RobotModel, geometries: tuple[LegGeometry, ...], sequence: str,
-                 max_step_duration: float, options: NlpOptions, mode: str = "plan"):
+    def __init__(
+        self,
+        robot: RobotModel,
+        geometries: tuple[LegGeometry, ...],
+        sequence: str,
+        max_step_duration: float,
+        options: NlpOptions,
+        mode: str = "plan",
+    ):
         if sequence not in SEQUENCES:
-            raise ValueError(f"sequence: unknown sequence {sequence!r}; expected one of {list(SEQUENCES)}")
+            raise ValueError(
+                f"sequence: unknown sequence {sequence!r}; expected one of {list(SEQUENCES)}"
+            )
         if mode not in ("plan", "speed"):
             raise ValueError(f"mode: expected 'plan' or 'speed', got {mode!r}")
         check_families(options.families)
         self.robot, self.sequence, self.options, self.mode = robot, sequence, options, mode
         self.families = {family.name: family for family in options.families}
         self._zmp_family = options.families[0]
-        self._kinematic_families = tuple(f for f in options.families if isinstance(f.aggregation, SoftMinimum))
+        self._kinematic_families = tuple(
+            f for f in options.families if isinstance(f.aggregation, SoftMinimum)
+        )
         self._context = RowContext(robot, options)
         self.max_step_duration = max_step_duration
         per_low, per_high = options.per_bounds
@@ -156,9 +181,15 @@ class GaitNlp:
         longest = (per_high * max_step_duration, (1 - per_low) * max_step_duration / 2)
         self.zmp_layout = layout([sample_count(d, options.sample_rate) for d in longest])
         self.kinematic_layout = layout([sample_count(d, options.kinematic_rate) for d in longest])
-        self.exchange = ExchangeSets(self.zmp_layout, self.kinematic_layout, self._zmp_family.name,
-                                     options.zmp_slots, options.slot_neighbours, options.kinematic_slots,
-                                     self._kinematic_families)
+        self.exchange = ExchangeSets(
+            self.zmp_layout,
+            self.kinematic_layout,
+            self._zmp_family.name,
+            options.zmp_slots,
+            options.slot_neighbours,
+            options.kinematic_slots,
+            self._kinematic_families,
+        )
         # Kinematic slots per phase: at most the shortest phase's samples (short classes).
         self.kinematic_slots = self.exchange.kinematic_slots
         self._build(keypoint_function(robot, geometries, options.families))
@@ -172,20 +203,41 @@ class GaitNlp:
     @staticmethod
     def _unpack(p):
         command = SimpleNamespace(length=p[0], height=p[1])
-        state = SimpleNamespace(body_position=[p[2], p[5], p[8]], body_velocity=[p[3], p[6], 0.0],
-                                body_acceleration=[p[4], p[7], 0.0],
-                                feet=[[p[11 + 3 * leg + k] for k in range(3)] for leg in range(4)])
+        state = SimpleNamespace(
+            body_position=[p[2], p[5], p[8]],
+            body_velocity=[p[3], p[6], 0.0],
+            body_acceleration=[p[4], p[7], 0.0],
+            feet=[[p[11 + 3 * leg + k] for k in range(3)] for leg in range(4)],
+        )
         return command, state, 23
 
     def parameters(self, command: StepCommand, state: GaitState) -> np.ndarray:
         """The numeric parameter vector for a command from a state."""
         # The stance feet of every phase do not depend on (per, yh): any values give them.
         numeric = cycle_segments(command, state, self.sequence, 0.5, 0.0)
-        halfplanes = [polygon_halfplanes(np.array(s.feet, dtype=float), s.stance_legs()) for s in numeric]
+        halfplanes = [
+            polygon_halfplanes(np.array(s.feet, dtype=float), s.stance_legs()) for s in numeric
+        ]
         b, v, a = state.body_position, state.body_velocity, state.body_acceleration
-        return np.concatenate([[command.length, command.height, b[0], v[0], a[0], b[1], v[1], a[1],
-                                b[2], command.step_duration, 0.0], np.asarray(state.feet, dtype=float).ravel(),
-                               np.concatenate(halfplanes).ravel()])
+        return np.concatenate(
+            [
+                [
+                    command.length,
+                    command.height,
+                    b[0],
+                    v[0],
+                    a[0],
+                    b[1],
+                    v[1],
+                    a[1],
+                    b[2],
+                    command.step_duration,
+                    0.0,
+                ],
+                np.asarray(state.feet, dtype=float).ravel(),
+                np.concatenate(halfplanes).ravel(),
+            ]
+        )
 
     # --- formulation -----------------------------------------------------------------------
     @staticmethod
@@ -199,8 +251,14 @@ class GaitNlp:
         for index, fraction in layout:
             if index not in at_u:
                 body_p, body_v, body_a, feet_p, feet_v, feet_a = segments[index].keypoints(u)
-                at_u[index] = ca.vertcat(*body_p, *body_v, *body_a, *[c for f in feet_p for c in f],
-                                         *[c for f in feet_v for c in f], *[c for f in feet_a for c in f])
+                at_u[index] = ca.vertcat(
+                    *body_p,
+                    *body_v,
+                    *body_a,
+                    *[c for f in feet_p for c in f],
+                    *[c for f in feet_v for c in f],
+                    *[c for f in feet_a for c in f],
+                )
             columns.append(ca.substitute(at_u[index], u, fraction))
         return ca.horzcat(*columns)
 
@@ -219,48 +277,79 @@ class GaitNlp:
         # In plan mode T is the command's (a parameter), so derivatives need only per and yh.
         step_duration = p[9] if self.mode == "plan" else w[2]
         segments = cycle_segments(command, state, self.sequence, w[0], w[1], step_duration)
-        slots = ca.reshape(p[self._parameter_count():self._parameter_count() + 4 * slot_count], 4, slot_count)
+        slots = ca.reshape(
+            p[self._parameter_count() : self._parameter_count() + 4 * slot_count], 4, slot_count
+        )
         slot_segments = np.repeat(np.arange(SEGMENTS_PER_CYCLE), self.options.zmp_slots)
         slot_layout = [(int(i), slots[0, k]) for k, i in enumerate(slot_segments)]
         # Per kinematic slot its phase fraction u (kinematic_slots per phase, in phase order).
-        kinematic_fractions = p[self._parameter_count() + 4 * slot_count:]
+        kinematic_fractions = p[self._parameter_count() + 4 * slot_count :]
         kinematic_segments = np.repeat(np.arange(SEGMENTS_PER_CYCLE), self.kinematic_slots)
-        kinematic_layout = [(int(i), kinematic_fractions[k]) for k, i in enumerate(kinematic_segments)]
+        kinematic_layout = [
+            (int(i), kinematic_fractions[k]) for k, i in enumerate(kinematic_segments)
+        ]
         # Separate functions: an MX call evaluates all of a function's outputs.  They take (per,
         # yh, T) without s, so that the Jacobian's s direction is a structural zero for them and
         # CasADi does not push it through the ZMP (it drops zero seeds).
         motion = w[:3]
-        slot_inputs_of = ca.Function("slot_inputs", [motion, p], [self._keypoint_matrix(segments, slot_layout)])
+        slot_inputs_of = ca.Function(
+            "slot_inputs", [motion, p], [self._keypoint_matrix(segments, slot_layout)]
+        )
         # Split the key-point function: the ZMP needs rates; the kinematic families take the
         # positions alone unless one of them needs more.
         symbols = keypoints.sx_in()
         outputs = dict(zip(keypoints.name_out(), keypoints.call(symbols)))
         kinematic = [outputs[family.name] for family in self._kinematic_families]
         rates = ca.vertcat(*(symbols[k] for k in range(len(symbols)) if k not in POSITIONS))
-        self._kinematic_inputs = (POSITIONS if not any(ca.depends_on(e, rates) for e in kinematic)
-                                  else tuple(range(len(symbols))))
+        self._kinematic_inputs = (
+            POSITIONS
+            if not any(ca.depends_on(e, rates) for e in kinematic)
+            else tuple(range(len(symbols)))
+        )
         kinematic_rows = [r for k in self._kinematic_inputs for r in range(*KEYPOINT_BLOCKS[k])]
-        kinematic_inputs_of = ca.Function("kinematic_inputs", [motion, p], [
-            self._keypoint_matrix(segments, kinematic_layout)[kinematic_rows, :]])
+        kinematic_inputs_of = ca.Function(
+            "kinematic_inputs",
+            [motion, p],
+            [self._keypoint_matrix(segments, kinematic_layout)[kinematic_rows, :]],
+        )
         slot_planes_of = ca.Function("slot_planes", [p], [slots[1:, :]])
-        zmp_of = self._compiled(ca.Function("zmp_of_keypoints", symbols, [outputs[self._zmp_family.name]]))
-        kinematics_of = self._compiled(ca.Function(
-            "kinematics_of_positions" if self._kinematic_inputs == POSITIONS else "kinematics_of_keypoints",
-            [symbols[k] for k in self._kinematic_inputs], kinematic,
-            [keypoints.name_in(k) for k in self._kinematic_inputs], [f.name for f in self._kinematic_families]))
+        zmp_of = self._compiled(
+            ca.Function("zmp_of_keypoints", symbols, [outputs[self._zmp_family.name]])
+        )
+        kinematics_of = self._compiled(
+            ca.Function(
+                (
+                    "kinematics_of_positions"
+                    if self._kinematic_inputs == POSITIONS
+                    else "kinematics_of_keypoints"
+                ),
+                [symbols[k] for k in self._kinematic_inputs],
+                kinematic,
+                [keypoints.name_in(k) for k in self._kinematic_inputs],
+                [f.name for f in self._kinematic_families],
+            )
+        )
         # The check evaluates them at every sample, on numpy arrays.
-        self._zmp_batch, self._kinematics_batch = BatchFunction(zmp_of), BatchFunction(kinematics_of)
+        self._zmp_batch, self._kinematics_batch = BatchFunction(zmp_of), BatchFunction(
+            kinematics_of
+        )
 
         def split(matrix, inputs):
             """A key-point matrix of these inputs' rows back into one block per input."""
-            sizes = np.cumsum([0] + [KEYPOINT_BLOCKS[k][1] - KEYPOINT_BLOCKS[k][0] for k in inputs])
-            return [matrix[int(a):int(b), :] for a, b in zip(sizes[:-1], sizes[1:])]
+            sizes = np.cumsum(
+                [0] + [KEYPOINT_BLOCKS[k][1] - KEYPOINT_BLOCKS[k][0] for k in inputs]
+            )
+            return [matrix[int(a) : int(b), :] for a, b in zip(sizes[:-1], sizes[1:])]
 
         wm, pm = ca.MX.sym("w", len(VARIABLES)), ca.MX.sym("p", p.shape[0])
         # The ZMP family: one row per slot, the ZMP's distance inside the slot's edge, >= s.
-        slot_zmp = zmp_of.map(slot_count, "serial")(*split(slot_inputs_of(wm[:3], pm), range(len(symbols))))
+        slot_zmp = zmp_of.map(slot_count, "serial")(
+            *split(slot_inputs_of(wm[:3], pm), range(len(symbols)))
+        )
         planes = slot_planes_of(pm)
-        halfplanes = RowContext(self.robot, self.options, (planes[0, :], planes[1, :], planes[2, :]))
+        halfplanes = RowContext(
+            self.robot, self.options, (planes[0, :], planes[1, :], planes[2, :])
+        )
         rows = [self._zmp_family.rows(slot_zmp, halfplanes).T - wm[3]]
         self._family_rows = {self._zmp_family.name: slice(0, slot_count)}
         # The kinematic families at each phase's kinematic slots, each phase's rows aggregated by a
@@ -270,17 +359,23 @@ class GaitNlp:
         # sample of the kinematic layout and moves them until no sample falls below its phase's
         # soft minimum.  (At every layout sample, the families cost 55 % of the Jacobian.)
         mapped = kinematics_of.map(kinematic_count, "serial")
-        kinematic_outputs = dict(zip(kinematics_of.name_out(), mapped.call(
-            split(kinematic_inputs_of(wm[:3], pm), self._kinematic_inputs))))
+        kinematic_outputs = dict(
+            zip(
+                kinematics_of.name_out(),
+                mapped.call(split(kinematic_inputs_of(wm[:3], pm), self._kinematic_inputs)),
+            )
+        )
         per_phase = self.kinematic_slots
         for family in self._kinematic_families:
-            slack = family.rows(kinematic_outputs[family.name], self._context)      # rows x slots
+            slack = family.rows(kinematic_outputs[family.name], self._context)  # rows x slots
             if slack.shape[0] != family.rows_per_sample:
-                raise ValueError(f"families: {family.name!r} has {slack.shape[0]} rows per sample, "
-                                 f"not its rows_per_sample {family.rows_per_sample}")
+                raise ValueError(
+                    f"families: {family.name!r} has {slack.shape[0]} rows per sample, "
+                    f"not its rows_per_sample {family.rows_per_sample}"
+                )
             first = sum(row.shape[0] for row in rows)
             for phase in range(SEGMENTS_PER_CYCLE):
-                part = ca.reshape(slack[:, phase * per_phase:(phase + 1) * per_phase], -1, 1)
+                part = ca.reshape(slack[:, phase * per_phase : (phase + 1) * per_phase], -1, 1)
                 rows.append(family.aggregation.symbolic(part))
             self._family_rows[family.name] = slice(first, first + SEGMENTS_PER_CYCLE)
         g = ca.vertcat(*rows)
@@ -298,44 +393,87 @@ class GaitNlp:
         # stops short anyway, IPOPT solves the round from the same start (``_solve_round``).
         # Tolerances: 1e-7 m (or rad) of infeasibility is a tenth of the dense re-check's 1e-6
         # threshold; tighter ones move the margins by < 5e-7 m and only polish the multipliers.
-        sqp = {"qpsol": "daqp", "hessian_approximation": "limited-memory",
-               "max_iter": self.options.max_iterations, "tol_pr": 1e-7, "tol_du": 1e-4,
-               "qpsol_options": {"error_on_fail": False},
-               "print_header": False, "print_iteration": False, "print_status": False,
-               "print_time": False, "calc_lam_p": False}
+        sqp = {
+            "qpsol": "daqp",
+            "hessian_approximation": "limited-memory",
+            "max_iter": self.options.max_iterations,
+            "tol_pr": 1e-7,
+            "tol_du": 1e-4,
+            "qpsol_options": {"error_on_fail": False},
+            "print_header": False,
+            "print_iteration": False,
+            "print_status": False,
+            "print_time": False,
+            "calc_lam_p": False,
+        }
         self.sqp_solver = ca.nlpsol("gait_sqp", "sqpmethod", problem, sqp)
-        ipopt = {"max_iter": self.options.max_iterations, "tol": 1e-8, "acceptable_tol": 1e-6,
-                 "sb": "yes", "print_level": 0, "mu_strategy": "adaptive",
-                 "hessian_approximation": "limited-memory"}
-        self.solver = ca.nlpsol("gait", "ipopt", problem, {"ipopt": ipopt, "print_time": False, "calc_lam_p": False})
+        ipopt = {
+            "max_iter": self.options.max_iterations,
+            "tol": 1e-8,
+            "acceptable_tol": 1e-6,
+            "sb": "yes",
+            "print_level": 0,
+            "mu_strategy": "adaptive",
+            "hessian_approximation": "limited-memory",
+        }
+        self.solver = ca.nlpsol(
+            "gait", "ipopt", problem, {"ipopt": ipopt, "print_time": False, "calc_lam_p": False}
+        )
         # A warm start (previous primal and dual values) wants a small initial barrier parameter.
-        warm = {**ipopt, "warm_start_init_point": "yes", "mu_init": 1e-5,
-                "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6}
-        self.warm_solver = ca.nlpsol("gait_warm", "ipopt", problem, {"ipopt": warm, "print_time": False, "calc_lam_p": False})
+        warm = {
+            **ipopt,
+            "warm_start_init_point": "yes",
+            "mu_init": 1e-5,
+            "warm_start_bound_push": 1e-6,
+            "warm_start_mult_bound_push": 1e-6,
+        }
+        self.warm_solver = ca.nlpsol(
+            "gait_warm",
+            "ipopt",
+            problem,
+            {"ipopt": warm, "print_time": False, "calc_lam_p": False},
+        )
         self.lbg, self.ubg = np.zeros(g.shape[0]), np.full(g.shape[0], np.inf)
 
         self._zmp_segments = np.array([index for index, _ in self.zmp_layout])
         # The check's samples: the ZMP layout's, then the kinematic one's (segment, u).
-        self._check_segments = np.array([index for index, _ in self.zmp_layout + self.kinematic_layout])
+        self._check_segments = np.array(
+            [index for index, _ in self.zmp_layout + self.kinematic_layout]
+        )
         self._check_fractions = np.array([u for _, u in self.zmp_layout + self.kinematic_layout])
 
-    def _round_parameters(self, base: np.ndarray, slots: np.ndarray, kinematic_slots: np.ndarray) -> np.ndarray:
+    def _round_parameters(
+        self, base: np.ndarray, slots: np.ndarray, kinematic_slots: np.ndarray
+    ) -> np.ndarray:
         """The NLP's parameter vector for a round: the base, the ZMP slots, the kinematic slots."""
-        return np.concatenate([base, self._slot_parameters(base, slots),
-                               self.exchange.kinematic_fractions[kinematic_slots]])
+        return np.concatenate(
+            [
+                base,
+                self._slot_parameters(base, slots),
+                self.exchange.kinematic_fractions[kinematic_slots],
+            ]
+        )
 
     def _slot_parameters(self, base: np.ndarray, slots: np.ndarray) -> np.ndarray:
         """Per slot (u, n_x, n_y, offset): its phase fraction and its edge's half-plane."""
-        segments, fractions = self._zmp_segments[slots[:, 0]], self.exchange.zmp_fractions[slots[:, 0]]
+        segments, fractions = (
+            self._zmp_segments[slots[:, 0]],
+            self.exchange.zmp_fractions[slots[:, 0]],
+        )
         first = self._plane_offset + segments * EDGES * 3 + slots[:, 1] * 3
         return np.column_stack([fractions, base[first[:, None] + np.arange(3)]]).ravel()
 
     # --- solve -----------------------------------------------------------------------------
-    def solve(self, command: StepCommand, state: GaitState, margin: float,
-              warm_start: tuple[np.ndarray, ...] | None = None,
-              step_duration_bounds: tuple[float, float] | None = None,
-              extra_margins: dict[str, float] | None = None,
-              initial_guess: np.ndarray | None = None) -> NlpResult:
+    def solve(
+        self,
+        command: StepCommand,
+        state: GaitState,
+        margin: float,
+        warm_start: tuple[np.ndarray, ...] | None = None,
+        step_duration_bounds: tuple[float, float] | None = None,
+        extra_margins: dict[str, float] | None = None,
+        initial_guess: np.ndarray | None = None,
+    ) -> NlpResult:
         """Solve for (per, yh[, T]) from ``state``; margin [m] is the required smallest ZMP margin.
 
         extra_margins: per constraint family, an amount every slack must exceed (in the family's
@@ -350,33 +488,48 @@ class GaitNlp:
         T = command.step_duration
         t_low, t_high = step_duration_bounds if step_duration_bounds else (T, T)
         if t_high > self.max_step_duration * (1 + 1e-12):
-            raise ValueError(f"step_duration: {t_high:.3f} s exceeds this NLP's sampling bound "
-                             f"{self.max_step_duration:.3f} s")
+            raise ValueError(
+                f"step_duration: {t_high:.3f} s exceeds this NLP's sampling bound "
+                f"{self.max_step_duration:.3f} s"
+            )
         # In plan mode s is not bounded by the margin: the NLP then finds the best margin even
         # where it is below the required one, and worst_violation says by how much the best gait
         # falls short (instead of wherever the solver stops on an infeasible problem).  Above the
         # margin the optimum is the same, since s is maximised.
-        lbx = np.array([per_low, 0.0, t_low, margin if self.mode == "speed" else PLAN_MARGIN_FLOOR])
+        lbx = np.array(
+            [per_low, 0.0, t_low, margin if self.mode == "speed" else PLAN_MARGIN_FLOOR]
+        )
         ubx = np.array([per_high, self.options.yh_max, t_high, 1.0])
         base = self.parameters(command, state)
         started = time.perf_counter()
-        cold = (np.array([0.6, 0.4 * self.options.yh_max, t_high, margin]) if initial_guess is None
-                else np.clip(initial_guess, lbx, ubx))
+        cold = (
+            np.array([0.6, 0.4 * self.options.yh_max, t_high, margin])
+            if initial_guess is None
+            else np.clip(initial_guess, lbx, ubx)
+        )
         if warm_start is None:
             x, duals, previous, previous_kinematic = cold, None, None, None
         else:
             # The previous solution and its duals; the slots are picked at this command's lowest
             # margins at that point first (a new command moves the minima), then the previous
             # ones: that saves about one exchange round of a changed command.
-            x, duals, previous = np.clip(warm_start[0], lbx, ubx), warm_start[1:3], self.exchange.zmp_slots_at(warm_start[3])
-            previous_kinematic = self.exchange.kinematic_slots_at(warm_start[4]) if len(warm_start) > 4 else None
+            x, duals, previous = (
+                np.clip(warm_start[0], lbx, ubx),
+                warm_start[1:3],
+                self.exchange.zmp_slots_at(warm_start[3]),
+            )
+            previous_kinematic = (
+                self.exchange.kinematic_slots_at(warm_start[4]) if len(warm_start) > 4 else None
+            )
         values = self._check(x, command, state, base)
         if warm_start is not None and self.exchange.kinematic_violation(values) > 0.0:
             # The previous answer breaks this command's kinematic limits (a longer stride, say):
             # SQP's first linearisation there can have no feasible step, so start cold unless
             # that is worse.
             cold_values = self._check(cold, command, state, base)
-            if self.exchange.kinematic_violation(cold_values) < self.exchange.kinematic_violation(values):
+            if self.exchange.kinematic_violation(cold_values) < self.exchange.kinematic_violation(
+                values
+            ):
                 x, duals, values = cold, None, cold_values
         zmp, zmp_rows = self._zmp_family.name, values[self._zmp_family.name]
         slots = self.exchange.select_zmp_slots(zmp_rows, previous)
@@ -389,7 +542,9 @@ class GaitNlp:
             # old s is usually above this command's margins).
             x[3] = np.clip(zmp_rows.min() - extra.get(zmp, 0.0), lbx[3], ubx[3])
         if duals is not None:
-            duals = self.exchange.active_duals(duals, x, lbx, ubx, lbg, values, slots, kinematic_slots)
+            duals = self.exchange.active_duals(
+                duals, x, lbx, ubx, lbg, values, slots, kinematic_slots
+            )
         iterations = 0
         for _ in range(self.options.exchange_rounds):
             p = self._round_parameters(base, slots, kinematic_slots)
@@ -413,14 +568,17 @@ class GaitNlp:
                 moved = self.exchange.select_zmp_slots(values[zmp], slots)
                 duals, slots = (duals[0], self.exchange.moved_duals(duals[1], slots, moved)), moved
             if not kinematics_hold:
-                kinematic_slots = self.exchange.select_kinematic_slots(values, extra, kinematic_slots)
+                kinematic_slots = self.exchange.select_kinematic_slots(
+                    values, extra, kinematic_slots
+                )
                 # Where a kinematic sample the slots missed is out of bounds at the solution, SQP
                 # started there can diverge (its first QP step with a fresh Hessian, measured:
                 # 18-120 iterations); the round's own start meets the new rows, so start again
                 # from there (s at its lowest margin, as at the first round).
-                bound = lbg[len(slots):]                   # the kinematic rows' bounds
-                if (np.any(self.exchange.kinematic_rows(values, kinematic_slots) < bound)
-                        and np.all(self.exchange.kinematic_rows(start[1], kinematic_slots) >= bound)):
+                bound = lbg[len(slots) :]  # the kinematic rows' bounds
+                if np.any(
+                    self.exchange.kinematic_rows(values, kinematic_slots) < bound
+                ) and np.all(self.exchange.kinematic_rows(start[1], kinematic_slots) >= bound):
                     x, values, duals = start[0].copy(), start[1], start[2]
                     if duals is not None:
                         duals = (duals[0], self.exchange.moved_duals(duals[1], start[3], slots))
@@ -428,12 +586,23 @@ class GaitNlp:
                         x[3] = np.clip(values[zmp].min() - extra.get(zmp, 0.0), lbx[3], ubx[3])
         elapsed = time.perf_counter() - started
         return NlpResult(
-            success=bool(stats["success"]), status=str(stats["return_status"]),
-            per=float(x[0]), yh=float(x[1]), step_duration=float(x[2]),
+            success=bool(stats["success"]),
+            status=str(stats["return_status"]),
+            per=float(x[0]),
+            yh=float(x[1]),
+            step_duration=float(x[2]),
             min_margin=float(values[zmp].reshape(-1, EDGES).min(axis=1).min()),
-            iterations=iterations, solve_time=elapsed,
-            warm_start=(x, duals[0], duals[1], self.exchange.zmp_slot_fractions(slots),
-                        self.exchange.kinematic_fractions[kinematic_slots]), constraints=values)
+            iterations=iterations,
+            solve_time=elapsed,
+            warm_start=(
+                x,
+                duals[0],
+                duals[1],
+                self.exchange.zmp_slot_fractions(slots),
+                self.exchange.kinematic_fractions[kinematic_slots],
+            ),
+            constraints=values,
+        )
 
     def _solve_round(self, x, p, lbx, ubx, lbg, duals) -> tuple[dict, dict, int]:
         """One solve with the ZMP rows fixed: SQP, then IPOPT from the same start where SQP
@@ -460,28 +629,39 @@ class GaitNlp:
         compiled functions' six inputs (one sample per column)."""
         keys = cycle_keypoints_batch(segments, self._check_segments, self._check_fractions)
         zmp_count = len(self.zmp_layout)
-        return (keypoint_columns(*(k[:zmp_count] for k in keys)),
-                keypoint_columns(*(k[zmp_count:] for k in keys)))
+        return (
+            keypoint_columns(*(k[:zmp_count] for k in keys)),
+            keypoint_columns(*(k[zmp_count:] for k in keys)),
+        )
 
-    def _check(self, x: np.ndarray, command: StepCommand, state: GaitState,
-               base: np.ndarray) -> dict[str, np.ndarray]:
+    def _check(
+        self, x: np.ndarray, command: StepCommand, state: GaitState, base: np.ndarray
+    ) -> dict[str, np.ndarray]:
         """Every NLP family's slack rows at every sample of its layout for the decision values x,
         sample by sample (the family's rows_per_sample rows each)."""
-        zmp_inputs, kinematic_inputs = self._check_inputs(self._numeric_segments(x, command, state))
+        zmp_inputs, kinematic_inputs = self._check_inputs(
+            self._numeric_segments(x, command, state)
+        )
         zmp = self._zmp_batch(*zmp_inputs)[0]
         first = self._plane_offset
-        planes = base[first:first + SEGMENTS_PER_CYCLE * EDGES * 3].reshape(SEGMENTS_PER_CYCLE, EDGES, 3)
-        planes = planes[self._zmp_segments]                               # samples x edges x 3
-        halfplanes = RowContext(self.robot, self.options, (planes[:, :, 0].T, planes[:, :, 1].T, planes[:, :, 2].T))
+        planes = base[first : first + SEGMENTS_PER_CYCLE * EDGES * 3].reshape(
+            SEGMENTS_PER_CYCLE, EDGES, 3
+        )
+        planes = planes[self._zmp_segments]  # samples x edges x 3
+        halfplanes = RowContext(
+            self.robot, self.options, (planes[:, :, 0].T, planes[:, :, 1].T, planes[:, :, 2].T)
+        )
         values = {self._zmp_family.name: self._zmp_family.rows(zmp, halfplanes).T.ravel()}
         outputs = self._kinematics_batch(*(kinematic_inputs[k] for k in self._kinematic_inputs))
-        for family, output in zip(self._kinematic_families, outputs):      # kinematics_of's outputs
+        for family, output in zip(self._kinematic_families, outputs):  # kinematics_of's outputs
             values[family.name] = family.rows(output, self._context).T.ravel()
         return values
 
     def planned_zmp(self, result: NlpResult, command: StepCommand, state: GaitState) -> np.ndarray:
         """The symbolic ZMP at the constraint samples (count x 2) [m] for a solution."""
-        zmp_inputs, _ = self._check_inputs(self._numeric_segments(result.warm_start[0], command, state))
+        zmp_inputs, _ = self._check_inputs(
+            self._numeric_segments(result.warm_start[0], command, state)
+        )
         return self._zmp_batch(*zmp_inputs)[0][:2].T
 
     def worst_violation(self, result: NlpResult, margin: float) -> Violation | None:
@@ -499,7 +679,9 @@ class GaitNlp:
                 per_sample, layout = family.rows_per_sample, self.kinematic_layout
             index = int(np.argmin(slack))
             # Families compare by their violation relative to a unit of their own (m, rad, ...).
-            if -slack[index] > 1e-6 and (worst is None or -slack[index] / family.violation_unit > worst_units):
+            if -slack[index] > 1e-6 and (
+                worst is None or -slack[index] / family.violation_unit > worst_units
+            ):
                 segment, u = layout[index // per_sample]
                 row = int(np.argmin(edges[index])) if per_sample == 1 else index % per_sample
                 worst = Violation(family.name, segment, u, float(-slack[index]), row)

@@ -1,4 +1,5 @@
 """A GaitPlan as JSON (the schema in the README) and as a plot of its ZMP route."""
+
 from __future__ import annotations
 
 import json
@@ -26,36 +27,49 @@ def cycle_to_dict(plan: GaitPlan, robot: RobotModel) -> dict[str, Any]:
     """One cycle's plan as plain JSON types (SI units, world frame, quaternion x y z w; times
     from the start of the first cycle of the chain)."""
     result: dict[str, Any] = {
-        "success": plan.success, "reason": plan.reason,
-        "solver": {"status": plan.solver_status, "iterations": plan.iterations,
-                   "solve_time": plan.solve_time},
+        "success": plan.success,
+        "reason": plan.reason,
+        "solver": {
+            "status": plan.solver_status,
+            "iterations": plan.iterations,
+            "solve_time": plan.solve_time,
+        },
         "max_feasible_speed": plan.max_feasible_speed,
     }
     if not plan.success:
         return result
-    previous_yh = abs(float(plan.start_state.body_position[1] - np.mean(plan.start_state.feet[:, 1])))
+    previous_yh = abs(
+        float(plan.start_state.body_position[1] - np.mean(plan.start_state.feet[:, 1]))
+    )
     table = gait_parameters(plan.command, plan.per, plan.yh, previous_yh)
     motion, samples = plan.motion, plan.samples
     joints_q, joints_v = robot.joint_q_indices(), robot.joint_v_indices()
-    result.update({
-        "start_time": float(motion.time[0]),
-        "parameters": {"per": plan.per, "yh": plan.yh, "step_duration": plan.step_duration,
-                       "table2_first_step": table.__dict__},
-        "min_margin": plan.min_margin, "recheck_margin": plan.recheck_margin,
-        "samples": {
-            "time": motion.time.tolist(),
-            "base_position": motion.q[:, :3].tolist(),
-            "base_quaternion": motion.q[:, 3:7].tolist(),
-            "joint_positions": motion.q[:, joints_q].tolist(),
-            "joint_velocities": motion.v[:, joints_v].tolist(),
-            "joint_accelerations": motion.a[:, joints_v].tolist(),
-            "stance": samples.stance.tolist(),
-            "foot_positions": samples.foot_position.tolist(),
-            "zmp": plan.zmp.tolist(),
-            "support_polygon": _polygons(plan),
-            "margin": plan.margin.tolist(),
-        },
-    })
+    result.update(
+        {
+            "start_time": float(motion.time[0]),
+            "parameters": {
+                "per": plan.per,
+                "yh": plan.yh,
+                "step_duration": plan.step_duration,
+                "table2_first_step": table.__dict__,
+            },
+            "min_margin": plan.min_margin,
+            "recheck_margin": plan.recheck_margin,
+            "samples": {
+                "time": motion.time.tolist(),
+                "base_position": motion.q[:, :3].tolist(),
+                "base_quaternion": motion.q[:, 3:7].tolist(),
+                "joint_positions": motion.q[:, joints_q].tolist(),
+                "joint_velocities": motion.v[:, joints_v].tolist(),
+                "joint_accelerations": motion.a[:, joints_v].tolist(),
+                "stance": samples.stance.tolist(),
+                "foot_positions": samples.foot_position.tolist(),
+                "zmp": plan.zmp.tolist(),
+                "support_polygon": _polygons(plan),
+                "margin": plan.margin.tolist(),
+            },
+        }
+    )
     return result
 
 
@@ -65,10 +79,13 @@ def walk_to_dict(plans: list[GaitPlan], robot: RobotModel) -> dict[str, Any]:
     first sample repeats the previous cycle's last, at the same time)."""
     command = plans[0].command
     return {
-        "robot": robot.name, "sequence": plans[0].sequence,
+        "robot": robot.name,
+        "sequence": plans[0].sequence,
         "command": {"length": command.length, "height": command.height, "speed": command.speed},
-        "success": all(plan.success for plan in plans), "reason": plans[-1].reason,
-        "joint_names": list(robot.joint_names), "leg_names": list(LEG_NAMES),
+        "success": all(plan.success for plan in plans),
+        "reason": plans[-1].reason,
+        "joint_names": list(robot.joint_names),
+        "leg_names": list(LEG_NAMES),
         "cycles": [cycle_to_dict(plan, robot) for plan in plans],
     }
 
@@ -82,10 +99,13 @@ def write_json(plans: list[GaitPlan], robot: RobotModel, path: Path) -> None:
 def plot_plan(plans: list[GaitPlan], path: Path, title: str = "") -> None:
     """ZMP route over the support polygons (top view) and the margin over time, as a PNG."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, (top, bottom) = plt.subplots(2, 1, figsize=(9, 9), gridspec_kw={"height_ratios": [2, 1]})
+    figure, (top, bottom) = plt.subplots(
+        2, 1, figsize=(9, 9), gridspec_kw={"height_ratios": [2, 1]}
+    )
     for plan in plans:
         if not plan.success:
             continue
@@ -100,7 +120,9 @@ def plot_plan(plans: list[GaitPlan], path: Path, title: str = "") -> None:
             closed = np.vstack([vertices, vertices[:1]])
             top.plot(closed[:, 0], closed[:, 1], color="tab:blue", alpha=0.35, lw=1)
         top.plot(plan.zmp[:, 0], plan.zmp[:, 1], color="tab:red", lw=1.5)
-        top.plot(samples.body_position[:, 0], samples.body_position[:, 1], color="k", lw=1, ls="--")
+        top.plot(
+            samples.body_position[:, 0], samples.body_position[:, 1], color="k", lw=1, ls="--"
+        )
         bottom.plot(samples.time, plan.margin * 1000.0, color="tab:red")
     top.plot([], [], color="tab:blue", label="support polygons")
     top.plot([], [], color="tab:red", label="planned ZMP (exact multibody)")
@@ -117,4 +139,3 @@ def plot_plan(plans: list[GaitPlan], path: Path, title: str = "") -> None:
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=110)
     plt.close(figure)
-

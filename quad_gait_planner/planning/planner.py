@@ -4,6 +4,7 @@ ROS-free: the planner node and the command line both call ``Planner.plan``.  Dat
 a plan starts from an explicit ``GaitState`` and returns the state where it ends (and the
 solver's warm start); the only thing a Planner keeps is its cache of built NLPs.
 """
+
 from __future__ import annotations
 
 import math
@@ -15,8 +16,16 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from ..gait.crawl import (SEQUENCES, GaitState, SampledCycle, StepCommand, cycle_segments, end_state,
-                   keypoint_columns, sample_cycle)
+from ..gait.crawl import (
+    SEQUENCES,
+    GaitState,
+    SampledCycle,
+    StepCommand,
+    cycle_segments,
+    end_state,
+    keypoint_columns,
+    sample_cycle,
+)
 from .batch_eval import BatchFunction
 from .codegen import compiled
 from .constraints import ConstraintFamily, RecheckOnly, RowContext, check_families
@@ -27,7 +36,6 @@ from ..model.robot_model import RobotModel, load_robot
 from ..model.robot_file import LEG_NAMES
 from .symbolic_model import keypoint_function
 from ..gait.trajectory_points import quintic_points
-
 
 KNEE_REACH_COLUMNS = [k for k in range(12) if k % 3]
 """Columns of the 12 reach residuals (3 per leg) that bound the knee: outer and inner reach."""
@@ -86,15 +94,15 @@ class GaitPlan:
     per: float = math.nan
     yh: float = math.nan
     step_duration: float = math.nan
-    min_margin: float = math.nan          # smallest ZMP margin at the NLP's samples [m]
-    recheck_margin: float = math.nan      # smallest ZMP margin at recheck_rate [m]
+    min_margin: float = math.nan  # smallest ZMP margin at the NLP's samples [m]
+    recheck_margin: float = math.nan  # smallest ZMP margin at recheck_rate [m]
     solve_time: float = 0.0
     iterations: int = 0
     solver_status: str = ""
     max_feasible_speed: Optional[float] = None
     samples: Optional[SampledCycle] = None
     motion: Optional[WholeBodyMotion] = None
-    trajectory: Optional[WholeBodyMotion] = None   # the joint trajectory's points (PlannerConfig)
+    trajectory: Optional[WholeBodyMotion] = None  # the joint trajectory's points (PlannerConfig)
     zmp: Optional[np.ndarray] = None
     margin: Optional[np.ndarray] = None
     start_state: Optional[GaitState] = None
@@ -146,26 +154,49 @@ class Planner:
 
     def __init__(self, config: PlannerConfig = PlannerConfig(), robot: RobotModel | None = None):
         if config.sequence not in SEQUENCES:
-            raise ValueError(f"sequence: unknown sequence {config.sequence!r}; expected one of {list(SEQUENCES)}")
-        for name in ("output_rate", "recheck_rate", "min_step_duration", "max_step_duration",
-                     "min_length", "min_height", "max_height_fraction", "trajectory_spacing"):
+            raise ValueError(
+                f"sequence: unknown sequence {config.sequence!r}; expected one of {list(SEQUENCES)}"
+            )
+        for name in (
+            "output_rate",
+            "recheck_rate",
+            "min_step_duration",
+            "max_step_duration",
+            "min_length",
+            "min_height",
+            "max_height_fraction",
+            "trajectory_spacing",
+        ):
             value = getattr(config, name)
             if not (isinstance(value, numbers.Real) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
         if config.trajectory_points not in TRAJECTORY_POINTS:
-            raise ValueError(f"trajectory_points: expected one of {TRAJECTORY_POINTS}, got {config.trajectory_points!r}")
+            raise ValueError(
+                f"trajectory_points: expected one of {TRAJECTORY_POINTS}, got {config.trajectory_points!r}"
+            )
         tolerance = config.trajectory_tolerance
-        if not (len(tolerance) == 3 and all(isinstance(value, numbers.Real) and math.isfinite(value)
-                                            and value > 0 for value in tolerance)):
-            raise ValueError("trajectory_tolerance: expected 3 positive finite numbers (rad, rad/s, "
-                             f"rad/s^2), got {tolerance!r}")
+        if not (
+            len(tolerance) == 3
+            and all(
+                isinstance(value, numbers.Real) and math.isfinite(value) and value > 0
+                for value in tolerance
+            )
+        ):
+            raise ValueError(
+                "trajectory_tolerance: expected 3 positive finite numbers (rad, rad/s, "
+                f"rad/s^2), got {tolerance!r}"
+            )
         ratio = config.recheck_rate / config.output_rate
         if abs(ratio - round(ratio)) > 1e-9 or ratio < 1:
-            raise ValueError("recheck_rate: must be a positive multiple of output_rate, got "
-                             f"{config.recheck_rate} and {config.output_rate}")
+            raise ValueError(
+                "recheck_rate: must be a positive multiple of output_rate, got "
+                f"{config.recheck_rate} and {config.output_rate}"
+            )
         if config.min_step_duration >= config.max_step_duration:
-            raise ValueError(f"min_step_duration: {config.min_step_duration} s must be below "
-                             f"max_step_duration {config.max_step_duration} s")
+            raise ValueError(
+                f"min_step_duration: {config.min_step_duration} s must be below "
+                f"max_step_duration {config.max_step_duration} s"
+            )
         check_families(config.nlp.families)
         self.config = config
         self.robot = robot if robot is not None else load_robot(config.robot)
@@ -176,10 +207,13 @@ class Planner:
         self._context = RowContext(self.robot, config.nlp)
         # The dense re-check evaluates the same symbolic model as the NLP, compiled.
         distinct, self._keypoint_outputs = _distinct_outputs(
-            keypoint_function(self.robot, self.geometries, config.nlp.families))
+            keypoint_function(self.robot, self.geometries, config.nlp.families)
+        )
         self._keypoints = BatchFunction(compiled(distinct, directions=()))
         standing = GaitState.standing(self.robot)
-        self.max_length = self._largest(lambda v: self._reachable(StepCommand(v, 0.01, 0.1), standing), 1.0)
+        self.max_length = self._largest(
+            lambda v: self._reachable(StepCommand(v, 0.01, 0.1), standing), 1.0
+        )
 
     # --- validation --------------------------------------------------------------------------
     def _reachable(self, command: StepCommand, state: GaitState) -> bool:
@@ -188,7 +222,9 @@ class Planner:
         Geometry only: the timing does not move the key points' paths, so a 1 s step is used.
         """
         geometric = StepCommand(command.length, command.height, command.length / 4.0)
-        sampled = sample_cycle(cycle_segments(geometric, state, self.config.sequence, 0.5, 0.0), 0.0, 20.0)
+        sampled = sample_cycle(
+            cycle_segments(geometric, state, self.config.sequence, 0.5, 0.0), 0.0, 20.0
+        )
         relative = sampled.foot_position - sampled.body_position[:, None, :]
         for leg, geometry in enumerate(self.geometries):
             residuals = leg_reach_residuals(geometry, relative[:, leg, :].T)
@@ -212,27 +248,40 @@ class Planner:
         speed = _finite_positive("speed", command.speed)
         config = self.config
         if length < config.min_length:
-            raise CommandError(f"length: {length} m is below the smallest stride {config.min_length} m")
+            raise CommandError(
+                f"length: {length} m is below the smallest stride {config.min_length} m"
+            )
         if length > self.max_length:
-            raise CommandError(f"length: {length} m is beyond the legs' reach; the largest stride "
-                               f"is {self.max_length:.3f} m")
+            raise CommandError(
+                f"length: {length} m is beyond the legs' reach; the largest stride "
+                f"is {self.max_length:.3f} m"
+            )
         max_height = config.max_height_fraction * float(self.robot.q_standing[2])
         if height < config.min_height:
-            raise CommandError(f"height: {height} m is below the smallest swing height {config.min_height} m")
+            raise CommandError(
+                f"height: {height} m is below the smallest swing height {config.min_height} m"
+            )
         if height > max_height:
-            raise CommandError(f"height: {height} m is too high; the largest swing height is {max_height:.3f} m "
-                               f"({config.max_height_fraction} x the standing base height)")
+            raise CommandError(
+                f"height: {height} m is too high; the largest swing height is {max_height:.3f} m "
+                f"({config.max_height_fraction} x the standing base height)"
+            )
         command = StepCommand(length, height, speed)
         low, high = config.min_step_duration, config.max_step_duration
         if not low <= command.step_duration <= high:
             raise CommandError(
                 f"speed: {speed} m/s gives a step of {command.step_duration:.4g} s at length {length} m; "
                 f"the step must last {low}-{high} s, so speed must be within "
-                f"{length / (4 * high):.4f}-{length / (4 * low):.4f} m/s")
+                f"{length / (4 * high):.4f}-{length / (4 * low):.4f} m/s"
+            )
         if not self._reachable(command, state):
-            max_height = self._largest(lambda h: self._reachable(StepCommand(length, h, speed), state), 1.0)
-            raise CommandError(f"height: {height} m is beyond the legs' reach at length {length} m; "
-                               f"the largest swing height is {max_height:.3f} m")
+            max_height = self._largest(
+                lambda h: self._reachable(StepCommand(length, h, speed), state), 1.0
+            )
+            raise CommandError(
+                f"height: {height} m is beyond the legs' reach at length {length} m; "
+                f"the largest swing height is {max_height:.3f} m"
+            )
         return command
 
     # --- solving -----------------------------------------------------------------------------
@@ -248,39 +297,73 @@ class Planner:
             bound *= DURATION_CLASS_RATIO
         key = (mode, round(bound, 9))
         if key not in self._nlps:
-            self._nlps[key] = GaitNlp(self.robot, self.geometries, self.config.sequence, bound,
-                                      self.config.nlp, mode)
+            self._nlps[key] = GaitNlp(
+                self.robot, self.geometries, self.config.sequence, bound, self.config.nlp, mode
+            )
         return self._nlps[key]
 
-    def _dense(self, command: StepCommand, state: GaitState, per: float, yh: float,
-               rate: float) -> "DenseCycle":
+    def _dense(
+        self, command: StepCommand, state: GaitState, per: float, yh: float, rate: float
+    ) -> "DenseCycle":
         """The numeric cycle at ``rate`` [Hz] through the compiled symbolic model."""
-        sampled = sample_cycle(cycle_segments(command, state, self.config.sequence, per, yh),
-                               state.time, rate)
+        sampled = sample_cycle(
+            cycle_segments(command, state, self.config.sequence, per, yh), state.time, rate
+        )
         count = len(sampled.time)
-        inputs = keypoint_columns(sampled.body_position, sampled.body_velocity, sampled.body_acceleration,
-                                  sampled.foot_position, sampled.foot_velocity, sampled.foot_acceleration)
+        inputs = keypoint_columns(
+            sampled.body_position,
+            sampled.body_velocity,
+            sampled.body_acceleration,
+            sampled.foot_position,
+            sampled.foot_velocity,
+            sampled.foot_acceleration,
+        )
         distinct = [out.T for out in self._keypoints(*inputs)]
         outputs = {name: distinct[k] for name, k in self._keypoint_outputs.items()}
-        zmp, joints, reach = outputs[self._zmp_family.name], outputs["joints"], outputs["reach_residuals"]
-        unreachable = ~np.all(reach[:, KNEE_REACH_COLUMNS] >= -1e-9, axis=1) | ~np.isfinite(zmp).all(axis=1)
+        zmp, joints, reach = (
+            outputs[self._zmp_family.name],
+            outputs["joints"],
+            outputs["reach_residuals"],
+        )
+        unreachable = ~np.all(reach[:, KNEE_REACH_COLUMNS] >= -1e-9, axis=1) | ~np.isfinite(
+            zmp
+        ).all(axis=1)
         if unreachable.any():
             sample = int(np.argmax(unreachable))
-            legs = [LEG_NAMES[leg] for leg in range(4) if not np.all(reach[sample, 3 * leg + 1:3 * leg + 3] >= -1e-9)]
-            raise UnreachableError(f"t = {sampled.time[sample]:.3f} s: foot of leg {', '.join(legs) or '?'} "
-                                   f"out of reach (per {per:.3f}, yh {yh:.4f} m)")
+            legs = [
+                LEG_NAMES[leg]
+                for leg in range(4)
+                if not np.all(reach[sample, 3 * leg + 1 : 3 * leg + 3] >= -1e-9)
+            ]
+            raise UnreachableError(
+                f"t = {sampled.time[sample]:.3f} s: foot of leg {', '.join(legs) or '?'} "
+                f"out of reach (per {per:.3f}, yh {yh:.4f} m)"
+            )
         margin = np.empty(count)
         # One polygon per phase and stance set (the cycle's last sample has its foot down again):
         # the samples are in time order, so each is one run of consecutive samples.
-        keys = np.column_stack([sampled.step, sampled.phase, sampled.stance @ (1 << np.arange(len(LEG_NAMES)))])
+        keys = np.column_stack(
+            [sampled.step, sampled.phase, sampled.stance @ (1 << np.arange(len(LEG_NAMES)))]
+        )
         starts = np.append(0, np.flatnonzero(np.any(keys[1:] != keys[:-1], axis=1)) + 1)
         for start, stop in zip(starts, np.append(starts[1:], count)):
-            margin[start:stop] = sampled.support_polygon(int(start)).signed_distance(zmp[start:stop])
-        return DenseCycle(sampled, joints, outputs["joint_velocities"], outputs["joint_accelerations"], zmp,
-                          margin, reach, {name: outputs[name] for name in self.families})
+            margin[start:stop] = sampled.support_polygon(int(start)).signed_distance(
+                zmp[start:stop]
+            )
+        return DenseCycle(
+            sampled,
+            joints,
+            outputs["joint_velocities"],
+            outputs["joint_accelerations"],
+            zmp,
+            margin,
+            reach,
+            {name: outputs[name] for name in self.families},
+        )
 
-    def evaluate(self, command: StepCommand, state: GaitState, per: float, yh: float,
-                 rate: float) -> tuple[SampledCycle, WholeBodyMotion, np.ndarray, np.ndarray]:
+    def evaluate(
+        self, command: StepCommand, state: GaitState, per: float, yh: float, rate: float
+    ) -> tuple[SampledCycle, WholeBodyMotion, np.ndarray, np.ndarray]:
         """The numeric cycle at ``rate`` [Hz]: samples, joint motion, exact ZMP (N x 2) and its
         margin [m] to the support polygon (positive inside).  Raises UnreachableError when a foot
         is out of reach somewhere in the cycle."""
@@ -292,43 +375,71 @@ class Planner:
         -1e-6 at a dense sample, in the families' order, as (family, its worst violation [the
         family's unit], description), or None."""
         for family in self.config.nlp.families[1:]:
-            slack = family.rows(dense.quantities[family.name].T, self._context).T      # samples x rows
+            slack = family.rows(dense.quantities[family.name].T, self._context).T  # samples x rows
             sample, row = divmod(int(np.argmin(slack)), slack.shape[1])
             amount = float(-slack[sample, row])
             if amount > 1e-6:
-                return family, amount, (f"{family.describe(self.robot, row, amount)} at "
-                                        f"t = {dense.samples.time[sample]:.3f} s")
+                return (
+                    family,
+                    amount,
+                    (
+                        f"{family.describe(self.robot, row, amount)} at "
+                        f"t = {dense.samples.time[sample]:.3f} s"
+                    ),
+                )
         return None
 
-    def _describe(self, nlp: GaitNlp, result: NlpResult, margin: float, command: StepCommand,
-                  state: GaitState) -> str:
+    def _describe(
+        self,
+        nlp: GaitNlp,
+        result: NlpResult,
+        margin: float,
+        command: StepCommand,
+        state: GaitState,
+    ) -> str:
         worst = nlp.worst_violation(result, margin)
         if worst is None:
             return f"solver status {result.status}"
-        segment = cycle_segments(command, state, self.config.sequence, result.per, result.yh,
-                                 result.step_duration)[worst.segment]
+        segment = cycle_segments(
+            command, state, self.config.sequence, result.per, result.yh, result.step_duration
+        )[worst.segment]
         when = state.time + float(segment.start) + worst.u * float(segment.duration)
-        swing = (f", {LEG_NAMES[segment.swing_leg]} swinging" if segment.swing_leg is not None
-                 else ", four feet down")
-        what = self.families[worst.family].describe(self.robot, worst.row, worst.amount, margin=margin)
-        return (f"{what} at t = {when:.3f} s (step {segment.step + 1}, "
-                f"phase {segment.phase}{swing}); solver status {result.status}")
+        swing = (
+            f", {LEG_NAMES[segment.swing_leg]} swinging"
+            if segment.swing_leg is not None
+            else ", four feet down"
+        )
+        what = self.families[worst.family].describe(
+            self.robot, worst.row, worst.amount, margin=margin
+        )
+        return (
+            f"{what} at t = {when:.3f} s (step {segment.step + 1}, "
+            f"phase {segment.phase}{swing}); solver status {result.status}"
+        )
 
-    def _max_feasible_speed(self, command: StepCommand, state: GaitState,
-                            margin: float) -> tuple[Optional[float], Optional[NlpResult]]:
+    def _max_feasible_speed(
+        self, command: StepCommand, state: GaitState, margin: float
+    ) -> tuple[Optional[float], Optional[NlpResult]]:
         """Largest speed (same length and height) whose gait satisfies every sampled constraint,
         by minimising the step duration over [T, 3 T]; (None, None) if even 3 T fails."""
         upper = min(3.0 * command.step_duration, self.config.max_step_duration)
         if upper <= command.step_duration:
             return None, None
         nlp = self.nlp(upper, mode="speed")
-        result = nlp.solve(command, state, margin, step_duration_bounds=(command.step_duration, upper))
+        result = nlp.solve(
+            command, state, margin, step_duration_bounds=(command.step_duration, upper)
+        )
         if nlp.worst_violation(result, margin) is not None:
             return None, None
         return command.length / (4.0 * result.step_duration), result
 
-    def plan(self, command: StepCommand, state: GaitState, warm_start: Any = None,
-             previous: GaitPlan | None = None) -> GaitPlan:
+    def plan(
+        self,
+        command: StepCommand,
+        state: GaitState,
+        warm_start: Any = None,
+        previous: GaitPlan | None = None,
+    ) -> GaitPlan:
         """Plan one cycle from ``state``.  A rejected or infeasible command gives success=False
         with the reason; nothing is raised for bad input.
 
@@ -342,8 +453,12 @@ class Planner:
             command = self.validate(command, state)
         except CommandError as error:
             return GaitPlan(command=command, success=False, reason=str(error), sequence=sequence)
-        if (previous is not None and previous.success and previous.command == command
-                and relative_start(previous.start_state) == relative_start(state)):
+        if (
+            previous is not None
+            and previous.success
+            and previous.command == command
+            and relative_start(previous.start_state) == relative_start(state)
+        ):
             return _moved_on(previous, state)
         margin = self.config.nlp.zmp_margin
         extra: dict[str, float] = {}
@@ -361,25 +476,50 @@ class Planner:
                 if speed is not None and speed >= command.speed * (1 - 1e-6) and attempt == 0:
                     # The commanded speed itself is feasible: the plan solve stalled (the solver can,
                     # from a poor start). Solve again from the feasible point the search found.
-                    result = nlp.solve(command, state, margin, None, extra_margins=extra,
-                                       initial_guess=fastest.warm_start[0])
+                    result = nlp.solve(
+                        command,
+                        state,
+                        margin,
+                        None,
+                        extra_margins=extra,
+                        initial_guess=fastest.warm_start[0],
+                    )
                     total_time += result.solve_time
                     total_iterations += result.iterations
                 if nlp.worst_violation(result, margin) is not None:
-                    suffix = (f"; the largest feasible speed at this length and height is {speed:.4f} m/s"
-                              if speed is not None else "; no speed down to a third of this one is feasible")
-                    return GaitPlan(command=command, success=False, reason="infeasible: " + reason + suffix,
-                                    sequence=sequence, per=result.per, yh=result.yh,
-                                    step_duration=command.step_duration, solve_time=total_time,
-                                    iterations=total_iterations, solver_status=result.status,
-                                    max_feasible_speed=speed, start_state=state)
+                    suffix = (
+                        f"; the largest feasible speed at this length and height is {speed:.4f} m/s"
+                        if speed is not None
+                        else "; no speed down to a third of this one is feasible"
+                    )
+                    return GaitPlan(
+                        command=command,
+                        success=False,
+                        reason="infeasible: " + reason + suffix,
+                        sequence=sequence,
+                        per=result.per,
+                        yh=result.yh,
+                        step_duration=command.step_duration,
+                        solve_time=total_time,
+                        iterations=total_iterations,
+                        solver_status=result.status,
+                        max_feasible_speed=speed,
+                        start_state=state,
+                    )
             # The dense re-check: a peak between constraint samples tightens that family's
             # constraint by the amount found, and the NLP is solved again from this solution.
             try:
-                dense = self._dense(command, state, result.per, result.yh, self.config.recheck_rate)
+                dense = self._dense(
+                    command, state, result.per, result.yh, self.config.recheck_rate
+                )
             except UnreachableError as error:
-                return GaitPlan(command=command, success=False, sequence=sequence, start_state=state,
-                                reason=f"reach: at the {self.config.recheck_rate:.0f} Hz re-check, {error}")
+                return GaitPlan(
+                    command=command,
+                    success=False,
+                    sequence=sequence,
+                    start_state=state,
+                    reason=f"reach: at the {self.config.recheck_rate:.0f} Hz re-check, {error}",
+                )
             recheck = float(dense.margin.min())
             violation = self._recheck(dense)
             if violation is None and recheck >= self.config.nlp.zmp_margin - 1e-4:
@@ -388,37 +528,70 @@ class Planner:
                 family, amount, description = violation
                 if isinstance(family.aggregation, RecheckOnly):
                     # No NLP row to tighten: the gait's variables do not move this family's rows.
-                    return GaitPlan(command=command, success=False, sequence=sequence, start_state=state,
-                                    reason=f"infeasible at the {self.config.recheck_rate:.0f} Hz re-check: "
-                                           f"{description}")
+                    return GaitPlan(
+                        command=command,
+                        success=False,
+                        sequence=sequence,
+                        start_state=state,
+                        reason=f"infeasible at the {self.config.recheck_rate:.0f} Hz re-check: "
+                        f"{description}",
+                    )
                 extra[family.name] = extra.get(family.name, 0.0) + amount + 1e-4
             else:
                 shortfall = self.config.nlp.zmp_margin - recheck
-                what = self._zmp_family.describe(self.robot, 0, shortfall, margin=self.config.nlp.zmp_margin)
-                description = f"{what} at t = {dense.samples.time[int(np.argmin(dense.margin))]:.3f} s"
+                what = self._zmp_family.describe(
+                    self.robot, 0, shortfall, margin=self.config.nlp.zmp_margin
+                )
+                description = (
+                    f"{what} at t = {dense.samples.time[int(np.argmin(dense.margin))]:.3f} s"
+                )
                 margin += shortfall + 1e-4
             warm_start = result.warm_start
         else:
-            return GaitPlan(command=command, success=False, sequence=sequence, start_state=state,
-                            reason=f"infeasible at the {self.config.recheck_rate:.0f} Hz re-check after "
-                                   f"{self.config.max_retries} re-solves: {description}")
+            return GaitPlan(
+                command=command,
+                success=False,
+                sequence=sequence,
+                start_state=state,
+                reason=f"infeasible at the {self.config.recheck_rate:.0f} Hz re-check after "
+                f"{self.config.max_retries} re-solves: {description}",
+            )
         step = int(round(self.config.recheck_rate / self.config.output_rate))
         last = len(dense.samples.time) - 1
         keep = np.append(np.arange(0, last, step), last)  # the cycle's end always included
         motion = trajectory = dense.motion(self.robot, keep)
         if self.config.trajectory_points == "adaptive":
-            points = quintic_points(dense.samples.time, dense.joints, dense.rates, dense.accelerations,
-                                    self.config.trajectory_tolerance, self.config.trajectory_spacing)
+            points = quintic_points(
+                dense.samples.time,
+                dense.joints,
+                dense.rates,
+                dense.accelerations,
+                self.config.trajectory_tolerance,
+                self.config.trajectory_spacing,
+            )
             trajectory = dense.motion(self.robot, points)
         return GaitPlan(
-            command=command, success=True, reason="ok", sequence=sequence, per=result.per,
-            yh=result.yh, step_duration=command.step_duration, min_margin=result.min_margin,
-            recheck_margin=recheck, solve_time=total_time, iterations=total_iterations,
-            solver_status=result.status, samples=_subsample(dense.samples, keep),
-            motion=motion, trajectory=trajectory,
-            zmp=dense.zmp[keep], margin=dense.margin[keep], start_state=state,
+            command=command,
+            success=True,
+            reason="ok",
+            sequence=sequence,
+            per=result.per,
+            yh=result.yh,
+            step_duration=command.step_duration,
+            min_margin=result.min_margin,
+            recheck_margin=recheck,
+            solve_time=total_time,
+            iterations=total_iterations,
+            solver_status=result.status,
+            samples=_subsample(dense.samples, keep),
+            motion=motion,
+            trajectory=trajectory,
+            zmp=dense.zmp[keep],
+            margin=dense.margin[keep],
+            start_state=state,
             end_state=end_state(command, state, sequence, result.per, result.yh),
-            warm_start=result.warm_start)
+            warm_start=result.warm_start,
+        )
 
 
 def _distinct_outputs(function: ca.Function) -> tuple[ca.Function, dict[str, int]]:
@@ -430,13 +603,20 @@ def _distinct_outputs(function: ca.Function) -> tuple[ca.Function, dict[str, int
     kept: list[ca.SX] = []
     where: dict[str, int] = {}
     for name, expression in zip(function.name_out(), function.call(symbols)):
-        same = [k for k, other in enumerate(kept)
-                if other.shape == expression.shape and ca.is_equal(other, expression, 0)]
+        same = [
+            k
+            for k, other in enumerate(kept)
+            if other.shape == expression.shape and ca.is_equal(other, expression, 0)
+        ]
         if not same:
             kept.append(expression)
         where[name] = same[0] if same else len(kept) - 1
-    return ca.Function(function.name(), symbols, kept, function.name_in(),
-                       [f"o{k}" for k in range(len(kept))]), where
+    return (
+        ca.Function(
+            function.name(), symbols, kept, function.name_in(), [f"o{k}" for k in range(len(kept))]
+        ),
+        where,
+    )
 
 
 def relative_start(state: GaitState) -> tuple:
@@ -445,14 +625,18 @@ def relative_start(state: GaitState) -> tuple:
     (floating-point sums of strides differ in the last digits)."""
     body = np.asarray(state.body_position, dtype=float)
     feet = np.asarray(state.feet, dtype=float) - [body[0], body[1], 0.0]
-    numbers = np.concatenate([[body[2]], state.body_velocity, state.body_acceleration, feet.ravel()])
+    numbers = np.concatenate(
+        [[body[2]], state.body_velocity, state.body_acceleration, feet.ravel()]
+    )
     return tuple(np.round(numbers, 9).tolist())
 
 
 def _moved_on(plan: GaitPlan, state: GaitState) -> GaitPlan:
     """``plan`` started from ``state`` instead of its own start state: every position moved by the
     difference of the two body positions on the ground, every time by that of the two starts."""
-    shift = np.asarray(state.body_position[:2], dtype=float) - np.asarray(plan.start_state.body_position[:2])
+    shift = np.asarray(state.body_position[:2], dtype=float) - np.asarray(
+        plan.start_state.body_position[:2]
+    )
     delay = state.time - plan.start_state.time
     on_ground = np.append(shift, 0.0)
 
@@ -461,17 +645,35 @@ def _moved_on(plan: GaitPlan, state: GaitState) -> GaitPlan:
 
     def moved_motion(motion: WholeBodyMotion) -> WholeBodyMotion:
         q = motion.q.copy()
-        q[:, :2] += shift                               # the free flyer's x and y
+        q[:, :2] += shift  # the free flyer's x and y
         return WholeBodyMotion(motion.time + delay, q, motion.v, motion.a)
 
-    samples = replace(plan.samples, time=plan.samples.time + delay, body_position=moved(plan.samples.body_position),
-                      foot_position=moved(plan.samples.foot_position))
+    samples = replace(
+        plan.samples,
+        time=plan.samples.time + delay,
+        body_position=moved(plan.samples.body_position),
+        foot_position=moved(plan.samples.foot_position),
+    )
     end = plan.end_state
-    return replace(plan, solve_time=0.0, iterations=0, samples=samples, motion=moved_motion(plan.motion),
-                   trajectory=moved_motion(plan.trajectory), zmp=plan.zmp + shift, start_state=state,
-                   end_state=replace(end, body_position=moved(end.body_position), feet=moved(end.feet),
-                                     time=end.time + delay))
+    return replace(
+        plan,
+        solve_time=0.0,
+        iterations=0,
+        samples=samples,
+        motion=moved_motion(plan.motion),
+        trajectory=moved_motion(plan.trajectory),
+        zmp=plan.zmp + shift,
+        start_state=state,
+        end_state=replace(
+            end,
+            body_position=moved(end.body_position),
+            feet=moved(end.feet),
+            time=end.time + delay,
+        ),
+    )
 
 
 def _subsample(sampled: SampledCycle, keep: np.ndarray) -> SampledCycle:
-    return SampledCycle(**{name: getattr(sampled, name)[keep] for name in SampledCycle.__dataclass_fields__})
+    return SampledCycle(
+        **{name: getattr(sampled, name)[keep] for name in SampledCycle.__dataclass_fields__}
+    )

@@ -15,6 +15,7 @@ compare it with pinocchio's numeric ZMP to 1e-9 m.
 exact rates, reach residuals, joint placements, the ZMP); ``keypoint_function`` compiles from them
 the joint motion and what every constraint family (``constraints``) bounds.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -28,8 +29,11 @@ from ..model.kinematics import LegGeometry, leg_ik_expression, leg_reach_residua
 from ..model.robot_model import RobotModel
 from .constraints import FAMILIES, ConstraintFamily
 
-_REVOLUTE_AXES = {"JointModelRX": (1.0, 0.0, 0.0), "JointModelRY": (0.0, 1.0, 0.0),
-                  "JointModelRZ": (0.0, 0.0, 1.0)}
+_REVOLUTE_AXES = {
+    "JointModelRX": (1.0, 0.0, 0.0),
+    "JointModelRY": (0.0, 1.0, 0.0),
+    "JointModelRZ": (0.0, 0.0, 1.0),
+}
 
 
 def _quaternion_matrix(x, y, z, w) -> ca.SX:
@@ -37,7 +41,8 @@ def _quaternion_matrix(x, y, z, w) -> ca.SX:
     return ca.vertcat(
         ca.horzcat(1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
         ca.horzcat(2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
-        ca.horzcat(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
+        ca.horzcat(2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
+    )
 
 
 def _axis_rotation(axis: np.ndarray, angle) -> ca.SX:
@@ -70,11 +75,13 @@ class SymbolicBody:
     acceleration: ca.SX
 
 
-def symbolic_bodies(robot: RobotModel, q: ca.SX, v: ca.SX, a: ca.SX) -> tuple[list, list[SymbolicBody]]:
+def symbolic_bodies(
+    robot: RobotModel, q: ca.SX, v: ca.SX, a: ca.SX
+) -> tuple[list, list[SymbolicBody]]:
     """World placements (R, p) of every joint and the kinematics of every body, for SX q, v, a."""
     model = robot.model
     placements: list = [(ca.DM.eye(3), ca.DM.zeros(3))]
-    velocities: list = [(ca.DM.zeros(3), ca.DM.zeros(3))]       # (angular, linear), joint frame
+    velocities: list = [(ca.DM.zeros(3), ca.DM.zeros(3))]  # (angular, linear), joint frame
     accelerations: list = [(ca.DM.zeros(3), ca.DM.zeros(3))]
     bodies: list[SymbolicBody] = []
     for i in range(1, model.njoints):
@@ -84,9 +91,9 @@ def symbolic_bodies(robot: RobotModel, q: ca.SX, v: ca.SX, a: ca.SX) -> tuple[li
         axis = _joint_axis(joint)
         if axis is None:
             rotation_j = _quaternion_matrix(q[iq + 3], q[iq + 4], q[iq + 5], q[iq + 6])
-            translation_j = q[iq:iq + 3]
-            s_lin, s_ang = v[iv:iv + 3], v[iv + 3:iv + 6]
-            ds_lin, ds_ang = a[iv:iv + 3], a[iv + 3:iv + 6]
+            translation_j = q[iq : iq + 3]
+            s_lin, s_ang = v[iv : iv + 3], v[iv + 3 : iv + 6]
+            ds_lin, ds_ang = a[iv : iv + 3], a[iv + 3 : iv + 6]
         else:
             rotation_j = _axis_rotation(axis, q[iq])
             translation_j = ca.DM.zeros(3)
@@ -97,7 +104,9 @@ def symbolic_bodies(robot: RobotModel, q: ca.SX, v: ca.SX, a: ca.SX) -> tuple[li
         translation = ca.DM(fixed.translation) + ca.DM(fixed.rotation) @ translation_j
         parent = model.parents[i]
         parent_rotation, parent_position = placements[parent]
-        placements.append((parent_rotation @ rotation, parent_position + parent_rotation @ translation))
+        placements.append(
+            (parent_rotation @ rotation, parent_position + parent_rotation @ translation)
+        )
         w_p, v_p = velocities[parent]
         dw_p, dv_p = accelerations[parent]
         # Motion transform from the parent frame to this joint's frame.
@@ -115,14 +124,21 @@ def symbolic_bodies(robot: RobotModel, q: ca.SX, v: ca.SX, a: ca.SX) -> tuple[li
         point_velocity = v_i + ca.cross(w_i, lever)
         point_acceleration = dv_i + ca.cross(dw_i, lever) + ca.cross(w_i, point_velocity)
         world_rotation, world_position = placements[-1]
-        bodies.append(SymbolicBody(
-            position=world_position + world_rotation @ lever, rotation=world_rotation,
-            omega=world_rotation @ w_i, alpha=world_rotation @ dw_i,
-            acceleration=world_rotation @ point_acceleration))
+        bodies.append(
+            SymbolicBody(
+                position=world_position + world_rotation @ lever,
+                rotation=world_rotation,
+                omega=world_rotation @ w_i,
+                alpha=world_rotation @ dw_i,
+                acceleration=world_rotation @ point_acceleration,
+            )
+        )
     return placements, bodies
 
 
-def symbolic_zmp(robot: RobotModel, q: ca.SX, v: ca.SX, a: ca.SX, ground_height: float = 0.0) -> ca.SX:
+def symbolic_zmp(
+    robot: RobotModel, q: ca.SX, v: ca.SX, a: ca.SX, ground_height: float = 0.0
+) -> ca.SX:
     """ZMP (x, y) [m] as SX, from the link-by-link momentum rates (paper eq. 14-19)."""
     model = robot.model
     _, bodies = symbolic_bodies(robot, q, v, a)
@@ -134,18 +150,26 @@ def symbolic_zmp(robot: RobotModel, q: ca.SX, v: ca.SX, a: ca.SX, ground_height:
         inertia_world = body.rotation @ ca.DM(model.inertias[i].inertia) @ body.rotation.T
         mass_times_com += m_i * body.position
         linear_rate += m_i * body.acceleration
-        angular_rate += (ca.cross(body.position, m_i * body.acceleration) + inertia_world @ body.alpha
-                         + ca.cross(body.omega, inertia_world @ body.omega))
+        angular_rate += (
+            ca.cross(body.position, m_i * body.acceleration)
+            + inertia_world @ body.alpha
+            + ca.cross(body.omega, inertia_world @ body.omega)
+        )
     com = mass_times_com / mass
     vertical = mass * gravity + linear_rate[2]
     return ca.vertcat(
         (mass * gravity * com[0] - angular_rate[1] + ground_height * linear_rate[0]) / vertical,
-        (mass * gravity * com[1] + angular_rate[0] + ground_height * linear_rate[1]) / vertical)
+        (mass * gravity * com[1] + angular_rate[0] + ground_height * linear_rate[1]) / vertical,
+    )
 
 
 def zmp_function(robot: RobotModel) -> ca.Function:
     """casadi.Function zmp(q[nq], v[nv], a[nv]) -> (x, y) [m]."""
-    q, v, a = ca.SX.sym("q", robot.model.nq), ca.SX.sym("v", robot.model.nv), ca.SX.sym("a", robot.model.nv)
+    q, v, a = (
+        ca.SX.sym("q", robot.model.nq),
+        ca.SX.sym("v", robot.model.nv),
+        ca.SX.sym("a", robot.model.nv),
+    )
     return ca.Function("zmp", [q, v, a], [symbolic_zmp(robot, q, v, a)], ["q", "v", "a"], ["zmp"])
 
 
@@ -211,10 +235,12 @@ def sample_quantities(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
     v[:3], a[:3] = body_v, body_a
     relatives, joints, rates, accelerations, reach = [], [], [], [], []
     for leg, geometry in enumerate(geometries):
-        relative = feet_p[3 * leg:3 * leg + 3] - body_p
-        relative_v = feet_v[3 * leg:3 * leg + 3] - body_v
-        relative_a = feet_a[3 * leg:3 * leg + 3] - body_a
-        angles, rate, acceleration = _leg_ik_derivatives(geometry)(relative, relative_v, relative_a)
+        relative = feet_p[3 * leg : 3 * leg + 3] - body_p
+        relative_v = feet_v[3 * leg : 3 * leg + 3] - body_v
+        relative_a = feet_a[3 * leg : 3 * leg + 3] - body_a
+        angles, rate, acceleration = _leg_ik_derivatives(geometry)(
+            relative, relative_v, relative_a
+        )
         iq, iv = robot.leg_q_indices(leg), robot.leg_v_indices(leg)
         for k in range(3):
             q[int(iq[k])], v[int(iv[k])], a[int(iv[k])] = angles[k], rate[k], acceleration[k]
@@ -225,15 +251,32 @@ def sample_quantities(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
         reach.append(ca.vertcat(*leg_reach_residuals(geometry, relative, ca)))
     placements, _ = symbolic_bodies(robot, q, v, a)
     return SampleQuantities(
-        robot=robot, geometries=tuple(geometries), body_p=body_p, body_v=body_v, body_a=body_a,
-        feet_p=feet_p, feet_v=feet_v, feet_a=feet_a, feet_relative=ca.vertcat(*relatives), q=q, v=v,
-        a=a, joints=ca.vertcat(*joints), joint_velocities=ca.vertcat(*rates),
-        joint_accelerations=ca.vertcat(*accelerations), reach=ca.vertcat(*reach),
-        placements=placements, zmp=symbolic_zmp(robot, q, v, a))
+        robot=robot,
+        geometries=tuple(geometries),
+        body_p=body_p,
+        body_v=body_v,
+        body_a=body_a,
+        feet_p=feet_p,
+        feet_v=feet_v,
+        feet_a=feet_a,
+        feet_relative=ca.vertcat(*relatives),
+        q=q,
+        v=v,
+        a=a,
+        joints=ca.vertcat(*joints),
+        joint_velocities=ca.vertcat(*rates),
+        joint_accelerations=ca.vertcat(*accelerations),
+        reach=ca.vertcat(*reach),
+        placements=placements,
+        zmp=symbolic_zmp(robot, q, v, a),
+    )
 
 
-def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...],
-                      families: Sequence[ConstraintFamily] = FAMILIES) -> ca.Function:
+def keypoint_function(
+    robot: RobotModel,
+    geometries: tuple[LegGeometry, ...],
+    families: Sequence[ConstraintFamily] = FAMILIES,
+) -> ca.Function:
     """casadi.Function from key points to what the gait NLP constrains and a plan is made of.
 
     Inputs: body_p, body_v, body_a (3 each) and feet_p, feet_v, feet_a (12 each), as in
@@ -251,11 +294,18 @@ def keypoint_function(robot: RobotModel, geometries: tuple[LegGeometry, ...],
     for family in families:
         quantity = ca.SX(family.quantity(s))
         if quantity.size2() != 1 or quantity.size1() < 1:
-            raise ValueError(f"families: {family.name!r}: quantity must be a column, got {quantity.shape}")
+            raise ValueError(
+                f"families: {family.name!r}: quantity must be a column, got {quantity.shape}"
+            )
         expressions.append(ca.densify(quantity))
     # Common subexpressions (the IK's and the bodies' shared terms) computed once: 14 % fewer
     # instructions, ~9 % faster compiled, bit-identical results.
     outputs = ca.cse(expressions)
     inputs = [s.body_p, s.body_v, s.body_a, s.feet_p, s.feet_v, s.feet_a]
-    return ca.Function("keypoints", inputs, outputs,
-                       ["body_p", "body_v", "body_a", "feet_p", "feet_v", "feet_a"], list(names))
+    return ca.Function(
+        "keypoints",
+        inputs,
+        outputs,
+        ["body_p", "body_v", "body_a", "feet_p", "feet_v", "feet_a"],
+        list(names),
+    )

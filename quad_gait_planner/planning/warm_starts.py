@@ -16,6 +16,7 @@ Data only: the caller keeps one memory per robot and sequence and passes the war
 ``Planner.plan``.  The most recently planned ``capacity`` commands are kept, each with its
 answers from up to ``starts_per_command`` start states (``planner.relative_start``).
 """
+
 from __future__ import annotations
 
 from collections import OrderedDict
@@ -44,7 +45,9 @@ class WarmStartMemory:
             raise ValueError(f"starts_per_command: must be at least 1, got {starts_per_command}")
         self.capacity, self.starts_per_command = capacity, starts_per_command
         # Per command (the most recent last), its answers by start state (the most recent last).
-        self._by_start: OrderedDict[tuple[float, float, float], OrderedDict[tuple, Any]] = OrderedDict()
+        self._by_start: OrderedDict[tuple[float, float, float], OrderedDict[tuple, Any]] = (
+            OrderedDict()
+        )
 
     def __len__(self) -> int:
         return len(self._by_start)
@@ -79,7 +82,7 @@ class WarmStartMemory:
         starts = self._by_start[tuple(keys[int(np.argmin(distance))])]
         if distance.min() == 0.0:
             return self._nearest_start(starts, start)
-        return next(reversed(starts.values()))            # the nearest command's latest answer
+        return next(reversed(starts.values()))  # the nearest command's latest answer
 
     @staticmethod
     def _nearest_start(starts: OrderedDict, start: tuple) -> Any:

@@ -5,6 +5,7 @@ given ROS domain.  It keeps, with the monotonic time of their receipt where a la
 what the planner and the plant publish: GaitPlans (as ``PlanSummary``), JointTrajectories and
 PlantStatus messages.  Used by ``bench/bench_latency.py`` and the soak (``ros.soak``).
 """
+
 from __future__ import annotations
 
 import subprocess
@@ -25,17 +26,19 @@ class PlanSummary(NamedTuple):
 
     success: bool
     reason: str
-    solve_time: float       # [s] the planner's own NLP time (GaitPlan.solve_time)
-    stamp: float            # [s] header.stamp: when the planner had the plan, before publishing anything
-    command_stamp: Time     # the echoed command's header.stamp (the soak tags its commands by it)
-    execution_start: Time   # its trajectory's header.stamp
+    solve_time: float  # [s] the planner's own NLP time (GaitPlan.solve_time)
+    stamp: float  # [s] header.stamp: when the planner had the plan, before publishing anything
+    command_stamp: Time  # the echoed command's header.stamp (the soak tags its commands by it)
+    execution_start: Time  # its trajectory's header.stamp
 
 
 class BenchClient:
     """A command publisher (``step_command``) and time-stamped receipts of ``joint_trajectory``,
     ``gait_plan`` and ``plant_status``, all reliable with a history of 1,000."""
 
-    def __init__(self, domain: int, processes: Sequence[subprocess.Popen], name: str = "bench_client"):
+    def __init__(
+        self, domain: int, processes: Sequence[subprocess.Popen], name: str = "bench_client"
+    ):
         """``processes``: the node processes under test; a wait fails as soon as one exits."""
         self.context = rclpy.context.Context()
         rclpy.init(context=self.context, domain_id=domain)
@@ -44,7 +47,7 @@ class BenchClient:
         self.executor.add_node(self.node)
         self.processes = list(processes)
         reliable = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-        self.trajectories: list[float] = []   # [s] monotonic receipt time of each JointTrajectory
+        self.trajectories: list[float] = []  # [s] monotonic receipt time of each JointTrajectory
         # Only the last two messages are kept whole (a replay needs the last one), of the others
         # what is read: every message held would lengthen this process's full garbage
         # collections, whose pauses of the callbacks count as latency.
@@ -52,7 +55,9 @@ class BenchClient:
         self.plans: list[PlanSummary] = []
         self.last_plans: deque[GaitPlan] = deque(maxlen=2)
         self.status: list[PlantStatus] = []
-        self.node.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)
+        self.node.create_subscription(
+            JointTrajectory, "joint_trajectory", self.on_trajectory, reliable
+        )
         self.node.create_subscription(GaitPlan, "gait_plan", self.on_plan, reliable)
         self.node.create_subscription(PlantStatus, "plant_status", self.status.append, reliable)
         self.publisher = self.node.create_publisher(StepCommand, "step_command", reliable)
@@ -63,9 +68,16 @@ class BenchClient:
 
     def on_plan(self, message: GaitPlan) -> None:
         stamp = message.header.stamp
-        self.plans.append(PlanSummary(message.success, message.reason, message.solve_time,
-                                      stamp.sec + 1e-9 * stamp.nanosec, message.command.header.stamp,
-                                      message.execution_start))
+        self.plans.append(
+            PlanSummary(
+                message.success,
+                message.reason,
+                message.solve_time,
+                stamp.sec + 1e-9 * stamp.nanosec,
+                message.command.header.stamp,
+                message.execution_start,
+            )
+        )
         self.last_plans.append(message)
 
     def wait(self, predicate: Callable[[], bool], timeout: float, what: str) -> None:

@@ -3,6 +3,7 @@
 Frames: every pose, point and polygon is in the world frame (``frame_id`` given by the caller,
 "odom" by default), REP 103; times are seconds from the trajectory's ``header.stamp``.
 """
+
 from __future__ import annotations
 
 import array
@@ -80,10 +81,12 @@ def _float_list(values) -> array.array:
 def _float_rows(matrix: np.ndarray) -> list[array.array]:
     """The rows of an N x M matrix as float64[] field contents (see _float_list)."""
     flat, width = _float_list(matrix), matrix.shape[1]
-    return [flat[k:k + width] for k in range(0, len(flat), width)]
+    return [flat[k : k + width] for k in range(0, len(flat), width)]
 
 
-def _set_pose(pose: Pose, x: float, y: float, z: float, qx: float, qy: float, qz: float, qw: float) -> Pose:
+def _set_pose(
+    pose: Pose, x: float, y: float, z: float, qx: float, qy: float, qz: float, qw: float
+) -> Pose:
     """Fill ``pose`` in place (message constructors build every default sub-message anyway)."""
     position, orientation = pose.position, pose.orientation
     position.x, position.y, position.z = x, y, z
@@ -91,7 +94,9 @@ def _set_pose(pose: Pose, x: float, y: float, z: float, qx: float, qy: float, qz
     return pose
 
 
-def joint_trajectory_msg(plan: GaitPlan, robot: RobotModel, start: float, frame_id: str) -> JointTrajectory:
+def joint_trajectory_msg(
+    plan: GaitPlan, robot: RobotModel, start: float, frame_id: str
+) -> JointTrajectory:
     """The 12 joint positions, velocities and accelerations at the plan's trajectory points;
     header.stamp = ``start`` [s], the time execution should begin; time_from_start strictly
     increasing from 0."""
@@ -99,12 +104,20 @@ def joint_trajectory_msg(plan: GaitPlan, robot: RobotModel, start: float, frame_
     message.header = Header(stamp=time_msg(start), frame_id=frame_id)
     message.joint_names = list(robot.joint_names)
     v_index, motion = robot.joint_v_indices(), plan.trajectory
-    rows = zip(_float_rows(motion.q[:, robot.joint_q_indices()]), _float_rows(motion.v[:, v_index]),
-               _float_rows(motion.a[:, v_index]), *split_stamps(motion.time - motion.time[0]))
+    rows = zip(
+        _float_rows(motion.q[:, robot.joint_q_indices()]),
+        _float_rows(motion.v[:, v_index]),
+        _float_rows(motion.a[:, v_index]),
+        *split_stamps(motion.time - motion.time[0]),
+    )
     points = []
     for positions, velocities, accelerations, sec, nanosec in rows:
         point = JointTrajectoryPoint()
-        point.positions, point.velocities, point.accelerations = positions, velocities, accelerations
+        point.positions, point.velocities, point.accelerations = (
+            positions,
+            velocities,
+            accelerations,
+        )
         point.time_from_start.sec, point.time_from_start.nanosec = sec, nanosec
         points.append(point)
     message.points = points
@@ -123,8 +136,13 @@ def stance_from_mask(mask) -> np.ndarray:
     return ((values[:, None] >> np.arange(len(LEG_NAMES))) & 1).astype(bool)
 
 
-def gait_plan_msg(plan: GaitPlan, command: StepCommandMsg, stamp: float, frame_id: str,
-                  execution_start: float = 0.0) -> GaitPlanMsg:
+def gait_plan_msg(
+    plan: GaitPlan,
+    command: StepCommandMsg,
+    stamp: float,
+    frame_id: str,
+    execution_start: float = 0.0,
+) -> GaitPlanMsg:
     """The GaitPlan message of a plan (or of a rejection: success false with the reason);
     execution_start [s] is its trajectory's header.stamp."""
     message = GaitPlanMsg()
@@ -165,12 +183,16 @@ def _points(points: np.ndarray, z: float | None = None) -> list[Point]:
     return [Point(x=x, y=y, z=z) for x, y, z in np.asarray(points, dtype=float)[:, :3].tolist()]
 
 
-def zmp_markers(plan: GaitPlan, stamp: float, frame_id: str, namespace: str = "planned") -> MarkerArray:
+def zmp_markers(
+    plan: GaitPlan, stamp: float, frame_id: str, namespace: str = "planned"
+) -> MarkerArray:
     """The planned ZMP route (line strip), every support polygon (closed line strips) and the
     COM's ground projection (line strip), on the ground plane."""
     header = Header(stamp=time_msg(stamp), frame_id=frame_id)
     markers = MarkerArray()
-    route = Marker(header=header, ns=f"{namespace}_zmp", id=0, type=Marker.LINE_STRIP, action=Marker.ADD)
+    route = Marker(
+        header=header, ns=f"{namespace}_zmp", id=0, type=Marker.LINE_STRIP, action=Marker.ADD
+    )
     route.scale.x, route.color = 0.005, _color(0.85, 0.1, 0.1)
     route.pose.orientation.w = 1.0
     route.points = _points(plan.zmp, 0.002)
@@ -182,14 +204,25 @@ def zmp_markers(plan: GaitPlan, stamp: float, frame_id: str, namespace: str = "p
             continue
         seen.add(key)
         vertices = samples.support_polygon(k).vertices
-        polygon = Marker(header=header, ns=f"{namespace}_support_polygon", id=index,
-                         type=Marker.LINE_STRIP, action=Marker.ADD)
+        polygon = Marker(
+            header=header,
+            ns=f"{namespace}_support_polygon",
+            id=index,
+            type=Marker.LINE_STRIP,
+            action=Marker.ADD,
+        )
         polygon.scale.x, polygon.color = 0.003, _color(0.1, 0.3, 0.9, 0.6)
         polygon.pose.orientation.w = 1.0
         polygon.points = _points(np.vstack([vertices, vertices[:1]]), 0.001)
         markers.markers.append(polygon)
         index += 1
-    com = Marker(header=header, ns=f"{namespace}_com_ground", id=0, type=Marker.LINE_STRIP, action=Marker.ADD)
+    com = Marker(
+        header=header,
+        ns=f"{namespace}_com_ground",
+        id=0,
+        type=Marker.LINE_STRIP,
+        action=Marker.ADD,
+    )
     com.scale.x, com.color = 0.004, _color(0.1, 0.1, 0.1, 0.8)
     com.pose.orientation.w = 1.0
     com.points = _points(samples.body_position[:, :2], 0.0)
@@ -216,6 +249,7 @@ def base_path_msg(plan: GaitPlan, stamp: float, frame_id: str) -> Path:
 
 # --- the plant's messages ------------------------------------------------------------------
 
+
 def trajectory_target_from_msg(msg: JointTrajectory, robot: RobotModel) -> JointTrajectoryTarget:
     """The trajectory to track, columns in the robot's joint order (the message's may be any);
     time [s] = time_from_start.  Accelerations and effort (the feed-forward torque [N m]) are
@@ -230,9 +264,11 @@ def trajectory_target_from_msg(msg: JointTrajectory, robot: RobotModel) -> Joint
         repeated = sorted({name for name in names if names.count(name) > 1})
         raise ValueError(f"joint_names: repeated names {repeated}")
     if set(names) != set(wanted):
-        raise ValueError(f"joint_names: must be the {len(wanted)} joints of robot {robot.name!r} (any "
-                         f"order); missing {sorted(set(wanted) - set(names))}, unknown "
-                         f"{sorted(set(names) - set(wanted))}")
+        raise ValueError(
+            f"joint_names: must be the {len(wanted)} joints of robot {robot.name!r} (any "
+            f"order); missing {sorted(set(wanted) - set(names))}, unknown "
+            f"{sorted(set(names) - set(wanted))}"
+        )
     points = msg.points
     if len(points) < 2:
         raise ValueError(f"points: need at least 2 points, got {len(points)}")
@@ -243,8 +279,9 @@ def trajectory_target_from_msg(msg: JointTrajectory, robot: RobotModel) -> Joint
     if columns is None:
         columns = _checked_columns(points, names)
     times, positions, velocities, accelerations, efforts = columns
-    return JointTrajectoryTarget(times, tuple(names), positions, velocities, accelerations,
-                                 efforts).for_robot(robot)
+    return JointTrajectoryTarget(
+        times, tuple(names), positions, velocities, accelerations, efforts
+    ).for_robot(robot)
 
 
 _POINT_FIELDS = ("positions", "velocities", "accelerations", "effort")
@@ -287,21 +324,27 @@ def _checked_columns(points, names: list[str]) -> tuple:
         if not math.isfinite(t) or t < 0.0:
             raise ValueError(f"points[{k}].time_from_start: must be >= 0, got {t} s")
         if k and t <= times[k - 1]:
-            raise ValueError(f"points[{k}].time_from_start: {t:.9f} s is not after points[{k - 1}]'s "
-                             f"{times[k - 1]:.9f} s; times must be strictly increasing")
+            raise ValueError(
+                f"points[{k}].time_from_start: {t:.9f} s is not after points[{k - 1}]'s "
+                f"{times[k - 1]:.9f} s; times must be strictly increasing"
+            )
         times[k] = t
         for field, values in columns.items():
             given = len(getattr(point, field))
             if field in ("accelerations", "effort"):
                 expected = optional_given.setdefault(field, given)
                 if given not in (0, width) or given != expected:
-                    raise ValueError(f"points[{k}].{field}: expected {expected if given != expected else width} "
-                                     f"values (give {width}, one per joint, for every point or none), "
-                                     f"got {given}")
+                    raise ValueError(
+                        f"points[{k}].{field}: expected {expected if given != expected else width} "
+                        f"values (give {width}, one per joint, for every point or none), "
+                        f"got {given}"
+                    )
                 if given == 0:
                     continue
             elif given != width:
-                raise ValueError(f"points[{k}].{field}: expected {width} values (one per joint), got {given}")
+                raise ValueError(
+                    f"points[{k}].{field}: expected {width} values (one per joint), got {given}"
+                )
             row = np.asarray(getattr(point, field), dtype=float)
             if not np.all(np.isfinite(row)):
                 bad = names[int(np.argmin(np.isfinite(row)))]
@@ -320,14 +363,24 @@ def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np
     count = len(msg.time)
     if count < 2:
         raise ValueError(f"time: need at least 2 samples, got {count}")
-    for field, per_sample in (("base_positions", 3), ("base_orientations", 4), ("contact_mask", 1)):
+    for field, per_sample in (
+        ("base_positions", 3),
+        ("base_orientations", 4),
+        ("contact_mask", 1),
+    ):
         if len(getattr(msg, field)) != per_sample * count:
-            raise ValueError(f"{field}: expected {per_sample * count} values ({per_sample} per sample, "
-                             f"{count} samples), got {len(getattr(msg, field))}")
+            raise ValueError(
+                f"{field}: expected {per_sample * count} values ({per_sample} per sample, "
+                f"{count} samples), got {len(getattr(msg, field))}"
+            )
     if list(msg.leg_names) not in ([], list(LEG_NAMES)):
         raise ValueError(f"leg_names: expected {list(LEG_NAMES)}, got {list(msg.leg_names)}")
-    base = np.column_stack([np.asarray(msg.base_positions, dtype=float).reshape(count, 3),
-                            np.asarray(msg.base_orientations, dtype=float).reshape(count, 4)])
+    base = np.column_stack(
+        [
+            np.asarray(msg.base_positions, dtype=float).reshape(count, 3),
+            np.asarray(msg.base_orientations, dtype=float).reshape(count, 4),
+        ]
+    )
     return np.asarray(msg.time, dtype=float), base, stance_from_mask(msg.contact_mask)
 
 
@@ -357,14 +410,31 @@ class PlantSampleMessages:
         self.zmp = PointStamped()
         self.zmp.header.frame_id = frame_id
         # The sub-messages filled at every sample, looked up once.
-        self._stamps = (self.clock.clock, self.joint_state.header.stamp, self.odometry.header.stamp,
-                        self.contact_state.header.stamp, self.zmp.header.stamp)
+        self._stamps = (
+            self.clock.clock,
+            self.joint_state.header.stamp,
+            self.odometry.header.stamp,
+            self.contact_state.header.stamp,
+            self.zmp.header.stamp,
+        )
         pose, twist = self.odometry.pose.pose, self.odometry.twist.twist
         self._pose = (pose.position, pose.orientation)
         self._twist = (twist.linear, twist.angular)
 
-    def fill(self, sec: int, nanosec: int, position: list, velocity: list, effort: list, pose: list,
-             twist: list, contact: list, forces: list, cop: list, margin: float) -> None:
+    def fill(
+        self,
+        sec: int,
+        nanosec: int,
+        position: list,
+        velocity: list,
+        effort: list,
+        pose: list,
+        twist: list,
+        contact: list,
+        forces: list,
+        cop: list,
+        margin: float,
+    ) -> None:
         """One sample: stamp (sec, nanosec, as ``_split``), joint angles [rad], rates [rad/s],
         torques [N m] (12 lists each, the names' order), base pose (7: position [m], quaternion
         x y z w), base twist (6: linear [m/s], angular [rad/s], base frame), contact flags (4
@@ -376,13 +446,15 @@ class PlantSampleMessages:
         joint_state = self.joint_state
         joint_state.position, joint_state.velocity, joint_state.effort = position, velocity, effort
         point, orientation = self._pose
-        point.x, point.y, point.z, orientation.x, orientation.y, orientation.z, orientation.w = pose
+        point.x, point.y, point.z, orientation.x, orientation.y, orientation.z, orientation.w = (
+            pose
+        )
         linear, angular = self._twist
         linear.x, linear.y, linear.z, angular.x, angular.y, angular.z = twist
         message = self.contact_state
         message.in_contact = contact
         for vector, i in zip(message.forces, range(0, 12, 3)):
-            vector.x, vector.y, vector.z = forces[i:i + 3]
+            vector.x, vector.y, vector.z = forces[i : i + 3]
         x, y = cop
         valid = math.isfinite(x) and math.isfinite(y)
         message.centre_of_pressure_valid = valid
@@ -420,7 +492,9 @@ class MeasuredZmpMarkers:
             marker.header.frame_id = frame_id
             marker.pose.orientation.w = 1.0
 
-    def message(self, stamp: float, route: list[Point], piece: int, polygon: np.ndarray) -> MarkerArray:
+    def message(
+        self, stamp: float, route: list[Point], piece: int, polygon: np.ndarray
+    ) -> MarkerArray:
         """The MarkerArray at ``stamp`` [s]; it holds this object's markers, so it is valid until
         the next call."""
         sec, nanosec = _split(stamp)
@@ -447,19 +521,42 @@ class MeasuredZmpMarkers:
 def plant_event_text(event: PlantEvent, origin: float = 0.0) -> str:
     """One PlantStatus.events entry: "kind leg t=...: detail", t [s] from ``origin`` (the
     trajectory's start), leg "-" for whole-robot events such as a fall."""
-    return f"{event.kind.value} {event.leg_name or '-'} t={event.time - origin:.4f}: {event.detail}"
+    return (
+        f"{event.kind.value} {event.leg_name or '-'} t={event.time - origin:.4f}: {event.detail}"
+    )
 
 
-def plant_status_msg(stamp: float, state: str, reason: str, trajectory_stamp: Time, events=(), tips: int = 0,
-                     slips: int = 0, falls: int = 0, min_cop_margin: float = math.nan,
-                     distance: float = 0.0, max_torque: float = 0.0, duration: float = 0.0,
-                     real_time_factor: float = 0.0, event_origin: float = 0.0) -> PlantStatusMsg:
+def plant_status_msg(
+    stamp: float,
+    state: str,
+    reason: str,
+    trajectory_stamp: Time,
+    events=(),
+    tips: int = 0,
+    slips: int = 0,
+    falls: int = 0,
+    min_cop_margin: float = math.nan,
+    distance: float = 0.0,
+    max_torque: float = 0.0,
+    duration: float = 0.0,
+    real_time_factor: float = 0.0,
+    event_origin: float = 0.0,
+) -> PlantStatusMsg:
     """quad_gait_msgs/PlantStatus (see the message for the fields' meaning and units); event
     times are given from ``event_origin`` [s] (``plant_event_text``)."""
-    message = PlantStatusMsg(state=state, reason=reason, trajectory_stamp=trajectory_stamp,
-                             events=[plant_event_text(e, event_origin) for e in events], tips=int(tips),
-                             slips=int(slips), falls=int(falls), min_cop_margin=float(min_cop_margin),
-                             distance=float(distance), max_torque=float(max_torque),
-                             duration=float(duration), real_time_factor=float(real_time_factor))
+    message = PlantStatusMsg(
+        state=state,
+        reason=reason,
+        trajectory_stamp=trajectory_stamp,
+        events=[plant_event_text(e, event_origin) for e in events],
+        tips=int(tips),
+        slips=int(slips),
+        falls=int(falls),
+        min_cop_margin=float(min_cop_margin),
+        distance=float(distance),
+        max_torque=float(max_torque),
+        duration=float(duration),
+        real_time_factor=float(real_time_factor),
+    )
     message.header.stamp = time_msg(stamp)
     return message

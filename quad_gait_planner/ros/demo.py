@@ -6,6 +6,7 @@ smallest margin, distance walked, tip/slip/fall events) and writes plots of the 
 the measured ZMP over the support polygons, and of the body's path.  The run's topics are recorded
 into an MCAP file (``--mcap``, default ``<out>/<robot>/demo.mcap``) that Foxglove opens.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -34,7 +35,7 @@ DEFAULT_COMMANDS = {
 }
 """(length [m], height [m], speed [m/s]) of the demo's commands, per robot."""
 
-READY_TIMEOUT = 600.0   # [s] the first start on a machine compiles the symbolic model to C
+READY_TIMEOUT = 600.0  # [s] the first start on a machine compiles the symbolic model to C
 ANSWER_TIMEOUT = 300.0  # [s] for one command: plan, then execution in the plant
 
 
@@ -61,7 +62,9 @@ class DemoClient:
         self.plans, self.status, self.contacts, self.odometry = [], [], [], []
         self.node.create_subscription(GaitPlan, "gait_plan", self.plans.append, reliable)
         self.node.create_subscription(PlantStatus, "plant_status", self.status.append, reliable)
-        self.node.create_subscription(ContactState, "contact_state", self.contacts.append, reliable)
+        self.node.create_subscription(
+            ContactState, "contact_state", self.contacts.append, reliable
+        )
         self.node.create_subscription(Odometry, "odom", self.odometry.append, reliable)
         self.publisher = self.node.create_publisher(StepCommand, "step_command", reliable)
 
@@ -71,7 +74,9 @@ class DemoClient:
         while not predicate():
             for process in processes:
                 if process.poll() is not None:
-                    raise RuntimeError(f"a node exited while waiting for {what}:\n{stop_node(process)[-3000:]}")
+                    raise RuntimeError(
+                        f"a node exited while waiting for {what}:\n{stop_node(process)[-3000:]}"
+                    )
             if time.monotonic() > deadline:
                 raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
             if time.monotonic() - last_note > 15.0:
@@ -88,6 +93,7 @@ class DemoClient:
 
 def _plot(plans: list, contacts: list, odometry: list, out: Path, robot_name: str) -> list[Path]:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -102,8 +108,13 @@ def _plot(plans: list, contacts: list, odometry: list, out: Path, robot_name: st
             closed = np.vstack([vertices, vertices[:1]])
             axis.plot(closed[:, 0], closed[:, 1], color="tab:blue", alpha=0.3, lw=1)
         axis.plot(plan.planned_zmp_x, plan.planned_zmp_y, color="tab:red", lw=1.5)
-    measured = np.array([[c.centre_of_pressure.x, c.centre_of_pressure.y]
-                         for c in contacts if c.centre_of_pressure_valid])
+    measured = np.array(
+        [
+            [c.centre_of_pressure.x, c.centre_of_pressure.y]
+            for c in contacts
+            if c.centre_of_pressure_valid
+        ]
+    )
     if len(measured):
         axis.plot(measured[:, 0], measured[:, 1], color="tab:green", lw=1, alpha=0.8)
     axis.plot([], [], color="tab:blue", label="support polygons (planned)")
@@ -122,11 +133,19 @@ def _plot(plans: list, contacts: list, odometry: list, out: Path, robot_name: st
     figure, axis = plt.subplots(figsize=(11, 4))
     for index, plan in enumerate(plans):
         planned = np.asarray(plan.base_positions).reshape(-1, 3)[:, :2]
-        axis.plot(planned[:, 0], planned[:, 1], color="k", ls="--", lw=1,
-                  label="planned body path" if index == 0 else None)
+        axis.plot(
+            planned[:, 0],
+            planned[:, 1],
+            color="k",
+            ls="--",
+            lw=1,
+            label="planned body path" if index == 0 else None,
+        )
     path = np.array([[o.pose.pose.position.x, o.pose.pose.position.y] for o in odometry])
     if len(path):
-        axis.plot(path[:, 0], path[:, 1], color="tab:orange", lw=1.5, label="measured body path (plant)")
+        axis.plot(
+            path[:, 0], path[:, 1], color="tab:orange", lw=1.5, label="measured body path (plant)"
+        )
     axis.set_xlabel("x [m]")
     axis.set_ylabel("y [m]")
     axis.set_aspect("equal")
@@ -147,10 +166,18 @@ def _viewer_address(process, timeout: float = 60.0) -> str:
             if "live view of robot" in line:
                 return line.rsplit(" at ", 1)[-1]
         time.sleep(0.1)
-    raise RuntimeError(f"the viewer did not start within {timeout:.0f} s:\n{stop_node(process)[-3000:]}")
+    raise RuntimeError(
+        f"the viewer did not start within {timeout:.0f} s:\n{stop_node(process)[-3000:]}"
+    )
 
 
-def run(robot_name: str, commands: list, out: Path, mcap: Path | None = None, view_port: int | None = None) -> int:
+def run(
+    robot_name: str,
+    commands: list,
+    out: Path,
+    mcap: Path | None = None,
+    view_port: int | None = None,
+) -> int:
     """Run the demo for one robot; 0 when every command was walked without tip, slip or fall.
 
     view_port: also start the viewer node there (live 3D view in the browser) with the plant in
@@ -158,31 +185,51 @@ def run(robot_name: str, commands: list, out: Path, mcap: Path | None = None, vi
     robot = load_robot(robot_name)
     print_summary(robot)
     domain = os.getpid() % 150 + 30
-    print(f"\nstarting planner and plant (robot {robot_name}, ROS domain {domain}; the first start on "
-          "a machine compiles the symbolic model to C, about a minute)", flush=True)
+    print(
+        f"\nstarting planner and plant (robot {robot_name}, ROS domain {domain}; the first start on "
+        "a machine compiles the symbolic model to C, about a minute)",
+        flush=True,
+    )
     real_time = "true" if view_port is not None else "false"
-    processes = [start_node("planner", domain, "-p", f"robot:={robot_name}"),
-                 start_node("plant", domain, "-p", f"robot:={robot_name}", "-p", f"real_time:={real_time}")]
+    processes = [
+        start_node("planner", domain, "-p", f"robot:={robot_name}"),
+        start_node("plant", domain, "-p", f"robot:={robot_name}", "-p", f"real_time:={real_time}"),
+    ]
     if view_port is not None:
-        processes.append(start_node("viewer", domain, "-p", f"robot:={robot_name}", "-p", f"port:={view_port}"))
-        print(f"live 3D view: open {_viewer_address(processes[-1])} in a browser (the plant runs in real time)",
-              flush=True)
+        processes.append(
+            start_node("viewer", domain, "-p", f"robot:={robot_name}", "-p", f"port:={view_port}")
+        )
+        print(
+            f"live 3D view: open {_viewer_address(processes[-1])} in a browser (the plant runs in real time)",
+            flush=True,
+        )
     client = DemoClient(domain)
     recorder = McapRecorder(client.node, mcap or out / "demo.mcap", DEMO_TOPICS)
     failures = 0
     try:
         # the recorder's own step_command subscription counts too: wait for the planner's as well
-        client.wait(lambda: client.publisher.get_subscription_count() > 1
-                    and client.node.count_publishers("plant_status") > 0, READY_TIMEOUT,
-                    "the planner and plant nodes", processes)
-        header = (f"{'#':>2} {'length':>7} {'height':>7} {'speed':>6} | {'ok':>3} {'per':>6} {'yh [m]':>7} "
-                  f"{'plan margin':>11} {'meas. margin':>12} {'walked [m]':>10} {'tip':>3} {'slip':>4} {'fall':>4}")
+        client.wait(
+            lambda: client.publisher.get_subscription_count() > 1
+            and client.node.count_publishers("plant_status") > 0,
+            READY_TIMEOUT,
+            "the planner and plant nodes",
+            processes,
+        )
+        header = (
+            f"{'#':>2} {'length':>7} {'height':>7} {'speed':>6} | {'ok':>3} {'per':>6} {'yh [m]':>7} "
+            f"{'plan margin':>11} {'meas. margin':>12} {'walked [m]':>10} {'tip':>3} {'slip':>4} {'fall':>4}"
+        )
         print("\n" + header + "\n" + "-" * len(header), flush=True)
         executed = []
         for index, (length, height, speed) in enumerate(commands, start=1):
             answered = len(client.plans)
             client.publisher.publish(StepCommand(length=length, height=height, speed=speed))
-            client.wait(lambda: len(client.plans) > answered, ANSWER_TIMEOUT, f"the plan of command {index}", processes)
+            client.wait(
+                lambda: len(client.plans) > answered,
+                ANSWER_TIMEOUT,
+                f"the plan of command {index}",
+                processes,
+            )
             plan = client.plans[answered]
             row = f"{index:>2} {length:>7.3f} {height:>7.3f} {speed:>6.3f} | "
             if not plan.success:
@@ -192,23 +239,41 @@ def run(robot_name: str, commands: list, out: Path, mcap: Path | None = None, vi
             stamp = seconds_of(plan.execution_start)
 
             def summary():
-                return next((s for s in client.status if s.state in ("done", "fell", "rejected")
-                             and abs(seconds_of(s.trajectory_stamp) - stamp) < 1e-6), None)
+                return next(
+                    (
+                        s
+                        for s in client.status
+                        if s.state in ("done", "fell", "rejected")
+                        and abs(seconds_of(s.trajectory_stamp) - stamp) < 1e-6
+                    ),
+                    None,
+                )
 
-            client.wait(lambda: summary() is not None, ANSWER_TIMEOUT, f"the plant's run of command {index}", processes)
+            client.wait(
+                lambda: summary() is not None,
+                ANSWER_TIMEOUT,
+                f"the plant's run of command {index}",
+                processes,
+            )
             done = summary()
             executed.append(plan)
             bad = done.tips + done.slips + done.falls > 0 or done.state != "done"
             failures += int(bad)
-            print(row + f"{'yes':>3} {plan.per:>6.3f} {plan.yh:>7.4f} {plan.min_zmp_margin * 1000:>8.1f} mm "
-                  f"{done.min_cop_margin * 1000:>9.1f} mm {done.distance:>10.4f} {done.tips:>3} {done.slips:>4} "
-                  f"{done.falls:>4}" + (f"  [{done.state}: {done.reason}]" if bad else ""), flush=True)
+            print(
+                row
+                + f"{'yes':>3} {plan.per:>6.3f} {plan.yh:>7.4f} {plan.min_zmp_margin * 1000:>8.1f} mm "
+                f"{done.min_cop_margin * 1000:>9.1f} mm {done.distance:>10.4f} {done.tips:>3} {done.slips:>4} "
+                f"{done.falls:>4}" + (f"  [{done.state}: {done.reason}]" if bad else ""),
+                flush=True,
+            )
         out.mkdir(parents=True, exist_ok=True)
         settle = time.monotonic() + 2.0  # the last run's samples may still be on their way
         while time.monotonic() < settle:
             client.executor.spin_once(timeout_sec=0.05)
         recorder.close()
-        print(f"recorded {recorder.count} messages of {len(DEMO_TOPICS)} topics to {recorder.path.resolve()}")
+        print(
+            f"recorded {recorder.count} messages of {len(DEMO_TOPICS)} topics to {recorder.path.resolve()}"
+        )
         for path in _plot(executed, client.contacts, client.odometry, out, robot_name):
             print(f"wrote {path}")
         if view_port is not None:
@@ -229,12 +294,24 @@ def run(robot_name: str, commands: list, out: Path, mcap: Path | None = None, vi
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__)
     parser.add_argument("--robot", default="default", choices=sorted(DEFAULT_COMMANDS) + ["both"])
-    parser.add_argument("--commands", type=_parse_commands, help="'length,height,speed;...' [m, m, m/s]")
+    parser.add_argument(
+        "--commands", type=_parse_commands, help="'length,height,speed;...' [m, m, m/s]"
+    )
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="folder for the plots")
-    parser.add_argument("--mcap", type=Path, help="MCAP file of the run's topics [default: <out>/<robot>/demo.mcap]")
-    parser.add_argument("--view", nargs="?", type=int, const=8080, metavar="PORT",
-                        help="live 3D view in the browser at http://127.0.0.1:PORT/ (default 8080): the "
-                             "plant runs in real time and the view stays open after the run until Ctrl-C")
+    parser.add_argument(
+        "--mcap",
+        type=Path,
+        help="MCAP file of the run's topics [default: <out>/<robot>/demo.mcap]",
+    )
+    parser.add_argument(
+        "--view",
+        nargs="?",
+        type=int,
+        const=8080,
+        metavar="PORT",
+        help="live 3D view in the browser at http://127.0.0.1:PORT/ (default 8080): the "
+        "plant runs in real time and the view stays open after the run until Ctrl-C",
+    )
     args = parser.parse_args(argv)
     robots = sorted(DEFAULT_COMMANDS) if args.robot == "both" else [args.robot]
     status = 0
@@ -242,7 +319,9 @@ def main(argv: list[str] | None = None) -> int:
         mcap = args.mcap
         if mcap is not None and len(robots) > 1:
             mcap = mcap.with_name(f"{mcap.stem}_{name}{mcap.suffix}")
-        status |= run(name, args.commands or DEFAULT_COMMANDS[name], args.out / name, mcap, args.view)
+        status |= run(
+            name, args.commands or DEFAULT_COMMANDS[name], args.out / name, mcap, args.view
+        )
     print(f"\nplots are in {args.out.resolve()}")
     return status
 

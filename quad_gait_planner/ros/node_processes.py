@@ -3,6 +3,7 @@
 The executables are found as ``ros2 run quad_gait_planner <name>`` finds them, through the ament
 index; each process gets the given ROS domain and localhost-only discovery.
 """
+
 from __future__ import annotations
 
 import os

@@ -4,6 +4,7 @@ from them.  ``test/test_parameter_files.py`` checks that the committed files equ
 
     scripts/with_env.sh python -m quad_gait_planner.ros.parameter_files --write
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,7 +25,12 @@ WIDTH = 99
 
 def node_parameters() -> dict[str, tuple[ParameterSpec, ...]]:
     """Each node's declared parameters, by node name."""
-    from .nodes import planner, plant, viewer  # the nodes import the whole planner: only when asked
+    from .nodes import (
+        planner,
+        plant,
+        viewer,
+    )  # the nodes import the whole planner: only when asked
+
     return {"planner": planner.PARAMETERS, "plant": plant.PARAMETERS, "viewer": viewer.PARAMETERS}
 
 
@@ -52,15 +58,20 @@ def type_name(spec: ParameterSpec) -> str:
 
 def render_yaml(node: str, specs: Sequence[ParameterSpec]) -> str:
     """``config/<node>.yaml``: every parameter at its default, its description as a comment."""
-    lines = [f"# Parameters of the {node} node at their defaults (ros2 run quad_gait_planner {node}",
-             "# --ros-args --params-file FILE).  Rendered from PARAMETERS in",
-             f"# quad_gait_planner/ros/nodes/{node}.py by",
-             "# `scripts/with_env.sh python -m quad_gait_planner.ros.parameter_files --write`.",
-             f"{node}:", "  ros__parameters:"]
+    lines = [
+        f"# Parameters of the {node} node at their defaults (ros2 run quad_gait_planner {node}",
+        "# --ros-args --params-file FILE).  Rendered from PARAMETERS in",
+        f"# quad_gait_planner/ros/nodes/{node}.py by",
+        "# `scripts/with_env.sh python -m quad_gait_planner.ros.parameter_files --write`.",
+        f"{node}:",
+        "  ros__parameters:",
+    ]
     for spec in specs:
         accepted = bounds(spec)
         comment = spec.description + (f"; {accepted}" if accepted else "")
-        lines += textwrap.wrap(comment, WIDTH - 6, initial_indent="    # ", subsequent_indent="    # ")
+        lines += textwrap.wrap(
+            comment, WIDTH - 6, initial_indent="    # ", subsequent_indent="    # "
+        )
         lines.append(f"    {spec.name}: {yaml_value(spec.default)}")
     return "\n".join(lines) + "\n"
 
@@ -70,8 +81,10 @@ def render_table(specs: Sequence[ParameterSpec]) -> str:
     rows = ["| parameter | type | default | accepted | description |", "|---|---|---|---|---|"]
     for spec in specs:
         description = spec.description.replace("|", "\\|")
-        rows.append(f"| `{spec.name}` | {type_name(spec)} | `{yaml_value(spec.default)}` | {bounds(spec)} "
-                    f"| {description} |")
+        rows.append(
+            f"| `{spec.name}` | {type_name(spec)} | `{yaml_value(spec.default)}` | {bounds(spec)} "
+            f"| {description} |"
+        )
     return "\n".join(rows) + "\n"
 
 
@@ -97,8 +110,9 @@ def write(root: Path = REPO_ROOT) -> list[Path]:
         if not path.exists() or path.read_text() != text:
             path.write_text(text)
             changed.append(path)
-        readme = table_marker(node).sub(lambda found: found.group(1) + render_table(specs) + found.group(3),
-                                        readme)
+        readme = table_marker(node).sub(
+            lambda found: found.group(1) + render_table(specs) + found.group(3), readme
+        )
     if readme != readme_path.read_text():
         readme_path.write_text(readme)
         changed.append(readme_path)
@@ -107,7 +121,9 @@ def write(root: Path = REPO_ROOT) -> list[Path]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="parameter_files", description=__doc__.splitlines()[0])
-    parser.add_argument("--write", action="store_true", help="rewrite config/*.yaml and the README's tables")
+    parser.add_argument(
+        "--write", action="store_true", help="rewrite config/*.yaml and the README's tables"
+    )
     args = parser.parse_args(argv)
     if not args.write:
         for node, specs in node_parameters().items():

@@ -3,6 +3,7 @@
 
 rclpy enforces the ranges; ``declare`` adds the checks rclpy cannot express (choices).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -41,20 +42,27 @@ def declare(node: Node, specs: tuple[ParameterSpec, ...]) -> dict[str, Any]:
             descriptor.type = ParameterType.PARAMETER_BOOL
         elif isinstance(spec.default, int):
             descriptor.type = ParameterType.PARAMETER_INTEGER
-            descriptor.integer_range = [IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)]
+            descriptor.integer_range = [
+                IntegerRange(from_value=int(spec.low), to_value=int(spec.high), step=1)
+            ]
         elif isinstance(spec.default, float):
             descriptor.type = ParameterType.PARAMETER_DOUBLE
-            descriptor.floating_point_range = [FloatingPointRange(from_value=float(spec.low),
-                                                                  to_value=float(spec.high), step=0.0)]
+            descriptor.floating_point_range = [
+                FloatingPointRange(from_value=float(spec.low), to_value=float(spec.high), step=0.0)
+            ]
         else:
             descriptor.type = ParameterType.PARAMETER_STRING
             if spec.choices:
                 descriptor.additional_constraints = f"one of {list(spec.choices)}"
         value = node.declare_parameter(spec.name, spec.default, descriptor).value
         if spec.low is not None and not spec.low <= value <= spec.high:
-            raise ValueError(f"parameter {spec.name}: {value} is outside [{spec.low}, {spec.high}]")
+            raise ValueError(
+                f"parameter {spec.name}: {value} is outside [{spec.low}, {spec.high}]"
+            )
         if spec.choices and value not in spec.choices:
-            raise ValueError(f"parameter {spec.name}: {value!r} is not one of {list(spec.choices)}")
+            raise ValueError(
+                f"parameter {spec.name}: {value!r} is not one of {list(spec.choices)}"
+            )
         values[spec.name] = value
     return values
 

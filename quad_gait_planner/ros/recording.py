@@ -9,6 +9,7 @@ DEFAULT_TOPICS on its own.
 The planner and plant nodes record their own published topics the same way when their parameter
 ``mcap_path`` (MCAP_PATH_PARAMETER) is set: ``record_published``.
 """
+
 from __future__ import annotations
 
 import importlib
@@ -32,9 +33,15 @@ from visualization_msgs.msg import MarkerArray
 from .parameters import ParameterSpec
 
 DEMO_TOPICS = [
-    ("step_command", StepCommand), ("gait_plan", GaitPlan), ("joint_trajectory", JointTrajectory),
-    ("zmp_markers", MarkerArray), ("planned_path", PathMsg), ("joint_states", JointState),
-    ("odom", Odometry), ("contact_state", ContactState), ("measured_zmp", PointStamped),
+    ("step_command", StepCommand),
+    ("gait_plan", GaitPlan),
+    ("joint_trajectory", JointTrajectory),
+    ("zmp_markers", MarkerArray),
+    ("planned_path", PathMsg),
+    ("joint_states", JointState),
+    ("odom", Odometry),
+    ("contact_state", ContactState),
+    ("measured_zmp", PointStamped),
     ("plant_status", PlantStatus),
 ]
 """The topics of a demo run (planner in and out, and the plant's measurements)."""
@@ -45,9 +52,12 @@ DEFAULT_TOPICS = DEMO_TOPICS + [("measured_zmp_markers", MarkerArray), ("clock",
 SEPARATOR = "=" * 80
 
 MCAP_PATH_PARAMETER = ParameterSpec(
-    "mcap_path", "", "record the topics this node publishes into this MCAP file (Foxglove opens it; "
-                     "a relative path is from the node's working directory, an existing file is "
-                     "overwritten); empty: no recording")
+    "mcap_path",
+    "",
+    "record the topics this node publishes into this MCAP file (Foxglove opens it; "
+    "a relative path is from the node's working directory, an existing file is "
+    "overwritten); empty: no recording",
+)
 
 
 def type_name(message_type) -> str:
@@ -88,7 +98,9 @@ def message_definition(message_type) -> str:
                 continue
             seen.add(dependency)
             dep_package, _, dep_name = type_name(dependency).split("/")
-            parts.append(f"{SEPARATOR}\nMSG: {dep_package}/{dep_name}\n{_msg_text(dep_package, dep_name)}")
+            parts.append(
+                f"{SEPARATOR}\nMSG: {dep_package}/{dep_name}\n{_msg_text(dep_package, dep_name)}"
+            )
             add(dependency)
 
     add(message_type)
@@ -115,11 +127,16 @@ class McapRecorder:
             name = type_name(message_type)
             if name not in schemas:
                 schemas[name] = self._writer.register_schema(
-                    name, SchemaEncoding.ROS2, message_definition(message_type).encode())
-            channel = self._writer.register_channel(node.resolve_topic_name(topic), MessageEncoding.CDR,
-                                                    schemas[name])
+                    name, SchemaEncoding.ROS2, message_definition(message_type).encode()
+                )
+            channel = self._writer.register_channel(
+                node.resolve_topic_name(topic), MessageEncoding.CDR, schemas[name]
+            )
             self._subscriptions.append(
-                node.create_subscription(message_type, topic, self._writer_for(channel), qos, raw=True))
+                node.create_subscription(
+                    message_type, topic, self._writer_for(channel), qos, raw=True
+                )
+            )
 
     def _writer_for(self, channel: int):
         sequence = [0]
@@ -128,7 +145,9 @@ class McapRecorder:
             if self._writer is None:
                 return
             now = time.time_ns()
-            self._writer.add_message(channel, log_time=now, data=data, publish_time=now, sequence=sequence[0])
+            self._writer.add_message(
+                channel, log_time=now, data=data, publish_time=now, sequence=sequence[0]
+            )
             sequence[0] += 1
             self.count += 1
 
@@ -160,7 +179,9 @@ def record_published(node, path: str, topics) -> McapRecorder | None:
     try:
         recorder = McapRecorder(node, os.path.abspath(os.path.expanduser(path)), topics)
     except OSError as error:
-        raise ValueError(f"parameter mcap_path: cannot write {path!r}: {error.strerror}") from error
+        raise ValueError(
+            f"parameter mcap_path: cannot write {path!r}: {error.strerror}"
+        ) from error
     node.get_logger().info(f"recording {len(topics)} published topics to {recorder.path}")
     return recorder
 
@@ -170,4 +191,6 @@ def close_recording(node, recorder: McapRecorder | None) -> None:
     if recorder is not None:
         recorder.close()
         # print, not the node's logger: after SIGINT the context is gone and rosout would complain
-        print(f"[{node.get_name()}] wrote {recorder.count} messages to {recorder.path}", flush=True)
+        print(
+            f"[{node.get_name()}] wrote {recorder.count} messages to {recorder.path}", flush=True
+        )

@@ -12,6 +12,7 @@ node is read.  ``SoakResult`` holds the per-command record and its accounting (l
 growth, latency windows and drift); ``bench/soak.py`` reports and plots it, ``test/test_soak.py``
 runs a short soak.
 """
+
 from __future__ import annotations
 
 import os
@@ -28,12 +29,12 @@ from ..evaluation.command_streams import SOAK_MIX, Command, draw_commands
 from .bench_client import BenchClient
 from .node_processes import node_output, start_node, stop_node
 
-READY_TIMEOUT = 600.0      # [s] the first start on a machine compiles the symbolic model to C
-ANSWER_TIMEOUT = 120.0     # [s] a GaitPlan (and then its JointTrajectory) for one command (the first:
-                           # READY_TIMEOUT, as the planner compiles its C code at the first solve)
+READY_TIMEOUT = 600.0  # [s] the first start on a machine compiles the symbolic model to C
+ANSWER_TIMEOUT = 120.0  # [s] a GaitPlan (and then its JointTrajectory) for one command (the first:
+# READY_TIMEOUT, as the planner compiles its C code at the first solve)
 EXECUTION_TIMEOUT = 120.0  # [s] the plant's summary of one trajectory
-GROWTH_TARGET = 20.0       # [MB] resident memory growth of each node
-DRIFT_TARGET = 20.0        # [%] p95 latency, last 10 % of the commands against the first 10 %
+GROWTH_TARGET = 20.0  # [MB] resident memory growth of each node
+DRIFT_TARGET = 20.0  # [%] p95 latency, last 10 % of the commands against the first 10 %
 NODES = ("planner", "plant")
 LOST = ("no plan", "no trajectory", "no summary")
 OUTCOMES = ("executed", "not planned", "rejected by the plant") + LOST
@@ -55,14 +56,18 @@ class SoakResult:
 
     commands: list = field(default_factory=list)
     latency: list = field(default_factory=list)
-    solve_time: list = field(default_factory=list)  # [s] the planner's own (GaitPlan.solve_time), nan without plan
-    outcome: list = field(default_factory=list)     # one of OUTCOMES per command
+    solve_time: list = field(
+        default_factory=list
+    )  # [s] the planner's own (GaitPlan.solve_time), nan without plan
+    outcome: list = field(default_factory=list)  # one of OUTCOMES per command
     rss: dict = field(default_factory=lambda: {name: [] for name in NODES})
-    done: list = field(default_factory=list)        # (tips, slips, falls, min CoP margin [m], distance [m])
-    rejected: list = field(default_factory=list)    # reasons of "rejected" / "fell" answers
-    unscheduled: int = 0                            # trajectories run without their gait_plan
+    done: list = field(
+        default_factory=list
+    )  # (tips, slips, falls, min CoP margin [m], distance [m])
+    rejected: list = field(default_factory=list)  # reasons of "rejected" / "fell" answers
+    unscheduled: int = 0  # trajectories run without their gait_plan
     warmup: int = 0
-    wall_time: float = 0.0                          # [s] the commands, without start-up
+    wall_time: float = 0.0  # [s] the commands, without start-up
 
     def count(self, *outcomes: str) -> int:
         return sum(outcome in outcomes for outcome in self.outcome)
@@ -75,7 +80,7 @@ class SoakResult:
     def windows(self, series: str = "latency") -> tuple[np.ndarray, np.ndarray]:
         """Latencies (or another per-command series) [s] of the first and the last 10 % of the
         commands after the warm-up."""
-        measured = np.asarray(getattr(self, series)[self.warmup:])
+        measured = np.asarray(getattr(self, series)[self.warmup :])
         size = max(1, len(measured) // 10)
         first, last = measured[:size], measured[-size:]
         return first[np.isfinite(first)], last[np.isfinite(last)]
@@ -87,8 +92,9 @@ class SoakResult:
 
     def largest_step(self, name: str) -> tuple[float, int]:
         """The largest RSS rise from one command to the next after the warm-up [MB], and the
-        command (1-based) after which it was read: a leak climbs steadily, a cache fills in a step."""
-        values = np.asarray(self.rss[name][max(0, self.warmup - 1):])
+        command (1-based) after which it was read: a leak climbs steadily, a cache fills in a step.
+        """
+        values = np.asarray(self.rss[name][max(0, self.warmup - 1) :])
         if len(values) < 2:
             return 0.0, self.warmup
         rises = np.diff(values)
@@ -101,20 +107,31 @@ class SoakResult:
         return 100.0 * (np.percentile(last, 95) / np.percentile(first, 95) - 1.0)
 
     def targets_met(self) -> bool:
-        return (self.lost == 0 and all(self.growth(n) <= GROWTH_TARGET for n in NODES)
-                and self.drift() <= DRIFT_TARGET)
+        return (
+            self.lost == 0
+            and all(self.growth(n) <= GROWTH_TARGET for n in NODES)
+            and self.drift() <= DRIFT_TARGET
+        )
 
 
-def run_soak(count: int, seed: int = 0, warmup: Optional[int] = None,
-             progress: Optional[Callable[[str], None]] = print, stop: Optional[threading.Event] = None,
-             domain: Optional[int] = None) -> SoakResult:
+def run_soak(
+    count: int,
+    seed: int = 0,
+    warmup: Optional[int] = None,
+    progress: Optional[Callable[[str], None]] = print,
+    stop: Optional[threading.Event] = None,
+    domain: Optional[int] = None,
+) -> SoakResult:
     """Start both nodes on ROS domain ``domain`` (default: one from the pid), send ``count``
     commands drawn from SOAK_MIX with ``seed`` one after another (fewer once the event ``stop``
     is set), stop the nodes.  ``warmup``: commands before the RSS baseline and the first latency
     window (default 10 % of ``count``, at most 20 %); ``progress`` receives about 40 status lines
     (None: quiet).  Raises RuntimeError, with the nodes' output, when a node exits."""
     domain = 150 + os.getpid() % 50 if domain is None else domain
-    processes = [start_node("planner", domain), start_node("plant", domain, "-p", "real_time:=false")]
+    processes = [
+        start_node("planner", domain),
+        start_node("plant", domain, "-p", "real_time:=false"),
+    ]
     # The first commands allocate once (the publishers' histories fill, parts are built lazily):
     # the warm-up, 10 % of the commands by default, keeps that out of the growth.  A later
     # one-time step (the planner's speed-search NLP, built at its first stalled solve) shows in
@@ -122,8 +139,12 @@ def run_soak(count: int, seed: int = 0, warmup: Optional[int] = None,
     result = SoakResult(warmup=count // 10 if warmup is None else min(warmup, count // 5))
     bench = BenchClient(domain, processes, "soak")
     try:
-        bench.wait(lambda: bench.publisher.get_subscription_count() > 0
-                   and bench.node.count_publishers("plant_status") > 0, READY_TIMEOUT, "the nodes")
+        bench.wait(
+            lambda: bench.publisher.get_subscription_count() > 0
+            and bench.node.count_publishers("plant_status") > 0,
+            READY_TIMEOUT,
+            "the nodes",
+        )
         started = time.monotonic()
         for index, command in enumerate(draw_commands(SOAK_MIX, count, seed)):
             if stop is not None and stop.is_set():
@@ -137,8 +158,12 @@ def run_soak(count: int, seed: int = 0, warmup: Optional[int] = None,
                 progress(progress_line(result, index + 1, count, time.monotonic() - started))
         result.wall_time = time.monotonic() - started
     except (RuntimeError, TimeoutError) as error:
-        logs = "\n".join(f"--- {name}:\n{node_output(p)[-3000:]}" for name, p in zip(NODES, processes))
-        raise RuntimeError(f"soak stopped after {len(result.outcome)} commands: {error}\n{logs}") from error
+        logs = "\n".join(
+            f"--- {name}:\n{node_output(p)[-3000:]}" for name, p in zip(NODES, processes)
+        )
+        raise RuntimeError(
+            f"soak stopped after {len(result.outcome)} commands: {error}\n{logs}"
+        ) from error
     finally:
         bench.close()
         for process in processes:
@@ -152,7 +177,9 @@ def run_command(bench: BenchClient, result: SoakResult, index: int, command: Com
     # Only this command's messages are kept: the lists would otherwise hold every plan of the soak.
     for bucket in (bench.plans, bench.trajectories, bench.messages, bench.status):
         bucket.clear()
-    tag = Time(sec=index + 1)  # echoed in GaitPlan.command: a late answer is not taken for this one
+    tag = Time(
+        sec=index + 1
+    )  # echoed in GaitPlan.command: a late answer is not taken for this one
     length, height, speed = command
     message = StepCommand(length=length, height=height, speed=speed)
     message.header.stamp, message.header.frame_id = tag, "base_link"
@@ -168,8 +195,12 @@ def run_command(bench: BenchClient, result: SoakResult, index: int, command: Com
     def plan():
         return first(bench.plans, lambda p: p.command_stamp == tag)
 
-    if not arrived(bench, plan, READY_TIMEOUT if index == 0 else ANSWER_TIMEOUT,
-                   f"the GaitPlan of command {index + 1}"):
+    if not arrived(
+        bench,
+        plan,
+        READY_TIMEOUT if index == 0 else ANSWER_TIMEOUT,
+        f"the GaitPlan of command {index + 1}",
+    ):
         result.outcome.append("no plan")
         return
     answer = bench.plans[plan()]
@@ -181,16 +212,23 @@ def run_command(bench: BenchClient, result: SoakResult, index: int, command: Com
     def trajectory():
         return first(bench.messages, lambda m: m.header.stamp == answer.execution_start)
 
-    if not arrived(bench, trajectory, ANSWER_TIMEOUT, f"the JointTrajectory of command {index + 1}"):
+    if not arrived(
+        bench, trajectory, ANSWER_TIMEOUT, f"the JointTrajectory of command {index + 1}"
+    ):
         result.outcome.append("no trajectory")
         return
     result.latency[-1] = bench.trajectories[trajectory()] - sent
 
     def summary():
-        return first(bench.status, lambda s: s.state in ("done", "rejected")
-                     and s.trajectory_stamp == answer.execution_start)
+        return first(
+            bench.status,
+            lambda s: s.state in ("done", "rejected")
+            and s.trajectory_stamp == answer.execution_start,
+        )
 
-    if not arrived(bench, summary, EXECUTION_TIMEOUT, f"the plant's summary of command {index + 1}"):
+    if not arrived(
+        bench, summary, EXECUTION_TIMEOUT, f"the plant's summary of command {index + 1}"
+    ):
         result.outcome.append("no summary")
         return
     done = bench.status[summary()]
@@ -215,11 +253,14 @@ def arrived(bench: BenchClient, found, timeout: float, what: str) -> bool:
 
 def progress_line(result: SoakResult, done: int, count: int, elapsed: float) -> str:
     """One status line: commands done, elapsed [s], the recent latencies, each node's RSS, lost."""
-    recent = np.asarray(result.latency[-max(1, count // 40):]) * 1e3
+    recent = np.asarray(result.latency[-max(1, count // 40) :]) * 1e3
     recent = recent[np.isfinite(recent)]
-    latency = (f"p50 {np.percentile(recent, 50):6.0f} ms p95 {np.percentile(recent, 95):6.0f} ms"
-               if len(recent) else "no latencies")
-    return (f"{done:>5}/{count} {elapsed:7.0f} s | recent {latency} | RSS planner "
-            f"{result.rss['planner'][-1]:6.1f} MB plant {result.rss['plant'][-1]:6.1f} MB | lost {result.lost}")
-
-
+    latency = (
+        f"p50 {np.percentile(recent, 50):6.0f} ms p95 {np.percentile(recent, 95):6.0f} ms"
+        if len(recent)
+        else "no latencies"
+    )
+    return (
+        f"{done:>5}/{count} {elapsed:7.0f} s | recent {latency} | RSS planner "
+        f"{result.rss['planner'][-1]:6.1f} MB plant {result.rss['plant'][-1]:6.1f} MB | lost {result.lost}"
+    )

@@ -4,6 +4,7 @@
 Units: gains kp [N m/rad], kd [N m s/rad]; times [s]; lengths [m]; angles [rad].  Per-joint
 arrays (12) are in the robot's joint order.
 """
+
 from __future__ import annotations
 
 import math
@@ -72,23 +73,40 @@ class PlantConfig:
 
     def __post_init__(self) -> None:
         positive = ("time_step", "fall_height_fraction", "fall_tilt")
-        non_negative = ("feedforward_min_share", "mu", "tip_grace", "slip_tolerance", "baumgarte_kp",
-                        "baumgarte_kd", "contact_tolerance")
+        non_negative = (
+            "feedforward_min_share",
+            "mu",
+            "tip_grace",
+            "slip_tolerance",
+            "baumgarte_kp",
+            "baumgarte_kd",
+            "contact_tolerance",
+        )
         for name in positive + non_negative + ("ground_height",):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+            if (
+                isinstance(value, bool)
+                or not isinstance(value, (int, float))
+                or not math.isfinite(value)
+            ):
                 raise ValueError(f"{name}: must be a finite number, got {value!r}")
             if name in positive and value <= 0.0:
                 raise ValueError(f"{name}: must be positive, got {value}")
             if name in non_negative and value < 0.0:
                 raise ValueError(f"{name}: must be >= 0, got {value}")
         if self.fall_height_fraction >= 1.0:
-            raise ValueError(f"fall_height_fraction: must be below 1, got {self.fall_height_fraction}")
+            raise ValueError(
+                f"fall_height_fraction: must be below 1, got {self.fall_height_fraction}"
+            )
         if self.feedforward_min_share > 0.25:
-            raise ValueError(f"feedforward_min_share: must be at most 0.25 (a quarter of the load "
-                             f"per foot), got {self.feedforward_min_share}")
+            raise ValueError(
+                f"feedforward_min_share: must be at most 0.25 (a quarter of the load "
+                f"per foot), got {self.feedforward_min_share}"
+            )
         if self.interpolation not in INTERPOLATIONS:
-            raise ValueError(f"interpolation: expected one of {INTERPOLATIONS}, got {self.interpolation!r}")
+            raise ValueError(
+                f"interpolation: expected one of {INTERPOLATIONS}, got {self.interpolation!r}"
+            )
         if not isinstance(self.feedforward, bool):
             raise ValueError(f"feedforward: expected a bool, got {self.feedforward!r}")
         for name in ("kp", "kd"):
@@ -99,7 +117,11 @@ class PlantConfig:
                 gains = np.atleast_1d(np.asarray(value, dtype=float))
             except (TypeError, ValueError):
                 raise ValueError(f"{name}: expected one or 12 numbers, got {value!r}") from None
-            if gains.shape not in ((1,), (12,)) or not np.all(np.isfinite(gains)) or np.any(gains < 0):
+            if (
+                gains.shape not in ((1,), (12,))
+                or not np.all(np.isfinite(gains))
+                or np.any(gains < 0)
+            ):
                 raise ValueError(f"{name}: expected one or 12 finite numbers >= 0, got {value!r}")
 
 
@@ -113,7 +135,9 @@ def joint_own_inertia(robot: RobotModel) -> np.ndarray:
     return 1.0 / np.diag(np.linalg.inv(inertia_matrix))[joint_v]
 
 
-def default_gains(robot: RobotModel, kp: Optional[np.ndarray] = None) -> tuple[np.ndarray, np.ndarray]:
+def default_gains(
+    robot: RobotModel, kp: Optional[np.ndarray] = None
+) -> tuple[np.ndarray, np.ndarray]:
     """(kp [N m/rad], kd [N m s/rad]) per joint (12) scaled to the robot (see PlantConfig);
     with ``kp`` given, that kp and its critically damping kd."""
     if kp is None:

@@ -14,6 +14,7 @@ velocity in the base frame); anchors [m] and forces [N] in world axes (REP 103, 
 torques [N m] (12, robot joint order); impulses [N s].  Legs are indices into ``LEG_NAMES``;
 a set of legs is a bitmask (bit i: leg i).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -57,9 +58,18 @@ class ConstrainedDynamics:
     ``set_anchor`` (and ``clear_anchors``).
     """
 
-    def __init__(self, robot: RobotModel, plant_model: Optional[pin.Model], kp: np.ndarray,
-                 kd: np.ndarray, time_step: float, effort_limit: np.ndarray, baumgarte_kp: float,
-                 baumgarte_kd: float, work_data: pin.Data):
+    def __init__(
+        self,
+        robot: RobotModel,
+        plant_model: Optional[pin.Model],
+        kp: np.ndarray,
+        kd: np.ndarray,
+        time_step: float,
+        effort_limit: np.ndarray,
+        baumgarte_kp: float,
+        baumgarte_kd: float,
+        work_data: pin.Data,
+    ):
         if plant_model is not None:
             _check_same_structure(robot.model, plant_model)
         self.model = pin.Model(robot.model if plant_model is None else plant_model)
@@ -91,7 +101,9 @@ class ConstrainedDynamics:
         # Cached contact sets holding this leg must see its new anchor.
         for mask, entry in self._sets.items():
             if mask >> leg & 1:
-                entry.models[entry.legs.index(leg)].joint2_placement = pin.SE3(np.eye(3), np.array(point))
+                entry.models[entry.legs.index(leg)].joint2_placement = pin.SE3(
+                    np.eye(3), np.array(point)
+                )
 
     def _contact_set(self, mask: int) -> _ContactSet:
         """The constraint models and data of the contact legs in ``mask`` (built on first use)."""
@@ -103,9 +115,14 @@ class ConstrainedDynamics:
             corrector = pin.BaumgarteCorrectorParameters(*self._corrector)
             for leg in legs:
                 constraint = pin.RigidConstraintModel(
-                    pin.ContactType.CONTACT_3D, self.model, self._foot_joint[leg],
-                    self._foot_placement[leg], 0, pin.SE3(np.eye(3), np.array(self.anchors[leg])),
-                    _LWA)
+                    pin.ContactType.CONTACT_3D,
+                    self.model,
+                    self._foot_joint[leg],
+                    self._foot_placement[leg],
+                    0,
+                    pin.SE3(np.eye(3), np.array(self.anchors[leg])),
+                    _LWA,
+                )
                 constraint.setBaumgarteCorrectorParameters(corrector)
                 models.append(constraint)
             for constraint in models:
@@ -116,8 +133,14 @@ class ConstrainedDynamics:
             self._sets[mask] = entry
         return entry
 
-    def solve(self, q: np.ndarray, v: np.ndarray, explicit: np.ndarray, mask: int,
-              base_force: Optional[np.ndarray] = None) -> tuple:
+    def solve(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        explicit: np.ndarray,
+        mask: int,
+        base_force: Optional[np.ndarray] = None,
+    ) -> tuple:
         """Constrained forward dynamics with the implicit PD, torque saturation and the
         active-set release of pulling contacts (the most negative normal force first, until
         every normal force is >= 0).
@@ -144,9 +167,12 @@ class ConstrainedDynamics:
                 model.armature = self._armature = armature
             if mask:
                 entry = self._contact_set(mask)
-                acceleration = pin.constraintDynamics(model, entry.data, q, v, tau,
-                                                      entry.models, entry.datas)
-                lam = entry.data.lambda_c  # a view of pinocchio's buffer: read it before the next solve
+                acceleration = pin.constraintDynamics(
+                    model, entry.data, q, v, tau, entry.models, entry.datas
+                )
+                lam = (
+                    entry.data.lambda_c
+                )  # a view of pinocchio's buffer: read it before the next solve
                 flat = lam.tolist()
                 # Python's min of 4 floats is cheap; numpy's argmin (which stops at a nan) decides.
                 if min(flat[2::3]) < 0.0:
@@ -172,8 +198,9 @@ class ConstrainedDynamics:
                 continue
             return acceleration, mask, flat, released, applied
 
-    def impact(self, q: np.ndarray, v: np.ndarray, mask: int,
-               landing: int) -> tuple[np.ndarray, list[tuple[int, float]]]:
+    def impact(
+        self, q: np.ndarray, v: np.ndarray, mask: int, landing: int
+    ) -> tuple[np.ndarray, list[tuple[int, float]]]:
         """Inelastic impact on the contacts of ``mask``: every contact's velocity becomes zero.
 
         Only the feet of ``landing`` (a bitmask within ``mask``) may be dropped: one whose
@@ -183,12 +210,15 @@ class ConstrainedDynamics:
         check).  Returns (v after (nv), dropped [(leg, impulse [N s])]).
         """
         model = self.model
-        model.armature = self._armature = self._bare_armature  # an impact meets the bare inertia: no PD term
+        model.armature = self._armature = (
+            self._bare_armature
+        )  # an impact meets the bare inertia: no PD term
         dropped: list[tuple[int, float]] = []
         while mask:
             entry = self._contact_set(mask)
-            after = pin.impulseDynamics(model, entry.data, q, v, entry.models, entry.datas,
-                                        0.0, self._prox)
+            after = pin.impulseDynamics(
+                model, entry.data, q, v, entry.models, entry.datas, 0.0, self._prox
+            )
             impulse = entry.data.impulse_c[2::3]
             candidates = [i for i, leg in enumerate(entry.legs) if landing >> leg & 1]
             worst = min(candidates, key=lambda i: impulse[i]) if candidates else None
@@ -206,10 +236,17 @@ def _check_same_structure(nominal: pin.Model, plant: pin.Model) -> None:
     """Raise ValueError (field plant_model) unless ``plant`` has ``nominal``'s joints and
     joint placements: only inertial parameters may differ."""
     if (plant.nq, plant.nv, plant.njoints) != (nominal.nq, nominal.nv, nominal.njoints):
-        raise ValueError(f"plant_model: expected nq, nv, njoints = {nominal.nq}, {nominal.nv}, "
-                         f"{nominal.njoints}, got {plant.nq}, {plant.nv}, {plant.njoints}")
+        raise ValueError(
+            f"plant_model: expected nq, nv, njoints = {nominal.nq}, {nominal.nv}, "
+            f"{nominal.njoints}, got {plant.nq}, {plant.nv}, {plant.njoints}"
+        )
     for joint in range(1, nominal.njoints):
-        if (plant.names[joint] != nominal.names[joint] or plant.parents[joint] != nominal.parents[joint]
-                or not plant.jointPlacements[joint].isApprox(nominal.jointPlacements[joint], 1e-12)):
-            raise ValueError(f"plant_model: joint {nominal.names[joint]!r} differs from the "
-                             "robot's (name, parent or placement)")
+        if (
+            plant.names[joint] != nominal.names[joint]
+            or plant.parents[joint] != nominal.parents[joint]
+            or not plant.jointPlacements[joint].isApprox(nominal.jointPlacements[joint], 1e-12)
+        ):
+            raise ValueError(
+                f"plant_model: joint {nominal.names[joint]!r} differs from the "
+                "robot's (name, parent or placement)"
+            )

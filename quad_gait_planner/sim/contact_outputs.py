@@ -8,6 +8,7 @@ Frames and units: forces [N] in world axes, ground on robot; anchors and the cen
 pressure [m] (world x, y); time [s].  Legs in ``LEG_NAMES`` order; a set of legs is a bitmask
 (bit i: leg i).
 """
+
 from __future__ import annotations
 
 import math
@@ -29,9 +30,15 @@ class ContactOutputs(NamedTuple):
     slipping: list[bool]
 
 
-def contact_outputs(times: Sequence[float], solved: Sequence[int], flat: Sequence[float],
-                    anchors: np.ndarray, slipping: list[bool], mu: float,
-                    slip_force: float) -> ContactOutputs:
+def contact_outputs(
+    times: Sequence[float],
+    solved: Sequence[int],
+    flat: Sequence[float],
+    anchors: np.ndarray,
+    slipping: list[bool],
+    mu: float,
+    slip_force: float,
+) -> ContactOutputs:
     """The contact outputs of K consecutive steps.
 
     times (K) [s]: the steps' ends; solved (K): each step's mask of solved contact legs;
@@ -75,7 +82,16 @@ def contact_outputs(times: Sequence[float], solved: Sequence[int], flat: Sequenc
     for k, leg in zip(*(rows.tolist() for rows in np.nonzero(outside & ~before))):
         x, y, z = forces[k, leg].tolist()
         tangential = math.hypot(x, y)
-        slips.append((k, PlantEvent(EventKind.SLIP, times[k], leg,
-                                    f"|f_t| = {tangential:.4g} N > mu f_n = {mu * z:.4g} N",
-                                    tangential / z if z > 0.0 else math.inf)))
+        slips.append(
+            (
+                k,
+                PlantEvent(
+                    EventKind.SLIP,
+                    times[k],
+                    leg,
+                    f"|f_t| = {tangential:.4g} N > mu f_n = {mu * z:.4g} N",
+                    tangential / z if z > 0.0 else math.inf,
+                ),
+            )
+        )
     return ContactOutputs(forces, cop, slips, outside[-1].tolist() if count else slipping)

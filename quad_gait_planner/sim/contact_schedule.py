@@ -3,6 +3,7 @@ given time (for the online feed-forward's load and for telling a tip from a plan
 
 Units: time [s]; legs in ``LEG_NAMES`` order (lf, rf, lh, rh).
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass

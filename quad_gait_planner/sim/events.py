@@ -3,6 +3,7 @@ touchdown) and the status of a step or run ("ok", "fell", "diverged").
 
 Times [s] are simulation times; legs are indices into ``LEG_NAMES`` (lf, rf, lh, rh).
 """
+
 from __future__ import annotations
 
 import math
@@ -20,10 +21,10 @@ STATUS_DIVERGED = "diverged"
 class EventKind(str, Enum):
     """What happened.  A str enum, so ``event.kind == "tip"`` works."""
 
-    TIP = "tip"              # a foot left the ground while the plan has it in stance
-    SLIP = "slip"            # a contact's tangential force left the friction cone (onset)
-    FALL = "fall"            # base height or tilt past the limit; ends a run
-    LIFTOFF = "liftoff"      # a contact was released (its normal force would pull)
+    TIP = "tip"  # a foot left the ground while the plan has it in stance
+    SLIP = "slip"  # a contact's tangential force left the friction cone (onset)
+    FALL = "fall"  # base height or tilt past the limit; ends a run
+    LIFTOFF = "liftoff"  # a contact was released (its normal force would pull)
     TOUCHDOWN = "touchdown"  # a free foot reached the ground and became a contact
 
 

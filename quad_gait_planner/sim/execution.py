@@ -3,6 +3,7 @@ feed-forward along the plan, and the running account (CoP margins, tips, slips, 
 peak torque).  The ``plant`` node feeds it messages and publishes what it returns; the benchmarks
 use it as it is.
 """
+
 from __future__ import annotations
 
 import math
@@ -74,26 +75,44 @@ def base_motion(time: np.ndarray, base: np.ndarray) -> tuple[np.ndarray, np.ndar
     x, y, z, w = quaternion.T
     # omega_world = 2 (dq/dt) q^* (vector part), with q = (x, y, z, w).
     dx, dy, dz, dw = rate.T
-    world_angular = 2.0 * np.stack([dx * w - dw * x - (dy * z - dz * y),
-                                    dy * w - dw * y - (dz * x - dx * z),
-                                    dz * w - dw * z - (dx * y - dy * x)], axis=1)
+    world_angular = 2.0 * np.stack(
+        [
+            dx * w - dw * x - (dy * z - dz * y),
+            dy * w - dw * y - (dz * x - dx * z),
+            dz * w - dw * z - (dx * y - dy * x),
+        ],
+        axis=1,
+    )
     rotation = _rotation_matrices(quaternion)
-    velocity = np.concatenate([np.einsum("kji,kj->ki", rotation, world_linear),
-                               np.einsum("kji,kj->ki", rotation, world_angular)], axis=1)
+    velocity = np.concatenate(
+        [
+            np.einsum("kji,kj->ki", rotation, world_linear),
+            np.einsum("kji,kj->ki", rotation, world_angular),
+        ],
+        axis=1,
+    )
     return velocity, np.gradient(velocity, time, axis=0, edge_order=order)
 
 
 def _rotation_matrices(quaternion: np.ndarray) -> np.ndarray:
     """N x 3 x 3 rotation matrices of unit quaternions (x, y, z, w)."""
     x, y, z, w = (quaternion / np.linalg.norm(quaternion, axis=1, keepdims=True)).T
-    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=1),
-                     np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=1),
-                     np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=1)],
-                    axis=1)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=1),
+        ],
+        axis=1,
+    )
 
 
-def planned_feedforward(robot: RobotModel, target: JointTrajectoryTarget, plan: PlanSchedule,
-                        ground_height: float = 0.0) -> JointTrajectoryTarget:
+def planned_feedforward(
+    robot: RobotModel,
+    target: JointTrajectoryTarget,
+    plan: PlanSchedule,
+    ground_height: float = 0.0,
+) -> JointTrajectoryTarget:
     """``target`` with the inverse-dynamics efforts of the whole-body motion it and its plan
     describe (the plan's base poses, differentiated, with the trajectory's joint motion); plan
     and target must share their sample times."""
@@ -160,25 +179,38 @@ class Execution:
     end_x: float = math.nan
 
     @classmethod
-    def prepare(cls, queued: QueuedTrajectory, plan: Optional[PlanSchedule], plan_note: str,
-                robot: RobotModel, feedforward: str, start: float, start_x: float,
-                config: PlantConfig, wall_start: float) -> "Execution":
+    def prepare(
+        cls,
+        queued: QueuedTrajectory,
+        plan: Optional[PlanSchedule],
+        plan_note: str,
+        robot: RobotModel,
+        feedforward: str,
+        start: float,
+        start_x: float,
+        config: PlantConfig,
+        wall_start: float,
+    ) -> "Execution":
         """Match the plan, choose the feed-forward and shift everything onto ``start`` [s]
         (start_x [m]: the base's x there; wall_start: monotonic [s], for the real-time factor)."""
         target, schedule, note = queued.target, None, plan_note
-        if plan is not None and not (len(plan.time) == len(target.time)
-                                     and np.allclose(plan.time, target.time, atol=1e-6)):
+        if plan is not None and not (
+            len(plan.time) == len(target.time) and np.allclose(plan.time, target.time, atol=1e-6)
+        ):
             if np.allclose(plan.time[[0, -1]], target.time[[0, -1]], atol=1e-6):
                 # Over the same span the trajectory's points are a few of its plan's samples (the
                 # planner keeps those its quintic needs): its feed-forward is computed along the
                 # plan's whole-body motion, so the trajectory is resampled at the plan's samples.
-                target = JointTrajectoryTarget(plan.time, target.joint_names,
-                                               *target.sample(plan.time, config.interpolation))
+                target = JointTrajectoryTarget(
+                    plan.time, target.joint_names, *target.sample(plan.time, config.interpolation)
+                )
             else:
-                note = (f"its gait_plan does not match ({len(plan.time)} samples over "
-                        f"[{plan.time[0]:.3f}, {plan.time[-1]:.3f}] s against {len(target.time)} points over "
-                        f"[{target.time[0]:.3f}, {target.time[-1]:.3f}] s): no contact schedule, tips "
-                        "not checked")
+                note = (
+                    f"its gait_plan does not match ({len(plan.time)} samples over "
+                    f"[{plan.time[0]:.3f}, {plan.time[-1]:.3f}] s against {len(target.time)} points over "
+                    f"[{target.time[0]:.3f}, {target.time[-1]:.3f}] s): no contact schedule, tips "
+                    "not checked"
+                )
                 plan = None
         if plan is not None:
             schedule = ContactSchedule(plan.time, plan.stance)
@@ -188,11 +220,22 @@ class Execution:
             else:
                 note = "contact schedule of its gait_plan"
         if feedforward == "online" and target.efforts is not None:
-            target = JointTrajectoryTarget(target.time, target.joint_names, target.positions,
-                                           target.velocities, target.accelerations)
+            target = JointTrajectoryTarget(
+                target.time,
+                target.joint_names,
+                target.positions,
+                target.velocities,
+                target.accelerations,
+            )
         offset = start - float(target.time[0])
-        target = JointTrajectoryTarget(target.time + offset, target.joint_names, target.positions,
-                                       target.velocities, target.accelerations, target.efforts)
+        target = JointTrajectoryTarget(
+            target.time + offset,
+            target.joint_names,
+            target.positions,
+            target.velocities,
+            target.accelerations,
+            target.efforts,
+        )
         if schedule is not None:
             schedule = ContactSchedule(schedule.time + offset, schedule.stance)
         duration = float(target.time[-1] - target.time[0])
@@ -214,7 +257,9 @@ class Execution:
             tip = None
             if self.schedule is not None:
                 middle = ends - 0.5 * dt
-                tip = self.schedule.stance_at(middle) & self.schedule.stance_at(middle + config.tip_grace)
+                tip = self.schedule.stance_at(middle) & self.schedule.stance_at(
+                    middle + config.tip_grace
+                )
             self.steps = (q, v, a, efforts, tip)
         return self.steps
 
@@ -237,8 +282,11 @@ class Execution:
 
     def counts(self) -> dict:
         """The running summary, as PlantStatus fields."""
-        return dict(tips=self.tips, slips=self.slips, falls=self.falls,
-                    min_cop_margin=self.min_margin if math.isfinite(self.min_margin) else math.nan,
-                    distance=0.0 if math.isnan(self.end_x) else self.end_x - self.start_x,
-                    max_torque=self.max_torque)
-
+        return dict(
+            tips=self.tips,
+            slips=self.slips,
+            falls=self.falls,
+            min_cop_margin=self.min_margin if math.isfinite(self.min_margin) else math.nan,
+            distance=0.0 if math.isnan(self.end_x) else self.end_x - self.start_x,
+            max_torque=self.max_torque,
+        )

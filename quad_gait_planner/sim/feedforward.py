@@ -14,6 +14,7 @@ Frames and units: q and v in pinocchio's order (free-flyer first: base linear an
 velocity in the base frame); torques [N m] (12, robot joint order); points [m], forces [N]
 and accelerations [m/s^2] in world axes (REP 103, z up).
 """
+
 from __future__ import annotations
 
 import math
@@ -33,9 +34,15 @@ relative to the rigid-body motion the other stance feet imply is treated by the 
 feed-forward as lifting: a consistent plan misfits by far less (tracking error only)."""
 
 
-def motion_feedforward(robot: RobotModel, q: np.ndarray, v: np.ndarray, a: np.ndarray,
-                       stance: np.ndarray, ground_height: float = 0.0,
-                       floor: float = 0.05) -> np.ndarray:
+def motion_feedforward(
+    robot: RobotModel,
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    stance: np.ndarray,
+    ground_height: float = 0.0,
+    floor: float = 0.05,
+) -> np.ndarray:
     """Joint torques [N m] (N x 12, robot joint order) that realise a whole-body motion (q N x
     nq, v and a N x nv, e.g. a plan's ``motion``) with the ``stance`` feet (N x 4 bool) on the
     ground: tau = RNEA(q, v, a)_joints - J_joints^T f, the ground forces f spread over the
@@ -43,7 +50,9 @@ def motion_feedforward(robot: RobotModel, q: np.ndarray, v: np.ndarray, a: np.nd
     model, data = robot.model, robot.model.createData()
     feet = robot.foot_frame_ids
     torques = np.empty((len(q), 12))
-    for q_k, v_k, a_k, stance_k, torque in zip(q, v, a, np.asarray(stance, dtype=bool).tolist(), torques):
+    for q_k, v_k, a_k, stance_k, torque in zip(
+        q, v, a, np.asarray(stance, dtype=bool).tolist(), torques
+    ):
         tau_full = pin.rnea(model, data, q_k, v_k, a_k)
         torque[:] = tau_full[6:]
         legs = [leg for leg in range(4) if stance_k[leg]]
@@ -54,18 +63,33 @@ def motion_feedforward(robot: RobotModel, q: np.ndarray, v: np.ndarray, a: np.nd
         rotation = placement.rotation
         jacobians = [pin.getFrameJacobian(model, data, feet[leg], _LWA)[:3, 6:] for leg in legs]
         # getFrameJacobian has placed the feet's frames: updateFramePlacement reads one cheaply.
-        points = [pin.updateFramePlacement(model, data, feet[leg]).translation.tolist() for leg in legs]
-        forces = distribute_wrench((rotation @ tau_full[:3]).tolist(),
-                                   (rotation @ tau_full[3:6]).tolist(),
-                                   placement.translation.tolist(), points, ground_height, floor)
+        points = [
+            pin.updateFramePlacement(model, data, feet[leg]).translation.tolist() for leg in legs
+        ]
+        forces = distribute_wrench(
+            (rotation @ tau_full[:3]).tolist(),
+            (rotation @ tau_full[3:6]).tolist(),
+            placement.translation.tolist(),
+            points,
+            ground_height,
+            floor,
+        )
         for jacobian, force in zip(jacobians, forces):
             torque -= jacobian.T @ np.asarray(force)
     return torques
 
 
-def contact_feedforward(model: pin.Model, data: pin.Data, feet: Sequence[int], q: np.ndarray,
-                        v: np.ndarray, joint_acceleration: np.ndarray, stance: Sequence[bool],
-                        ground_height: float = 0.0, floor: float = 0.05) -> np.ndarray:
+def contact_feedforward(
+    model: pin.Model,
+    data: pin.Data,
+    feet: Sequence[int],
+    q: np.ndarray,
+    v: np.ndarray,
+    joint_acceleration: np.ndarray,
+    stance: Sequence[bool],
+    ground_height: float = 0.0,
+    floor: float = 0.05,
+) -> np.ndarray:
     """Joint torques [N m] (12) that produce ``joint_acceleration`` [rad/s^2] (12) at (q, v)
     with the ``stance`` feet (4 bool; ``feet``: their frame ids) fixed on the ground.
 
@@ -91,18 +115,29 @@ def contact_feedforward(model: pin.Model, data: pin.Data, feet: Sequence[int], q
     blocks, points, targets = [], [], []
     for leg in legs:
         frame = feet[leg]
-        block = pin.getFrameJacobian(model, data, frame, _LWA)[:3, 6 + 3 * leg:9 + 3 * leg]
+        block = pin.getFrameJacobian(model, data, frame, _LWA)[:3, 6 + 3 * leg : 9 + 3 * leg]
         drift = pin.getFrameClassicalAcceleration(model, data, frame, _LWA).linear
         blocks.append(block)
         points.append(pin.updateFramePlacement(model, data, frame).translation.tolist())
-        targets.append((-(block @ joint_acceleration[3 * leg:3 * leg + 3] + drift)).tolist())
+        targets.append((-(block @ joint_acceleration[3 * leg : 3 * leg + 3] + drift)).tolist())
     levers = [[p[i] - origin[i] for i in range(3)] for p in points]
     linear, angular = _rigid_fit(levers, targets)
     # A stance foot the target moves away from the others has no consistent base motion: drop it.
     while len(legs) >= 3:
-        misfit = [_norm3([d[i] - linear[i] - (angular[(i + 1) % 3] * r[(i + 2) % 3]
-                                              - angular[(i + 2) % 3] * r[(i + 1) % 3])
-                          for i in range(3)]) for r, d in zip(levers, targets)]
+        misfit = [
+            _norm3(
+                [
+                    d[i]
+                    - linear[i]
+                    - (
+                        angular[(i + 1) % 3] * r[(i + 2) % 3]
+                        - angular[(i + 2) % 3] * r[(i + 1) % 3]
+                    )
+                    for i in range(3)
+                ]
+            )
+            for r, d in zip(levers, targets)
+        ]
         worst = max(range(len(legs)), key=misfit.__getitem__)
         if misfit[worst] <= _LIFTING_MISFIT:
             break
@@ -112,17 +147,23 @@ def contact_feedforward(model: pin.Model, data: pin.Data, feet: Sequence[int], q
     acceleration[:3] = rotation.T @ np.array(linear)
     acceleration[3:6] = rotation.T @ np.array(angular)
     tau_full = pin.rnea(model, data, q, v, acceleration)
-    forces = distribute_wrench((rotation @ tau_full[:3]).tolist(),
-                               (rotation @ tau_full[3:6]).tolist(), origin, points,
-                               ground_height, floor)
+    forces = distribute_wrench(
+        (rotation @ tau_full[:3]).tolist(),
+        (rotation @ tau_full[3:6]).tolist(),
+        origin,
+        points,
+        ground_height,
+        floor,
+    )
     torque = tau_full[6:].copy()
     for leg, block, force in zip(legs, blocks, forces):
-        torque[3 * leg:3 * leg + 3] -= block.T @ np.array(force)
+        torque[3 * leg : 3 * leg + 3] -= block.T @ np.array(force)
     return torque
 
 
-def _rigid_fit(points: Sequence[Sequence[float]],
-               values: Sequence[Sequence[float]]) -> tuple[list[float], list[float]]:
+def _rigid_fit(
+    points: Sequence[Sequence[float]], values: Sequence[Sequence[float]]
+) -> tuple[list[float], list[float]]:
     """The rigid-body acceleration field A + B x r (A, B: 3-vectors) that best fits (least
     squares) the values d_i (3-vectors) at the points r_i.  One point: B = 0.  Two: B has no
     component along the line through them (the minimum-norm solution)."""
@@ -147,9 +188,11 @@ def _rigid_fit(points: Sequence[Sequence[float]],
         rhs[2] += r[0] * e[1] - r[1] * e[0]
     angular = _solve_symmetric3(s, rhs)
     # A = mean_d - B x mean_p
-    linear = [mean_d[0] - (angular[1] * mean_p[2] - angular[2] * mean_p[1]),
-              mean_d[1] - (angular[2] * mean_p[0] - angular[0] * mean_p[2]),
-              mean_d[2] - (angular[0] * mean_p[1] - angular[1] * mean_p[0])]
+    linear = [
+        mean_d[0] - (angular[1] * mean_p[2] - angular[2] * mean_p[1]),
+        mean_d[1] - (angular[2] * mean_p[0] - angular[0] * mean_p[2]),
+        mean_d[2] - (angular[0] * mean_p[1] - angular[1] * mean_p[0]),
+    ]
     return linear, angular
 
 
@@ -162,11 +205,17 @@ def _solve_symmetric3(s: list[list[float]], rhs: list[float]) -> list[float]:
     """Solve the 3 x 3 symmetric positive semi-definite system s x = rhs (Cramer's rule;
     the minimum-norm least-squares solution when s is singular)."""
     (a, b, c), (_, d, e), (_, _, f) = s
-    cof = [d * f - e * e, c * e - b * f, b * e - c * d,
-           a * f - c * c, b * c - a * e, a * d - b * b]
+    cof = [
+        d * f - e * e,
+        c * e - b * f,
+        b * e - c * d,
+        a * f - c * c,
+        b * c - a * e,
+        a * d - b * b,
+    ]
     det = a * cof[0] + b * cof[1] + c * cof[2]
     scale = max(abs(a), abs(d), abs(f), 1e-300)
-    if abs(det) > 1e-9 * scale ** 3:
+    if abs(det) > 1e-9 * scale**3:
         inverse = [[cof[0], cof[1], cof[2]], [cof[1], cof[3], cof[4]], [cof[2], cof[4], cof[5]]]
         return [sum(inverse[i][j] * rhs[j] for j in range(3)) / det for i in range(3)]
     return np.linalg.lstsq(np.array(s), np.array(rhs), rcond=None)[0].tolist()

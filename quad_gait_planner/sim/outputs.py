@@ -6,6 +6,7 @@ Frames and units: world frame (REP 103, z up); q and v in pinocchio's order (bas
 base frame, 12 joint rates [rad/s]); forces [N] in world axes, acting on the robot; torques
 [N m]; time [s].  Legs in ``LEG_NAMES`` order (lf, rf, lh, rh).
 """
+
 from __future__ import annotations
 
 import math

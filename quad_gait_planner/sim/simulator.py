@@ -29,6 +29,7 @@ base linear and angular velocity in the base frame, 12 joint rates [rad/s]); for
 world axes, acting on the robot; torques [N m]; time [s].  Legs in ``LEG_NAMES`` order
 (lf, rf, lh, rh).
 """
+
 from __future__ import annotations
 
 import math
@@ -97,15 +98,22 @@ class PlantSimulator:
     ``robot``'s, as a controller's would.  Default: ``robot.model``.
     """
 
-    def __init__(self, robot: RobotModel, config: PlantConfig = PlantConfig(),
-                 q: Optional[np.ndarray] = None, v: Optional[np.ndarray] = None,
-                 time: float = 0.0, plant_model: Optional[pin.Model] = None):
+    def __init__(
+        self,
+        robot: RobotModel,
+        config: PlantConfig = PlantConfig(),
+        q: Optional[np.ndarray] = None,
+        v: Optional[np.ndarray] = None,
+        time: float = 0.0,
+        plant_model: Optional[pin.Model] = None,
+    ):
         self.robot = robot
         self.config = config
-        self.model = robot.model                  # kinematics and the feed-forward
+        self.model = robot.model  # kinematics and the feed-forward
         self._data = self.model.createData()
         if self.model.nv != 18 or not np.array_equal(
-                np.concatenate([robot.leg_v_indices(leg) for leg in range(4)]), np.arange(6, 18)):
+            np.concatenate([robot.leg_v_indices(leg) for leg in range(4)]), np.arange(6, 18)
+        ):
             raise ValueError("robot: expected a free-flyer followed by the 12 joints (nv = 18)")
         self.kp, self.kd = default_gains(robot, None if config.kp is None else config.kp)
         if config.kd is not None:
@@ -114,14 +122,24 @@ class PlantSimulator:
         self.mass = robot.total_mass
         self.gravity = float(np.linalg.norm(self.model.gravity.linear))
         self._dt = config.time_step
-        self._dynamics = ConstrainedDynamics(robot, plant_model, self.kp, self.kd, self._dt,
-                                             self.effort_limit, config.baumgarte_kp,
-                                             config.baumgarte_kd, self._data)
+        self._dynamics = ConstrainedDynamics(
+            robot,
+            plant_model,
+            self.kp,
+            self.kd,
+            self._dt,
+            self.effort_limit,
+            config.baumgarte_kp,
+            config.baumgarte_kd,
+            self._data,
+        )
         self._iq = robot.joint_q_indices()
         self._feet_ids = tuple(robot.foot_frame_ids)
         # q_standing has its feet on z = 0: its base z is the standing height above ground.
         self._standing_height = float(robot.q_standing[2])
-        self._fall_height = config.ground_height + config.fall_height_fraction * self._standing_height
+        self._fall_height = (
+            config.ground_height + config.fall_height_fraction * self._standing_height
+        )
         self._fall_cos = math.cos(config.fall_tilt)
         self._slip_force = config.slip_tolerance * self.mass * self.gravity
         self.reset(q, v, time)
@@ -132,12 +150,19 @@ class PlantSimulator:
         """A snapshot of the simulator's state."""
         anchor = np.array(self._dynamics.anchors)
         anchor[~np.array(self._contact)] = np.nan
-        return PlantState(time=self._time, q=self._q.copy(), v=self._v.copy(),
-                          contact=np.array(self._contact), anchor=anchor,
-                          slipping=np.array(self._slipping), fallen=self._fallen)
+        return PlantState(
+            time=self._time,
+            q=self._q.copy(),
+            v=self._v.copy(),
+            contact=np.array(self._contact),
+            anchor=anchor,
+            slipping=np.array(self._slipping),
+            fallen=self._fallen,
+        )
 
-    def reset(self, q: Optional[np.ndarray] = None, v: Optional[np.ndarray] = None,
-              time: float = 0.0) -> PlantState:
+    def reset(
+        self, q: Optional[np.ndarray] = None, v: Optional[np.ndarray] = None, time: float = 0.0
+    ) -> PlantState:
         """Start from (q, v) at ``time`` [s] (default: standing at rest at 0 s).
 
         Feet within ``contact_tolerance`` of the ground (or below it) become contacts
@@ -146,7 +171,11 @@ class PlantSimulator:
         constraint.  Raises ValueError naming q, v or time for bad input.
         """
         model = self.model
-        q = self.robot.q_standing.copy() if q is None else np.array(float_array(q, "q", (model.nq,)))
+        q = (
+            self.robot.q_standing.copy()
+            if q is None
+            else np.array(float_array(q, "q", (model.nq,)))
+        )
         v = np.zeros(model.nv) if v is None else np.array(float_array(v, "v", (model.nv,)))
         if isinstance(time, bool) or not isinstance(time, (int, float)) or not math.isfinite(time):
             raise ValueError(f"time: must be a finite number, got {time!r}")
@@ -158,16 +187,16 @@ class PlantSimulator:
         self._fallen = False
         self._slipping = [False] * 4
         self._contact = [False] * 4
-        self._contact_mask = 0      # self._contact as a bitmask (bit i: leg i), kept in step with it
+        self._contact_mask = 0  # self._contact as a bitmask (bit i: leg i), kept in step with it
         self._dynamics.clear_anchors()
-        self._anchor_epoch = 0      # counts anchor changes (run() snapshots the anchors per epoch)
+        self._anchor_epoch = 0  # counts anchor changes (run() snapshots the anchors per epoch)
         feet = self._foot_positions(q)
         for leg in range(4):
             if feet[leg][2] <= self.config.ground_height + self.config.contact_tolerance:
                 self._add_contact(leg, feet[leg])
         if any(self._contact):
             self._v, _ = self._dynamics.impact(self._q, self._v, self._contact_mask, 0)
-        self._feet = feet           # foot positions at the current state (touchdown: the crossing)
+        self._feet = feet  # foot positions at the current state (touchdown: the crossing)
         return self.state
 
     # --- contact bookkeeping ---------------------------------------------------------------
@@ -189,15 +218,27 @@ class PlantSimulator:
         # Only the feet's placements (framesForwardKinematics would place every frame of the model).
         model, data = self.model, self._data
         pin.forwardKinematics(model, data, q)
-        return [pin.updateFramePlacement(model, data, f).translation.tolist() for f in self._feet_ids]
+        return [
+            pin.updateFramePlacement(model, data, f).translation.tolist() for f in self._feet_ids
+        ]
 
-    def feedforward_torque(self, q: np.ndarray, v: np.ndarray, joint_acceleration: np.ndarray,
-                           stance: Sequence[bool]) -> np.ndarray:
+    def feedforward_torque(
+        self, q: np.ndarray, v: np.ndarray, joint_acceleration: np.ndarray, stance: Sequence[bool]
+    ) -> np.ndarray:
         """Joint torques [N m] (12) that produce ``joint_acceleration`` [rad/s^2] (12) at (q, v)
         with the ``stance`` feet (4 bool) fixed on the ground: ``feedforward.contact_feedforward``
         with this robot's feet and the config's ground height and ``feedforward_min_share``."""
-        return contact_feedforward(self.model, self._data, self._feet_ids, q, v, joint_acceleration,
-                                   stance, self.config.ground_height, self.config.feedforward_min_share)
+        return contact_feedforward(
+            self.model,
+            self._data,
+            self._feet_ids,
+            q,
+            v,
+            joint_acceleration,
+            stance,
+            self.config.ground_height,
+            self.config.feedforward_min_share,
+        )
 
     # --- stepping --------------------------------------------------------------------------
     # A step is split in two so that ``run`` stays cheap per step (1000 steps per simulated
@@ -206,10 +247,16 @@ class PlantSimulator:
     # check) and returns the solved contact forces raw; ``contact_outputs`` turns the forces
     # of all of a run's steps at once into their 4 x 3 layout, the centre of pressure and the
     # slip events (nothing the dynamics reads).  ``_run_steps`` calls each.
-    def _advance(self, target_q: np.ndarray, target_v: np.ndarray, target_a: np.ndarray,
-                 planned: Optional[Sequence[bool]], effort: Optional[np.ndarray],
-                 tip_planned: Optional[Sequence[bool]] = None,
-                 base_force: Optional[np.ndarray] = None) -> RawStep:
+    def _advance(
+        self,
+        target_q: np.ndarray,
+        target_v: np.ndarray,
+        target_a: np.ndarray,
+        planned: Optional[Sequence[bool]],
+        effort: Optional[np.ndarray],
+        tip_planned: Optional[Sequence[bool]] = None,
+        base_force: Optional[np.ndarray] = None,
+    ) -> RawStep:
         """One step toward the joint targets (12 each: [rad], [rad/s], [rad/s^2]) without its
         contact outputs.
 
@@ -233,20 +280,32 @@ class PlantSimulator:
             if effort is not None:
                 explicit += effort
             else:
-                explicit += self.feedforward_torque(q, v, target_a,
-                                                    self._contact if planned is None else planned)
+                explicit += self.feedforward_torque(
+                    q, v, target_a, self._contact if planned is None else planned
+                )
 
         # Dynamics with the current contacts; pulling contacts are released.
         acceleration, solved, flat, released, torque = self._dynamics.solve(
-            q, v, explicit, self._contact_mask, base_force)
+            q, v, explicit, self._contact_mask, base_force
+        )
         for leg, normal in released:
             self._release(leg)
-            early.append(PlantEvent(EventKind.LIFTOFF, t_end, leg,
-                                    f"normal force would be {normal:.4g} N", normal))
+            early.append(
+                PlantEvent(
+                    EventKind.LIFTOFF, t_end, leg, f"normal force would be {normal:.4g} N", normal
+                )
+            )
             if tip_planned is not None and tip_planned[leg]:
-                early.append(PlantEvent(EventKind.TIP, t_end, leg,
-                                        f"released (normal force would be {normal:.4g} N) while "
-                                        "the plan has it in stance", normal))
+                early.append(
+                    PlantEvent(
+                        EventKind.TIP,
+                        t_end,
+                        leg,
+                        f"released (normal force would be {normal:.4g} N) while "
+                        "the plan has it in stance",
+                        normal,
+                    )
+                )
 
         # Semi-implicit Euler on the manifold.
         v_next = v + dt * acceleration
@@ -259,28 +318,50 @@ class PlantSimulator:
         if self._contact_mask != 15:  # (with four contacts no foot is free)
             ground, tolerance = config.ground_height, config.contact_tolerance
             before, contact = self._feet, self._contact
-            landing = [leg for leg in range(4) if not contact[leg] and feet[leg][2] <= ground
-                       and (before[leg][2] > ground or feet[leg][2] < ground - tolerance)]
+            landing = [
+                leg
+                for leg in range(4)
+                if not contact[leg]
+                and feet[leg][2] <= ground
+                and (before[leg][2] > ground or feet[leg][2] < ground - tolerance)
+            ]
             if landing:
                 pin.forwardKinematics(self.model, self._data, q_next, v_next)
-                down = [(leg, float(pin.getFrameVelocity(self.model, self._data, self._feet_ids[leg],
-                                                         _LWA).linear[2])) for leg in landing]
+                down = [
+                    (
+                        leg,
+                        float(
+                            pin.getFrameVelocity(
+                                self.model, self._data, self._feet_ids[leg], _LWA
+                            ).linear[2]
+                        ),
+                    )
+                    for leg in landing
+                ]
                 down = [(leg, speed) for leg, speed in down if speed < 0.0]
                 if down:
                     landing_mask = 0
                     for leg, _ in down:
                         self._add_contact(leg, feet[leg])
                         landing_mask |= 1 << leg
-                    v_next, dropped = self._dynamics.impact(q_next, v_next, self._contact_mask,
-                                                            landing_mask)
+                    v_next, dropped = self._dynamics.impact(
+                        q_next, v_next, self._contact_mask, landing_mask
+                    )
                     dropped_legs = {leg for leg, _ in dropped}
                     for leg in dropped_legs:
                         self._release(leg)
                     for leg, speed in down:
                         if leg not in dropped_legs:
-                            late.append(PlantEvent(EventKind.TOUCHDOWN, t_end, leg,
-                                                   f"at ({feet[leg][0]:.4f}, {feet[leg][1]:.4f}) m, "
-                                                   f"vertical speed {speed:.4g} m/s", speed))
+                            late.append(
+                                PlantEvent(
+                                    EventKind.TOUCHDOWN,
+                                    t_end,
+                                    leg,
+                                    f"at ({feet[leg][0]:.4f}, {feet[leg][1]:.4f}) m, "
+                                    f"vertical speed {speed:.4g} m/s",
+                                    speed,
+                                )
+                            )
         self._feet = feet
         self._q, self._v, self._time = q_next, v_next, t_end
 
@@ -303,8 +384,11 @@ class PlantSimulator:
         """(detail, value: base height [m] or tilt [rad]) of a fall at q, or None."""
         height = float(q[2]) - self.config.ground_height
         if height < self._fall_height - self.config.ground_height:
-            return (f"base height {height:.4f} m above the ground, below "
-                    f"{self._fall_height - self.config.ground_height:.4f} m", height)
+            return (
+                f"base height {height:.4f} m above the ground, below "
+                f"{self._fall_height - self.config.ground_height:.4f} m",
+                height,
+            )
         x, y = float(q[3]), float(q[4])
         # cos(tilt) is the world z component of the base z axis, R[2, 2] = 1 - 2 (x^2 + y^2).
         cos_tilt = 1.0 - 2.0 * (x * x + y * y)
@@ -313,10 +397,15 @@ class PlantSimulator:
             return f"base tilt {tilt:.3f} rad above {self.config.fall_tilt:.3f} rad", tilt
         return None
 
-    def step(self, target_joint_q: np.ndarray, target_joint_v: np.ndarray,
-             target_joint_a: np.ndarray, planned_stance: Optional[Sequence[bool]] = None,
-             effort: Optional[np.ndarray] = None,
-             base_force: Optional[np.ndarray] = None) -> PlantStep:
+    def step(
+        self,
+        target_joint_q: np.ndarray,
+        target_joint_v: np.ndarray,
+        target_joint_a: np.ndarray,
+        planned_stance: Optional[Sequence[bool]] = None,
+        effort: Optional[np.ndarray] = None,
+        base_force: Optional[np.ndarray] = None,
+    ) -> PlantStep:
         """Advance one time step toward the joint targets for the end of the step (12 each,
         robot joint order: [rad], [rad/s], [rad/s^2]).
 
@@ -330,22 +419,41 @@ class PlantSimulator:
         """
         target_q = float_array(target_joint_q, "target_joint_q", (12,))
         if planned_stance is not None and np.shape(planned_stance) != (4,):
-            raise ValueError(f"planned_stance: expected 4 booleans, got shape {np.shape(planned_stance)}")
+            raise ValueError(
+                f"planned_stance: expected 4 booleans, got shape {np.shape(planned_stance)}"
+            )
         if base_force is not None:
             base_force = float_array(base_force, "base_force", (3,))
-        report = self.steps(target_q[None], np.asarray(target_joint_v, dtype=float)[None],
-                            np.asarray(target_joint_a, dtype=float)[None],
-                            None if planned_stance is None else [planned_stance],
-                            None if effort is None else np.asarray(effort, dtype=float)[None],
-                            None if base_force is None else base_force[None])
-        return PlantStep(time=float(report.time[0]), q=report.q[0], v=report.v[0], torque=report.torque[0],
-                         contact_force=report.contact_force[0], contact=report.contact[0],
-                         foot_position=report.foot_position[0], cop=report.cop[0], events=report.events,
-                         status=report.status)
+        report = self.steps(
+            target_q[None],
+            np.asarray(target_joint_v, dtype=float)[None],
+            np.asarray(target_joint_a, dtype=float)[None],
+            None if planned_stance is None else [planned_stance],
+            None if effort is None else np.asarray(effort, dtype=float)[None],
+            None if base_force is None else base_force[None],
+        )
+        return PlantStep(
+            time=float(report.time[0]),
+            q=report.q[0],
+            v=report.v[0],
+            torque=report.torque[0],
+            contact_force=report.contact_force[0],
+            contact=report.contact[0],
+            foot_position=report.foot_position[0],
+            cop=report.cop[0],
+            events=report.events,
+            status=report.status,
+        )
 
-    def steps(self, target_joint_q: np.ndarray, target_joint_v: np.ndarray, target_joint_a: np.ndarray,
-              planned_stance: Optional[np.ndarray] = None, effort: Optional[np.ndarray] = None,
-              base_force: Optional[np.ndarray] = None) -> PlantReport:
+    def steps(
+        self,
+        target_joint_q: np.ndarray,
+        target_joint_v: np.ndarray,
+        target_joint_a: np.ndarray,
+        planned_stance: Optional[np.ndarray] = None,
+        effort: Optional[np.ndarray] = None,
+        base_force: Optional[np.ndarray] = None,
+    ) -> PlantReport:
         """``step`` for K consecutive steps at once, from the current state: K x 12 targets,
         planned_stance K x 4, effort K x 12 and base_force K x 3 (each optional); the report of
         the steps taken (fewer than K after a fall).  A real-time loop that advances several
@@ -358,19 +466,34 @@ class PlantSimulator:
         if planned_stance is not None:
             stance = np.asarray(planned_stance)
             if stance.shape != (count, 4):
-                raise ValueError(f"planned_stance: expected {count} x 4 booleans, got shape {stance.shape}")
+                raise ValueError(
+                    f"planned_stance: expected {count} x 4 booleans, got shape {stance.shape}"
+                )
             planned = stance.astype(bool).tolist()
         efforts = None if effort is None else list(float_array(effort, "effort", (count, 12)))
         pushes = None
         if base_force is not None:
             pushes = list(float_array(base_force, "base_force", (count, 3)))
-        return self._run_steps(list(target_q), list(target_v), list(target_a), planned, efforts, planned,
-                               pushes, self._time, self.state)
+        return self._run_steps(
+            list(target_q),
+            list(target_v),
+            list(target_a),
+            planned,
+            efforts,
+            planned,
+            pushes,
+            self._time,
+            self.state,
+        )
 
-    def run(self, trajectory: JointTrajectoryTarget, schedule: Optional[ContactSchedule] = None,
-            initial_q: Optional[np.ndarray] = None,
-            initial_v: Optional[np.ndarray] = None,
-            base_force: Optional[Callable[[float], Sequence[float]]] = None) -> PlantReport:
+    def run(
+        self,
+        trajectory: JointTrajectoryTarget,
+        schedule: Optional[ContactSchedule] = None,
+        initial_q: Optional[np.ndarray] = None,
+        initial_v: Optional[np.ndarray] = None,
+        base_force: Optional[Callable[[float], Sequence[float]]] = None,
+    ) -> PlantReport:
         """Track ``trajectory`` from its first to its last sample time (or until a fall).
 
         The trajectory is reordered into the robot's joint order by name and interpolated
@@ -386,7 +509,9 @@ class PlantSimulator:
         """
         trajectory = trajectory.for_robot(self.robot)
         if schedule is not None and not isinstance(schedule, ContactSchedule):
-            raise ValueError(f"schedule: expected a ContactSchedule, got {type(schedule).__name__}")
+            raise ValueError(
+                f"schedule: expected a ContactSchedule, got {type(schedule).__name__}"
+            )
         dt = self._dt
         t0, t1 = float(trajectory.time[0]), float(trajectory.time[-1])
         if initial_q is None:
@@ -403,8 +528,10 @@ class PlantSimulator:
         count = int(math.floor((t1 - t0) / dt + 1e-9))
         ends = t0 + dt * np.arange(1, count + 1)
         # Per-step rows as a list of views: indexing a 2-D array at every step costs more.
-        target_q, target_v, target_a, efforts = (None if values is None else list(values) for values in
-                                                 trajectory.sample(ends, self.config.interpolation))
+        target_q, target_v, target_a, efforts = (
+            None if values is None else list(values)
+            for values in trajectory.sample(ends, self.config.interpolation)
+        )
         planned = tip_planned = None
         if schedule is not None:
             middle = ends - 0.5 * dt
@@ -417,33 +544,60 @@ class PlantSimulator:
             # Steps without force run exactly as without the hook.
             pushes = [None if not force.any() else force for force in pushes]
 
-        return self._run_steps(target_q, target_v, target_a, planned, efforts, tip_planned, pushes, t0, start)
+        return self._run_steps(
+            target_q, target_v, target_a, planned, efforts, tip_planned, pushes, t0, start
+        )
 
-    def _run_steps(self, target_q: list, target_v: list, target_a: list, planned: Optional[list],
-                   efforts: Optional[list], tip_planned: Optional[list], pushes: Optional[list],
-                   t0: float, start: PlantState) -> PlantReport:
+    def _run_steps(
+        self,
+        target_q: list,
+        target_v: list,
+        target_a: list,
+        planned: Optional[list],
+        efforts: Optional[list],
+        tip_planned: Optional[list],
+        pushes: Optional[list],
+        t0: float,
+        start: PlantState,
+    ) -> PlantReport:
         """The steps of ``run`` and ``steps``: per step one row of each list (None: not given)
         from the current state (``start``, at time t0); stops after a fall."""
         count = len(target_q)
         nq, nv = self.model.nq, self.model.nv
         none = [None] * count
-        planned, efforts = none if planned is None else planned, none if efforts is None else efforts
-        tip_planned, pushes = none if tip_planned is None else tip_planned, none if pushes is None else pushes
+        planned, efforts = none if planned is None else planned, (
+            none if efforts is None else efforts
+        )
+        tip_planned, pushes = none if tip_planned is None else tip_planned, (
+            none if pushes is None else pushes
+        )
         # Per step, appended to lists and stacked once at the end (cheaper than writing rows into
         # arrays at every step).  Only numbers and arrays are kept, in a few flat lists: a list or
         # tuple kept per step would be one more object for the cyclic garbage collector to scan,
         # and 1000 of them per simulated second make its collections cost more than they save.
         times, qs, vs, torques, solved, contact = [], [], [], [], [], []
-        forces_flat, feet_flat = [], []   # the solved contact forces and the foot positions, in step order
+        forces_flat, feet_flat = (
+            [],
+            [],
+        )  # the solved contact forces and the foot positions, in step order
         # The contact anchors during each step: a snapshot per anchor change (touchdowns are rare).
         snapshots, snapshot_of_step, epoch = [], [], None
-        events: list[tuple[int, list, list]] = []  # (step, its events before its slips, after them)
+        events: list[tuple[int, list, list]] = (
+            []
+        )  # (step, its events before its slips, after them)
         status, reason, done = STATUS_OK, "ran to the end of the trajectory", count
         advance = self._advance
         wall = _time.perf_counter()
         for k in range(count):
-            step = advance(target_q[k], target_v[k], target_a[k], planned[k], efforts[k], tip_planned[k],
-                           pushes[k])
+            step = advance(
+                target_q[k],
+                target_v[k],
+                target_a[k],
+                planned[k],
+                efforts[k],
+                tip_planned[k],
+                pushes[k],
+            )
             times.append(step.time)
             qs.append(step.q)
             vs.append(step.v)
@@ -462,14 +616,17 @@ class PlantSimulator:
             if step.status != STATUS_OK:
                 done, status = k + 1, step.status
                 if step.status == STATUS_FELL:
-                    why = next((e.detail for e in step.events_after_slips if e.kind == EventKind.FALL), "")
+                    why = next(
+                        (e.detail for e in step.events_after_slips if e.kind == EventKind.FALL), ""
+                    )
                     reason = f"fell at t = {step.time:.4f} s: {why}"
                 else:
                     reason = f"the state became non-finite at t = {step.time:.4f} s"
                 break
         anchors = np.array(snapshots).reshape(-1, 4, 2)[snapshot_of_step]
         forces, cop, slips, self._slipping = contact_outputs(
-            times, solved, forces_flat, anchors, self._slipping, self.config.mu, self._slip_force)
+            times, solved, forces_flat, anchors, self._slipping, self.config.mu, self._slip_force
+        )
         # Events in time order, within a step as they happen: releases (liftoff, tip), slips,
         # touchdowns, a fall.
         by_step: dict[int, list] = {}
@@ -480,10 +637,20 @@ class PlantSimulator:
         ordered = tuple(event for k in sorted(by_step) for part in by_step[k] for event in part)
         masks = np.array(contact, dtype=np.int64).reshape(done)
         report = PlantReport(
-            time=np.array(times, dtype=float).reshape(done), q=np.array(qs).reshape(done, nq),
-            v=np.array(vs).reshape(done, nv), torque=np.array(torques).reshape(done, 12),
-            contact_force=forces, contact=((masks[:, None] >> np.arange(4)) & 1) == 1,
-            foot_position=np.array(feet_flat, dtype=float).reshape(done, 4, 3), cop=cop, events=ordered,
-            status=status, reason=reason, initial_time=t0, initial_q=start.q,
-            initial_v=start.v, wall_time=_time.perf_counter() - wall)
+            time=np.array(times, dtype=float).reshape(done),
+            q=np.array(qs).reshape(done, nq),
+            v=np.array(vs).reshape(done, nv),
+            torque=np.array(torques).reshape(done, 12),
+            contact_force=forces,
+            contact=((masks[:, None] >> np.arange(4)) & 1) == 1,
+            foot_position=np.array(feet_flat, dtype=float).reshape(done, 4, 3),
+            cop=cop,
+            events=ordered,
+            status=status,
+            reason=reason,
+            initial_time=t0,
+            initial_q=start.q,
+            initial_v=start.v,
+            wall_time=_time.perf_counter() - wall,
+        )
         return report

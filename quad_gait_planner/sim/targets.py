@@ -4,6 +4,7 @@ trajectory_msgs/JointTrajectory) and its interpolation between samples.
 Units: time [s]; positions [rad], velocities [rad/s], accelerations [rad/s^2], efforts [N m];
 columns in the trajectory's own joint order until ``for_robot`` puts them in the robot's.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -63,16 +64,28 @@ class JointTrajectoryTarget:
         if set(self.joint_names) != set(wanted) or len(self.joint_names) != len(wanted):
             missing = sorted(set(wanted) - set(self.joint_names))
             unknown = sorted(set(self.joint_names) - set(wanted))
-            raise ValueError(f"joint_names: must be the joints of robot {robot.name!r}; "
-                             f"missing {missing}, unknown {unknown}")
+            raise ValueError(
+                f"joint_names: must be the joints of robot {robot.name!r}; "
+                f"missing {missing}, unknown {unknown}"
+            )
         order = [self.joint_names.index(name) for name in wanted]
         return JointTrajectoryTarget(
-            self.time, wanted, self.positions[:, order], self.velocities[:, order],
-            self.accelerations[:, order], None if self.efforts is None else self.efforts[:, order])
+            self.time,
+            wanted,
+            self.positions[:, order],
+            self.velocities[:, order],
+            self.accelerations[:, order],
+            None if self.efforts is None else self.efforts[:, order],
+        )
 
     @classmethod
-    def from_motion(cls, robot: RobotModel, motion: Any, stance: Optional[np.ndarray] = None,
-                    ground_height: float = 0.0) -> "JointTrajectoryTarget":
+    def from_motion(
+        cls,
+        robot: RobotModel,
+        motion: Any,
+        stance: Optional[np.ndarray] = None,
+        ground_height: float = 0.0,
+    ) -> "JointTrajectoryTarget":
         """The joint part of a ``motion.WholeBodyMotion`` (time, q N x nq, v and a N x nv);
         with ``stance`` (N x 4 bool, e.g. a plan's ``samples.stance``) also its feed-forward
         efforts (``motion_feedforward``): a foot carries load only at samples where it and both
@@ -91,8 +104,14 @@ class JointTrajectoryTarget:
             loaded[1:] &= stance[:-1]
             loaded[:-1] &= stance[1:]
             efforts = motion_feedforward(robot, q, v, a, loaded, ground_height)
-        return cls(np.asarray(motion.time), tuple(robot.joint_names), q[:, iq], v[:, iv],
-                   a[:, iv], efforts)
+        return cls(
+            np.asarray(motion.time),
+            tuple(robot.joint_names),
+            q[:, iq],
+            v[:, iv],
+            a[:, iv],
+            efforts,
+        )
 
     def sample(self, times: np.ndarray, method: str = "quintic") -> tuple[np.ndarray, ...]:
         """(positions, velocities, accelerations, efforts or None) at ``times`` [s] (M x J
@@ -112,17 +131,34 @@ class JointTrajectoryTarget:
 
         efforts = None if self.efforts is None else linear(self.efforts)
         if method == "linear":
-            return linear(self.positions), linear(self.velocities), linear(self.accelerations), efforts
+            return (
+                linear(self.positions),
+                linear(self.velocities),
+                linear(self.accelerations),
+                efforts,
+            )
         if method == "quintic":
             # Coefficients per interval, then gathered per sample (about 10 samples an interval).
-            p, v, a, lengths = self.positions, self.velocities, self.accelerations, np.diff(self.time)[:, None]
+            p, v, a, lengths = (
+                self.positions,
+                self.velocities,
+                self.accelerations,
+                np.diff(self.time)[:, None],
+            )
             c = quintic.coefficients(lengths, p[:-1], v[:-1], a[:-1], p[1:], v[1:], a[1:])
             return (*quintic.evaluate(p[index], tuple(k[index] for k in c), h, s), efforts)
         p0, p1 = self.positions[index], self.positions[index + 1]
         v0, v1 = self.velocities[index], self.velocities[index + 1]
         s2, s3 = s * s, s * s * s
-        positions = ((2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * h * v0
-                     + (3 * s2 - 2 * s3) * p1 + (s3 - s2) * h * v1)
-        velocities = (((6 * s2 - 6 * s) * p0 + (6 * s - 6 * s2) * p1) / h
-                      + (3 * s2 - 4 * s + 1) * v0 + (3 * s2 - 2 * s) * v1)
+        positions = (
+            (2 * s3 - 3 * s2 + 1) * p0
+            + (s3 - 2 * s2 + s) * h * v0
+            + (3 * s2 - 2 * s3) * p1
+            + (s3 - s2) * h * v1
+        )
+        velocities = (
+            ((6 * s2 - 6 * s) * p0 + (6 * s - 6 * s2) * p1) / h
+            + (3 * s2 - 4 * s + 1) * v0
+            + (3 * s2 - 2 * s) * v1
+        )
         return positions, velocities, linear(self.accelerations), efforts

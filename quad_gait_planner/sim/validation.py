@@ -1,6 +1,7 @@
 """Checks of the plant's numeric inputs: finite, read-only float arrays of a given shape, and
 strictly increasing sample times.  Each raises ValueError naming the offending field.
 """
+
 from __future__ import annotations
 
 from typing import Any, Optional
@@ -14,8 +15,9 @@ def float_array(value: Any, name: str, shape: tuple[Optional[int], ...]) -> np.n
         array = np.array(value, dtype=float)
     except (TypeError, ValueError) as error:
         raise ValueError(f"{name}: must be numeric ({error})") from None
-    if array.ndim != len(shape) or any(want is not None and got != want
-                                       for got, want in zip(array.shape, shape)):
+    if array.ndim != len(shape) or any(
+        want is not None and got != want for got, want in zip(array.shape, shape)
+    ):
         expected = " x ".join("N" if s is None else str(s) for s in shape)
         raise ValueError(f"{name}: expected shape {expected}, got {array.shape}")
     if not np.all(np.isfinite(array)):
@@ -33,6 +35,8 @@ def sample_times(value: Any, name: str) -> np.ndarray:
     steps = np.diff(times)
     if np.any(steps <= 0.0):
         first = int(np.argmax(steps <= 0.0))
-        raise ValueError(f"{name}: must be strictly increasing; sample {first + 1} "
-                         f"({times[first + 1]}) follows {times[first]}")
+        raise ValueError(
+            f"{name}: must be strictly increasing; sample {first + 1} "
+            f"({times[first + 1]}) follows {times[first]}"
+        )
     return times

@@ -4,14 +4,16 @@ inverse-dynamics feed-forward asks the stance feet to carry.
 Pure planar geometry, no robot model: points [m] and forces [N] in world axes (z up, flat
 ground at ``ground_height``), moments [N m] about a given origin.
 """
+
 from __future__ import annotations
 
 import math
 from typing import Sequence
 
 
-def _barycentric(a: Sequence[float], b: Sequence[float], c: Sequence[float],
-                 p: Sequence[float]) -> tuple[float, float, float]:
+def _barycentric(
+    a: Sequence[float], b: Sequence[float], c: Sequence[float], p: Sequence[float]
+) -> tuple[float, float, float]:
     """Barycentric coordinates of p in the triangle (a, b, c) (2D points)."""
     abx, aby, acx, acy = b[0] - a[0], b[1] - a[1], c[0] - a[0], c[1] - a[1]
     apx, apy = p[0] - a[0], p[1] - a[1]
@@ -26,8 +28,9 @@ def _triangle_det(a: Sequence[float], b: Sequence[float], c: Sequence[float]) ->
     return (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])
 
 
-def support_weights(points: Sequence[Sequence[float]], target: Sequence[float],
-                    floor: float = 0.05) -> list[float]:
+def support_weights(
+    points: Sequence[Sequence[float]], target: Sequence[float], floor: float = 0.05
+) -> list[float]:
     """Weights w_i >= 0 summing to 1 with sum w_i points_i = target: how a vertical load whose
     centre of pressure is ``target`` (x, y) [m] spreads over ground points (n x 2, n <= 4).
 
@@ -66,7 +69,9 @@ def support_weights(points: Sequence[Sequence[float]], target: Sequence[float],
         base = [0.0] * 4
         base[i], base[j], base[l] = _barycentric(points[i], points[j], points[l], target)
         direction = [0.0] * 4
-        direction[i], direction[j], direction[l] = _barycentric(points[i], points[j], points[l], points[k])
+        direction[i], direction[j], direction[l] = _barycentric(
+            points[i], points[j], points[l], points[k]
+        )
         direction[k] = -1.0
         # min over i of w_i(s) is concave and piecewise linear: its maximum is at a crossing
         # of a rising and a falling w_i (or the family has no falling entry, which -1 rules out).
@@ -100,9 +105,14 @@ def support_weights(points: Sequence[Sequence[float]], target: Sequence[float],
     return weights
 
 
-def distribute_wrench(force: Sequence[float], moment: Sequence[float], origin: Sequence[float],
-                      points: Sequence[Sequence[float]], ground_height: float = 0.0,
-                      floor: float = 0.05) -> list[list[float]]:
+def distribute_wrench(
+    force: Sequence[float],
+    moment: Sequence[float],
+    origin: Sequence[float],
+    points: Sequence[Sequence[float]],
+    ground_height: float = 0.0,
+    floor: float = 0.05,
+) -> list[list[float]]:
     """Contact forces f_i [N] (n x 3, world) at ``points`` (n x 3) [m] with sum f_i = ``force``
     [N] and sum (p_i - origin) x f_i = ``moment`` [N m] (world axes, about ``origin``).
 

@@ -22,6 +22,7 @@ Updating is two-stage: the ``show_*``/``add_*`` methods only record state (cheap
 message rate); ``render`` sends what changed to the browsers, at a rate the caller chooses
 (the node uses a timer), so a fast plant cannot flood the websocket.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -34,19 +35,28 @@ import viser
 from ..model.robot_model import RobotModel
 from ..gait.support_polygon import SupportPolygon
 
-NODE_NAMES: tuple[str, ...] = ("/ground", "/robot", "/robot/base", "/robot/legs", "/robot/feet",
-                               "/support_polygon", "/planned_zmp", "/measured_zmp", "/body_path")
+NODE_NAMES: tuple[str, ...] = (
+    "/ground",
+    "/robot",
+    "/robot/base",
+    "/robot/legs",
+    "/robot/feet",
+    "/support_polygon",
+    "/planned_zmp",
+    "/measured_zmp",
+    "/body_path",
+)
 """Every scene node this view creates."""
 
 COLOURS: dict[str, tuple[int, int, int]] = {
-    "base": (235, 125, 20),           # orange
-    "legs": (45, 60, 85),             # dark slate
-    "foot_contact": (20, 20, 20),     # near black
-    "foot_swing": (150, 200, 255),    # light blue
+    "base": (235, 125, 20),  # orange
+    "legs": (45, 60, 85),  # dark slate
+    "foot_contact": (20, 20, 20),  # near black
+    "foot_swing": (150, 200, 255),  # light blue
     "support_polygon": (30, 90, 235),  # blue
-    "planned_zmp": (215, 25, 25),     # red
-    "measured_zmp": (20, 165, 40),    # green
-    "body_path": (150, 50, 200),      # purple
+    "planned_zmp": (215, 25, 25),  # red
+    "measured_zmp": (20, 165, 40),  # green
+    "body_path": (150, 50, 200),  # purple
 }
 """RGB of each element; saturated and distinct so that a screenshot shows which are drawn."""
 
@@ -93,7 +103,7 @@ class Trail:
                 kept.append(point)
                 last = point
         if kept:
-            self._points = np.vstack([self._points, kept])[-self.max_points:]
+            self._points = np.vstack([self._points, kept])[-self.max_points :]
             self.version += 1
 
     def clear(self) -> None:
@@ -137,37 +147,48 @@ class RobotSketch:
         # hips do not move in the base frame, so one configuration suffices).
         pin.forwardKinematics(robot.model, self.data, robot.q_standing)
         base = self.data.oMi[1]
-        hips = np.array([base.actInv(self.data.oMi[ids[0]]).translation for ids in robot.leg_joint_ids])
+        hips = np.array(
+            [base.actInv(self.data.oMi[ids[0]]).translation for ids in robot.leg_joint_ids]
+        )
         low, high = hips.min(axis=0), hips.max(axis=0)
         span = np.maximum(high - low, 1e-3)
-        self.box_offset = (low + high) / 2.0                  # box centre in the base frame [m]
+        self.box_offset = (low + high) / 2.0  # box centre in the base frame [m]
         self.box_dimensions = (float(span[0]), float(span[1]), float(0.25 * min(span[0], span[1])))
-        self.size = float(max(span[0], span[1]))              # a length scale for the drawing [m]
+        self.size = float(max(span[0], span[1]))  # a length scale for the drawing [m]
 
     def draw(self, q: np.ndarray) -> RobotDrawing:
         """The drawing at configuration q (nq: base position, quaternion x y z w, 12 joints)."""
         model = self.robot.model
         q = np.asarray(q, dtype=float)
         if q.shape != (model.nq,):
-            raise ValueError(f"q: expected {model.nq} values for robot {self.robot.name!r}, got shape {q.shape}")
+            raise ValueError(
+                f"q: expected {model.nq} values for robot {self.robot.name!r}, got shape {q.shape}"
+            )
         if not np.all(np.isfinite(q)):
             raise ValueError("q: non-finite value")
         if not 0.5 < np.linalg.norm(q[3:7]) < 1.5:
-            raise ValueError(f"q[3:7]: the base quaternion is not a unit quaternion "
-                             f"(norm {np.linalg.norm(q[3:7]):.3g})")
+            raise ValueError(
+                f"q[3:7]: the base quaternion is not a unit quaternion "
+                f"(norm {np.linalg.norm(q[3:7]):.3g})"
+            )
         q = q.copy()
         q[3:7] /= np.linalg.norm(q[3:7])  # tolerate a message's rounding of the quaternion
         pin.framesForwardKinematics(model, self.data, q)
         segments = []
         for ids, foot in zip(self.robot.leg_joint_ids, self.robot.foot_frame_ids):
             chain = [self.data.oMi[j].translation for j in ids] + [self.data.oMf[foot].translation]
-            segments += [(a, b) for a, b in zip(chain[:-1], chain[1:]) if np.linalg.norm(b - a) > 1e-6]
+            segments += [
+                (a, b) for a, b in zip(chain[:-1], chain[1:]) if np.linalg.norm(b - a) > 1e-6
+            ]
         base = self.data.oMi[1]  # joint 1: the free-flyer root of every RobotModel
         x, y, z, w = pin.Quaternion(base.rotation).coeffs()
-        return RobotDrawing(base_position=base.translation.copy(), base_wxyz=np.array([w, x, y, z]),
-                            box_centre=base.act(self.box_offset),
-                            leg_segments=np.array(segments, dtype=float).reshape(-1, 2, 3),
-                            feet=np.array([self.data.oMf[f].translation for f in self.robot.foot_frame_ids]))
+        return RobotDrawing(
+            base_position=base.translation.copy(),
+            base_wxyz=np.array([w, x, y, z]),
+            box_centre=base.act(self.box_offset),
+            leg_segments=np.array(segments, dtype=float).reshape(-1, 2, 3),
+            feet=np.array([self.data.oMf[f].translation for f in self.robot.foot_frame_ids]),
+        )
 
 
 class LiveView:
@@ -178,12 +199,19 @@ class LiveView:
     max_trail_points, trail_spacing [m]: bounds of the ZMP routes and the body path (Trail).
     """
 
-    def __init__(self, server: viser.ViserServer, robot: RobotModel, max_trail_points: int = 5000,
-                 trail_spacing: float = 0.002) -> None:
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        robot: RobotModel,
+        max_trail_points: int = 5000,
+        trail_spacing: float = 0.002,
+    ) -> None:
         self.server, self.robot = server, robot
         self.sketch = RobotSketch(robot)
-        self.trails = {name: Trail(max_trail_points, trail_spacing)
-                       for name in ("planned_zmp", "measured_zmp", "body_path")}
+        self.trails = {
+            name: Trail(max_trail_points, trail_spacing)
+            for name in ("planned_zmp", "measured_zmp", "body_path")
+        }
         self._rendered = {name: -1 for name in self.trails}
         self.q = robot.q_standing.copy()
         self.contact = np.ones(len(robot.leg_names), dtype=bool)
@@ -199,26 +227,50 @@ class LiveView:
         size = sketch.size
         drawing = sketch.draw(self.q)
         handles = {
-            "/ground": scene.add_grid("/ground", width=max(4.0, 8.0 * size), height=max(4.0, 8.0 * size),
-                                      cell_size=0.1, section_size=0.5),
+            "/ground": scene.add_grid(
+                "/ground",
+                width=max(4.0, 8.0 * size),
+                height=max(4.0, 8.0 * size),
+                cell_size=0.1,
+                section_size=0.5,
+            ),
             "/robot": scene.add_frame("/robot", show_axes=False),
             # See-through, so that the ZMP routes under the body stay visible from above.
-            "/robot/base": scene.add_box("/robot/base", color=COLOURS["base"], dimensions=sketch.box_dimensions,
-                                         opacity=0.6, position=drawing.box_centre, wxyz=drawing.base_wxyz),
-            "/robot/legs": scene.add_line_segments("/robot/legs", drawing.leg_segments, COLOURS["legs"],
-                                                   thickness=0.05 * size),
-            "/robot/feet": scene.add_point_cloud("/robot/feet", drawing.feet, self._foot_colours(),
-                                                 point_size=0.07 * size, point_shape="circle",
-                                                 precision="float32"),
+            "/robot/base": scene.add_box(
+                "/robot/base",
+                color=COLOURS["base"],
+                dimensions=sketch.box_dimensions,
+                opacity=0.6,
+                position=drawing.box_centre,
+                wxyz=drawing.base_wxyz,
+            ),
+            "/robot/legs": scene.add_line_segments(
+                "/robot/legs", drawing.leg_segments, COLOURS["legs"], thickness=0.05 * size
+            ),
+            "/robot/feet": scene.add_point_cloud(
+                "/robot/feet",
+                drawing.feet,
+                self._foot_colours(),
+                point_size=0.07 * size,
+                point_shape="circle",
+                precision="float32",
+            ),
         }
         for name in ("support_polygon", "planned_zmp", "measured_zmp", "body_path"):
             handles["/" + name] = scene.add_line_segments(
-                "/" + name, np.zeros((1, 2, 3)), COLOURS[name], thickness=_PIXELS[name],
-                thickness_units="screen", visible=False)
+                "/" + name,
+                np.zeros((1, 2, 3)),
+                COLOURS[name],
+                thickness=_PIXELS[name],
+                thickness_units="screen",
+                visible=False,
+            )
         # Start the camera to the right of and above the robot, looking a little ahead along +x,
         # the way it walks, steeply enough to see the routes on the ground between the legs;
         # "Reset View" in the browser returns here.
-        ahead = drawing.base_position * np.array([1.0, 1.0, 0.0]) + np.array([0.5 * size, 0.0, 0.0])
+        ahead = drawing.base_position * np.array([1.0, 1.0, 0.0]) + np.array(
+            [0.5 * size, 0.0, 0.0]
+        )
         self.server.initial_camera.look_at = ahead
         self.server.initial_camera.position = ahead + size * np.array([-0.6, -1.4, 2.4])
         self.status = self.server.gui.add_markdown(self.status_text(), order=0)
@@ -226,8 +278,10 @@ class LiveView:
         return handles
 
     def _foot_colours(self) -> np.ndarray:
-        return np.array([COLOURS["foot_contact"] if c else COLOURS["foot_swing"] for c in self.contact],
-                        dtype=np.uint8)
+        return np.array(
+            [COLOURS["foot_contact"] if c else COLOURS["foot_swing"] for c in self.contact],
+            dtype=np.uint8,
+        )
 
     def _polygon(self, feet: np.ndarray) -> np.ndarray:
         """Vertices (k x 2) [m] of the support polygon of the feet in contact (none: 0 x 2)."""
@@ -236,7 +290,9 @@ class LiveView:
         return SupportPolygon.from_points(feet[self.contact][:, :2]).vertices
 
     # --- recording state (cheap, at message rate) -------------------------------------------
-    def show_robot(self, q: np.ndarray, contact: Optional[Sequence[bool]] = None, stamp: float = float("nan")) -> None:
+    def show_robot(
+        self, q: np.ndarray, contact: Optional[Sequence[bool]] = None, stamp: float = float("nan")
+    ) -> None:
         """The robot at configuration q (nq) with these feet in contact (4 bools, leg_names order;
         None: unchanged); stamp [s]: the time it shows, for the status panel."""
         q = np.asarray(q, dtype=float)
@@ -251,8 +307,10 @@ class LiveView:
         """Which feet are in contact (4 bools, leg_names order)."""
         contact = np.asarray(contact, dtype=bool).reshape(-1)
         if contact.shape != (len(self.robot.leg_names),):
-            raise ValueError(f"contact: expected {len(self.robot.leg_names)} flags "
-                             f"({', '.join(self.robot.leg_names)}), got {contact.shape[0]}")
+            raise ValueError(
+                f"contact: expected {len(self.robot.leg_names)} flags "
+                f"({', '.join(self.robot.leg_names)}), got {contact.shape[0]}"
+            )
         if not np.array_equal(contact, self.contact):
             self.contact = contact
             self._state_version += 1
@@ -292,7 +350,9 @@ class LiveView:
             handles["/robot/feet"].colors = self._foot_colours()
             self._support_vertices = self._polygon(drawing.feet)
             polygon = handles["/support_polygon"]
-            polygon.points = polyline_segments(self._support_vertices, _Z["support_polygon"], closed=True)
+            polygon.points = polyline_segments(
+                self._support_vertices, _Z["support_polygon"], closed=True
+            )
             polygon.visible = len(self._support_vertices) >= 2
             self._rendered_state = self._state_version
         for name, trail in self.trails.items():
@@ -311,14 +371,22 @@ class LiveView:
         x, y, z = self.q[:3]
         down = [leg for leg, c in zip(self.robot.leg_names, self.contact) if c]
         up = [leg for leg, c in zip(self.robot.leg_names, self.contact) if not c]
-        zmp = "none" if self.measured_zmp is None else f"({self.measured_zmp[0]:.3f}, {self.measured_zmp[1]:.3f}) m"
+        zmp = (
+            "none"
+            if self.measured_zmp is None
+            else f"({self.measured_zmp[0]:.3f}, {self.measured_zmp[1]:.3f}) m"
+        )
         stamp = "-" if not np.isfinite(self.stamp) else f"{self.stamp:.3f} s"
-        counts = ", ".join(f"{name.replace('_', ' ')} {len(trail.points)}" for name, trail in self.trails.items())
-        return (f"**robot** {self.robot.name} at t = {stamp}  \n"
-                f"base x = {x:.3f} m, y = {y:.3f} m, z = {z:.3f} m  \n"
-                f"feet in contact: {' '.join(down) or 'none'}; in the air: {' '.join(up) or 'none'}  \n"
-                f"measured ZMP: {zmp}  \n"
-                f"points: {counts}")
+        counts = ", ".join(
+            f"{name.replace('_', ' ')} {len(trail.points)}" for name, trail in self.trails.items()
+        )
+        return (
+            f"**robot** {self.robot.name} at t = {stamp}  \n"
+            f"base x = {x:.3f} m, y = {y:.3f} m, z = {z:.3f} m  \n"
+            f"feet in contact: {' '.join(down) or 'none'}; in the air: {' '.join(up) or 'none'}  \n"
+            f"measured ZMP: {zmp}  \n"
+            f"points: {counts}"
+        )
 
     def support_vertices(self) -> np.ndarray:
         """The support polygon last sent to the browsers (k x 2) [m]."""

@@ -18,6 +18,7 @@ Commands that arrive while one is being solved wait, in order, in a bounded queu
 that finds the queue full is answered at once with success = false.  Solving happens on a
 worker thread so that the subscription keeps accepting (and answering) commands.
 """
+
 from __future__ import annotations
 
 import threading
@@ -39,30 +40,77 @@ from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
 from ...planning.planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
 from ...planning.warm_starts import WarmStartMemory
-from ..conversions import (base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg,
-                              zmp_markers)
+from ..conversions import (
+    base_path_msg,
+    command_from_msg,
+    gait_plan_msg,
+    joint_trajectory_msg,
+    zmp_markers,
+)
 
 PARAMETERS = (
-    ParameterSpec("robot", "default", f"a shipped robot's name ({', '.join(ROBOT_NAMES)}) or a robot file path"),
-    ParameterSpec("sequence", "B", "leg swing sequence of the paper's fig. 7", choices=tuple(sorted(SEQUENCES))),
-    ParameterSpec("zmp_margin", 0.03, "required ZMP distance inside the support polygon [m]", 0.0, 0.2),
-    ParameterSpec("sample_rate", 100.0, "NLP constraint samples per second in every phase [Hz]", 100.0, 1000.0),
-    ParameterSpec("output_rate", 100.0, "gait_plan, marker and path samples per second [Hz]", 10.0, 1000.0),
-    ParameterSpec("recheck_rate", 1000.0, "dense re-check rate, a multiple of output_rate [Hz]", 100.0, 10000.0),
-    ParameterSpec("trajectory_points", "adaptive", "joint_trajectory points: 'adaptive' (as few re-check samples "
-                  "as keep the quintic through them within {:g} rad, {:g} rad/s and {:g} rad/s^2 of the planned "
-                  "motion, at most {:g} s apart) or 'uniform' (one per output_rate sample)".format(
-                      *PlannerConfig().trajectory_tolerance, PlannerConfig().trajectory_spacing),
-                  choices=TRAJECTORY_POINTS),
+    ParameterSpec(
+        "robot",
+        "default",
+        f"a shipped robot's name ({', '.join(ROBOT_NAMES)}) or a robot file path",
+    ),
+    ParameterSpec(
+        "sequence",
+        "B",
+        "leg swing sequence of the paper's fig. 7",
+        choices=tuple(sorted(SEQUENCES)),
+    ),
+    ParameterSpec(
+        "zmp_margin", 0.03, "required ZMP distance inside the support polygon [m]", 0.0, 0.2
+    ),
+    ParameterSpec(
+        "sample_rate",
+        100.0,
+        "NLP constraint samples per second in every phase [Hz]",
+        100.0,
+        1000.0,
+    ),
+    ParameterSpec(
+        "output_rate", 100.0, "gait_plan, marker and path samples per second [Hz]", 10.0, 1000.0
+    ),
+    ParameterSpec(
+        "recheck_rate",
+        1000.0,
+        "dense re-check rate, a multiple of output_rate [Hz]",
+        100.0,
+        10000.0,
+    ),
+    ParameterSpec(
+        "trajectory_points",
+        "adaptive",
+        "joint_trajectory points: 'adaptive' (as few re-check samples "
+        "as keep the quintic through them within {:g} rad, {:g} rad/s and {:g} rad/s^2 of the planned "
+        "motion, at most {:g} s apart) or 'uniform' (one per output_rate sample)".format(
+            *PlannerConfig().trajectory_tolerance, PlannerConfig().trajectory_spacing
+        ),
+        choices=TRAJECTORY_POINTS,
+    ),
     ParameterSpec("queue_length", 8, "commands that may wait while one is solved", 1, 1000),
-    ParameterSpec("start_delay", 0.5, "from the first trajectory's publication to its start [s]", 0.0, 10.0),
-    ParameterSpec("prepare_step_duration", 1.0, "build at start-up the NLP whose class covers this step "
-                  "duration, so its first command does not wait ~0.7 s for it [s]; 0 = none", 0.0, 10.0),
+    ParameterSpec(
+        "start_delay", 0.5, "from the first trajectory's publication to its start [s]", 0.0, 10.0
+    ),
+    ParameterSpec(
+        "prepare_step_duration",
+        1.0,
+        "build at start-up the NLP whose class covers this step "
+        "duration, so its first command does not wait ~0.7 s for it [s]; 0 = none",
+        0.0,
+        10.0,
+    ),
     ParameterSpec("frame_id", "odom", "world frame of markers, paths and poses"),
     MCAP_PATH_PARAMETER,
 )
-PUBLISHED_TOPICS = (("joint_trajectory", JointTrajectory), ("gait_plan", GaitPlanMsg),
-                    ("zmp_markers", MarkerArray), ("planned_path", Path))
+PUBLISHED_TOPICS = (
+    ("joint_trajectory", JointTrajectory),
+    ("gait_plan", GaitPlanMsg),
+    ("zmp_markers", MarkerArray),
+    ("planned_path", Path),
+)
 
 
 class PlannerNode(Node):
@@ -72,17 +120,24 @@ class PlannerNode(Node):
         super().__init__("planner")
         self.settings = declare(self, PARAMETERS)
         p = self.settings
-        config = PlannerConfig(robot=p["robot"], sequence=p["sequence"], output_rate=p["output_rate"],
-                               recheck_rate=p["recheck_rate"], trajectory_points=p["trajectory_points"],
-                               nlp=replace(NlpOptions(), zmp_margin=p["zmp_margin"], sample_rate=p["sample_rate"]))
-        self.get_logger().info(f"loading robot {p['robot']!r} (the first run on a machine compiles C code)")
+        config = PlannerConfig(
+            robot=p["robot"],
+            sequence=p["sequence"],
+            output_rate=p["output_rate"],
+            recheck_rate=p["recheck_rate"],
+            trajectory_points=p["trajectory_points"],
+            nlp=replace(NlpOptions(), zmp_margin=p["zmp_margin"], sample_rate=p["sample_rate"]),
+        )
+        self.get_logger().info(
+            f"loading robot {p['robot']!r} (the first run on a machine compiles C code)"
+        )
         self.planner = Planner(config)
         if p["prepare_step_duration"] > 0.0:
             self.planner.nlp(p["prepare_step_duration"])
         self.state = GaitState.standing(self.planner.robot)
         self.warm_starts = WarmStartMemory()
-        self.last_plan: GaitPlan | None = None   # the last successful plan (its end is self.state)
-        self.execution_end = 0.0          # [s] node clock: where the next trajectory may start
+        self.last_plan: GaitPlan | None = None  # the last successful plan (its end is self.state)
+        self.execution_end = 0.0  # [s] node clock: where the next trajectory may start
         self.queue: deque = deque()
         self.condition = threading.Condition()
         self.stopping = False
@@ -111,10 +166,16 @@ class PlannerNode(Node):
                 self.queue.append(msg)
                 self.condition.notify()
         if full:
-            rejection = GaitPlan(command=command_from_msg(msg), success=False, sequence=self.settings["sequence"],
-                                 reason=f"queue: full ({self.settings['queue_length']} commands waiting); "
-                                        "command rejected, nothing planned")
-            self.plan_pub.publish(gait_plan_msg(rejection, msg, self.now(), self.settings["frame_id"]))
+            rejection = GaitPlan(
+                command=command_from_msg(msg),
+                success=False,
+                sequence=self.settings["sequence"],
+                reason=f"queue: full ({self.settings['queue_length']} commands waiting); "
+                "command rejected, nothing planned",
+            )
+            self.plan_pub.publish(
+                gait_plan_msg(rejection, msg, self.now(), self.settings["frame_id"])
+            )
 
     def work(self) -> None:
         """The worker thread: plan queued commands in order until the node stops."""
@@ -136,18 +197,28 @@ class PlannerNode(Node):
         command = command_from_msg(msg)
         relative = relative_start(self.state)
         try:
-            plan = self.planner.plan(command, self.state, self.warm_starts.for_command(command, relative),
-                                     previous=self.last_plan)
+            plan = self.planner.plan(
+                command,
+                self.state,
+                self.warm_starts.for_command(command, relative),
+                previous=self.last_plan,
+            )
         except Exception as error:  # noqa: BLE001 - the node must answer and keep serving
             self.get_logger().error(f"planning failed unexpectedly: {error!r}")
-            plan = GaitPlan(command=command, success=False, sequence=self.settings["sequence"],
-                            reason=f"internal error: {error!r}")
+            plan = GaitPlan(
+                command=command,
+                success=False,
+                sequence=self.settings["sequence"],
+                reason=f"internal error: {error!r}",
+            )
         now = self.now()
         start = 0.0
         if plan.success:
             start = max(now + self.settings["start_delay"], self.execution_end)
             self.execution_end = start + float(plan.motion.time[-1] - plan.motion.time[0])
-            self.trajectory_pub.publish(joint_trajectory_msg(plan, self.planner.robot, start, frame))
+            self.trajectory_pub.publish(
+                joint_trajectory_msg(plan, self.planner.robot, start, frame)
+            )
             self.marker_pub.publish(zmp_markers(plan, now, frame))
             self.path_pub.publish(base_path_msg(plan, start, frame))
             self.state, self.last_plan = plan.end_state, plan
@@ -155,7 +226,8 @@ class PlannerNode(Node):
             self.get_logger().info(
                 f"planned length {command.length} m, height {command.height} m, speed {command.speed} m/s: "
                 f"per {plan.per:.3f}, yh {plan.yh:.4f} m, margin {plan.recheck_margin * 1000:.1f} mm, "
-                f"{plan.solve_time * 1000:.0f} ms")
+                f"{plan.solve_time * 1000:.0f} ms"
+            )
         else:
             self.get_logger().warning(f"command rejected: {plan.reason}")
         self.plan_pub.publish(gait_plan_msg(plan, msg, now, frame, start))

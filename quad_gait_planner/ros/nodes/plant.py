@@ -33,6 +33,7 @@ to plan_timeout for that plan: the planner publishes the plan just after the tra
 one it runs without a contact schedule: no tip checks, and its status reasons say so.  After a
 fall the run ends: every later trajectory is rejected ("fell: ...") until the node is restarted.
 """
+
 from __future__ import annotations
 
 import math
@@ -60,37 +61,96 @@ from ...sim.config import PlantConfig, default_gains
 from ...sim.events import STATUS_OK, EventKind, PlantEvent
 from ...sim.simulator import PlantSimulator
 from ...model.robot_model import ROBOT_NAMES, load_robot
-from ..conversions import (MeasuredZmpMarkers, PlantSampleMessages, clock_msg, plan_schedule_from_msg,
-                              plant_event_text, plant_status_msg, route_point, seconds_of, split_stamps,
-                              trajectory_target_from_msg)
+from ..conversions import (
+    MeasuredZmpMarkers,
+    PlantSampleMessages,
+    clock_msg,
+    plan_schedule_from_msg,
+    plant_event_text,
+    plant_status_msg,
+    route_point,
+    seconds_of,
+    split_stamps,
+    trajectory_target_from_msg,
+)
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
 from ...gait.support_polygon import SupportPolygon
 
 PARAMETERS = (
-    ParameterSpec("robot", "default", f"a shipped robot's name ({', '.join(ROBOT_NAMES)}) or a robot file path; "
-                                      "must be the planner's"),
+    ParameterSpec(
+        "robot",
+        "default",
+        f"a shipped robot's name ({', '.join(ROBOT_NAMES)}) or a robot file path; "
+        "must be the planner's",
+    ),
     ParameterSpec("time_step", 0.001, "physics integration step [s]", 1e-4, 0.01),
-    ParameterSpec("real_time", True, "true: run each trajectory at its header.stamp on the node clock; "
-                                     "false: as fast as possible on simulated time, publishing clock"),
-    ParameterSpec("publish_rate", 100.0, "joint_states, odom, contact_state, measured_zmp (and clock) "
-                                         "per simulated second; at most 1 / time_step [Hz]", 1.0, 10000.0),
-    ParameterSpec("marker_rate", 10.0, "measured_zmp_markers per simulated second [Hz]", 0.1, 1000.0),
-    ParameterSpec("feedforward", "plan", "joint feed-forward torque: 'plan' (the trajectory's efforts, "
-                                         "else inverse dynamics along its GaitPlan's whole-body motion, "
-                                         "else online), 'online' (contact-consistent inverse dynamics at "
-                                         "every step; about 4x slower), 'none' (PD only)",
-                  choices=("plan", "online", "none")),
-    ParameterSpec("gain_scale", 1.0, "factor on the robot-scaled PD stiffness kp (kd stays critically "
-                                     "damping) [-]", 0.01, 100.0),
-    ParameterSpec("mu", 0.8, "friction coefficient: a contact force outside its cone is a slip [-]", 0.0, 10.0),
-    ParameterSpec("fall_height_fraction", 0.5, "a fall: the base lower than this fraction of its standing "
-                                               "height [-]", 0.05, 0.95),
-    ParameterSpec("fall_tilt", 0.5, "a fall: the base tilted more than this from the vertical [rad]", 0.01, 3.0),
-    ParameterSpec("plan_timeout", 1.0, "how long a trajectory waits for its gait_plan before it runs "
-                                       "without a contact schedule (wall clock) [s]", 0.0, 60.0),
+    ParameterSpec(
+        "real_time",
+        True,
+        "true: run each trajectory at its header.stamp on the node clock; "
+        "false: as fast as possible on simulated time, publishing clock",
+    ),
+    ParameterSpec(
+        "publish_rate",
+        100.0,
+        "joint_states, odom, contact_state, measured_zmp (and clock) "
+        "per simulated second; at most 1 / time_step [Hz]",
+        1.0,
+        10000.0,
+    ),
+    ParameterSpec(
+        "marker_rate", 10.0, "measured_zmp_markers per simulated second [Hz]", 0.1, 1000.0
+    ),
+    ParameterSpec(
+        "feedforward",
+        "plan",
+        "joint feed-forward torque: 'plan' (the trajectory's efforts, "
+        "else inverse dynamics along its GaitPlan's whole-body motion, "
+        "else online), 'online' (contact-consistent inverse dynamics at "
+        "every step; about 4x slower), 'none' (PD only)",
+        choices=("plan", "online", "none"),
+    ),
+    ParameterSpec(
+        "gain_scale",
+        1.0,
+        "factor on the robot-scaled PD stiffness kp (kd stays critically " "damping) [-]",
+        0.01,
+        100.0,
+    ),
+    ParameterSpec(
+        "mu",
+        0.8,
+        "friction coefficient: a contact force outside its cone is a slip [-]",
+        0.0,
+        10.0,
+    ),
+    ParameterSpec(
+        "fall_height_fraction",
+        0.5,
+        "a fall: the base lower than this fraction of its standing " "height [-]",
+        0.05,
+        0.95,
+    ),
+    ParameterSpec(
+        "fall_tilt",
+        0.5,
+        "a fall: the base tilted more than this from the vertical [rad]",
+        0.01,
+        3.0,
+    ),
+    ParameterSpec(
+        "plan_timeout",
+        1.0,
+        "how long a trajectory waits for its gait_plan before it runs "
+        "without a contact schedule (wall clock) [s]",
+        0.0,
+        60.0,
+    ),
     ParameterSpec("queue_length", 16, "trajectories that may wait while one is executed", 1, 1000),
-    ParameterSpec("frame_id", "odom", "world frame of odom, contact_state, measured_zmp and markers"),
+    ParameterSpec(
+        "frame_id", "odom", "world frame of odom, contact_state, measured_zmp and markers"
+    ),
     ParameterSpec("base_frame", "base_link", "child_frame_id of odom (the base)"),
     MCAP_PATH_PARAMETER,
 )
@@ -100,6 +160,7 @@ _PROBLEMS = (EventKind.TIP, EventKind.SLIP, EventKind.FALL)
 
 # --- the node ------------------------------------------------------------------------------
 
+
 class PlantNode(Node):
     """Validates, queues and executes joint trajectories in the simulated plant."""
 
@@ -108,14 +169,21 @@ class PlantNode(Node):
         self.settings = p = declare(self, PARAMETERS)
         dt = p["time_step"]
         if p["publish_rate"] * dt > 1.0 + 1e-9:
-            raise ValueError(f"parameter publish_rate: {p['publish_rate']} Hz exceeds the physics rate "
-                             f"1 / time_step = {1.0 / dt:.0f} Hz")
+            raise ValueError(
+                f"parameter publish_rate: {p['publish_rate']} Hz exceeds the physics rate "
+                f"1 / time_step = {1.0 / dt:.0f} Hz"
+            )
         self.get_logger().info(f"loading robot {p['robot']!r}")
         self.robot = load_robot(p["robot"])
         kp, _ = default_gains(self.robot)
-        self.config = PlantConfig(time_step=dt, kp=(kp * p["gain_scale"]).tolist(),
-                                  feedforward=p["feedforward"] != "none", mu=p["mu"],
-                                  fall_height_fraction=p["fall_height_fraction"], fall_tilt=p["fall_tilt"])
+        self.config = PlantConfig(
+            time_step=dt,
+            kp=(kp * p["gain_scale"]).tolist(),
+            feedforward=p["feedforward"] != "none",
+            mu=p["mu"],
+            fall_height_fraction=p["fall_height_fraction"],
+            fall_tilt=p["fall_tilt"],
+        )
         self.simulator = PlantSimulator(self.robot, self.config)  # standing at the origin, t = 0
         self.publish_every = max(1, int(round(1.0 / (p["publish_rate"] * dt))))
         self.marker_every = max(1, int(round(1.0 / (p["marker_rate"] * dt))))
@@ -129,9 +197,12 @@ class PlantNode(Node):
         self.stopping = False
         self.fallen: Optional[str] = None
         self.execution: Optional[Execution] = None
-        self.route: list = []                       # the CoP route's piece not yet in a marker
-        self.piece = 0                              # its marker id
-        self.polygon: tuple = (None, np.zeros((0, 2)))  # (contacts and feet, contact polygon vertices)
+        self.route: list = []  # the CoP route's piece not yet in a marker
+        self.piece = 0  # its marker id
+        self.polygon: tuple = (
+            None,
+            np.zeros((0, 2)),
+        )  # (contacts and feet, contact polygon vertices)
         # Reused for every published sample (see PlantSampleMessages) and marker.
         self.messages = PlantSampleMessages(self.robot.joint_names, p["frame_id"], p["base_frame"])
         self.markers = MeasuredZmpMarkers(p["frame_id"])
@@ -148,20 +219,28 @@ class PlantNode(Node):
         self.zmp_pub = self.create_publisher(PointStamped, "measured_zmp", depth)
         self.marker_pub = self.create_publisher(MarkerArray, "measured_zmp_markers", depth)
         self.clock_pub = None if p["real_time"] else self.create_publisher(Clock, "clock", depth)
-        published = [("plant_status", PlantStatusMsg), ("joint_states", JointState), ("odom", Odometry),
-                     ("contact_state", ContactStateMsg), ("measured_zmp", PointStamped),
-                     ("measured_zmp_markers", MarkerArray)] + ([] if p["real_time"] else [("clock", Clock)])
+        published = [
+            ("plant_status", PlantStatusMsg),
+            ("joint_states", JointState),
+            ("odom", Odometry),
+            ("contact_state", ContactStateMsg),
+            ("measured_zmp", PointStamped),
+            ("measured_zmp_markers", MarkerArray),
+        ] + ([] if p["real_time"] else [("clock", Clock)])
         self.recorder = record_published(self, p["mcap_path"], published)
         self.create_subscription(GaitPlanMsg, "gait_plan", self.on_plan, reliable)
         self.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)
         if not p["real_time"]:
             self.clock_pub.publish(clock_msg(0.0))
-        self.worker = threading.Thread(target=self.pace if p["real_time"] else self.work,
-                                       name="plant-worker", daemon=True)
+        self.worker = threading.Thread(
+            target=self.pace if p["real_time"] else self.work, name="plant-worker", daemon=True
+        )
         self.worker.start()
-        self.get_logger().info(f"ready: robot {self.robot.name}, {1.0 / dt:.0f} Hz physics, "
-                               f"{'real time' if p['real_time'] else 'as fast as possible'}, "
-                               f"feed-forward {p['feedforward']}")
+        self.get_logger().info(
+            f"ready: robot {self.robot.name}, {1.0 / dt:.0f} Hz physics, "
+            f"{'real time' if p['real_time'] else 'as fast as possible'}, "
+            f"feed-forward {p['feedforward']}"
+        )
 
     # --- time ------------------------------------------------------------------------------
     def now(self) -> float:
@@ -200,23 +279,32 @@ class PlantNode(Node):
             return
         duration, dt = float(target.time[-1] - target.time[0]), self.settings["time_step"]
         if duration < dt:
-            self.reject(stamp, f"points[{len(target.time) - 1}].time_from_start: the trajectory lasts "
-                               f"{duration:.6f} s, less than one time_step ({dt} s)")
+            self.reject(
+                stamp,
+                f"points[{len(target.time) - 1}].time_from_start: the trajectory lasts "
+                f"{duration:.6f} s, less than one time_step ({dt} s)",
+            )
             return
         with self.condition:
             reason = self.fallen
             if reason is None and len(self.queue) >= self.settings["queue_length"]:
-                reason = (f"queue: full ({self.settings['queue_length']} trajectories waiting); "
-                          "nothing executed")
+                reason = (
+                    f"queue: full ({self.settings['queue_length']} trajectories waiting); "
+                    "nothing executed"
+                )
             if reason is None:
-                self.queue.append(QueuedTrajectory(target, seconds_of(stamp), stamp, time.monotonic()))
+                self.queue.append(
+                    QueuedTrajectory(target, seconds_of(stamp), stamp, time.monotonic())
+                )
                 self.condition.notify_all()
         if reason is not None:
             self.reject(stamp, reason)
 
     def reject(self, stamp: Time, reason: str) -> None:
         self.get_logger().warning(f"trajectory rejected: {reason}")
-        self.status_pub.publish(plant_status_msg(self.origin + self.sim_time(), "rejected", reason, stamp))
+        self.status_pub.publish(
+            plant_status_msg(self.origin + self.sim_time(), "rejected", reason, stamp)
+        )
 
     def plan_for(self, queued: QueuedTrajectory) -> tuple[Optional[PlanSchedule], str]:
         """The plan of a trajectory (or None) and a note on why there is none."""
@@ -224,13 +312,18 @@ class PlantNode(Node):
         plan = self.plans.get(key)
         if plan is not None:
             return plan, ""
-        return None, (f"no gait_plan with execution_start {queued.stamp:.9f} s arrived within "
-                      f"{self.settings['plan_timeout']:.1f} s: no contact schedule, tips not checked")
+        return None, (
+            f"no gait_plan with execution_start {queued.stamp:.9f} s arrived within "
+            f"{self.settings['plan_timeout']:.1f} s: no contact schedule, tips not checked"
+        )
 
     def plan_settled(self, queued: QueuedTrajectory) -> bool:
         """Its plan is here, or waiting for it longer is pointless."""
         key = (queued.stamp_msg.sec, queued.stamp_msg.nanosec)
-        return key in self.plans or time.monotonic() - queued.received >= self.settings["plan_timeout"]
+        return (
+            key in self.plans
+            or time.monotonic() - queued.received >= self.settings["plan_timeout"]
+        )
 
     # --- execution -------------------------------------------------------------------------
     def begin(self, queued: QueuedTrajectory) -> Execution:
@@ -239,22 +332,46 @@ class PlantNode(Node):
         with self.condition:
             plan, note = self.plan_for(queued)
         state_x = float(self.simulator.state.q[0])
-        execution = Execution.prepare(queued, plan, note, self.robot, self.settings["feedforward"],
-                                      self.sim_time(), state_x, self.config, wall_start)
+        execution = Execution.prepare(
+            queued,
+            plan,
+            note,
+            self.robot,
+            self.settings["feedforward"],
+            self.sim_time(),
+            state_x,
+            self.config,
+            wall_start,
+        )
         # Fast mode keeps its own clock: a stamp there only identifies the trajectory.
-        late = (self.origin + execution.start - queued.stamp
-                if self.settings["real_time"] and queued.stamp > 0.0 else 0.0)
+        late = (
+            self.origin + execution.start - queued.stamp
+            if self.settings["real_time"] and queued.stamp > 0.0
+            else 0.0
+        )
         lateness = f"; started {late:.3f} s after its stamp" if late > 0.01 else ""
-        self.publish_status(execution, "executing", f"{len(queued.target.time)} points, "
-                                                    f"{execution.duration:.3f} s; {execution.note}{lateness}")
+        self.publish_status(
+            execution,
+            "executing",
+            f"{len(queued.target.time)} points, "
+            f"{execution.duration:.3f} s; {execution.note}{lateness}",
+        )
         return execution
 
     def publish_status(self, execution: Execution, state: str, reason: str, events=()) -> None:
         """A PlantStatus about ``execution`` with its counts so far."""
-        self.status_pub.publish(plant_status_msg(
-            self.origin + self.sim_time(), state, reason, execution.queued.stamp_msg, events,
-            duration=execution.index * self.settings["time_step"], event_origin=execution.start,
-            **execution.counts()))
+        self.status_pub.publish(
+            plant_status_msg(
+                self.origin + self.sim_time(),
+                state,
+                reason,
+                execution.queued.stamp_msg,
+                events,
+                duration=execution.index * self.settings["time_step"],
+                event_origin=execution.start,
+                **execution.counts(),
+            )
+        )
 
     def emit(self, execution: Optional[Execution], samples: Samples, first_step: int) -> None:
         """Publish the outputs of executed steps (first_step: the global index of the first) and,
@@ -264,24 +381,39 @@ class PlantNode(Node):
         count = len(samples.time)
         offset = (-first_step - 1) % self.publish_every
         marker_offset = (-first_step - 1) % self.marker_every
-        rows = sorted(set(range(offset, count, self.publish_every)) |
-                      set(range(marker_offset, count, self.marker_every)))
+        rows = sorted(
+            set(range(offset, count, self.publish_every))
+            | set(range(marker_offset, count, self.marker_every))
+        )
         if rows:
             # The published rows' values as Python lists, one numpy call per field for all of
             # them (per sample, numpy indexing and conversions would cost more than filling).
             index = np.array(rows)
             q, v = samples.q[index], samples.v[index]
-            values = zip(rows, samples.time[index].tolist(), *split_stamps(self.origin + samples.time[index]),
-                         q[:, self.joint_q].tolist(), v[:, self.joint_v].tolist(),
-                         samples.torque[index].tolist(), q[:, :7].tolist(), v[:, :6].tolist(),
-                         samples.contact[index].tolist(),
-                         samples.contact_force[index].reshape(len(rows), 12).tolist(),
-                         samples.cop[index].tolist(), margins[index].tolist())
+            values = zip(
+                rows,
+                samples.time[index].tolist(),
+                *split_stamps(self.origin + samples.time[index]),
+                q[:, self.joint_q].tolist(),
+                v[:, self.joint_v].tolist(),
+                samples.torque[index].tolist(),
+                q[:, :7].tolist(),
+                v[:, :6].tolist(),
+                samples.contact[index].tolist(),
+                samples.contact_force[index].reshape(len(rows), 12).tolist(),
+                samples.cop[index].tolist(),
+                margins[index].tolist(),
+            )
             for k, time_k, *sample in values:
                 while problems and problems[0].time <= time_k + 1e-12:
                     self.publish_event(execution, problems.popleft())
-                self.publish_sample(samples, k, sample, (first_step + k + 1) % self.publish_every == 0,
-                                    (first_step + k + 1) % self.marker_every == 0)
+                self.publish_sample(
+                    samples,
+                    k,
+                    sample,
+                    (first_step + k + 1) % self.publish_every == 0,
+                    (first_step + k + 1) % self.marker_every == 0,
+                )
         while problems:
             self.publish_event(execution, problems.popleft())
 
@@ -289,13 +421,24 @@ class PlantNode(Node):
         """A tip, slip or fall as it happens (state "fell" for a fall), with the running counts."""
         state = "fell" if event.kind == EventKind.FALL else "executing"
         if execution is None:
-            self.status_pub.publish(plant_status_msg(
-                self.origin + event.time, state, "while holding between trajectories: " + event.detail,
-                Time(), (event,), falls=int(event.kind == EventKind.FALL)))
+            self.status_pub.publish(
+                plant_status_msg(
+                    self.origin + event.time,
+                    state,
+                    "while holding between trajectories: " + event.detail,
+                    Time(),
+                    (event,),
+                    falls=int(event.kind == EventKind.FALL),
+                )
+            )
         else:
-            self.publish_status(execution, state, plant_event_text(event, execution.start), (event,))
+            self.publish_status(
+                execution, state, plant_event_text(event, execution.start), (event,)
+            )
 
-    def publish_sample(self, samples: Samples, k: int, values: list, sample: bool, marker: bool) -> None:
+    def publish_sample(
+        self, samples: Samples, k: int, values: list, sample: bool, marker: bool
+    ) -> None:
         """Publish step k's outputs (values: its stamp's sec and nanosec, then the rest of
         ``PlantSampleMessages.fill``'s arguments): the sample topics when ``sample``, the
         markers when ``marker``."""
@@ -315,11 +458,17 @@ class PlantNode(Node):
             legs = samples.contact[k]
             points = samples.foot_position[k][legs][:, :2]
             key = (tuple(legs.tolist()), tuple(np.round(points, 4).ravel().tolist()))
-            if self.polygon[0] != key:  # stuck feet do not move: the polygon changes with the contacts
-                vertices = SupportPolygon.from_points(points).vertices if legs.any() else np.zeros((0, 2))
+            if (
+                self.polygon[0] != key
+            ):  # stuck feet do not move: the polygon changes with the contacts
+                vertices = (
+                    SupportPolygon.from_points(points).vertices if legs.any() else np.zeros((0, 2))
+                )
                 self.polygon = (key, vertices)
             stamp = self.origin + float(samples.time[k])
-            self.marker_pub.publish(self.markers.message(stamp, self.route, self.piece, self.polygon[1]))
+            self.marker_pub.publish(
+                self.markers.message(stamp, self.route, self.piece, self.polygon[1])
+            )
             if len(self.route) >= 2:
                 self.route, self.piece = self.route[-1:], self.piece + 1
 
@@ -332,19 +481,35 @@ class PlantNode(Node):
         elif execution.schedule is None:
             reason = f"{reason}; {execution.note}"
         summary = execution.counts()
-        self.status_pub.publish(plant_status_msg(
-            self.origin + self.sim_time(), "done", reason, execution.queued.stamp_msg, execution.events,
-            duration=duration, real_time_factor=duration / wall if wall > 0.0 else math.inf,
-            event_origin=execution.start, **summary))
+        self.status_pub.publish(
+            plant_status_msg(
+                self.origin + self.sim_time(),
+                "done",
+                reason,
+                execution.queued.stamp_msg,
+                execution.events,
+                duration=duration,
+                real_time_factor=duration / wall if wall > 0.0 else math.inf,
+                event_origin=execution.start,
+                **summary,
+            )
+        )
         self.get_logger().info(
             f"done: {duration:.3f} s in {wall:.3f} s ({duration / max(wall, 1e-9):.1f}x real time), walked "
             f"{summary['distance']:.4f} m, {summary['tips']} tips, {summary['slips']} slips, "
-            f"{summary['falls']} falls, min CoP margin {summary['min_cop_margin'] * 1000:.1f} mm")
+            f"{summary['falls']} falls, min CoP margin {summary['min_cop_margin'] * 1000:.1f} mm"
+        )
         if status != STATUS_OK:
             self.end_run("fell: " + reason.removeprefix("fell "))
         elif not self.queue:
-            self.status_pub.publish(plant_status_msg(self.origin + self.sim_time(), "idle",
-                                                     "queue empty", execution.queued.stamp_msg))
+            self.status_pub.publish(
+                plant_status_msg(
+                    self.origin + self.sim_time(),
+                    "idle",
+                    "queue empty",
+                    execution.queued.stamp_msg,
+                )
+            )
 
     def end_run(self, reason: str) -> None:
         """After a fall: reject what waits, and every trajectory from now on, with ``reason``."""
@@ -365,8 +530,12 @@ class PlantNode(Node):
                     return
                 queued = self.queue[0]
                 while not self.stopping and not self.plan_settled(queued):
-                    self.condition.wait(timeout=max(1e-3, queued.received + self.settings["plan_timeout"]
-                                                    - time.monotonic()))
+                    self.condition.wait(
+                        timeout=max(
+                            1e-3,
+                            queued.received + self.settings["plan_timeout"] - time.monotonic(),
+                        )
+                    )
                 if self.stopping:
                     return
                 self.queue.popleft()
@@ -378,11 +547,16 @@ class PlantNode(Node):
     def run_fast(self, queued: QueuedTrajectory) -> None:
         execution = self.begin(queued)
         state = self.simulator.state
-        report = self.simulator.run(execution.target, execution.schedule, initial_q=state.q, initial_v=state.v)
+        report = self.simulator.run(
+            execution.target, execution.schedule, initial_q=state.q, initial_v=state.v
+        )
         first, self.step = self.step, self.step + len(report.time)
         self.emit(execution, report, first)
-        physics = (f"; the physics alone ran at {report.real_time_factor:.1f}x real time"
-                   if report.wall_time > 0.0 else "")
+        physics = (
+            f"; the physics alone ran at {report.real_time_factor:.1f}x real time"
+            if report.wall_time > 0.0
+            else ""
+        )
         self.finish(execution, report.status, report.reason + physics)
 
     # --- real time: a worker thread steps the physics to the node clock --------------------
@@ -397,7 +571,9 @@ class PlantNode(Node):
         tick = time.monotonic()
         while True:
             with self.condition:
-                if self.condition.wait_for(lambda: self.stopping, timeout=max(0.0, tick - time.monotonic())):
+                if self.condition.wait_for(
+                    lambda: self.stopping, timeout=max(0.0, tick - time.monotonic())
+                ):
                     return
             try:
                 self.on_tick()
@@ -424,21 +600,29 @@ class PlantNode(Node):
             else:
                 q, v, a, efforts, tip = execution.step_targets(self.config)
                 chosen = slice(execution.index, min(execution.index + due, execution.count))
-                report = self.simulator.steps(q[chosen], v[chosen], a[chosen],
-                                              None if tip is None else tip[chosen],
-                                              None if efforts is None else efforts[chosen])
+                report = self.simulator.steps(
+                    q[chosen],
+                    v[chosen],
+                    a[chosen],
+                    None if tip is None else tip[chosen],
+                    None if efforts is None else efforts[chosen],
+                )
             first = self.step
             self.step += len(report.time)
             due -= len(report.time)
             self.emit(execution, report, first)
-            if execution is not None and (execution.index >= execution.count or report.status != STATUS_OK):
+            if execution is not None and (
+                execution.index >= execution.count or report.status != STATUS_OK
+            ):
                 self.end_real_time(execution, report.status)
                 self.execution = None
                 if self.fallen is not None:
                     return
             elif report.status != STATUS_OK:  # fell while holding
-                self.end_run("fell: while holding the pose between trajectories; the run has ended: "
-                             "restart the node to execute trajectories again")
+                self.end_run(
+                    "fell: while holding the pose between trajectories; the run has ended: "
+                    "restart the node to execute trajectories again"
+                )
                 return
 
     def steps_before_next_stamp(self) -> int:
@@ -467,8 +651,11 @@ class PlantNode(Node):
         reason = "ran to the end of the trajectory"
         if status != STATUS_OK:
             fall = next((e for e in reversed(execution.events) if e.kind == EventKind.FALL), None)
-            reason = (f"fell at t = {fall.time:.4f} s: {fall.detail}" if fall is not None
-                      else "the state became non-finite")
+            reason = (
+                f"fell at t = {fall.time:.4f} s: {fall.detail}"
+                if fall is not None
+                else "the state became non-finite"
+            )
         self.finish(execution, status, reason)
         q, _, _, efforts, _ = execution.step_targets(self.config)
         self.hold = (q[-1].copy(), None if efforts is None else efforts[-1].copy())
@@ -482,13 +669,19 @@ class PlantNode(Node):
             target = state.q[self.joint_q].copy() if self.hold is None else self.hold[0]
             effort = None
             if self.config.feedforward:
-                effort = self.simulator.feedforward_torque(state.q, np.zeros(self.robot.model.nv), np.zeros(12),
-                                                           state.contact.tolist())
+                effort = self.simulator.feedforward_torque(
+                    state.q, np.zeros(self.robot.model.nv), np.zeros(12), state.contact.tolist()
+                )
             self.hold = (target, effort)
         target, effort = self.hold
         zeros = np.zeros((count, 12))
-        return self.simulator.steps(np.tile(target, (count, 1)), zeros, zeros, None,
-                                    None if effort is None else np.tile(effort, (count, 1)))
+        return self.simulator.steps(
+            np.tile(target, (count, 1)),
+            zeros,
+            zeros,
+            None,
+            None if effort is None else np.tile(effort, (count, 1)),
+        )
 
     def stop(self) -> None:
         """Stop the worker thread, then finish the recording (nothing is published after that)."""

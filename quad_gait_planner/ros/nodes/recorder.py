@@ -2,6 +2,7 @@
 
     recorder --out run.mcap
 """
+
 from __future__ import annotations
 
 import argparse
@@ -17,16 +18,21 @@ from ..recording import DEFAULT_TOPICS, McapRecorder
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv if argv is None else argv)
-    parser = argparse.ArgumentParser(prog="recorder", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("out/recording.mcap"), help="MCAP file to write")
+    parser = argparse.ArgumentParser(
+        prog="recorder", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "--out", type=Path, default=Path("out/recording.mcap"), help="MCAP file to write"
+    )
     args = parser.parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     rclpy.init(args=argv)
     node = recorder = None
     try:
         node = rclpy.create_node("recorder")
         recorder = McapRecorder(node, args.out, DEFAULT_TOPICS)
-        node.get_logger().info(f"recording {len(DEFAULT_TOPICS)} topics to {os.path.abspath(args.out)}")
+        node.get_logger().info(
+            f"recording {len(DEFAULT_TOPICS)} topics to {os.path.abspath(args.out)}"
+        )
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

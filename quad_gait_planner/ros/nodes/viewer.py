@@ -13,6 +13,7 @@ at: a plant running faster than real time shows its latest pose, while the route
 sample.  The routes are resent whole (up to trail_length points each), so less often:
 route_rate [Hz].
 """
+
 from __future__ import annotations
 
 import math
@@ -32,18 +33,46 @@ from ...model.robot_file import LEG_NAMES
 from ..parameters import ParameterSpec, declare, run_node
 
 PARAMETERS = (
-    ParameterSpec("robot", "default", f"a shipped robot's name ({', '.join(ROBOT_NAMES)}) or a robot file path; "
-                                      "must be the plant's"),
-    ParameterSpec("host", "127.0.0.1", "address the web server listens on ('0.0.0.0': every interface)"),
-    ParameterSpec("port", 8080, "web server port (taken: the next free one; 0: any free port)", 0, 65535),
-    ParameterSpec("update_rate", 30.0, "scene updates sent to the browsers per second (wall clock) [Hz]",
-                  1.0, 120.0),
-    ParameterSpec("route_rate", 5.0, "route resends per second at most (each carries the whole route) "
-                                     "[Hz]", 0.1, 120.0),
-    ParameterSpec("trail_length", 5000, "points kept per route (planned and measured ZMP, body path)",
-                  10, 1000000),
-    ParameterSpec("trail_spacing", 0.002, "a route point closer than this to the previous one is not "
-                                          "kept [m]", 0.0, 0.1),
+    ParameterSpec(
+        "robot",
+        "default",
+        f"a shipped robot's name ({', '.join(ROBOT_NAMES)}) or a robot file path; "
+        "must be the plant's",
+    ),
+    ParameterSpec(
+        "host", "127.0.0.1", "address the web server listens on ('0.0.0.0': every interface)"
+    ),
+    ParameterSpec(
+        "port", 8080, "web server port (taken: the next free one; 0: any free port)", 0, 65535
+    ),
+    ParameterSpec(
+        "update_rate",
+        30.0,
+        "scene updates sent to the browsers per second (wall clock) [Hz]",
+        1.0,
+        120.0,
+    ),
+    ParameterSpec(
+        "route_rate",
+        5.0,
+        "route resends per second at most (each carries the whole route) " "[Hz]",
+        0.1,
+        120.0,
+    ),
+    ParameterSpec(
+        "trail_length",
+        5000,
+        "points kept per route (planned and measured ZMP, body path)",
+        10,
+        1000000,
+    ),
+    ParameterSpec(
+        "trail_spacing",
+        0.002,
+        "a route point closer than this to the previous one is not " "kept [m]",
+        0.0,
+        0.1,
+    ),
 )
 
 
@@ -54,7 +83,9 @@ def joint_positions_from_msg(msg: JointState, joint_names: tuple[str, ...]) -> n
     """
     names = list(msg.name)
     if len(msg.position) != len(names):
-        raise ValueError(f"position: expected {len(names)} values (one per name), got {len(msg.position)}")
+        raise ValueError(
+            f"position: expected {len(names)} values (one per name), got {len(msg.position)}"
+        )
     missing = sorted(set(joint_names) - set(names))
     if missing:
         raise ValueError(f"name: the robot's joints {missing} are missing")
@@ -83,9 +114,13 @@ def planned_zmp_from_msg(msg: GaitPlanMsg) -> np.ndarray:
     Raises ValueError naming the field when x and y differ in length.
     """
     if len(msg.planned_zmp_x) != len(msg.planned_zmp_y):
-        raise ValueError(f"planned_zmp_y: expected {len(msg.planned_zmp_x)} values (as planned_zmp_x), "
-                         f"got {len(msg.planned_zmp_y)}")
-    return np.column_stack([np.asarray(msg.planned_zmp_x, dtype=float), np.asarray(msg.planned_zmp_y, dtype=float)])
+        raise ValueError(
+            f"planned_zmp_y: expected {len(msg.planned_zmp_x)} values (as planned_zmp_x), "
+            f"got {len(msg.planned_zmp_y)}"
+        )
+    return np.column_stack(
+        [np.asarray(msg.planned_zmp_x, dtype=float), np.asarray(msg.planned_zmp_y, dtype=float)]
+    )
 
 
 class ViewerNode(Node):
@@ -96,7 +131,9 @@ class ViewerNode(Node):
         self.settings = declare(self, PARAMETERS)
         p = self.settings
         self.robot = load_robot(p["robot"])
-        self.server = viser.ViserServer(host=p["host"], port=p["port"], label="quad_gait_planner", verbose=False)
+        self.server = viser.ViserServer(
+            host=p["host"], port=p["port"], label="quad_gait_planner", verbose=False
+        )
         self.view = LiveView(self.server, self.robot, p["trail_length"], p["trail_spacing"])
         self.joints = self.robot.q_standing[self.robot.joint_q_indices()].copy()
         self.base = self.robot.q_standing[:7].copy()
@@ -113,8 +150,10 @@ class ViewerNode(Node):
         self.create_timer(1.0 / p["update_rate"], self.on_timer)
         self.ticks, self.route_every = 0, max(1, round(p["update_rate"] / p["route_rate"]))
         # test_viewer_browser.py and ros/demo.py (--view) read the address from this line: keep its form.
-        self.get_logger().info(f"live view of robot {self.robot.name} at "
-                               f"http://{self.server.get_host()}:{self.server.get_port()}/")
+        self.get_logger().info(
+            f"live view of robot {self.robot.name} at "
+            f"http://{self.server.get_host()}:{self.server.get_port()}/"
+        )
 
     def warn_once(self, topic: str, error: Exception) -> None:
         """Log a bad message once per topic (the same fault would repeat at message rate)."""
@@ -133,8 +172,17 @@ class ViewerNode(Node):
 
     def on_odometry(self, msg: Odometry) -> None:
         pose = msg.pose.pose
-        base = np.array([pose.position.x, pose.position.y, pose.position.z, pose.orientation.x,
-                         pose.orientation.y, pose.orientation.z, pose.orientation.w])
+        base = np.array(
+            [
+                pose.position.x,
+                pose.position.y,
+                pose.position.z,
+                pose.orientation.x,
+                pose.orientation.y,
+                pose.orientation.z,
+                pose.orientation.w,
+            ]
+        )
         if not np.all(np.isfinite(base)) or np.linalg.norm(base[3:]) < 0.5:
             self.warn_once("odom", ValueError("pose: non-finite or not a unit quaternion"))
             return
