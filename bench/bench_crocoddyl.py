@@ -90,7 +90,10 @@ def clean_environment() -> dict:
 
 def venv_versions(python: Path) -> dict | None:
     """crocoddyl's and pinocchio's versions in the venv, or None when it cannot import them."""
-    probe = "import json, crocoddyl, pinocchio; print(json.dumps({'crocoddyl': crocoddyl.__version__, 'pinocchio': pinocchio.__version__}))"
+    probe = (
+        "import json, crocoddyl, pinocchio; print(json.dumps({'crocoddyl': crocoddyl.__version__, "
+        "'pinocchio': pinocchio.__version__}))"
+    )
     try:
         out = subprocess.run(
             [str(python), "-c", probe],
@@ -111,7 +114,8 @@ def ensure_venv(recreate: bool) -> Path:
     python = VENV / "bin" / "python"
     if not recreate and python.exists() and venv_versions(python) == VERSIONS:
         print(
-            f"[1/4] reusing {VENV.name} (crocoddyl {VERSIONS['crocoddyl']}, pin {VERSIONS['pinocchio']})",
+            f"[1/4] reusing {VENV.name} (crocoddyl {VERSIONS['crocoddyl']}, "
+            f"pin {VERSIONS['pinocchio']})",
             flush=True,
         )
         return python
@@ -248,8 +252,9 @@ def our_side(args, runs: int, cycle: float) -> tuple[list, dict]:
         again = planner.plan(command, state, warm_start=result.warm_start)
         warm.append(time.perf_counter() - start)
         print(
-            f"  ours plan {run + 1}/{runs}: cold {cold[-1]:.3f} s ({result.iterations} iterations), "
-            f"warm {warm[-1]:.3f} s ({again.iterations} iterations)",
+            f"  ours plan {run + 1}/{runs}: cold {cold[-1]:.3f} s "
+            f"({result.iterations} iterations), warm {warm[-1]:.3f} s "
+            f"({again.iterations} iterations)",
             flush=True,
         )
     info.update(
@@ -335,7 +340,8 @@ def crocoddyl_rows(robot, data: dict, label: str) -> list:
     solve = [float(t) for t in data["solve_time"]]
     planned_margin = planned_zmp_margin(robot, solution)
     note = (
-        f"cold FDDP, {int(np.median(data['iterations']))} iterations; warm {spread(list(data['warm_solve_time']))} ms; "
+        f"cold FDDP, {int(np.median(data['iterations']))} iterations; "
+        f"warm {spread(list(data['warm_solve_time']))} ms; "
         f"build {spread(list(data['build_time']))} ms"
     )
     rows = []
@@ -468,8 +474,8 @@ def main() -> int:
     cycle = croc["meta"]["cycle_duration"]
 
     print(
-        f"[3/4] ours: Planner.plan for a {cycle:.3f} s cycle, {args.runs} cold and {args.runs} warm "
-        f"(load average {os.getloadavg()[0]:.1f})",
+        f"[3/4] ours: Planner.plan for a {cycle:.3f} s cycle, {args.runs} cold and "
+        f"{args.runs} warm (load average {os.getloadavg()[0]:.1f})",
         flush=True,
     )
     ours, info = our_side(args, args.runs, cycle)
@@ -529,7 +535,8 @@ def main() -> int:
     print(f"  {verdict}")
     if matched is not None:
         print(
-            f"  crocoddyl's solve at its own cycle / our plan() at ours = {median_croc / median_ours:.1f}x"
+            f"  crocoddyl's solve at its own cycle / our plan() at ours = "
+            f"{median_croc / median_ours:.1f}x"
         )
 
     plot(rows, args.figure, PlannerConfig().nlp.zmp_margin)

@@ -27,8 +27,8 @@ This machine's speed varies by up to 2x from one period to the next, so the run 
 fixed workload before the nodes start and after they stop (the speed probe: the compiled
 key-point model at the 4,001 samples of a 4 s cycle, on one thread): compare runs by it.
 
-    scripts/with_env.sh python bench/bench_latency.py [--robot default|solo12] [--count 20] [--varied 20]
-                                                      [--burst 8] [--no-plant | --real-time-plant] [--plot PATH]
+    scripts/with_env.sh python bench/bench_latency.py [--robot default|solo12] [--count 20]
+        [--varied 20] [--burst 8] [--no-plant | --real-time-plant] [--plot PATH]
 """
 
 from __future__ import annotations
@@ -264,8 +264,9 @@ def main() -> int:
         print(f"wrote {args.plot}")
     if done:
         print(
-            "\nPlant at 1 kHz, real_time:=false (target: real-time factor >= 20x); whole = feed-forward, "
-            "physics and publishing at 100 Hz simulated; physics = PlantSimulator.run alone"
+            "\nPlant at 1 kHz, real_time:=false (target: real-time factor >= 20x); "
+            "whole = feed-forward, physics and publishing at 100 Hz simulated; "
+            "physics = PlantSimulator.run alone"
         )
         header = (
             f"{'series':<30} {'n':>3} {'sim [s]':>7} {'whole p50':>9} {'min':>6} {'max':>6} "

@@ -13,7 +13,8 @@ Printed per version: plan() p50 / p95 / mean [ms] and mean SQP iterations over t
 each stream's fifth; then the median and mean of the per-command differences (working tree
 minus revision) and how many commands got another answer (per, yh or margin beyond 1e-9).
 
-    scripts/with_env.sh python bench/bench_paired.py --base HEAD~1 [--robot default|solo12] [--streams 8]
+    scripts/with_env.sh python bench/bench_paired.py --base HEAD~1 [--robot default|solo12]
+        [--streams 8]
 """
 
 from __future__ import annotations
@@ -87,7 +88,8 @@ def load(package: str, robot: str):
 
 
 def plan_once(version, command_fields, run):
-    """One command of a stream: the plan, the time [s] and the stream's next (state, memory, plan)."""
+    """One command of a stream: the plan, the time [s] and the stream's next (state, memory,
+    plan)."""
     gait, planner, warm, instance = version
     state, memory, previous = run
     command = gait.StepCommand(*command_fields)
@@ -152,8 +154,8 @@ def main() -> None:
                 if index >= SKIPPED:
                     differences.append((elapsed[WORKING] - elapsed[BASE]) * 1e3)
     print(
-        f"Planner.plan, robot {args.robot}, {args.streams} varied streams of {STREAM_LENGTH} commands "
-        f"(the first {SKIPPED} of each left out)"
+        f"Planner.plan, robot {args.robot}, {args.streams} varied streams of {STREAM_LENGTH} "
+        f"commands (the first {SKIPPED} of each left out)"
     )
     print(f"{'version':<22} {'p50 ms':>8} {'p95 ms':>8} {'mean ms':>8} {'SQP iter.':>10}")
     for name, label in ((BASE, args.base), (WORKING, "working tree")):
@@ -163,8 +165,9 @@ def main() -> None:
             f"{values.mean():>8.1f} {np.mean(iterations[name]):>10.2f}"
         )
     print(
-        f"working tree - {args.base}: median {np.median(differences):+.2f} ms, mean {np.mean(differences):+.2f} ms "
-        f"per command; {other_answers} of {len(fields) * args.streams} commands answered differently"
+        f"working tree - {args.base}: median {np.median(differences):+.2f} ms, "
+        f"mean {np.mean(differences):+.2f} ms per command; "
+        f"{other_answers} of {len(fields) * args.streams} commands answered differently"
     )
 
 

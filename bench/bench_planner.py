@@ -2,8 +2,9 @@
 
 A spread of commands per robot (default robot: lengths 0.10-0.22 m, heights 0.03-0.06 m, speeds
 0.02-0.08 m/s; Solo-12: the same grid scaled to its size), each planned from standing with
-sequence B.  Building an NLP (one per step-duration class, 0.7-1.1 s each on this machine; the run
-prints its own per robot) is not what is measured: every class is built first, untimed.  Then, per command,
+sequence B.  Building an NLP (one per step-duration class, 0.7-1.1 s each on this machine; the
+run prints its own per robot) is not what is measured: every class is built first, untimed.
+Then, per command,
 
     cold  GaitNlp.solve without a warm start (on the already-built NLP);
     warm  GaitNlp.solve warm-started from the previous command's solution (the commands run in
@@ -61,7 +62,10 @@ class Row:
         )
 
 
-HEADER = f"{'robot':<8} {'mode':<5} {'n':>4} {'p50 ms':>9} {'p95 ms':>9} {'mean iter':>10} {'success':>9}"
+HEADER = (
+    f"{'robot':<8} {'mode':<5} {'n':>4} {'p50 ms':>9} {'p95 ms':>9} {'mean iter':>10} "
+    f"{'success':>9}"
+)
 
 
 def commands_for(robot: str, grid: dict) -> list[StepCommand]:
@@ -119,7 +123,8 @@ def bench_robot(robot: str, grid: dict, verbose: bool) -> tuple[list[Row], dict]
         if verbose:
             print(
                 f"  {robot} L={command.length} H={command.height} V={command.speed} "
-                f"T={command.step_duration:.3f} s: cold {cold.solve_time * 1e3:.0f} ms/{cold.iterations} it "
+                f"T={command.step_duration:.3f} s: "
+                f"cold {cold.solve_time * 1e3:.0f} ms/{cold.iterations} it "
                 f"[{cold.status}], plan {rows['plan'].times[-1] * 1e3:.0f} ms "
                 f"{'ok' if plan.success else plan.reason[:70]}"
             )
@@ -139,13 +144,13 @@ def main(argv: list[str] | None = None) -> None:
         rows, setup = bench_robot(robot, grid, args.verbose)
         all_rows += rows
         print(
-            f"{robot}: Planner() {setup['planner']:.1f} s, {setup['classes']} NLP duration classes "
-            f"built in {setup['nlp builds']:.1f} s (not in the table)"
+            f"{robot}: Planner() {setup['planner']:.1f} s, {setup['classes']} NLP duration "
+            f"classes built in {setup['nlp builds']:.1f} s (not in the table)"
         )
     print()
     print(
-        "solve time per command (cold: no warm start, built NLP; warm: from the previous command's "
-        "solution; plan: Planner.plan end to end)"
+        "solve time per command (cold: no warm start, built NLP; warm: from the previous "
+        "command's solution; plan: Planner.plan end to end)"
     )
     print(HEADER)
     print("-" * len(HEADER))

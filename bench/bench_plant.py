@@ -125,7 +125,8 @@ def main() -> int:
         )
     for name, mode, profile in profiles:
         print(
-            f"\n--- profile: {name}, feed-forward {mode} (cProfile inflates Python-level calls) ---"
+            f"\n--- profile: {name}, feed-forward {mode} "
+            "(cProfile inflates Python-level calls) ---"
         )
         pstats.Stats(profile).sort_stats("tottime").print_stats(12)
     return 0

@@ -142,8 +142,9 @@ def main() -> int:
                 k = critical_sample(plan)
                 print(
                     f"  m {margin * 1e3:4.0f} mm {kind:8}: speed {plan.command.speed:.4f} m/s, "
-                    f"plan margin {plan.recheck_margin * 1e3:5.1f} mm, critical t {plan.samples.time[k]:.2f} "
-                    f"of {plan.samples.time[-1]:.2f} s; success per push "
+                    f"plan margin {plan.recheck_margin * 1e3:5.1f} mm, "
+                    f"critical t {plan.samples.time[k]:.2f} of {plan.samples.time[-1]:.2f} s; "
+                    "success per push "
                     f"{' '.join(f'{c:.2f}' for c in clean)} [{time.perf_counter() - start:.1f} s]",
                     flush=True,
                 )

@@ -120,8 +120,10 @@ def report(result: SoakResult) -> str:
     rows.append(
         (
             "NLP solve p50 / p95 (GaitPlan.solve_time), first / last window",
-            f"{np.percentile(solve_first, 50) * 1e3:.0f} / {np.percentile(solve_first, 95) * 1e3:.0f} ms, "
-            f"{np.percentile(solve_last, 50) * 1e3:.0f} / {np.percentile(solve_last, 95) * 1e3:.0f} ms",
+            f"{np.percentile(solve_first, 50) * 1e3:.0f} / "
+            f"{np.percentile(solve_first, 95) * 1e3:.0f} ms, "
+            f"{np.percentile(solve_last, 50) * 1e3:.0f} / "
+            f"{np.percentile(solve_last, 95) * 1e3:.0f} ms",
             "",
         )
     )

@@ -36,8 +36,9 @@ def _plan(args: argparse.Namespace) -> int:
             print(f"cycle {cycle + 1}: rejected: {plan.reason}")
             break
         print(
-            f"cycle {cycle + 1}: per = {plan.per:.4f}, yh = {plan.yh:.4f} m, T = {plan.step_duration:.3f} s, "
-            f"min ZMP margin {plan.min_margin * 1000:.1f} mm (1 kHz re-check {plan.recheck_margin * 1000:.1f} mm), "
+            f"cycle {cycle + 1}: per = {plan.per:.4f}, yh = {plan.yh:.4f} m, "
+            f"T = {plan.step_duration:.3f} s, min ZMP margin {plan.min_margin * 1000:.1f} mm "
+            f"(1 kHz re-check {plan.recheck_margin * 1000:.1f} mm), "
             f"{plan.iterations} iterations, {plan.solve_time * 1000:.0f} ms [{plan.solver_status}]"
         )
         state, warm_start = plan.end_state, plan.warm_start

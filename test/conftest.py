@@ -101,9 +101,10 @@ def sway_and_swing(
 ) -> KeyPoints:
     """A smooth key-point trajectory with analytic derivatives, scaled to the robot's size.
 
-    The body sways sideways (y = A sin(2 pi t / T)) and drifts forward (x = B (1 - cos(pi t / T)) / 2)
-    at the standing height; three feet stay at their standing positions and ``swing_leg`` lifts
-    (z = H sin^2(pi t / T)) while stepping forward by L (1 - cos(pi t / T)) / 2.
+    The body sways sideways (y = A sin(2 pi t / T)) and drifts forward
+    (x = B (1 - cos(pi t / T)) / 2) at the standing height; three feet stay at their standing
+    positions and ``swing_leg`` lifts (z = H sin^2(pi t / T)) while stepping forward by
+    L (1 - cos(pi t / T)) / 2.
     """
     time = np.asarray(time, dtype=float)
     count = len(time)

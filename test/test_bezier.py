@@ -1,4 +1,5 @@
-"""Tests for quad_gait_planner.gait.bezier: boundary conditions, derivatives, C2 joins, casadi use, validation."""
+"""Tests for quad_gait_planner.gait.bezier: boundary conditions, derivatives, C2 joins, casadi
+use, validation."""
 
 import casadi as ca
 import numpy as np
@@ -84,8 +85,8 @@ def test_derivatives_match_central_differences(degree: int) -> None:
     curve = BezierCurve(rng.normal(size=(degree + 1, 3)), duration)
     t = rng.uniform(0.05, 0.95, size=25) * duration
     step = 1e-5 * duration
-    # Central differences are O(h^2) accurate, plus round-off ~ eps * |f| / h ~ 1e-11: 1e-6 relative
-    # is ample.
+    # Central differences are O(h^2) accurate, plus round-off ~ eps * |f| / h ~ 1e-11: 1e-6
+    # relative is ample.
     pairs = ((curve.velocity, curve.position), (curve.acceleration, curve.velocity))
     for derivative, antiderivative in pairs:
         expected = _central_difference(antiderivative, t, step)
@@ -147,8 +148,8 @@ def test_piecewise_quintic_is_c2_and_interpolates_knots(dim: int | None) -> None
 def test_piecewise_evaluation_near_knots_is_continuous() -> None:
     rng = np.random.default_rng(5)
     curve = piecewise_quintic(*_random_piecewise(rng, 2))
-    # Jerk is free to jump at knots and reaches ~1e4 m/s^3 on short random segments, so step and tolerance
-    # allow for |jerk| * eps ~ 1e-8 on top of round-off.
+    # Jerk is free to jump at knots and reaches ~1e4 m/s^3 on short random segments, so step and
+    # tolerance allow for |jerk| * eps ~ 1e-8 on top of round-off.
     eps = 1e-12
     for knot in curve.breakpoints[1:-1]:
         for evaluate in (curve.position, curve.velocity, curve.acceleration):

@@ -90,7 +90,8 @@ def test_step_timing(start, sequence, command) -> None:
 
 @pytest.mark.parametrize("sequence", sorted(SEQUENCES))
 def test_swing_order_follows_the_sequence(start, sequence) -> None:
-    """One swing per step, in phases 2 and 3, in the documented order; phase 1 has four feet down."""
+    """One swing per step, in phases 2 and 3, in the documented order; phase 1 has four feet
+    down."""
     segments = cycle_segments(COMMANDS[0], start, sequence, 0.5, 0.05)
     order = []
     for step in range(4):
@@ -259,7 +260,7 @@ def test_swing_apex_is_the_commanded_height(default_robot, sequence, command) ->
     assert sampled.foot_position[:, :, 2].max() == pytest.approx(command.height, abs=1e-9)
 
 
-# --- body ------------------------------------------------------------------------------------------
+# --- body ----------------------------------------------------------------------------------------
 @pytest.mark.parametrize("sequence", sorted(SEQUENCES))
 @pytest.mark.parametrize("per, yh", PARAMETERS)
 def test_body_advances_a_quarter_stride_per_step(start, moving, sequence, per, yh) -> None:
@@ -416,7 +417,7 @@ def test_yh1_from_a_previous_offset(start) -> None:
     assert moved == pytest.approx(gait_parameters(command, per, yh, previous).yh1, abs=TOL)
 
 
-# --- sampling --------------------------------------------------------------------------------------
+# --- sampling ------------------------------------------------------------------------------------
 def _owner(segments, t: float) -> int:
     """Index of the segment a sample at cycle time t belongs to: a boundary sample belongs to the
     later phase, the cycle's end to the last."""

@@ -17,7 +17,8 @@ from ros_harness import close_client, domain_id, make_client
 
 pytestmark = pytest.mark.ros  # an rclpy context on a private domain (no node processes)
 
-with warnings.catch_warnings():  # the module warns that McapReader + DecoderFactory is the newer way
+# the module warns that McapReader + DecoderFactory is the newer way
+with warnings.catch_warnings():
     warnings.simplefilter("ignore", DeprecationWarning)
     from mcap_ros2.reader import read_ros2_messages
 

@@ -70,7 +70,7 @@ def test_constraint_samples_are_at_least_100_hz_in_every_phase(duration) -> None
         np.testing.assert_allclose(np.diff(fractions), 1.0 / len(fractions))
 
 
-# --- the solution ------------------------------------------------------------------------------------
+# --- the solution --------------------------------------------------------------------------------
 def test_solution_is_within_bounds_and_margins(name, nlp, solved) -> None:
     options = nlp.options
     assert options.per_bounds[0] <= solved.per <= options.per_bounds[1]
@@ -299,7 +299,7 @@ def test_sqp_and_ipopt_find_the_same_optimum_of_the_same_rows(name, nlp, solved)
     assert sqp[3] == pytest.approx(solved.warm_start[0][3], abs=1e-6)
 
 
-# --- the objective really maximises ---------------------------------------------------------------
+# --- the objective really maximises --------------------------------------------------------------
 def _kinematically_feasible(name: str, per: float, yh: float) -> bool:
     """Reach (with the NLP's margins), knee clearance and joint limits at 1 kHz."""
     planner, command, state = planner_for(name), COMMANDS[name], standing(name)

@@ -16,7 +16,8 @@ from ros_harness import close_client, domain_id, make_client, start_node, stop_n
 
 pytestmark = pytest.mark.ros
 
-with warnings.catch_warnings():  # the module warns that McapReader + DecoderFactory is the newer way
+# the module warns that McapReader + DecoderFactory is the newer way
+with warnings.catch_warnings():
     warnings.simplefilter("ignore", DeprecationWarning)
     from mcap_ros2.reader import read_ros2_messages
 

@@ -74,7 +74,7 @@ def pinocchio_recheck(plan):
     return sampled, motion, zmp, support_margins(sampled, zmp)
 
 
-# --- the default command ----------------------------------------------------------------------------
+# --- the default command -------------------------------------------------------------------------
 def test_default_command_solves(plan) -> None:
     options = planner_for("default").config.nlp
     assert plan.reason == "ok" and plan.solver_status == "Solve_Succeeded"
@@ -137,7 +137,7 @@ def test_warm_start_gives_the_same_plan_in_fewer_iterations(plan) -> None:
     assert warm.iterations < plan.iterations
 
 
-# --- chained cycles --------------------------------------------------------------------------------
+# --- chained cycles ------------------------------------------------------------------------------
 @pytest.mark.parametrize("name", ("default", "solo12"))
 def test_chained_cycles_are_continuous(name) -> None:
     plans = chained_plans(name, 3)
@@ -193,7 +193,7 @@ def test_solo12_plans_with_its_urdf_joint_names() -> None:
     )
 
 
-# --- an infeasible command -------------------------------------------------------------------------
+# --- an infeasible command -----------------------------------------------------------------------
 REASON = re.compile(
     r"zmp: the ZMP is (?P<amount>\d+\.\d+) m short of the (?P<margin>\d+\.\d+) m margin "
     r"at t = (?P<time>\d+\.\d+) s \(step (?P<step>\d), phase (?P<phase>\d)"
@@ -340,7 +340,7 @@ def test_planner_keeps_working_after_bad_commands(plan) -> None:
     )
 
 
-# --- configuration ----------------------------------------------------------------------------------
+# --- configuration -------------------------------------------------------------------------------
 @pytest.mark.parametrize(
     "changes, field",
     [
@@ -360,7 +360,7 @@ def test_planner_config_validation(changes, field) -> None:
         Planner(PlannerConfig(**changes), robot=planner_for("default").robot)
 
 
-# --- the three sequences ---------------------------------------------------------------------------
+# --- the three sequences -------------------------------------------------------------------------
 def _smallest_triangle(feet_samples) -> float:
     """Smallest support-triangle area [m^2] over the samples with a leg in the air."""
     areas = [
@@ -416,7 +416,8 @@ def test_sequence_comparison(sequence_plans, capsys) -> None:
         print("\nsequence comparison, default robot, command", DEFAULT_COMMAND)
         for sequence, row in table.items():
             print(
-                f"  {sequence}: success={row['success']} per={row['per']:.3f} yh={row['yh'] * 1000:.1f} mm "
+                f"  {sequence}: success={row['success']} per={row['per']:.3f} "
+                f"yh={row['yh'] * 1000:.1f} mm "
                 f"margin={row['margin'] * 1000:.1f} mm smallest triangle={row['area']:.4f} m^2 "
                 f"lateral travel={row['travel'] * 1000:.0f} mm shifts={row['shifts']} "
                 f"max feasible speed={row['max_speed']}"

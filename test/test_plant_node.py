@@ -6,7 +6,6 @@ started through their installed executables on a private ROS domain; every wait 
 
 from __future__ import annotations
 
-import math
 import time
 
 import pytest

@@ -62,7 +62,8 @@ def _smoothstep(s: np.ndarray) -> np.ndarray:
 def _leg_motion(
     robot, geometries, base, feet_path: np.ndarray, time: np.ndarray
 ) -> JointTrajectoryTarget:
-    """Joint targets putting the feet on ``feet_path`` (N x 4 x 3, world) under a fixed level base."""
+    """Joint targets putting the feet on ``feet_path`` (N x 4 x 3, world) under a fixed level
+    base."""
     positions = np.empty((len(time), 12))
     for k in range(len(time)):
         for leg, geometry in enumerate(geometries):

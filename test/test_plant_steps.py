@@ -1,4 +1,5 @@
-"""PlantSimulator.steps (many steps per call, as the real-time node uses it) against step and run."""
+"""PlantSimulator.steps (many steps per call, as the real-time node uses it) against
+step and run."""
 
 from __future__ import annotations
 

@@ -123,7 +123,8 @@ HANDLERS = [
     (r"^ros2 run quad_gait_planner \w+$", check_ros2_run),
     (r"^colcon build --paths ", check_colcon_build),
     (
-        r"^(mkdir -p ~/ws/src && cd ~/ws/src && git clone|cd ~/ws && source|source install/setup.bash)",
+        r"^(mkdir -p ~/ws/src && cd ~/ws/src && git clone|cd ~/ws && source"
+        r"|source install/setup.bash)",
         check_workspace_setup,
     ),
     (r"^scripts/with_env.sh quad-gait (plan|analyze) ", run_verbatim),
@@ -161,7 +162,8 @@ def test_examples_run(example, tmp_path):
 
 
 MEASURED_MARGIN = 10
-"""The demo row's measured-margin word: # length height speed | ok per yh plan mm measured mm ..."""
+"""The demo row's measured-margin word:
+# length height speed | ok per yh plan mm measured mm ..."""
 
 
 def table_rows(text: str) -> list[list[str]]:

@@ -1,4 +1,5 @@
-"""Robot files: the default robot's numbers, Solo-12's URDF robot file, and bad input failing at load.
+"""Robot files: the default robot's numbers, Solo-12's URDF robot file, and bad input
+failing at load.
 
 Bad DH files are made by loading config/robots/default.yaml, mutating a copy and parsing it (or
 writing it to a temporary file).  The copy is a JSON round trip rather than copy.deepcopy:
@@ -352,7 +353,8 @@ def test_solo12_file(solo12_robot) -> None:
     )
     model, joints = solo12_robot.model, solo12_robot.joint_q_indices()
     np.testing.assert_array_equal(joints, np.arange(7, 19))
-    # The file's limits (front / hind triples) are the model's, written over the URDF's placeholders.
+    # The file's limits (front / hind triples) are the model's, written over the URDF's
+    # placeholders.
     np.testing.assert_array_equal(
         solo12_robot.lower_limit, [-0.9, -1.8, -2.8] * 2 + [-0.9, -1.8, 0.05] * 2
     )
@@ -403,7 +405,8 @@ def test_solo12_from_urdf_files_by_relative_path(tmp_path: Path, solo12_robot) -
 URDF_BAD_FILES = [
     pytest.param(
         [("knee: FL_KFE", "knee: FL_KNE")],
-        r"legs\.lf\.knee: no joint 'FL_KNE' in the URDF \(joints: FL_HAA, FL_HFE, FL_KFE, FR_HAA, .*HR_KFE\)$",
+        r"legs\.lf\.knee: no joint 'FL_KNE' in the URDF "
+        r"\(joints: FL_HAA, FL_HFE, FL_KFE, FR_HAA, .*HR_KFE\)$",
         id="misnamed-joint",
     ),
     pytest.param(
@@ -414,7 +417,8 @@ URDF_BAD_FILES = [
     ),
     pytest.param(
         [("foot: HR_FOOT", "foot: HR_TOE")],
-        r"legs\.rh\.foot: no frame 'HR_TOE' in the URDF \(frames: .*HR_LOWER_LEG, HR_ANKLE, HR_FOOT\)$",
+        r"legs\.rh\.foot: no frame 'HR_TOE' in the URDF "
+        r"\(frames: .*HR_LOWER_LEG, HR_ANKLE, HR_FOOT\)$",
         id="misnamed-foot",
     ),
     pytest.param(
@@ -514,6 +518,7 @@ def test_urdf_leg_order_must_be_the_planners(tmp_path: Path) -> None:
     with pytest.raises(RobotSpecError) as caught:
         load_robot(str(path))
     assert re.match(
-        r"anymal\.yaml: legs: the URDF orders the joints LF_HAA, LF_HFE, LF_KFE, LH_HAA, .* in q; ",
+        r"anymal\.yaml: legs: the URDF orders the joints "
+        r"LF_HAA, LF_HFE, LF_KFE, LH_HAA, .* in q; ",
         str(caught.value),
     ), str(caught.value)

@@ -87,7 +87,7 @@ def _random_state(robot, random_q, rng, scale: float = 1.0):
     return q, scale * rng.normal(size=robot.model.nv), scale * rng.normal(size=robot.model.nv)
 
 
-# --- zmp_function ------------------------------------------------------------------------------------
+# --- zmp_function --------------------------------------------------------------------------------
 def test_symbolic_zmp_equals_pinocchio_on_random_states(planner, zmp_of, random_q) -> None:
     robot = planner.robot
     rng = np.random.default_rng(2024)

@@ -1,4 +1,5 @@
-"""End to end: the live 3D view in headless Chromium while the planner and the plant walk the robot.
+"""End to end: the live 3D view in headless Chromium while the planner and the plant
+walk the robot.
 
 The installed planner, plant (real_time:=false) and viewer run as processes on a private ROS
 domain (node_processes, as ``ros2 run`` would start them).  Debian's chromium opens the viewer's
@@ -32,8 +33,9 @@ from PIL import Image
 CHROMIUM = os.environ.get("CHROMIUM", "/usr/bin/chromium")
 if not (os.path.isfile(CHROMIUM) and os.access(CHROMIUM, os.X_OK)):
     pytest.skip(
-        f"{CHROMIUM} is not installed (Debian package chromium; scripts/install_chromium.sh installs it "
-        "when it can, and says why not in log/chromium-install.log): the browser test cannot run",
+        f"{CHROMIUM} is not installed (Debian package chromium; scripts/install_chromium.sh "
+        "installs it when it can, and says why not in log/chromium-install.log): "
+        "the browser test cannot run",
         allow_module_level=True,
     )
 
@@ -105,7 +107,8 @@ class Browser:
             if self.process.poll() is not None or time.monotonic() > deadline:
                 self.close()
                 pytest.fail(
-                    f"chromium did not start its DevTools server within {timeout:.0f} s:\n{self.output()}"
+                    f"chromium did not start its DevTools server within {timeout:.0f} s:\n"
+                    f"{self.output()}"
                 )
             if os.path.exists(active):
                 lines = open(active).read().split()
@@ -231,7 +234,8 @@ def viewer_url(process, timeout: float) -> str:
             return match.group(1)
         if process.poll() is not None or time.monotonic() > deadline:
             pytest.fail(
-                f"the viewer did not report its address within {timeout:.0f} s:\n{stop_node(process)[-3000:]}"
+                f"the viewer did not report its address within {timeout:.0f} s:\n"
+                f"{stop_node(process)[-3000:]}"
             )
         time.sleep(0.1)
 
@@ -327,8 +331,9 @@ def test_the_browser_shows_the_robot_walking(stack, tmp_path):
         )
         assert np.sum(orange) > 2000, f"the see-through orange body is missing; see {shot}"
         print(
-            f"viewer up in {page_ready - started:.1f} s; walk shown {time.monotonic() - commanded:.1f} s "
-            f"after the command; colour pixels {counts}"
+            f"viewer up in {page_ready - started:.1f} s; "
+            f"walk shown {time.monotonic() - commanded:.1f} s after the command; "
+            f"colour pixels {counts}"
         )
     finally:
         browser.close()

@@ -699,7 +699,8 @@ def analyze_robot(
     yhs = tuple(yhs) if yhs is not None else default_yhs(cycles.limit)
     say(
         f"{robot}: command length {command.length} m, height {command.height} m, speed "
-        f"{command.speed} m/s (T = {command.step_duration:.3f} s), lateral limit {cycles.limit:.4f} m"
+        f"{command.speed} m/s (T = {command.step_duration:.3f} s), "
+        f"lateral limit {cycles.limit:.4f} m"
     )
 
     lines = []
@@ -732,7 +733,8 @@ def analyze_robot(
         nlp = nlp_check(cycles, yhs, margins, fit, scan_points, tolerance)
         say(
             f"      plan: success {nlp.success}, per {nlp.per:.4f}, yh {nlp.yh:.4f} m, "
-            f"inside {nlp.inside} ({nlp.solve_time:.1f} s){'' if nlp.success else ': ' + nlp.reason}"
+            f"inside {nlp.inside} ({nlp.solve_time:.1f} s)"
+            f"{'' if nlp.success else ': ' + nlp.reason}"
         )
 
     route_list = []

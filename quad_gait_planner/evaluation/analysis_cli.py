@@ -1,4 +1,5 @@
-"""``quad-gait analyze``: the paper's fig. 8-16 analyses for our robots, as tables, CSV, JSON and PNG.
+"""``quad-gait analyze``: the paper's fig. 8-16 analyses for our robots, as tables, CSV, JSON
+and PNG.
 
     quad-gait analyze [--robot default|solo12|both] [--out DIR] [--rate HZ] [--no-plan]
 
@@ -49,7 +50,8 @@ def print_tables(analysis: RobotAnalysis, out=None) -> None:
     c = analysis.command
     print(
         f"\n=== {analysis.robot}: length {c.length} m, height {c.height} m, speed {c.speed} m/s, "
-        f"T = {c.step_duration:.3f} s, lateral limit {analysis.limit:.4f} m, {analysis.rate:.0f} Hz",
+        f"T = {c.step_duration:.3f} s, lateral limit {analysis.limit:.4f} m, "
+        f"{analysis.rate:.0f} Hz",
         file=out,
     )
     print("eq. 20 fit  ZMP_max = (a + b / per^2) yh", file=out)
@@ -59,8 +61,8 @@ def print_tables(analysis: RobotAnalysis, out=None) -> None:
     )
     for name, fit in (("exact", analysis.fit), ("cart-table", analysis.fit_cart)):
         print(
-            f"  {name:<12} {fit.a:8.4f} {fit.b:8.4f} {fit.r2:10.6f} {fit.max_relative_error:12.4f} "
-            f"{fit.points:7d}",
+            f"  {name:<12} {fit.a:8.4f} {fit.b:8.4f} {fit.r2:10.6f} "
+            f"{fit.max_relative_error:12.4f} {fit.points:7d}",
             file=out,
         )
     print(f"  {'paper':<12} {PAPER_A:8.4f} {PAPER_B:8.4f}", file=out)
@@ -98,10 +100,10 @@ def print_tables(analysis: RobotAnalysis, out=None) -> None:
                 else ""
             )
             print(
-                f"  {per:5.2f} {100 * window.margin:6.1f} {_cm(window.min_yh)} {_cm(window.max_yh)} "
-                f"{_cm(window.max_yh_fit)} {_cm(window.upper)} {_cm(window.kinematic_yh)} "
-                f"{'yes' if window.feasible else 'empty':>8} {'yes' if window.feasible_all else 'no':>5}"
-                f"   {quoted}",
+                f"  {per:5.2f} {100 * window.margin:6.1f} {_cm(window.min_yh)} "
+                f"{_cm(window.max_yh)} {_cm(window.max_yh_fit)} {_cm(window.upper)} "
+                f"{_cm(window.kinematic_yh)} {'yes' if window.feasible else 'empty':>8} "
+                f"{'yes' if window.feasible_all else 'no':>5}   {quoted}",
                 file=out,
             )
     nlp = analysis.nlp
@@ -113,8 +115,8 @@ def print_tables(analysis: RobotAnalysis, out=None) -> None:
                 for w, ok in zip(nlp.windows, nlp.inside)
             )
             print(
-                f"NLP (from standing): per {nlp.per:.4f}, yh {100 * nlp.yh:.2f} cm, re-check margin "
-                f"{100 * nlp.recheck_margin:.2f} cm; window at its per: {inside}",
+                f"NLP (from standing): per {nlp.per:.4f}, yh {100 * nlp.yh:.2f} cm, "
+                f"re-check margin {100 * nlp.recheck_margin:.2f} cm; window at its per: {inside}",
                 file=out,
             )
         else:
@@ -426,7 +428,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def analyze_main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``quad-gait analyze``; returns the exit status (0, or 2 for bad arguments)."""
+    """Entry point of ``quad-gait analyze``; returns the exit status (0, or 2 for bad
+    arguments)."""
     args = build_parser().parse_args(argv)
     if not (math.isfinite(args.rate) and args.rate >= 20.0):
         print(

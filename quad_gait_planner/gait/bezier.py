@@ -37,7 +37,8 @@ _RANGE_SLACK = 1e-9
 
 
 def _finite_array(value: ArrayLike, name: str) -> FloatArray:
-    """Return ``value`` as a float array; raise ValueError naming ``name`` if not numeric or not finite."""
+    """Return ``value`` as a float array; raise ValueError naming ``name`` if not numeric or not
+    finite."""
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:
@@ -66,7 +67,8 @@ def _check_nonnegative_int(value: Any, name: str) -> int:
 
 
 def _clipped_range(values: ArrayLike, low: float, high: float, name: str) -> FloatArray:
-    """Return ``values`` (0-d or 1-d) clipped to [low, high]; raise if outside by more than the slack."""
+    """Return ``values`` (0-d or 1-d) clipped to [low, high]; raise if outside by more than the
+    slack."""
     array = _finite_array(values, name)
     if array.ndim > 1:
         raise ValueError(f"{name} must be a scalar or a 1-d array, got shape {array.shape}")
@@ -174,7 +176,8 @@ def quintic_control_points(
 
 def _weighted_sum(weights: FloatArray, points: Sequence[Any]) -> Any:
     """Return sum_i weights[i] * points[i] using only * and + (casadi-safe)."""
-    # Python floats, not numpy scalars: numpy scalars would try to turn a casadi symbol into an array.
+    # Python floats, not numpy scalars: numpy scalars would try to turn a casadi symbol
+    # into an array.
     total = float(weights[0]) * points[0]
     for weight, point in zip(weights[1:], points[1:]):
         total = total + float(weight) * point
@@ -278,7 +281,8 @@ class BezierCurve:
         return self.control_points.shape[1]
 
     def position(self, t: ArrayLike) -> FloatArray:
-        """Return c(t) [m]: shape (len(t), dim) for 1-d t in [0, duration] [s], shape (dim,) for scalar t."""
+        """Return c(t) [m]: shape (len(t), dim) for 1-d t in [0, duration] [s], shape (dim,) for
+        scalar t."""
         return self.derivative(t, 0)
 
     def velocity(self, t: ArrayLike) -> FloatArray:
@@ -320,7 +324,8 @@ def quintic_from_boundary(
     a1: ArrayLike,
     duration: float,
 ) -> BezierCurve:
-    """Return the quintic whose position, velocity and acceleration at t = 0 and t = duration are given.
+    """Return the quintic whose position, velocity and acceleration at t = 0 and t = duration
+    are given.
 
     Args:
         x0, x1: Positions at the start and end [m].
@@ -364,7 +369,8 @@ class PiecewiseCurve:
 
     @property
     def breakpoints(self) -> FloatArray:
-        """Segment boundary times [s], shape (len(segments) + 1,): start_time, then cumulative end times."""
+        """Segment boundary times [s], shape (len(segments) + 1,): start_time, then cumulative
+        end times."""
         durations = [segment.duration for segment in self.segments]
         return self.start_time + np.concatenate(([0.0], np.cumsum(durations)))
 
@@ -392,7 +398,8 @@ class PiecewiseCurve:
         return int(index) if index.ndim == 0 else index
 
     def position(self, t: ArrayLike) -> FloatArray:
-        """Return the position [m]: shape (len(t), dim) for 1-d t [s], shape (dim,) for scalar t."""
+        """Return the position [m]: shape (len(t), dim) for 1-d t [s], shape (dim,) for
+        scalar t."""
         return self.derivative(t, 0)
 
     def velocity(self, t: ArrayLike) -> FloatArray:
@@ -426,10 +433,12 @@ def piecewise_quintic(
     velocities: ArrayLike,
     accelerations: ArrayLike,
 ) -> PiecewiseCurve:
-    """Return quintic segments through consecutive knots; the result is C2 at every knot by construction.
+    """Return quintic segments through consecutive knots; the result is C2 at every knot by
+    construction.
 
     Args:
-        times: Knot times [s], shape (k,), k >= 2, strictly increasing. The curve starts at times[0].
+        times: Knot times [s], shape (k,), k >= 2, strictly increasing. The curve starts at
+            times[0].
         positions: Knot positions [m], shape (k, dim) or (k,) (dim 1).
         velocities: Knot velocities [m/s], same shape as positions.
         accelerations: Knot accelerations [m/s^2], same shape as positions.
@@ -456,7 +465,8 @@ def piecewise_quintic(
             )
         if knots and array.shape != knots[0].shape:
             raise ValueError(
-                f"{name} has shape {np.shape(values)} but positions has shape {np.shape(positions)}"
+                f"{name} has shape {np.shape(values)} but positions has shape "
+                f"{np.shape(positions)}"
             )
         knots.append(array)
     x, v, a = knots

@@ -124,9 +124,9 @@ class Segment:
     body_x, body_y: quintic control points (6 each); body_z [m]: constant height; swing_leg:
     index into LEG_NAMES or None (phase 1); swing_x, swing_z: control points of the swing foot,
     swing_y [m] constant; feet: the stance foot positions (4 x 3, the swing leg's entry is its
-    lift-off point; nested lists); step, phase: 0-based step index in the cycle and 1-based phase number;
-    start [s] and duration [s] relative to the cycle start; body_u0, body_du: this phase's part of
-    the body's x curve (phases 2 and 3 share one body segment).
+    lift-off point; nested lists); step, phase: 0-based step index in the cycle and 1-based phase
+    number; start [s] and duration [s] relative to the cycle start; body_u0, body_du: this phase's
+    part of the body's x curve (phases 2 and 3 share one body segment).
     """
 
     step: int

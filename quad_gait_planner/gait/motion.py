@@ -40,7 +40,8 @@ def whole_body_motion(
     foot_velocity: np.ndarray,
     foot_acceleration: np.ndarray,
 ) -> WholeBodyMotion:
-    """Joint motion of a level body at base_* (N x 3 [m, m/s, m/s^2]) with feet at foot_* (N x 4 x 3).
+    """Joint motion of a level body at base_* (N x 3 [m, m/s, m/s^2]) with feet at foot_*
+    (N x 4 x 3).
 
     Raises UnreachableError naming the leg and the time when a foot is out of reach.
     """

@@ -29,7 +29,8 @@ _CONVEXITY_TOLERANCE = 1e-12
 
 
 def _finite_points(value: ArrayLike, name: str) -> FloatArray:
-    """Return ``value`` as a finite float array of shape (n, 2), n >= 1; else raise ValueError naming it."""
+    """Return ``value`` as a finite float array of shape (n, 2), n >= 1; else raise ValueError
+    naming it."""
     try:
         array = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as error:
@@ -49,7 +50,8 @@ def _cross(origin: tuple, a: tuple, b: tuple) -> float:
 
 
 def _half_hull(points: list[tuple]) -> list[tuple]:
-    """Return one monotone chain of the hull, keeping only strict left turns (collinear points dropped)."""
+    """Return one monotone chain of the hull, keeping only strict left turns (collinear points
+    dropped)."""
     chain: list[tuple] = []
     for point in points:
         while len(chain) >= 2 and _cross(chain[-2], chain[-1], point) <= _COLLINEAR_TOLERANCE:
@@ -59,7 +61,8 @@ def _half_hull(points: list[tuple]) -> list[tuple]:
 
 
 def _distance_to_edges(points: FloatArray, starts: FloatArray, ends: FloatArray) -> FloatArray:
-    """Return the Euclidean distance [m] from each of m points to the nearest of k segments, shape (m,)."""
+    """Return the Euclidean distance [m] from each of m points to the nearest of k segments,
+    shape (m,)."""
     edges = ends - starts  # (k, 2)
     lengths_sq = np.sum(edges**2, axis=1)
     # A zero-length edge (single-vertex polygon) is a point: divide by 1 instead, which projects
@@ -105,8 +108,8 @@ class SupportPolygon:
                 convex = bool(np.min(vertices @ normals.T - offsets) >= -_CONVEXITY_TOLERANCE)
             if not convex:
                 raise ValueError(
-                    "vertices must be a convex polygon in counter-clockwise order without collinear "
-                    "vertices; use SupportPolygon.from_points for arbitrary points"
+                    "vertices must be a convex polygon in counter-clockwise order without "
+                    "collinear vertices; use SupportPolygon.from_points for arbitrary points"
                 )
         vertices.flags.writeable = False
         object.__setattr__(self, "vertices", vertices)
@@ -168,7 +171,8 @@ class SupportPolygon:
 
     @property
     def centroid(self) -> FloatArray:
-        """Area centroid (x, y) [m], shape (2,); the midpoint of a segment, the point itself for a point."""
+        """Area centroid (x, y) [m], shape (2,); the midpoint of a segment, the point itself for
+        a point."""
         if self.vertices.shape[0] < 3:
             return self.vertices.mean(axis=0)
         # Shift to the first vertex so that large world coordinates do not cost precision.
@@ -202,7 +206,8 @@ class SupportPolygon:
         return self._halfplanes
 
     def signed_distance(self, point_or_points: ArrayLike) -> float | FloatArray:
-        """Return the signed distance [m] from ground point(s) (x, y) [m], world frame, to the polygon.
+        """Return the signed distance [m] from ground point(s) (x, y) [m], world frame, to the
+        polygon.
 
         Positive inside (distance to the nearest edge), 0 on the boundary,
         negative outside (minus the Euclidean distance to the polygon, so near a
@@ -219,9 +224,9 @@ class SupportPolygon:
         following = np.roll(self.vertices, -1, axis=0)
         if self.vertices.shape[0] >= 3:
             normals, offsets = self.edge_halfplanes()
-            # Inside a convex polygon the nearest boundary point is a perpendicular foot on an edge,
-            # so the smallest half-plane distance is the exact distance there; only the points
-            # outside need the distance to the edges.
+            # Inside a convex polygon the nearest boundary point is a perpendicular foot on an
+            # edge, so the smallest half-plane distance is the exact distance there; only the
+            # points outside need the distance to the edges.
             result = np.min(points @ normals.T - offsets, axis=1)
             outside = result < 0.0
             if outside.any():
@@ -233,7 +238,8 @@ class SupportPolygon:
     def contains(
         self, point_or_points: ArrayLike, tolerance: float = 1e-12
     ) -> bool | NDArray[np.bool_]:
-        """Return whether ground point(s) (x, y) [m] lie in the closed polygon, within ``tolerance`` [m] >= 0.
+        """Return whether ground point(s) (x, y) [m] lie in the closed polygon, within
+        ``tolerance`` [m] >= 0.
 
         The default tolerance absorbs round-off for points on an edge. A bool for
         one point of shape (2,), a bool array of shape (m,) for points of shape (m, 2).
@@ -250,7 +256,8 @@ def _cached_hull(cls: type, count: int, points: bytes) -> SupportPolygon:
 
 
 def _edge_halfplanes(vertices: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Return (unit inward normals (r, 2), offsets (r,) [m]) of half-planes that intersect to the polygon."""
+    """Return (unit inward normals (r, 2), offsets (r,) [m]) of half-planes that intersect to
+    the polygon."""
     k = vertices.shape[0]
     if k == 1:
         normals = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])

@@ -42,7 +42,8 @@ NUMPY_OPS = SimpleNamespace(
 """Math functions used by the generic IK expression, numpy flavour (casadi has the same names)."""
 
 ACOS_GUARD = 1e-12
-"""How far inside [-1, 1] the knee's cos(gamma) is clamped (a fully stretched leg is 1e-6 rad off)."""
+"""How far inside [-1, 1] the knee's cos(gamma) is clamped (a fully stretched leg is
+1e-6 rad off)."""
 
 
 @dataclass(frozen=True)

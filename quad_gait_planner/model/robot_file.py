@@ -82,7 +82,8 @@ _KINDS = ("dh", "urdf")
 
 
 def _find_config_dir(module_file: Path = Path(__file__)) -> Path:
-    """The config folder: the source tree's (develop install), else the installed package's share."""
+    """The config folder: the source tree's (develop install), else the installed package's
+    share."""
     source = module_file.resolve().parents[2] / "config"
     if (source / "robots").is_dir():
         return source
@@ -286,7 +287,8 @@ def _link(raw: Any, where: str) -> LinkInertia:
     eigenvalues = np.linalg.eigvalsh(inertia)
     if eigenvalues.min() <= 0.0:
         raise RobotSpecError(
-            f"{where}.inertia: must be positive definite, smallest eigenvalue {eigenvalues.min():.3g}"
+            f"{where}.inertia: must be positive definite, smallest eigenvalue "
+            f"{eigenvalues.min():.3g}"
         )
     # A physical inertia also obeys the triangle inequality of its principal moments.
     if eigenvalues[0] + eigenvalues[1] < eigenvalues[2] * (1.0 - 1e-9):

@@ -128,5 +128,6 @@ def build_robot(spec: RobotSpec) -> RobotModel:
 
 
 def load_robot(name_or_path: str) -> RobotModel:
-    """Load a shipped robot by name (ROBOT_NAMES: "default", "solo12", ...) or a robot file by path."""
+    """Load a shipped robot by name (ROBOT_NAMES: "default", "solo12", ...) or a robot file by
+    path."""
     return build_robot(load_robot_file(robot_file_path(str(name_or_path))))

@@ -22,22 +22,25 @@ def print_summary(robot: RobotModel) -> None:
     model = robot.model
     body_mass = model.inertias[model.getJointId("root_joint")].mass
     print(
-        f"robot {robot.name}: nq = {model.nq}, nv = {model.nv}, total mass {robot.total_mass:.3f} kg, "
-        f"body {body_mass:.3f} kg, standing COM height {robot.standing_com_height():.4f} m"
+        f"robot {robot.name}: nq = {model.nq}, nv = {model.nv}, "
+        f"total mass {robot.total_mass:.3f} kg, body {body_mass:.3f} kg, "
+        f"standing COM height {robot.standing_com_height():.4f} m"
     )
     print(
-        f"  {'joint':<8} {'lower':>7} {'upper':>7} {'stand':>7} {'effort':>7} {'vel':>6}   [rad, N m, rad/s]"
+        f"  {'joint':<8} {'lower':>7} {'upper':>7} {'stand':>7} {'effort':>7} {'vel':>6}   "
+        "[rad, N m, rad/s]"
     )
     standing = robot.q_standing[robot.joint_q_indices()]
     for i, name in enumerate(robot.joint_names):
         print(
-            f"  {name:<8} {robot.lower_limit[i]:>7.3f} {robot.upper_limit[i]:>7.3f} {standing[i]:>7.3f} "
-            f"{robot.effort_limit[i]:>7.1f} {robot.velocity_limit[i]:>6.1f}"
+            f"  {name:<8} {robot.lower_limit[i]:>7.3f} {robot.upper_limit[i]:>7.3f} "
+            f"{standing[i]:>7.3f} {robot.effort_limit[i]:>7.1f} {robot.velocity_limit[i]:>6.1f}"
         )
     hips, feet = standing_points(robot)
     print(f"  {'leg':<4} {'hip x y z [m]':>26}   {'foot x y z [m]':>26}")
     for leg, hip, foot in zip(robot.leg_names, hips, feet):
         print(
-            f"  {leg:<4} {hip[0]:8.4f} {hip[1]:8.4f} {hip[2]:8.4f}   {foot[0]:8.4f} {foot[1]:8.4f} {foot[2]:8.4f}"
+            f"  {leg:<4} {hip[0]:8.4f} {hip[1]:8.4f} {hip[2]:8.4f}   "
+            f"{foot[0]:8.4f} {foot[1]:8.4f} {foot[2]:8.4f}"
         )
     print()

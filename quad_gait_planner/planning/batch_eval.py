@@ -84,7 +84,8 @@ class BatchFunction:
     def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
         if len(inputs) != self.function.n_in():
             raise ValueError(
-                f"{self.function.name()}: expected {self.function.n_in()} inputs, got {len(inputs)}"
+                f"{self.function.name()}: expected {self.function.n_in()} inputs, "
+                f"got {len(inputs)}"
             )
         count = np.shape(inputs[0])[1]
         for k, value in enumerate(inputs):

@@ -20,7 +20,8 @@ A constraint family is one `ConstraintFamily` record (`quad_gait_planner/plannin
    `reason` (a format string of `{row}`, `{amount}`, `{unit}`) and `row_labels(robot)`.
 4. Plan with it: `PlannerConfig(nlp=NlpOptions(families=FAMILIES + (family,)))`, or ship it in
    `FAMILIES`; `families_named("zmp", "reach", ...)` selects families by name.  The changed model
-   compiles once (cached by content hash); `test/test_constraint_registry.py` adds two toy families.
+   compiles once (cached by content hash); `test/test_constraint_registry.py` adds two toy
+   families.
 """
 
 from __future__ import annotations
@@ -58,13 +59,14 @@ def polygon_halfplanes(feet: np.ndarray, stance: tuple[int, ...]) -> np.ndarray:
 
 
 def stack_rows(*parts: Any) -> Any:
-    """Row blocks one under the other: numpy arrays by ``np.vstack``, CasADi ones by ``vertcat``."""
+    """Row blocks one under the other: numpy arrays by ``np.vstack``, CasADi ones by
+    ``vertcat``."""
     if all(isinstance(part, np.ndarray) for part in parts):
         return np.vstack(parts)
     return ca.vertcat(*parts)
 
 
-# --- aggregations: how the NLP holds a family's rows ----------------------------------------------
+# --- aggregations: how the NLP holds a family's rows ---------------------------------------------
 @dataclass(frozen=True)
 class ExchangeRows:
     """Every row exact: the NLP holds a few (sample, row) pairs, the exchange method's slots, and
@@ -318,7 +320,8 @@ def check_families(families: Sequence[ConstraintFamily]) -> None:
             or family.rows_per_sample < 1
         ):
             raise ValueError(
-                f"{where}: rows_per_sample must be a positive integer, got {family.rows_per_sample!r}"
+                f"{where}: rows_per_sample must be a positive integer, "
+                f"got {family.rows_per_sample!r}"
             )
         if not family.violation_unit > 0.0:
             raise ValueError(

@@ -83,11 +83,11 @@ def _first_distinct(
 class ExchangeSets:
     """The ZMP and kinematic slots of one NLP's layouts.
 
-    zmp_name: the ZMP family's name; zmp_slots: (sample, edge) pairs per phase; slot_neighbours: samples on each side of a
-    phase's lowest margin minimum that get a slot too; kinematic_slots: samples per phase (at
-    most the shortest phase's); kinematic_families: the ``SoftMinimum`` families, in the NLP's
-    order of their rows.  Slack rows come as the NLP's check gives them: per family, sample by
-    sample, the family's rows_per_sample rows each.
+    zmp_name: the ZMP family's name; zmp_slots: (sample, edge) pairs per phase; slot_neighbours:
+    samples on each side of a phase's lowest margin minimum that get a slot too; kinematic_slots:
+    samples per phase (at most the shortest phase's); kinematic_families: the ``SoftMinimum``
+    families, in the NLP's order of their rows.  Slack rows come as the NLP's check gives them: per
+    family, sample by sample, the family's rows_per_sample rows each.
     """
 
     def __init__(

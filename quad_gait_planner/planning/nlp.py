@@ -12,8 +12,8 @@ Objective
 Constraints, at every constraint sample (>= the configured rate, in every phase): the families
     of ``NlpOptions.families`` (``constraints.FAMILIES`` by default), each a ``ConstraintFamily``:
     zmp: n_e . zmp - o_e >= s for every edge e of the current support polygon (exact multibody
-        ZMP of ``symbolic_model``), and s >= margin (a bound in speed mode; checked on the result in
-        plan mode, so that an infeasible command gets its best margin and the shortfall);
+        ZMP of ``symbolic_model``), and s >= margin (a bound in speed mode; checked on the result
+        in plan mode, so that an infeasible command gets its best margin and the shortfall);
     the kinematic families (joint limits, reach, knee clearance, ...): their slack rows >= 0.
 The ZMP constraint is semi-infinite (every instant of the cycle), and it is solved as one: by an
 exchange method.  The NLP holds ``zmp_slots`` ZMP rows per phase, each a sample instant and a
@@ -244,7 +244,8 @@ class GaitNlp:
     def _keypoint_matrix(segments, layout) -> ca.SX:
         """45 x len(layout): body p, v, a then feet p, v, a at every sample, as SX."""
         # Each segment's key points are built once at a symbolic fraction u and substituted per
-        # sample in C++: building them in Python at every sample costs a Python call per SX operation.
+        # sample in C++: building them in Python at every sample costs a Python call per
+        # SX operation.
         u = ca.SX.sym("u")
         at_u: dict[int, ca.SX] = {}
         columns = []

@@ -126,7 +126,8 @@ class DenseCycle:
     quantities: dict[str, np.ndarray]
 
     def motion(self, robot: RobotModel, rows: Any = slice(None)) -> WholeBodyMotion:
-        """The whole-body motion (floating base at the body key point, level) at samples ``rows``."""
+        """The whole-body motion (floating base at the body key point, level) at samples
+        ``rows``."""
         samples, model = self.samples, robot.model
         count = len(samples.time[rows])
         q = np.tile(pin.neutral(model), (count, 1))
@@ -155,7 +156,8 @@ class Planner:
     def __init__(self, config: PlannerConfig = PlannerConfig(), robot: RobotModel | None = None):
         if config.sequence not in SEQUENCES:
             raise ValueError(
-                f"sequence: unknown sequence {config.sequence!r}; expected one of {list(SEQUENCES)}"
+                f"sequence: unknown sequence {config.sequence!r}; "
+                f"expected one of {list(SEQUENCES)}"
             )
         for name in (
             "output_rate",
@@ -172,7 +174,8 @@ class Planner:
                 raise ValueError(f"{name}: must be a positive finite number, got {value!r}")
         if config.trajectory_points not in TRAJECTORY_POINTS:
             raise ValueError(
-                f"trajectory_points: expected one of {TRAJECTORY_POINTS}, got {config.trajectory_points!r}"
+                f"trajectory_points: expected one of {TRAJECTORY_POINTS}, "
+                f"got {config.trajectory_points!r}"
             )
         tolerance = config.trajectory_tolerance
         if not (
@@ -270,8 +273,8 @@ class Planner:
         low, high = config.min_step_duration, config.max_step_duration
         if not low <= command.step_duration <= high:
             raise CommandError(
-                f"speed: {speed} m/s gives a step of {command.step_duration:.4g} s at length {length} m; "
-                f"the step must last {low}-{high} s, so speed must be within "
+                f"speed: {speed} m/s gives a step of {command.step_duration:.4g} s at length "
+                f"{length} m; the step must last {low}-{high} s, so speed must be within "
                 f"{length / (4 * high):.4f}-{length / (4 * low):.4f} m/s"
             )
         if not self._reachable(command, state):
@@ -468,14 +471,16 @@ class Planner:
             result = nlp.solve(command, state, margin, warm_start, extra_margins=extra)
             total_time += result.solve_time
             total_iterations += result.iterations
-            # The solver may stop short (iteration limit, a stalled line search) at a point that meets
-            # every sampled constraint; the dense re-check below then decides, as for any solve.
+            # The solver may stop short (iteration limit, a stalled line search) at a point that
+            # meets every sampled constraint; the dense re-check below then decides, as for
+            # any solve.
             if nlp.worst_violation(result, margin) is not None:
                 reason = self._describe(nlp, result, margin, command, state)
                 speed, fastest = self._max_feasible_speed(command, state, margin)
                 if speed is not None and speed >= command.speed * (1 - 1e-6) and attempt == 0:
-                    # The commanded speed itself is feasible: the plan solve stalled (the solver can,
-                    # from a poor start). Solve again from the feasible point the search found.
+                    # The commanded speed itself is feasible: the plan solve stalled (the solver
+                    # can, from a poor start). Solve again from the feasible point
+                    # the search found.
                     result = nlp.solve(
                         command,
                         state,
@@ -488,7 +493,8 @@ class Planner:
                     total_iterations += result.iterations
                 if nlp.worst_violation(result, margin) is not None:
                     suffix = (
-                        f"; the largest feasible speed at this length and height is {speed:.4f} m/s"
+                        f"; the largest feasible speed at this length and height is "
+                        f"{speed:.4f} m/s"
                         if speed is not None
                         else "; no speed down to a third of this one is feasible"
                     )

@@ -174,7 +174,8 @@ def zmp_function(robot: RobotModel) -> ca.Function:
 
 
 def _leg_ik_derivatives(geometry: LegGeometry) -> ca.Function:
-    """(p, p', p'') of the foot relative to the body -> the IK angles and their time derivatives."""
+    """(p, p', p'') of the foot relative to the body -> the IK angles and their time
+    derivatives."""
     p, dp, ddp = ca.SX.sym("p", 3), ca.SX.sym("dp", 3), ca.SX.sym("ddp", 3)
     angles = ca.vertcat(*leg_ik_expression(geometry, p, ca))
     rate = ca.jtimes(angles, p, dp)

@@ -335,9 +335,9 @@ def _checked_columns(points, names: list[str]) -> tuple:
                 expected = optional_given.setdefault(field, given)
                 if given not in (0, width) or given != expected:
                     raise ValueError(
-                        f"points[{k}].{field}: expected {expected if given != expected else width} "
-                        f"values (give {width}, one per joint, for every point or none), "
-                        f"got {given}"
+                        f"points[{k}].{field}: expected "
+                        f"{expected if given != expected else width} values (give {width}, "
+                        f"one per joint, for every point or none), got {given}"
                     )
                 if given == 0:
                     continue

@@ -186,8 +186,8 @@ def run(
     print_summary(robot)
     domain = os.getpid() % 150 + 30
     print(
-        f"\nstarting planner and plant (robot {robot_name}, ROS domain {domain}; the first start on "
-        "a machine compiles the symbolic model to C, about a minute)",
+        f"\nstarting planner and plant (robot {robot_name}, ROS domain {domain}; "
+        "the first start on a machine compiles the symbolic model to C, about a minute)",
         flush=True,
     )
     real_time = "true" if view_port is not None else "false"
@@ -200,7 +200,8 @@ def run(
             start_node("viewer", domain, "-p", f"robot:={robot_name}", "-p", f"port:={view_port}")
         )
         print(
-            f"live 3D view: open {_viewer_address(processes[-1])} in a browser (the plant runs in real time)",
+            f"live 3D view: open {_viewer_address(processes[-1])} in a browser "
+            "(the plant runs in real time)",
             flush=True,
         )
     client = DemoClient(domain)
@@ -216,8 +217,9 @@ def run(
             processes,
         )
         header = (
-            f"{'#':>2} {'length':>7} {'height':>7} {'speed':>6} | {'ok':>3} {'per':>6} {'yh [m]':>7} "
-            f"{'plan margin':>11} {'meas. margin':>12} {'walked [m]':>10} {'tip':>3} {'slip':>4} {'fall':>4}"
+            f"{'#':>2} {'length':>7} {'height':>7} {'speed':>6} | {'ok':>3} {'per':>6} "
+            f"{'yh [m]':>7} {'plan margin':>11} {'meas. margin':>12} {'walked [m]':>10} "
+            f"{'tip':>3} {'slip':>4} {'fall':>4}"
         )
         print("\n" + header + "\n" + "-" * len(header), flush=True)
         executed = []
@@ -260,9 +262,9 @@ def run(
             bad = done.tips + done.slips + done.falls > 0 or done.state != "done"
             failures += int(bad)
             print(
-                row
-                + f"{'yes':>3} {plan.per:>6.3f} {plan.yh:>7.4f} {plan.min_zmp_margin * 1000:>8.1f} mm "
-                f"{done.min_cop_margin * 1000:>9.1f} mm {done.distance:>10.4f} {done.tips:>3} {done.slips:>4} "
+                row + f"{'yes':>3} {plan.per:>6.3f} {plan.yh:>7.4f} "
+                f"{plan.min_zmp_margin * 1000:>8.1f} mm {done.min_cop_margin * 1000:>9.1f} mm "
+                f"{done.distance:>10.4f} {done.tips:>3} {done.slips:>4} "
                 f"{done.falls:>4}" + (f"  [{done.state}: {done.reason}]" if bad else ""),
                 flush=True,
             )
@@ -272,7 +274,8 @@ def run(
             client.executor.spin_once(timeout_sec=0.05)
         recorder.close()
         print(
-            f"recorded {recorder.count} messages of {len(DEMO_TOPICS)} topics to {recorder.path.resolve()}"
+            f"recorded {recorder.count} messages of {len(DEMO_TOPICS)} topics to "
+            f"{recorder.path.resolve()}"
         )
         for path in _plot(executed, client.contacts, client.odometry, out, robot_name):
             print(f"wrote {path}")

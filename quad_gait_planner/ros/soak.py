@@ -262,5 +262,6 @@ def progress_line(result: SoakResult, done: int, count: int, elapsed: float) -> 
     )
     return (
         f"{done:>5}/{count} {elapsed:7.0f} s | recent {latency} | RSS planner "
-        f"{result.rss['planner'][-1]:6.1f} MB plant {result.rss['plant'][-1]:6.1f} MB | lost {result.lost}"
+        f"{result.rss['planner'][-1]:6.1f} MB plant {result.rss['plant'][-1]:6.1f} MB "
+        f"| lost {result.lost}"
     )

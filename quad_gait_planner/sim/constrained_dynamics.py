@@ -160,7 +160,8 @@ class ConstrainedDynamics:
         tau = self._tau if base_force is None else np.zeros(model.nv)  # (its base rows stay zero)
         tau[6:] = joint_torque
         if base_force is not None:
-            # The free-flyer's linear velocity is in the base frame: f (world) does work (R^T f) . dv_lin.
+            # The free-flyer's linear velocity is in the base frame: f (world) does work
+            # (R^T f) . dv_lin.
             tau[:3] = pin.XYZQUATToSE3(q[:7]).rotation.T @ base_force
         while True:
             if self._armature is not armature:  # setting it copies 18 numbers into the model

@@ -207,9 +207,9 @@ class Execution:
             else:
                 note = (
                     f"its gait_plan does not match ({len(plan.time)} samples over "
-                    f"[{plan.time[0]:.3f}, {plan.time[-1]:.3f}] s against {len(target.time)} points over "
-                    f"[{target.time[0]:.3f}, {target.time[-1]:.3f}] s): no contact schedule, tips "
-                    "not checked"
+                    f"[{plan.time[0]:.3f}, {plan.time[-1]:.3f}] s against {len(target.time)} "
+                    f"points over [{target.time[0]:.3f}, {target.time[-1]:.3f}] s): "
+                    "no contact schedule, tips not checked"
                 )
                 plan = None
         if plan is not None:

@@ -71,7 +71,8 @@ class RawStep(NamedTuple):
     solved_legs: int
     """The contact legs the dynamics were solved with, as a bitmask (bit i: leg i)."""
     solved_forces: list[float]
-    """[N] their constraint forces (world axes, ground on robot), 3 per leg in ascending leg order."""
+    """[N] their constraint forces (world axes, ground on robot), 3 per leg in ascending leg
+    order."""
     foot_positions: list[list[float]]
     """[m] (4 x 3, world) the feet at ``time``."""
     events_before_slips: list[PlantEvent]
@@ -215,7 +216,8 @@ class PlantSimulator:
 
     def _foot_positions(self, q: np.ndarray) -> list[list[float]]:
         """The feet's positions [m] (4 x 3 lists, world) at q."""
-        # Only the feet's placements (framesForwardKinematics would place every frame of the model).
+        # Only the feet's placements (framesForwardKinematics would place every frame of the
+        # model).
         model, data = self.model, self._data
         pin.forwardKinematics(model, data, q)
         return [

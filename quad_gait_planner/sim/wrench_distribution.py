@@ -65,12 +65,12 @@ def support_weights(
         k = max(range(4), key=dets.__getitem__)
         if dets[k] < 1e-12:
             return [0.25] * 4
-        i, j, l = triangles[k]
+        i, j, h = triangles[k]
         base = [0.0] * 4
-        base[i], base[j], base[l] = _barycentric(points[i], points[j], points[l], target)
+        base[i], base[j], base[h] = _barycentric(points[i], points[j], points[h], target)
         direction = [0.0] * 4
-        direction[i], direction[j], direction[l] = _barycentric(
-            points[i], points[j], points[l], points[k]
+        direction[i], direction[j], direction[h] = _barycentric(
+            points[i], points[j], points[h], points[k]
         )
         direction[k] = -1.0
         # min over i of w_i(s) is concave and piecewise linear: its maximum is at a crossing

@@ -91,7 +91,8 @@ class Trail:
         return self._points.copy()
 
     def extend(self, points: np.ndarray) -> None:
-        """Append points (K x 3, or K x 2 on the ground, z = 0) [m]; non-finite rows are skipped."""
+        """Append points (K x 3, or K x 2 on the ground, z = 0) [m]; non-finite rows are
+        skipped."""
         points = np.asarray(points, dtype=float)
         if points.ndim != 2 or points.shape[1] not in (2, 3):
             raise ValueError(f"points: expected K x 2 or K x 3, got shape {points.shape}")
@@ -383,7 +384,8 @@ class LiveView:
         return (
             f"**robot** {self.robot.name} at t = {stamp}  \n"
             f"base x = {x:.3f} m, y = {y:.3f} m, z = {z:.3f} m  \n"
-            f"feet in contact: {' '.join(down) or 'none'}; in the air: {' '.join(up) or 'none'}  \n"
+            f"feet in contact: {' '.join(down) or 'none'}; "
+            f"in the air: {' '.join(up) or 'none'}  \n"
             f"measured ZMP: {zmp}  \n"
             f"points: {counts}"
         )

@@ -2,7 +2,8 @@
 
 Topics (relative, so remappable):
     step_command      quad_gait_msgs/StepCommand   in
-    joint_trajectory  trajectory_msgs/JointTrajectory   out, one per feasible command (trajectory_points)
+    joint_trajectory  trajectory_msgs/JointTrajectory   out, one per feasible command
+                      (trajectory_points)
     gait_plan         quad_gait_msgs/GaitPlan      out, exactly one per command
     zmp_markers       visualization_msgs/MarkerArray   out: ZMP route, support polygons, COM path
     planned_path      nav_msgs/Path                out: the planned base path
@@ -84,8 +85,8 @@ PARAMETERS = (
         "trajectory_points",
         "adaptive",
         "joint_trajectory points: 'adaptive' (as few re-check samples "
-        "as keep the quintic through them within {:g} rad, {:g} rad/s and {:g} rad/s^2 of the planned "
-        "motion, at most {:g} s apart) or 'uniform' (one per output_rate sample)".format(
+        "as keep the quintic through them within {:g} rad, {:g} rad/s and {:g} rad/s^2 of the "
+        "planned motion, at most {:g} s apart) or 'uniform' (one per output_rate sample)".format(
             *PlannerConfig().trajectory_tolerance, PlannerConfig().trajectory_spacing
         ),
         choices=TRAJECTORY_POINTS,
@@ -224,9 +225,9 @@ class PlannerNode(Node):
             self.state, self.last_plan = plan.end_state, plan
             self.warm_starts.remember(plan.command, plan.warm_start, relative)
             self.get_logger().info(
-                f"planned length {command.length} m, height {command.height} m, speed {command.speed} m/s: "
-                f"per {plan.per:.3f}, yh {plan.yh:.4f} m, margin {plan.recheck_margin * 1000:.1f} mm, "
-                f"{plan.solve_time * 1000:.0f} ms"
+                f"planned length {command.length} m, height {command.height} m, "
+                f"speed {command.speed} m/s: per {plan.per:.3f}, yh {plan.yh:.4f} m, "
+                f"margin {plan.recheck_margin * 1000:.1f} mm, {plan.solve_time * 1000:.0f} ms"
             )
         else:
             self.get_logger().warning(f"command rejected: {plan.reason}")

@@ -1,21 +1,24 @@
-"""The ``plant`` node: joint trajectories in; the simulated robot's motion, contacts and events out.
+"""The ``plant`` node: joint trajectories in; the simulated robot's motion, contacts and
+events out.
 
 Topics (relative, so remappable):
     joint_trajectory      trajectory_msgs/JointTrajectory   in: what to execute
-    gait_plan             quad_gait_msgs/GaitPlan           in: the contact schedule (and base motion)
-                          of the trajectory whose header.stamp is the plan's execution_start
+    gait_plan             quad_gait_msgs/GaitPlan           in: the contact schedule (and base
+                          motion) of the trajectory whose header.stamp is the plan's
+                          execution_start
     joint_states          sensor_msgs/JointState            out, publish_rate per simulated second
     odom                  nav_msgs/Odometry                 out, the base (frame_id -> base_frame)
     contact_state         quad_gait_msgs/ContactState       out: contacts, forces, CoP, its margin
     measured_zmp          geometry_msgs/PointStamped        out: the CoP (when a foot carries load)
-    measured_zmp_markers  visualization_msgs/MarkerArray    out, marker_rate: the measured CoP route
-                          (line strips, one piece per message, ids counting up) and the
+    measured_zmp_markers  visualization_msgs/MarkerArray    out, marker_rate: the measured CoP
+                          route (line strips, one piece per message, ids counting up) and the
                           current contact polygon
-    plant_status          quad_gait_msgs/PlantStatus        out: "executing" at a trajectory's start,
-                          one per tip, slip or fall as it happens, one "done" summary per executed
-                          trajectory, "rejected" answers, "idle" when the queue has run empty
-    clock                 rosgraph_msgs/Clock               out when real_time is false (resolves to
-                          /clock in the root namespace)
+    plant_status          quad_gait_msgs/PlantStatus        out: "executing" at a trajectory's
+                          start, one per tip, slip or fall as it happens, one "done" summary
+                          per executed trajectory, "rejected" answers, "idle" when the queue
+                          has run empty
+    clock                 rosgraph_msgs/Clock               out when real_time is false
+                          (resolves to /clock in the root namespace)
 
 With the parameter mcap_path set, the node records the topics it publishes into that MCAP file
 (closed when the node stops).
@@ -188,7 +191,8 @@ class PlantNode(Node):
         self.publish_every = max(1, int(round(1.0 / (p["publish_rate"] * dt))))
         self.marker_every = max(1, int(round(1.0 / (p["marker_rate"] * dt))))
         self.joint_q, self.joint_v = self.robot.joint_q_indices(), self.robot.joint_v_indices()
-        # Simulated time is origin + step * dt: real time follows the node clock, fast time starts at 0.
+        # Simulated time is origin + step * dt: real time follows the node clock, fast time
+        # starts at 0.
         self.origin = self.now() if p["real_time"] else 0.0
         self.step = 0
         self.queue: deque = deque()
@@ -495,7 +499,8 @@ class PlantNode(Node):
             )
         )
         self.get_logger().info(
-            f"done: {duration:.3f} s in {wall:.3f} s ({duration / max(wall, 1e-9):.1f}x real time), walked "
+            f"done: {duration:.3f} s in {wall:.3f} s "
+            f"({duration / max(wall, 1e-9):.1f}x real time), walked "
             f"{summary['distance']:.4f} m, {summary['tips']} tips, {summary['slips']} slips, "
             f"{summary['falls']} falls, min CoP margin {summary['min_cop_margin'] * 1000:.1f} mm"
         )

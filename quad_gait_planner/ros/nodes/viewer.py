@@ -1,4 +1,5 @@
-"""The ``viewer`` node: a live 3D view in the browser (viser) of what the planner and plant publish.
+"""The ``viewer`` node: a live 3D view in the browser (viser) of what the planner and
+plant publish.
 
 Topics (relative, so remappable), all in:
     joint_states   sensor_msgs/JointState       the plant's joint angles (matched by joint name)
@@ -149,7 +150,8 @@ class ViewerNode(Node):
         self.create_subscription(GaitPlanMsg, "gait_plan", self.on_gait_plan, reliable)
         self.create_timer(1.0 / p["update_rate"], self.on_timer)
         self.ticks, self.route_every = 0, max(1, round(p["update_rate"] / p["route_rate"]))
-        # test_viewer_browser.py and ros/demo.py (--view) read the address from this line: keep its form.
+        # test_viewer_browser.py and ros/demo.py (--view) read the address from this line:
+        # keep its form.
         self.get_logger().info(
             f"live view of robot {self.robot.name} at "
             f"http://{self.server.get_host()}:{self.server.get_port()}/"
