@@ -12,15 +12,11 @@ import math
 import numpy as np
 import pytest
 
-from quad_gait_planner.evaluation.analysis import (
-    DEFAULT_COMMANDS,
-    CycleCache,
-    analysis_record,
-    analyze_per,
-    analyze_robot,
-    fit_peak_model,
-    periodic_state,
-)
+from quad_gait_planner.evaluation.analysis_records import analysis_record
+from quad_gait_planner.evaluation.lateral_peak import fit_peak_model
+from quad_gait_planner.evaluation.periodic_cycles import CycleCache, periodic_state
+from quad_gait_planner.evaluation.robot_analysis import DEFAULT_COMMANDS, analyze_robot
+from quad_gait_planner.evaluation.yh_windows import analyze_per
 from quad_gait_planner.evaluation.analysis_cli import analyze_main
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 

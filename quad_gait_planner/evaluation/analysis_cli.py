@@ -25,17 +25,11 @@ from typing import Sequence
 
 import numpy as np
 
-from .analysis import (
-    PAPER_A,
-    PAPER_B,
-    PAPER_WINDOWS,
-    PeakFit,
-    RobotAnalysis,
-    ZmpRoute,
-    analysis_record,
-    analyze_robot,
-    window_record,
-)
+from .analysis_records import analysis_record, window_record
+from .lateral_peak import PAPER_A, PAPER_B, PeakFit
+from .periodic_cycles import ZmpRoute
+from .robot_analysis import RobotAnalysis, analyze_robot
+from .yh_windows import PAPER_WINDOWS
 from ..model.robot_model import ROBOT_NAMES
 
 

@@ -26,7 +26,8 @@ from .node_processes import node_output, start_node, stop_node
 from .recording import DEMO_TOPICS, McapRecorder
 from ..model.robot_model import load_robot
 from ..model.summary import print_summary
-from .conversions import seconds_of, stance_from_mask
+from .planner_messages import stance_from_mask
+from .stamps import seconds_of
 from ..gait.support_polygon import SupportPolygon
 
 DEFAULT_COMMANDS = {

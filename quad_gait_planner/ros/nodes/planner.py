@@ -41,13 +41,8 @@ from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
 from ...planning.planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
 from ...planning.warm_starts import WarmStartMemory
-from ..conversions import (
-    base_path_msg,
-    command_from_msg,
-    gait_plan_msg,
-    joint_trajectory_msg,
-    zmp_markers,
-)
+from ..markers import zmp_markers
+from ..planner_messages import base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg
 
 PARAMETERS = (
     ParameterSpec(
