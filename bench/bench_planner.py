@@ -87,7 +87,7 @@ def bench_robot(robot: str, grid: dict, verbose: bool) -> tuple[list[Row], dict]
     commands = []
     for command in commands_for(robot, grid):
         try:
-            commands.append(planner.validate(command, state))
+            commands.append(planner.command_checks.validate(command, state))
         except ValueError as error:
             print(f"  skipped {command}: {error}")
     # Build every duration class first (untimed in the solve rows).

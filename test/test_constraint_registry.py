@@ -107,7 +107,7 @@ def test_loose_bounds_leave_the_answer_unchanged(reference) -> None:
     assert (
         result.constraints["knee_flexion"].min() > 0.0 and "base_height" not in result.constraints
     )
-    dense = planner._dense(DEFAULT_COMMAND, standing("default"), plan.per, plan.yh, 1000.0)
+    dense = planner.recheck.cycle(DEFAULT_COMMAND, standing("default"), plan.per, plan.yh, 1000.0)
     np.testing.assert_array_equal(
         dense.quantities["base_height"][:, 0], dense.samples.body_position[:, 2]
     )
@@ -179,7 +179,7 @@ def test_a_family_left_out_is_neither_in_the_nlp_nor_in_the_recheck() -> None:
     assert list(nlp.families) == ["zmp", "joint_limits", "reach", "swing_clearance"]
     result = nlp.solve(DEFAULT_COMMAND, standing("default"), options.zmp_margin, plan.warm_start)
     assert set(result.constraints) == {"zmp", "joint_limits", "reach"}
-    dense = planner._dense(DEFAULT_COMMAND, standing("default"), plan.per, plan.yh, 1000.0)
+    dense = planner.recheck.cycle(DEFAULT_COMMAND, standing("default"), plan.per, plan.yh, 1000.0)
     assert "knee_clearance" not in dense.quantities
 
 

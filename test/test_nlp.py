@@ -132,7 +132,7 @@ def test_the_checks_rows_are_the_nlps_rows(name, nlp, solved) -> None:
     values = nlp._check(x, command, state, base)
     slots = nlp.exchange.select_zmp_slots(values["zmp"], None)
     kinematic_slots = nlp.exchange.select_kinematic_slots(values, {}, None)
-    _, g = nlp.sqp_solver.get_function("nlp_fg")(
+    _, g = nlp.solvers.sqp.get_function("nlp_fg")(
         x, nlp._round_parameters(base, slots, kinematic_slots)
     )
     g = np.array(g).ravel()
@@ -291,10 +291,10 @@ def test_sqp_and_ipopt_find_the_same_optimum_of_the_same_rows(name, nlp, solved)
         "ubg": nlp.ubg,
     }
     start = [0.6, 0.4 * yh_max, T, margin]
-    sqp = np.array(nlp.sqp_solver(x0=start, p=p, **bounds)["x"]).ravel()
-    assert nlp.sqp_solver.stats()["success"]
-    ipopt = np.array(nlp.solver(x0=start, p=p, **bounds)["x"]).ravel()
-    assert nlp.solver.stats()["success"]
+    sqp = np.array(nlp.solvers.sqp(x0=start, p=p, **bounds)["x"]).ravel()
+    assert nlp.solvers.sqp.stats()["success"]
+    ipopt = np.array(nlp.solvers.ipopt(x0=start, p=p, **bounds)["x"]).ravel()
+    assert nlp.solvers.ipopt.stats()["success"]
     assert sqp == pytest.approx(ipopt, abs=1e-5)
     assert sqp[3] == pytest.approx(solved.warm_start[0][3], abs=1e-6)
 

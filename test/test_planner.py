@@ -32,7 +32,8 @@ from quad_gait_planner.gait.crawl import (
 )
 from quad_gait_planner.gait.motion import whole_body_motion
 from quad_gait_planner.planning.plan_io import walk_to_dict
-from quad_gait_planner.planning.planner import CommandError, Planner, PlannerConfig
+from quad_gait_planner.planning.command_checks import CommandError
+from quad_gait_planner.planning.planner import Planner, PlannerConfig
 from quad_gait_planner.gait.support_polygon import SupportPolygon
 from quad_gait_planner.gait.zmp import zmp_trajectory
 
@@ -307,7 +308,9 @@ def test_bad_commands_are_rejected_before_any_solve(command, field, limit, monke
     plan = planner.plan(command, standing("default"))
     assert not plan.success
     assert plan.reason.startswith(f"{field}:"), plan.reason
-    assert limit.format(max_length=f"{planner.max_length:.3f}") in plan.reason, plan.reason
+    assert (
+        limit.format(max_length=f"{planner.command_checks.max_length:.3f}") in plan.reason
+    ), plan.reason
     assert plan.solve_time == 0.0 and plan.iterations == 0
     assert plan.samples is None and plan.end_state is None and plan.max_feasible_speed is None
 
@@ -318,15 +321,15 @@ def test_length_and_height_limits_in_the_reasons_are_tight() -> None:
     planner, state = planner_for("default"), standing("default")
     reason = planner.plan(StepCommand(0.2, 0.7, 0.05), state).reason
     height = float(re.search(r"largest swing height is (\d+\.\d+) m", reason)[1])
-    planner.validate(StepCommand(0.2, height - 0.002, 0.05), state)
+    planner.command_checks.validate(StepCommand(0.2, height - 0.002, 0.05), state)
     with pytest.raises(CommandError, match="height"):
-        planner.validate(StepCommand(0.2, height + 0.002, 0.05), state)
+        planner.command_checks.validate(StepCommand(0.2, height + 0.002, 0.05), state)
     reason = planner.plan(StepCommand(0.3, 0.05, 0.05), state).reason
     length = float(re.search(r"largest stride is (\d+\.\d+) m", reason)[1])
-    assert length == pytest.approx(planner.max_length, abs=5e-4)
-    planner.validate(StepCommand(length - 0.002, 0.01, 0.05), state)
+    assert length == pytest.approx(planner.command_checks.max_length, abs=5e-4)
+    planner.command_checks.validate(StepCommand(length - 0.002, 0.01, 0.05), state)
     with pytest.raises(CommandError, match="length"):
-        planner.validate(StepCommand(length + 0.002, 0.01, 0.05), state)
+        planner.command_checks.validate(StepCommand(length + 0.002, 0.01, 0.05), state)
 
 
 def test_planner_keeps_working_after_bad_commands(plan) -> None:

@@ -66,7 +66,9 @@ def test_points_keep_the_planned_motion_within_tolerance(robot) -> None:
     planner = Planner(PlannerConfig(robot=robot))
     state = GaitState.standing(planner.robot)
     plan = planner.plan(COMMANDS[robot], state)
-    dense = planner._dense(plan.command, state, plan.per, plan.yh, planner.config.recheck_rate)
+    dense = planner.recheck.cycle(
+        plan.command, state, plan.per, plan.yh, planner.config.recheck_rate
+    )
     time, motion = dense.samples.time, (dense.joints, dense.rates, dense.accelerations)
     rows = quintic_points(time, *motion, TOLERANCE, 0.1)
     assert rows[0] == 0 and rows[-1] == len(time) - 1 and np.all(np.diff(rows) > 0)

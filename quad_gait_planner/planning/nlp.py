@@ -25,10 +25,14 @@ meets the constraint at every sample.  The kinematic families (``SoftMinimum``),
 aggregated per phase (Kreisselmeier-Steinhauser soft minimum) over ``kinematic_slots`` of its
 samples, moved by the same exchange until no sample of the phase falls below the aggregate.
 Solver: CasADi's SQP method (limited-memory BFGS, DAQP for the dense QPs), with IPOPT solving a
-round again where SQP stops short.
+round again where SQP stops short (``solvers``).
 Parameters p: the command (length, height), the start state (body x, y, z with rates), the feet,
 the support polygons' half-planes, the ZMP rows (phase fraction, half-plane) and the kinematic
 slots (phase fraction), so one NLP serves every command with the same sample counts.
+
+Over 500 lines as one concept: the formulation, the exchange rounds of ``solve`` and the numeric
+check they run read the same layouts, parameter vector and family rows (the slots' selection is
+``exchange``, the solvers ``solvers``); apart, each would carry the others' internals.
 """
 
 from __future__ import annotations
@@ -63,6 +67,7 @@ from .constraints import (
     polygon_halfplanes,
 )
 from .exchange import SEGMENTS_PER_CYCLE, ExchangeSets, layout, sample_count
+from .solvers import RoundSolvers
 from .symbolic_model import keypoint_function
 
 PLAN_MARGIN_FLOOR = -1.0
@@ -386,54 +391,7 @@ class GaitNlp:
         else:
             objective = wm[2]
         problem = {"x": wm, "p": pm, "f": objective, "g": g}
-        # SQP first: with 4 variables and ~130 rows, IPOPT spends ~1.2 ms of every iteration in
-        # its own machinery (MUMPS on the KKT system), as long as the NLP's functions take; an
-        # SQP step is one small dense QP (DAQP, tens of microseconds).  DAQP, through CasADi, does
-        # not report a QP without a feasible step (it returns a useless one), so ``solve`` starts
-        # where the linearisation has one: s at the lowest margin, kinematic rows met.  Where SQP
-        # stops short anyway, IPOPT solves the round from the same start (``_solve_round``).
-        # Tolerances: 1e-7 m (or rad) of infeasibility is a tenth of the dense re-check's 1e-6
-        # threshold; tighter ones move the margins by < 5e-7 m and only polish the multipliers.
-        sqp = {
-            "qpsol": "daqp",
-            "hessian_approximation": "limited-memory",
-            "max_iter": self.options.max_iterations,
-            "tol_pr": 1e-7,
-            "tol_du": 1e-4,
-            "qpsol_options": {"error_on_fail": False},
-            "print_header": False,
-            "print_iteration": False,
-            "print_status": False,
-            "print_time": False,
-            "calc_lam_p": False,
-        }
-        self.sqp_solver = ca.nlpsol("gait_sqp", "sqpmethod", problem, sqp)
-        ipopt = {
-            "max_iter": self.options.max_iterations,
-            "tol": 1e-8,
-            "acceptable_tol": 1e-6,
-            "sb": "yes",
-            "print_level": 0,
-            "mu_strategy": "adaptive",
-            "hessian_approximation": "limited-memory",
-        }
-        self.solver = ca.nlpsol(
-            "gait", "ipopt", problem, {"ipopt": ipopt, "print_time": False, "calc_lam_p": False}
-        )
-        # A warm start (previous primal and dual values) wants a small initial barrier parameter.
-        warm = {
-            **ipopt,
-            "warm_start_init_point": "yes",
-            "mu_init": 1e-5,
-            "warm_start_bound_push": 1e-6,
-            "warm_start_mult_bound_push": 1e-6,
-        }
-        self.warm_solver = ca.nlpsol(
-            "gait_warm",
-            "ipopt",
-            problem,
-            {"ipopt": warm, "print_time": False, "calc_lam_p": False},
-        )
+        self.solvers = RoundSolvers(problem, self.options.max_iterations)
         self.lbg, self.ubg = np.zeros(g.shape[0]), np.full(g.shape[0], np.inf)
 
         self._zmp_segments = np.array([index for index, _ in self.zmp_layout])
@@ -550,7 +508,7 @@ class GaitNlp:
         for _ in range(self.options.exchange_rounds):
             p = self._round_parameters(base, slots, kinematic_slots)
             start = (x, values, duals, slots)
-            solution, stats, count = self._solve_round(x, p, lbx, ubx, lbg, duals)
+            solution, stats, count = self.solvers.solve(x, p, lbx, ubx, lbg, self.ubg, duals)
             iterations += count
             solved = np.clip(np.array(solution["x"]).ravel(), lbx, ubx)
             duals = (np.array(solution["lam_x"]).ravel(), np.array(solution["lam_g"]).ravel())
@@ -604,22 +562,6 @@ class GaitNlp:
             ),
             constraints=values,
         )
-
-    def _solve_round(self, x, p, lbx, ubx, lbg, duals) -> tuple[dict, dict, int]:
-        """One solve with the ZMP rows fixed: SQP, then IPOPT from the same start where SQP
-        does not converge (its line search can stall on this minimax problem from a poor start);
-        (solution, the last solver's stats, iterations of both)."""
-        arguments = {} if duals is None else {"lam_x0": duals[0], "lam_g0": duals[1]}
-        bounds = {"lbx": lbx, "ubx": ubx, "lbg": lbg, "ubg": self.ubg}
-        solution = self.sqp_solver(x0=x, p=p, **bounds, **arguments)
-        stats = self.sqp_solver.stats()
-        iterations = int(stats["iter_count"])
-        if not stats["success"]:
-            ipopt = self.solver if duals is None else self.warm_solver
-            solution = ipopt(x0=x, p=p, **bounds, **arguments)
-            stats = ipopt.stats()
-            iterations += int(stats["iter_count"])
-        return solution, stats, iterations
 
     # --- the check (numeric: it needs no derivatives, and symbolic samples would cost memory) --
     def _numeric_segments(self, x: np.ndarray, command: StepCommand, state: GaitState) -> list:

@@ -1,4 +1,5 @@
-"""Plan one crawl-gait cycle for a step command: validate, solve the NLP, re-check at 1 kHz.
+"""Plan one crawl-gait cycle for a step command: validate it (``command_checks``), solve the NLP
+(``nlp``), re-check the solution at 1 kHz (``recheck``) and give its output.
 
 ROS-free: the planner node and the command line both call ``Planner.plan``.  Data in, data out:
 a plan starts from an explicit ``GaitState`` and returns the state where it ends (and the
@@ -12,9 +13,7 @@ import numbers
 from dataclasses import dataclass, field, replace
 from typing import Any, Optional
 
-import casadi as ca
 import numpy as np
-import pinocchio as pin
 
 from ..gait.crawl import (
     SEQUENCES,
@@ -23,32 +22,22 @@ from ..gait.crawl import (
     StepCommand,
     cycle_segments,
     end_state,
-    keypoint_columns,
-    sample_cycle,
 )
-from .batch_eval import BatchFunction
-from .codegen import compiled
-from .constraints import ConstraintFamily, RecheckOnly, RowContext, check_families
-from ..model.kinematics import UnreachableError, leg_geometries, leg_reach_residuals
+from .command_checks import CommandChecks, CommandError
+from .constraints import RecheckOnly, check_families
+from ..model.kinematics import UnreachableError, leg_geometries
 from ..gait.motion import WholeBodyMotion
 from .nlp import GaitNlp, NlpOptions, NlpResult
 from ..model.robot_model import RobotModel, load_robot
 from ..model.robot_file import LEG_NAMES
-from .symbolic_model import keypoint_function
+from .recheck import DenseRecheck
 from ..gait.trajectory_points import quintic_points
-
-KNEE_REACH_COLUMNS = [k for k in range(12) if k % 3]
-"""Columns of the 12 reach residuals (3 per leg) that bound the knee: outer and inner reach."""
 
 DURATION_CLASS_BASE = 0.25
 DURATION_CLASS_RATIO = 1.5
 
 TRAJECTORY_POINTS = ("adaptive", "uniform")
 """PlannerConfig.trajectory_points: how the joint trajectory's points are chosen."""
-
-
-class CommandError(ValueError):
-    """A step command rejected before any solve; the message names the field and the limit."""
 
 
 @dataclass(frozen=True)
@@ -110,46 +99,6 @@ class GaitPlan:
     warm_start: Any = None
 
 
-@dataclass(frozen=True)
-class DenseCycle:
-    """A cycle evaluated densely: samples, the 12 joints' angles, rates and accelerations
-    (N x 12 each) [rad, rad/s, rad/s^2], exact ZMP (N x 2) [m], its margin (N) [m], reach
-    residuals (N x 12) and every constraint family's quantity by name (N x its rows)."""
-
-    samples: SampledCycle
-    joints: np.ndarray
-    rates: np.ndarray
-    accelerations: np.ndarray
-    zmp: np.ndarray
-    margin: np.ndarray
-    reach: np.ndarray
-    quantities: dict[str, np.ndarray]
-
-    def motion(self, robot: RobotModel, rows: Any = slice(None)) -> WholeBodyMotion:
-        """The whole-body motion (floating base at the body key point, level) at samples
-        ``rows``."""
-        samples, model = self.samples, robot.model
-        count = len(samples.time[rows])
-        q = np.tile(pin.neutral(model), (count, 1))
-        v, a = np.zeros((count, model.nv)), np.zeros((count, model.nv))
-        q[:, :3], v[:, :3] = samples.body_position[rows], samples.body_velocity[rows]
-        a[:, :3] = samples.body_acceleration[rows]
-        joint_q, joint_v = robot.joint_q_indices(), robot.joint_v_indices()
-        q[:, joint_q], v[:, joint_v] = self.joints[rows], self.rates[rows]
-        a[:, joint_v] = self.accelerations[rows]
-        return WholeBodyMotion(samples.time[rows], q, v, a)
-
-
-def _finite_positive(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise CommandError(f"{name}: must be a number, got {type(value).__name__}")
-    if not math.isfinite(value):
-        raise CommandError(f"{name}: must be finite, got {value}")
-    if value <= 0.0:
-        raise CommandError(f"{name}: must be positive, got {value}")
-    return float(value)
-
-
 class Planner:
     """Plans gait cycles for one robot and sequence."""
 
@@ -207,85 +156,8 @@ class Planner:
         self._nlps: dict[tuple, GaitNlp] = {}
         self.families = {family.name: family for family in config.nlp.families}
         self._zmp_family = config.nlp.families[0]
-        self._context = RowContext(self.robot, config.nlp)
-        # The dense re-check evaluates the same symbolic model as the NLP, compiled.
-        distinct, self._keypoint_outputs = _distinct_outputs(
-            keypoint_function(self.robot, self.geometries, config.nlp.families)
-        )
-        self._keypoints = BatchFunction(compiled(distinct, directions=()))
-        standing = GaitState.standing(self.robot)
-        self.max_length = self._largest(
-            lambda v: self._reachable(StepCommand(v, 0.01, 0.1), standing), 1.0
-        )
-
-    # --- validation --------------------------------------------------------------------------
-    def _reachable(self, command: StepCommand, state: GaitState) -> bool:
-        """Every foot within reach over a cycle with the body on the mid-line (yh = 0).
-
-        Geometry only: the timing does not move the key points' paths, so a 1 s step is used.
-        """
-        geometric = StepCommand(command.length, command.height, command.length / 4.0)
-        sampled = sample_cycle(
-            cycle_segments(geometric, state, self.config.sequence, 0.5, 0.0), 0.0, 20.0
-        )
-        relative = sampled.foot_position - sampled.body_position[:, None, :]
-        for leg, geometry in enumerate(self.geometries):
-            residuals = leg_reach_residuals(geometry, relative[:, leg, :].T)
-            if min(np.min(r) for r in residuals) < 0.0:
-                return False
-        return True
-
-    @staticmethod
-    def _largest(feasible, upper: float, iterations: int = 30) -> float:
-        """Largest value in (0, upper] for which feasible(value) holds (bisection, monotone)."""
-        low, high = 0.0, upper
-        for _ in range(iterations):
-            middle = 0.5 * (low + high)
-            low, high = (middle, high) if feasible(middle) else (low, middle)
-        return low
-
-    def validate(self, command: StepCommand, state: GaitState) -> StepCommand:
-        """Check a command before any solve; raise CommandError naming the field and the limit."""
-        length = _finite_positive("length", command.length)
-        height = _finite_positive("height", command.height)
-        speed = _finite_positive("speed", command.speed)
-        config = self.config
-        if length < config.min_length:
-            raise CommandError(
-                f"length: {length} m is below the smallest stride {config.min_length} m"
-            )
-        if length > self.max_length:
-            raise CommandError(
-                f"length: {length} m is beyond the legs' reach; the largest stride "
-                f"is {self.max_length:.3f} m"
-            )
-        max_height = config.max_height_fraction * float(self.robot.q_standing[2])
-        if height < config.min_height:
-            raise CommandError(
-                f"height: {height} m is below the smallest swing height {config.min_height} m"
-            )
-        if height > max_height:
-            raise CommandError(
-                f"height: {height} m is too high; the largest swing height is {max_height:.3f} m "
-                f"({config.max_height_fraction} x the standing base height)"
-            )
-        command = StepCommand(length, height, speed)
-        low, high = config.min_step_duration, config.max_step_duration
-        if not low <= command.step_duration <= high:
-            raise CommandError(
-                f"speed: {speed} m/s gives a step of {command.step_duration:.4g} s at length "
-                f"{length} m; the step must last {low}-{high} s, so speed must be within "
-                f"{length / (4 * high):.4f}-{length / (4 * low):.4f} m/s"
-            )
-        if not self._reachable(command, state):
-            max_height = self._largest(
-                lambda h: self._reachable(StepCommand(length, h, speed), state), 1.0
-            )
-            raise CommandError(
-                f"height: {height} m is beyond the legs' reach at length {length} m; "
-                f"the largest swing height is {max_height:.3f} m"
-            )
-        return command
+        self.recheck = DenseRecheck(self.robot, self.geometries, config.sequence, config.nlp)
+        self.command_checks = CommandChecks(self.robot, self.geometries, config)
 
     # --- solving -----------------------------------------------------------------------------
     def nlp(self, step_duration: float, mode: str = "plan") -> GaitNlp:
@@ -305,92 +177,14 @@ class Planner:
             )
         return self._nlps[key]
 
-    def _dense(
-        self, command: StepCommand, state: GaitState, per: float, yh: float, rate: float
-    ) -> "DenseCycle":
-        """The numeric cycle at ``rate`` [Hz] through the compiled symbolic model."""
-        sampled = sample_cycle(
-            cycle_segments(command, state, self.config.sequence, per, yh), state.time, rate
-        )
-        count = len(sampled.time)
-        inputs = keypoint_columns(
-            sampled.body_position,
-            sampled.body_velocity,
-            sampled.body_acceleration,
-            sampled.foot_position,
-            sampled.foot_velocity,
-            sampled.foot_acceleration,
-        )
-        distinct = [out.T for out in self._keypoints(*inputs)]
-        outputs = {name: distinct[k] for name, k in self._keypoint_outputs.items()}
-        zmp, joints, reach = (
-            outputs[self._zmp_family.name],
-            outputs["joints"],
-            outputs["reach_residuals"],
-        )
-        unreachable = ~np.all(reach[:, KNEE_REACH_COLUMNS] >= -1e-9, axis=1) | ~np.isfinite(
-            zmp
-        ).all(axis=1)
-        if unreachable.any():
-            sample = int(np.argmax(unreachable))
-            legs = [
-                LEG_NAMES[leg]
-                for leg in range(4)
-                if not np.all(reach[sample, 3 * leg + 1 : 3 * leg + 3] >= -1e-9)
-            ]
-            raise UnreachableError(
-                f"t = {sampled.time[sample]:.3f} s: foot of leg {', '.join(legs) or '?'} "
-                f"out of reach (per {per:.3f}, yh {yh:.4f} m)"
-            )
-        margin = np.empty(count)
-        # One polygon per phase and stance set (the cycle's last sample has its foot down again):
-        # the samples are in time order, so each is one run of consecutive samples.
-        keys = np.column_stack(
-            [sampled.step, sampled.phase, sampled.stance @ (1 << np.arange(len(LEG_NAMES)))]
-        )
-        starts = np.append(0, np.flatnonzero(np.any(keys[1:] != keys[:-1], axis=1)) + 1)
-        for start, stop in zip(starts, np.append(starts[1:], count)):
-            margin[start:stop] = sampled.support_polygon(int(start)).signed_distance(
-                zmp[start:stop]
-            )
-        return DenseCycle(
-            sampled,
-            joints,
-            outputs["joint_velocities"],
-            outputs["joint_accelerations"],
-            zmp,
-            margin,
-            reach,
-            {name: outputs[name] for name in self.families},
-        )
-
     def evaluate(
         self, command: StepCommand, state: GaitState, per: float, yh: float, rate: float
     ) -> tuple[SampledCycle, WholeBodyMotion, np.ndarray, np.ndarray]:
         """The numeric cycle at ``rate`` [Hz]: samples, joint motion, exact ZMP (N x 2) and its
         margin [m] to the support polygon (positive inside).  Raises UnreachableError when a foot
         is out of reach somewhere in the cycle."""
-        dense = self._dense(command, state, per, yh, rate)
+        dense = self.recheck.cycle(command, state, per, yh, rate)
         return dense.samples, dense.motion(self.robot), dense.zmp, dense.margin
-
-    def _recheck(self, dense: DenseCycle) -> tuple[ConstraintFamily, float, str] | None:
-        """The first family after the ZMP (whose re-check is the margin) with a slack row below
-        -1e-6 at a dense sample, in the families' order, as (family, its worst violation [the
-        family's unit], description), or None."""
-        for family in self.config.nlp.families[1:]:
-            slack = family.rows(dense.quantities[family.name].T, self._context).T  # samples x rows
-            sample, row = divmod(int(np.argmin(slack)), slack.shape[1])
-            amount = float(-slack[sample, row])
-            if amount > 1e-6:
-                return (
-                    family,
-                    amount,
-                    (
-                        f"{family.describe(self.robot, row, amount)} at "
-                        f"t = {dense.samples.time[sample]:.3f} s"
-                    ),
-                )
-        return None
 
     def _describe(
         self,
@@ -453,7 +247,7 @@ class Planner:
         """
         sequence = self.config.sequence
         try:
-            command = self.validate(command, state)
+            command = self.command_checks.validate(command, state)
         except CommandError as error:
             return GaitPlan(command=command, success=False, reason=str(error), sequence=sequence)
         if (
@@ -515,7 +309,7 @@ class Planner:
             # The dense re-check: a peak between constraint samples tightens that family's
             # constraint by the amount found, and the NLP is solved again from this solution.
             try:
-                dense = self._dense(
+                dense = self.recheck.cycle(
                     command, state, result.per, result.yh, self.config.recheck_rate
                 )
             except UnreachableError as error:
@@ -527,7 +321,7 @@ class Planner:
                     reason=f"reach: at the {self.config.recheck_rate:.0f} Hz re-check, {error}",
                 )
             recheck = float(dense.margin.min())
-            violation = self._recheck(dense)
+            violation = self.recheck.violation(dense)
             if violation is None and recheck >= self.config.nlp.zmp_margin - 1e-4:
                 break
             if violation is not None:
@@ -598,31 +392,6 @@ class Planner:
             end_state=end_state(command, state, sequence, result.per, result.yh),
             warm_start=result.warm_start,
         )
-
-
-def _distinct_outputs(function: ca.Function) -> tuple[ca.Function, dict[str, int]]:
-    """``function`` without the outputs that repeat an earlier one (a family's quantity that is
-    one of the model's outputs, as the joint limits' joints are), and which of its outputs holds
-    each name's.  At 1 kHz the copies of repeated outputs out of the batch cost ~0.9 ms a plan
-    (28 rows x 4,001 samples, measured paired against the plan without them)."""
-    symbols = function.sx_in()
-    kept: list[ca.SX] = []
-    where: dict[str, int] = {}
-    for name, expression in zip(function.name_out(), function.call(symbols)):
-        same = [
-            k
-            for k, other in enumerate(kept)
-            if other.shape == expression.shape and ca.is_equal(other, expression, 0)
-        ]
-        if not same:
-            kept.append(expression)
-        where[name] = same[0] if same else len(kept) - 1
-    return (
-        ca.Function(
-            function.name(), symbols, kept, function.name_in(), [f"o{k}" for k in range(len(kept))]
-        ),
-        where,
-    )
 
 
 def relative_start(state: GaitState) -> tuple:

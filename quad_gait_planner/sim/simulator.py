@@ -28,6 +28,11 @@ in pinocchio's order (base position [m], base quaternion x y z w, 12 joint angle
 base linear and angular velocity in the base frame, 12 joint rates [rad/s]); forces [N] in
 world axes, acting on the robot; torques [N m]; time [s].  Legs in ``LEG_NAMES`` order
 (lf, rf, lh, rh).
+
+Over 500 lines as one concept: reset, the step (``_advance``) and the loops that drive it
+(``step``, ``steps``, ``run``) all read and write the same hybrid state (time, q, v, the contact
+set and its anchors); what needs none of it is in ``constrained_dynamics``, ``feedforward``,
+``contact_outputs``, ``events``, ``outputs`` and ``targets``.
 """
 
 from __future__ import annotations

@@ -35,6 +35,10 @@ A trajectory runs against the GaitPlan whose execution_start equals its header.s
 to plan_timeout for that plan: the planner publishes the plan just after the trajectory).  Without
 one it runs without a contact schedule: no tip checks, and its status reasons say so.  After a
 fall the run ends: every later trajectory is rejected ("fell: ...") until the node is restarted.
+
+Over 500 lines as one node: its parameter table, and its two ways of executing (as fast as
+possible, or paced to the node clock) sharing its publishers, simulator and current execution;
+what needs no node is in ``sim.execution`` and ``sim.trajectory_queue``.
 """
 
 from __future__ import annotations
@@ -42,7 +46,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections import OrderedDict, deque
+from collections import deque
 from typing import Optional
 
 import numpy as np
@@ -63,19 +67,18 @@ from ...sim.execution import Execution, PlanSchedule, QueuedTrajectory, Samples,
 from ...sim.config import PlantConfig, default_gains
 from ...sim.events import STATUS_OK, EventKind, PlantEvent
 from ...sim.simulator import PlantSimulator
+from ...sim.trajectory_queue import TrajectoryQueue
 from ...model.robot_model import ROBOT_NAMES, load_robot
-from ..conversions import (
-    MeasuredZmpMarkers,
+from ..markers import MeasuredZmpMarkers, route_point
+from ..plant_messages import (
     PlantSampleMessages,
     clock_msg,
     plan_schedule_from_msg,
     plant_event_text,
     plant_status_msg,
-    route_point,
-    seconds_of,
-    split_stamps,
     trajectory_target_from_msg,
 )
+from ..stamps import seconds_of, split_stamps
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
 from ...gait.support_polygon import SupportPolygon
@@ -195,11 +198,7 @@ class PlantNode(Node):
         # starts at 0.
         self.origin = self.now() if p["real_time"] else 0.0
         self.step = 0
-        self.queue: deque = deque()
-        self.plans: OrderedDict = OrderedDict()
-        self.condition = threading.Condition()
-        self.stopping = False
-        self.fallen: Optional[str] = None
+        self.trajectories = TrajectoryQueue(p["queue_length"], p["plan_timeout"])
         self.execution: Optional[Execution] = None
         self.route: list = []  # the CoP route's piece not yet in a marker
         self.piece = 0  # its marker id
@@ -265,13 +264,7 @@ class PlantNode(Node):
         except ValueError as error:
             self.get_logger().warning(f"ignoring a gait_plan: {error}")
             return
-        with self.condition:
-            key = (msg.execution_start.sec, msg.execution_start.nanosec)
-            self.plans[key] = plan
-            self.plans.move_to_end(key)
-            while len(self.plans) > 4 * self.settings["queue_length"]:
-                self.plans.popitem(last=False)
-            self.condition.notify_all()
+        self.trajectories.add_plan((msg.execution_start.sec, msg.execution_start.nanosec), plan)
 
     def on_trajectory(self, msg: JointTrajectory) -> None:
         """Validate and queue a trajectory, or answer "rejected" at once."""
@@ -289,18 +282,9 @@ class PlantNode(Node):
                 f"{duration:.6f} s, less than one time_step ({dt} s)",
             )
             return
-        with self.condition:
-            reason = self.fallen
-            if reason is None and len(self.queue) >= self.settings["queue_length"]:
-                reason = (
-                    f"queue: full ({self.settings['queue_length']} trajectories waiting); "
-                    "nothing executed"
-                )
-            if reason is None:
-                self.queue.append(
-                    QueuedTrajectory(target, seconds_of(stamp), stamp, time.monotonic())
-                )
-                self.condition.notify_all()
+        reason = self.trajectories.add(
+            QueuedTrajectory(target, seconds_of(stamp), stamp, time.monotonic())
+        )
         if reason is not None:
             self.reject(stamp, reason)
 
@@ -310,31 +294,11 @@ class PlantNode(Node):
             plant_status_msg(self.origin + self.sim_time(), "rejected", reason, stamp)
         )
 
-    def plan_for(self, queued: QueuedTrajectory) -> tuple[Optional[PlanSchedule], str]:
-        """The plan of a trajectory (or None) and a note on why there is none."""
-        key = (queued.stamp_msg.sec, queued.stamp_msg.nanosec)
-        plan = self.plans.get(key)
-        if plan is not None:
-            return plan, ""
-        return None, (
-            f"no gait_plan with execution_start {queued.stamp:.9f} s arrived within "
-            f"{self.settings['plan_timeout']:.1f} s: no contact schedule, tips not checked"
-        )
-
-    def plan_settled(self, queued: QueuedTrajectory) -> bool:
-        """Its plan is here, or waiting for it longer is pointless."""
-        key = (queued.stamp_msg.sec, queued.stamp_msg.nanosec)
-        return (
-            key in self.plans
-            or time.monotonic() - queued.received >= self.settings["plan_timeout"]
-        )
-
     # --- execution -------------------------------------------------------------------------
     def begin(self, queued: QueuedTrajectory) -> Execution:
         """Prepare a dequeued trajectory at the current simulated time and announce it."""
         wall_start = time.monotonic()
-        with self.condition:
-            plan, note = self.plan_for(queued)
+        plan, note = self.trajectories.plan_for(queued)
         state_x = float(self.simulator.state.q[0])
         execution = Execution.prepare(
             queued,
@@ -506,7 +470,7 @@ class PlantNode(Node):
         )
         if status != STATUS_OK:
             self.end_run("fell: " + reason.removeprefix("fell "))
-        elif not self.queue:
+        elif not self.trajectories:
             self.status_pub.publish(
                 plant_status_msg(
                     self.origin + self.sim_time(),
@@ -518,32 +482,16 @@ class PlantNode(Node):
 
     def end_run(self, reason: str) -> None:
         """After a fall: reject what waits, and every trajectory from now on, with ``reason``."""
-        with self.condition:
-            self.fallen = reason
-            rejected, self.queue = list(self.queue), deque()
-        for queued in rejected:
+        for queued in self.trajectories.end(reason):
             self.reject(queued.stamp_msg, reason)
 
     # --- as fast as possible: a worker thread -----------------------------------------------
     def work(self) -> None:
         """Run queued trajectories one after another until the node stops."""
         while True:
-            with self.condition:
-                while not self.stopping and not self.queue:
-                    self.condition.wait()
-                if self.stopping:
-                    return
-                queued = self.queue[0]
-                while not self.stopping and not self.plan_settled(queued):
-                    self.condition.wait(
-                        timeout=max(
-                            1e-3,
-                            queued.received + self.settings["plan_timeout"] - time.monotonic(),
-                        )
-                    )
-                if self.stopping:
-                    return
-                self.queue.popleft()
+            queued = self.trajectories.next_settled()
+            if queued is None:
+                return
             try:
                 self.run_fast(queued)
             except Exception as error:  # noqa: BLE001 - the worker must outlive any one trajectory
@@ -575,11 +523,8 @@ class PlantNode(Node):
         period = self.publish_every * self.settings["time_step"]
         tick = time.monotonic()
         while True:
-            with self.condition:
-                if self.condition.wait_for(
-                    lambda: self.stopping, timeout=max(0.0, tick - time.monotonic())
-                ):
-                    return
+            if self.trajectories.wait_stopped(max(0.0, tick - time.monotonic())):
+                return
             try:
                 self.on_tick()
             except Exception as error:  # noqa: BLE001 - the worker must outlive any one tick
@@ -591,7 +536,7 @@ class PlantNode(Node):
         """Step the physics up to the node clock (catching up at most a few periods per tick),
         in runs of steps (``PlantSimulator.steps``): holding until the next trajectory's stamp,
         or executing until its end."""
-        if self.fallen is not None:
+        if self.trajectories.ended is not None:
             return
         dt = self.settings["time_step"]
         due = int(math.floor((self.now() - self.origin) / dt + 1e-6)) - self.step
@@ -621,7 +566,7 @@ class PlantNode(Node):
             ):
                 self.end_real_time(execution, report.status)
                 self.execution = None
-                if self.fallen is not None:
+                if self.trajectories.ended is not None:
                     return
             elif report.status != STATUS_OK:  # fell while holding
                 self.end_run(
@@ -633,8 +578,7 @@ class PlantNode(Node):
     def steps_before_next_stamp(self) -> int:
         """Steps to hold before the queued trajectory's stamp comes (at least 1; a large number
         when none is queued): ``start_due`` is asked again then."""
-        with self.condition:
-            stamp = self.queue[0].stamp if self.queue else math.inf
+        stamp = self.trajectories.next_stamp()
         dt = self.settings["time_step"]
         remaining = (stamp - self.origin - 1e-9) / dt - self.step
         return max(1, int(math.ceil(remaining))) if math.isfinite(remaining) else 1 << 30
@@ -642,13 +586,9 @@ class PlantNode(Node):
     def start_due(self) -> Optional[Execution]:
         """The next trajectory, when its stamp has come and its plan is settled."""
         now = self.origin + self.sim_time() + 1e-9  # on the step grid, never before the stamp
-        with self.condition:
-            if not self.queue:
-                return None
-            queued = self.queue[0]
-            if queued.stamp > now or not self.plan_settled(queued):
-                return None
-            self.queue.popleft()
+        queued = self.trajectories.pop_due(now)
+        if queued is None:
+            return None
         self.hold = None
         return self.begin(queued)
 
@@ -690,9 +630,7 @@ class PlantNode(Node):
 
     def stop(self) -> None:
         """Stop the worker thread, then finish the recording (nothing is published after that)."""
-        with self.condition:
-            self.stopping = True
-            self.condition.notify_all()
+        self.trajectories.stop()
         self.worker.join(timeout=5.0)
         close_recording(self, self.recorder)
 
