@@ -12,8 +12,11 @@ The planner and plant nodes record their own published topics the same way when 
 
 from __future__ import annotations
 
+import errno
 import importlib
 import os
+import sys
+import threading
 import time
 from pathlib import Path
 
@@ -107,31 +110,68 @@ def message_definition(message_type) -> str:
     return "\n".join(part.rstrip("\n") for part in parts) + "\n"
 
 
+def _make_parents(path: Path) -> None:
+    """Create path's missing parent directories; an existing ancestor that is not a directory
+    raises NotADirectoryError naming it (mkdir would say 'File exists')."""
+    ancestor = path.parent
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if ancestor.exists() and not ancestor.is_dir():
+        raise NotADirectoryError(errno.ENOTDIR, os.strerror(errno.ENOTDIR), str(ancestor))
+    path.parent.mkdir(parents=True, exist_ok=True)
+
+
+def _reason(error: BaseException) -> str:
+    """An OSError's own words ('No space left on device'), else its text."""
+    return getattr(error, "strerror", None) or str(error) or type(error).__name__
+
+
 class McapRecorder:
     """Subscribes ``node`` to each (topic, type) and writes what arrives to the MCAP file ``path``.
 
     The node must be spun by its owner; ``close()`` unsubscribes and finishes the file.
+
+    Recording is best effort: the constructor raises OSError when the file cannot be created or
+    its first bytes cannot be written (a test write and flush: ``/dev/full`` fails here); a later
+    write failure (an OSError while writing a message or finishing: a full disk, say) never
+    reaches the node's callback: it stops the recording with one error log line
+    ``recording: stopped: <reason>``, closes the file as far as it got, removes the subscriptions
+    and calls ``on_stopped(reason)`` if given.  ``stopped`` is then that reason (else None).
     """
 
-    def __init__(self, node, path, topics, depth: int = 1000):
+    def __init__(self, node, path, topics, depth: int = 1000, on_stopped=None):
         self.node = node
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
         self.count = 0
+        self.stopped: str | None = None
+        self.on_stopped = on_stopped
+        self._lock = threading.RLock()
+        self._subscriptions: list = []
+        if self.path.is_dir():
+            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), str(self.path))
+        _make_parents(self.path)
         self._stream = open(self.path, "wb")
-        self._writer = Writer(self._stream, compression=CompressionType.ZSTD)
-        self._writer.start(profile="ros2", library="quad_gait_planner recorder")
-        qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
-        schemas, self._subscriptions = {}, []
-        for topic, message_type in topics:
-            name = type_name(message_type)
-            if name not in schemas:
-                schemas[name] = self._writer.register_schema(
-                    name, SchemaEncoding.ROS2, message_definition(message_type).encode()
+        try:
+            self._writer = Writer(self._stream, compression=CompressionType.ZSTD)
+            self._writer.start(profile="ros2", library="quad_gait_planner recorder")
+            schemas, channels = {}, []
+            for topic, message_type in topics:
+                name = type_name(message_type)
+                if name not in schemas:
+                    schemas[name] = self._writer.register_schema(
+                        name, SchemaEncoding.ROS2, message_definition(message_type).encode()
+                    )
+                channels.append(
+                    self._writer.register_channel(
+                        node.resolve_topic_name(topic), MessageEncoding.CDR, schemas[name]
+                    )
                 )
-            channel = self._writer.register_channel(
-                node.resolve_topic_name(topic), MessageEncoding.CDR, schemas[name]
-            )
+            self._stream.flush()  # the test write: a full device fails here, at start-up
+        except OSError:
+            _close_quietly(self._stream)
+            raise
+        qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+        for (topic, message_type), channel in zip(topics, channels):
             self._subscriptions.append(
                 node.create_subscription(
                     message_type, topic, self._writer_for(channel), qos, raw=True
@@ -142,46 +182,99 @@ class McapRecorder:
         sequence = [0]
 
         def write(data: bytes) -> None:
-            if self._writer is None:
-                return
-            now = time.time_ns()
-            self._writer.add_message(
-                channel, log_time=now, data=data, publish_time=now, sequence=sequence[0]
-            )
-            sequence[0] += 1
-            self.count += 1
+            with self._lock:
+                if self._writer is None:
+                    return
+                now = time.time_ns()
+                try:
+                    self._writer.add_message(
+                        channel, log_time=now, data=data, publish_time=now, sequence=sequence[0]
+                    )
+                except OSError as error:
+                    self._stop(_reason(error))
+                    return
+                sequence[0] += 1
+                self.count += 1
 
         return write
 
-    def close(self) -> None:
-        """Stop recording and finish the file (idempotent)."""
-        if self._writer is None:
+    def _report(self, line: str, closing: bool) -> None:
+        if closing:
+            # after SIGINT the context may be gone and rosout would complain: print
+            print(f"[ERROR] [{self.node.get_name()}]: {line}", file=sys.stderr, flush=True)
             return
-        # The file is finished first: a node shutting down may have lost its context already, and
-        # then destroying the subscriptions can fail; the file must be complete all the same.
-        writer, self._writer = self._writer, None
-        writer.finish()
-        self._stream.close()
-        for subscription in self._subscriptions:
-            self.node.destroy_subscription(subscription)
-        self._subscriptions = []
+        try:
+            self.node.get_logger().error(line)
+        except Exception:  # noqa: BLE001 - a logger that cannot log must not stop the node
+            print(f"[ERROR] [{self.node.get_name()}]: {line}", file=sys.stderr, flush=True)
+
+    def _stop(self, reason: str, closing: bool = False) -> None:
+        """A write failed: close the file as far as it got, unsubscribe, say so once."""
+        self._writer = None
+        self.stopped = reason
+        _close_quietly(self._stream)
+        self._report(f"recording: stopped: {reason}", closing)
+        self._unsubscribe()
+        if self.on_stopped is not None:
+            self.on_stopped(reason)
+
+    def _unsubscribe(self) -> None:
+        subscriptions, self._subscriptions = self._subscriptions, []
+        for subscription in subscriptions:
+            try:
+                self.node.destroy_subscription(subscription)
+            except Exception:  # noqa: BLE001 - the node's context may be gone at shutdown
+                pass
+
+    def close(self) -> None:
+        """Stop recording and finish the file (idempotent; a failure is the stop line)."""
+        with self._lock:
+            if self._writer is None:
+                return
+            # The file is finished first: a node shutting down may have lost its context
+            # already, and then destroying the subscriptions can fail; the file must be complete
+            # all the same.
+            writer, self._writer = self._writer, None
+            try:
+                writer.finish()
+                self._stream.flush()
+                removed = os.fstat(self._stream.fileno()).st_nlink == 0
+                self._stream.close()
+            except OSError as error:
+                self._stop(_reason(error), closing=True)
+                return
+            if removed:
+                self._stop(f"{self.path} was removed while recording", closing=True)
+                return
+        self._unsubscribe()
 
 
-def record_published(node, path: str, topics) -> McapRecorder | None:
+def _close_quietly(stream) -> None:
+    """Close a file whose buffered bytes may not be writable (the descriptor is released)."""
+    try:
+        stream.close()
+    except OSError:
+        pass
+
+
+def record_published(node, path: str, topics, on_stopped=None) -> McapRecorder | None:
     """A recorder of ``node``'s own published (topic, type) pairs into the MCAP file ``path``, or
     None when path is empty (parameter mcap_path).  The node's executor delivers its own messages
     to these subscriptions; the node closes the recorder when it stops.
 
-    Raises ValueError naming mcap_path when the file cannot be written.
+    Raises ValueError ``parameter mcap_path: cannot write '<path>': <reason>`` (the system's
+    reason: 'Not a directory', 'No such file or directory', 'No space left on device', ...)
+    when the file cannot be created or written; a later failure stops only the recording
+    (McapRecorder; ``on_stopped(reason)``).
     """
     if not path:
         return None
     try:
-        recorder = McapRecorder(node, os.path.abspath(os.path.expanduser(path)), topics)
+        recorder = McapRecorder(
+            node, os.path.abspath(os.path.expanduser(path)), topics, on_stopped=on_stopped
+        )
     except OSError as error:
-        raise ValueError(
-            f"parameter mcap_path: cannot write {path!r}: {error.strerror}"
-        ) from error
+        raise ValueError(f"parameter mcap_path: cannot write {path!r}: {_reason(error)}") from None
     node.get_logger().info(f"recording {len(topics)} published topics to {recorder.path}")
     return recorder
 
@@ -191,6 +284,8 @@ def close_recording(node, recorder: McapRecorder | None) -> None:
     if recorder is not None:
         recorder.close()
         # print, not the node's logger: after SIGINT the context is gone and rosout would complain
+        stopped = "" if recorder.stopped is None else f" (stopped: {recorder.stopped})"
         print(
-            f"[{node.get_name()}] wrote {recorder.count} messages to {recorder.path}", flush=True
+            f"[{node.get_name()}] wrote {recorder.count} messages to {recorder.path}{stopped}",
+            flush=True,
         )
