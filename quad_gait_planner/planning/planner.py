@@ -8,8 +8,12 @@ solver's warm start); the only thing a Planner keeps is its cache of built NLPs.
 
 from __future__ import annotations
 
+import ctypes
+import ctypes.util
+import gc
 import math
 import numbers
+from collections import OrderedDict
 from dataclasses import dataclass, field, replace
 from typing import Any, Optional
 
@@ -35,6 +39,10 @@ from ..gait.trajectory_points import quintic_points
 
 DURATION_CLASS_BASE = 0.25
 DURATION_CLASS_RATIO = 1.5
+NLP_CACHE_CLASSES = 4
+"""Built NLPs a Planner keeps per mode ("plan", "speed"): the least recently used step-duration
+class is dropped beyond this (an NLP holds 20-200 MB; a stream of many classes would otherwise
+keep one of each, and rebuilding a dropped one gives the same answers, ~0.7 s later)."""
 
 TRAJECTORY_POINTS = ("adaptive", "uniform")
 """PlannerConfig.trajectory_points: how the joint trajectory's points are chosen."""
@@ -153,7 +161,7 @@ class Planner:
         self.config = config
         self.robot = robot if robot is not None else load_robot(config.robot)
         self.geometries = leg_geometries(self.robot)
-        self._nlps: dict[tuple, GaitNlp] = {}
+        self._nlps: OrderedDict[tuple, GaitNlp] = OrderedDict()  # least recently used first
         self.families = {family.name: family for family in config.nlp.families}
         self._zmp_family = config.nlp.families[0]
         self.recheck = DenseRecheck(self.robot, self.geometries, config.sequence, config.nlp)
@@ -165,17 +173,26 @@ class Planner:
 
         NLPs are cached by step-duration class (upper bounds 0.25 s x 1.5^k): a class's NLP
         samples its longest step at the configured rate, so every shorter step is sampled more
-        densely, and commands of similar duration share one compiled NLP.
+        densely, and commands of similar duration share one compiled NLP.  The cache keeps the
+        NLP_CACHE_CLASSES most recently used classes per mode (least recently used dropped), so
+        that its memory is bounded whatever the stream of commands.
         """
         bound = DURATION_CLASS_BASE
         while bound < step_duration * (1 - 1e-12):
             bound *= DURATION_CLASS_RATIO
         key = (mode, round(bound, 9))
-        if key not in self._nlps:
-            self._nlps[key] = GaitNlp(
-                self.robot, self.geometries, self.config.sequence, bound, self.config.nlp, mode
-            )
-        return self._nlps[key]
+        if key in self._nlps:
+            self._nlps.move_to_end(key)
+            return self._nlps[key]
+        same_mode = [cached for cached in self._nlps if cached[0] == mode]
+        if len(same_mode) >= NLP_CACHE_CLASSES:
+            del self._nlps[same_mode[0]]
+            _release_freed_memory()
+        nlp = GaitNlp(
+            self.robot, self.geometries, self.config.sequence, bound, self.config.nlp, mode
+        )
+        self._nlps[key] = nlp
+        return nlp
 
     def evaluate(
         self, command: StepCommand, state: GaitState, per: float, yh: float, rate: float
@@ -392,6 +409,19 @@ class Planner:
             end_state=end_state(command, state, sequence, result.per, result.yh),
             warm_start=result.warm_start,
         )
+
+
+def _release_freed_memory() -> None:
+    """Collect a dropped NLP's reference cycles and hand glibc's freed heap back to the system
+    (malloc_trim; without it the process keeps the dropped NLP's pages); no-op elsewhere."""
+    gc.collect()
+    name = ctypes.util.find_library("c")
+    if name is None:
+        return
+    try:
+        ctypes.CDLL(name).malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def relative_start(state: GaitState) -> tuple:

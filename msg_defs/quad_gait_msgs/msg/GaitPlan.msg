@@ -11,7 +11,7 @@ builtin_interfaces/Time execution_start  # the header.stamp of this plan's Joint
 
 # Outcome
 bool success                  # true when the planner produced a feasible plan
-string reason                 # human-readable reason on failure (empty on success)
+string reason                 # "ok" on success, else the human-readable reason it failed
 
 # Gait parameters
 string sequence               # leg swing sequence of the paper's fig. 7: "A", "B" or "C"
