@@ -8,14 +8,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import gc
+import signal
 import sys
+import threading
 from typing import Any, Callable, Optional
 
 import rclpy
 from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, ParameterType
-from rclpy.executors import ExternalShutdownException
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 
 @dataclass(frozen=True)
@@ -78,23 +82,66 @@ def with_default_parameters(argv: list[str], node_name: str) -> list[str]:
     return argv + ["--ros-args", "--params-file", path]
 
 
+class _Stop(BaseException):
+    """Raised by the start-up signal handler: SIGINT or SIGTERM before the node is up."""
+
+
+def _one_line(error: BaseException) -> str:
+    return " ".join(str(error).split()) or type(error).__name__
+
+
 def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | None = None) -> None:
     """init, spin and shut down one node (its optional ``stop()`` is called before it is
-    destroyed), with config/<node_name>.yaml as the default parameters."""
-    rclpy.init(args=with_default_parameters(list(sys.argv if argv is None else argv), node_name))
+    destroyed), with config/<node_name>.yaml as the default parameters.
+
+    SIGINT and SIGTERM stop it cleanly: during start-up at once; afterwards the executor's loop
+    ends (within 0.1 s), then ``stop()``, the node and the context go, in that order (rclpy's own
+    handlers are off: they would invalidate the context under a worker thread still publishing).
+    A start-up error in the parameters or the robot (ValueError, rclpy's ParameterException)
+    prints one line naming it on stderr and exits with code 2.
+    """
+    rclpy.init(
+        args=with_default_parameters(list(sys.argv if argv is None else argv), node_name),
+        signal_handler_options=SignalHandlerOptions.NO,
+    )
+    stop = threading.Event()
+
+    def starting(signum, frame):  # before the node is up: abandon the start-up
+        raise _Stop()
+
+    def running(signum, frame):  # the node is up: let the spin loop end
+        stop.set()
+
+    handled = (signal.SIGINT, signal.SIGTERM)
+    previous = {signum: signal.signal(signum, starting) for signum in handled}
     node = None
+    code = 0
     try:
         node = make_node()
+        for signum in handled:
+            signal.signal(signum, running)
         # What start-up built (robot model, compiled functions, NLPs, message types) lives as long
         # as the node: frozen, the collector's full passes skip it, so that no ~25 ms pass falls
         # in the middle of answering a command.
         gc.freeze()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (_Stop, KeyboardInterrupt, ExternalShutdownException):
         pass
+    except (ValueError, ParameterException) as error:
+        print(f"[{node_name}] start-up failed: {_one_line(error)}", file=sys.stderr, flush=True)
+        code = 2
     finally:
+        for signum in handled:  # a second signal while stopping: ignored, the stop is under way
+            signal.signal(signum, signal.SIG_IGN)
         if node is not None:
             getattr(node, "stop", lambda: None)()
             node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+    if code:
+        raise SystemExit(code)

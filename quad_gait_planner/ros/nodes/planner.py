@@ -16,8 +16,17 @@ each solve starts from the remembered answer nearest to its command and start st
 (``warm_starts``); a command repeated from where its own cycle ended is the previous plan moved
 on (``Planner.plan``).
 Commands that arrive while one is being solved wait, in order, in a bounded queue; a command
-that finds the queue full is answered at once with success = false.  Solving happens on a
-worker thread so that the subscription keeps accepting (and answering) commands.
+that finds the queue full is answered at once with success = false (reason ``queue_length: ...``).
+Solving happens on a worker thread so that the subscription keeps accepting (and answering)
+commands; the subscription is reliable KEEP_ALL, so that no command is dropped before the node's
+own queue sees it (a fast reliable publisher is held back by DDS flow control instead; the
+callback only queues or rejects, so the DDS history drains as fast as commands come).  The
+gait_plan publisher keeps the last GAIT_PLAN_DEPTH answers for slow subscribers.
+
+Robustness: a second publisher on gait_plan (another planner on the domain) is reported with one
+WARN line per appearance (checked at start and every second).  On SIGINT/SIGTERM (``run_node``)
+the worker gets STOP_GRACE to finish the command in hand; an answer not published by then is
+dropped, and nothing is published after ``stop()``.
 """
 
 from __future__ import annotations
@@ -30,12 +39,13 @@ from nav_msgs.msg import Path
 from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
 from quad_gait_msgs.msg import StepCommand as StepCommandMsg
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from ...gait.crawl import SEQUENCES, GaitState
 from ...model.robot_model import ROBOT_NAMES
+from ...model.spec_fields import RobotSpecError
 from ...planning.nlp import NlpOptions
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
@@ -101,6 +111,13 @@ PARAMETERS = (
     ParameterSpec("frame_id", "odom", "world frame of markers, paths and poses"),
     MCAP_PATH_PARAMETER,
 )
+GAIT_PLAN_DEPTH = 10000
+"""gait_plan's publisher history: the answers a slow subscriber may lag behind (a burst's
+rejections come as fast as the commands)."""
+STOP_GRACE = 0.5
+"""[s] how long stop() waits for the command being solved before dropping its answer."""
+DUPLICATE_CHECK_PERIOD = 1.0
+"""[s] how often the node looks for another publisher on gait_plan."""
 PUBLISHED_TOPICS = (
     ("joint_trajectory", JointTrajectory),
     ("gait_plan", GaitPlanMsg),
@@ -127,7 +144,10 @@ class PlannerNode(Node):
         self.get_logger().info(
             f"loading robot {p['robot']!r} (the first run on a machine compiles C code)"
         )
-        self.planner = Planner(config)
+        try:
+            self.planner = Planner(config)
+        except RobotSpecError as error:
+            raise ValueError(f"parameter robot: {error}") from None
         if p["prepare_step_duration"] > 0.0:
             self.planner.nlp(p["prepare_step_duration"])
         self.state = GaitState.standing(self.planner.robot)
@@ -137,16 +157,50 @@ class PlannerNode(Node):
         self.queue: deque = deque()
         self.condition = threading.Condition()
         self.stopping = False
+        self.publishing = threading.Lock()  # held while an answer is published; stop() takes it
+        self.closed = False  # set by stop(): nothing is published after that
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        every_command = QoSProfile(
+            history=HistoryPolicy.KEEP_ALL, depth=1, reliability=ReliabilityPolicy.RELIABLE
+        )
         self.trajectory_pub = self.create_publisher(JointTrajectory, "joint_trajectory", reliable)
-        self.plan_pub = self.create_publisher(GaitPlanMsg, "gait_plan", reliable)
+        self.plan_pub = self.create_publisher(
+            GaitPlanMsg,
+            "gait_plan",
+            QoSProfile(depth=GAIT_PLAN_DEPTH, reliability=ReliabilityPolicy.RELIABLE),
+        )
         self.marker_pub = self.create_publisher(MarkerArray, "zmp_markers", reliable)
         self.path_pub = self.create_publisher(Path, "planned_path", reliable)
         self.recorder = record_published(self, p["mcap_path"], PUBLISHED_TOPICS)
-        self.create_subscription(StepCommandMsg, "step_command", self.on_command, reliable)
+        self.create_subscription(StepCommandMsg, "step_command", self.on_command, every_command)
         self.worker = threading.Thread(target=self.work, name="planner-worker", daemon=True)
         self.worker.start()
+        self.other_planners: frozenset = frozenset()
+        self.check_other_planners()
+        self.create_timer(DUPLICATE_CHECK_PERIOD, self.check_other_planners)
         self.get_logger().info(f"ready: robot {self.planner.robot.name}, sequence {p['sequence']}")
+
+    def check_other_planners(self) -> None:
+        """One WARN line when another node starts publishing on gait_plan (each would answer
+        every command: two answers per command); again only after it has gone and come back."""
+        if self.count_publishers("gait_plan") <= 1:
+            self.other_planners = frozenset()
+            return
+        names = [
+            f"{info.node_namespace.rstrip('/')}/{info.node_name}"
+            for info in self.get_publishers_info_by_topic("gait_plan")
+        ]
+        me = f"{self.get_namespace().rstrip('/')}/{self.get_name()}"
+        if me in names:
+            names.remove(me)  # this node's own publisher (another may have the same name)
+        others = frozenset(names or ["an unnamed node"])
+        if others - self.other_planners:
+            topic = self.resolve_topic_name("gait_plan")
+            self.get_logger().warning(
+                f"another publisher on {topic}: {', '.join(sorted(others))}; two planners on "
+                "one domain both answer every step_command (remap or use another ROS_DOMAIN_ID)"
+            )
+        self.other_planners = others
 
     def now(self) -> float:
         """The node clock [s] (simulated time when use_sim_time is set)."""
@@ -155,6 +209,8 @@ class PlannerNode(Node):
     def on_command(self, msg: StepCommandMsg) -> None:
         """Queue a command, or answer at once when the queue is full."""
         with self.condition:
+            if self.stopping:
+                return
             if len(self.queue) >= self.settings["queue_length"]:
                 full = True
             else:
@@ -166,12 +222,14 @@ class PlannerNode(Node):
                 command=command_from_msg(msg),
                 success=False,
                 sequence=self.settings["sequence"],
-                reason=f"queue: full ({self.settings['queue_length']} commands waiting); "
-                "command rejected, nothing planned",
+                reason=f"queue_length: {self.settings['queue_length']} commands already "
+                "waiting; command rejected, nothing planned",
             )
-            self.plan_pub.publish(
-                gait_plan_msg(rejection, msg, self.now(), self.settings["frame_id"])
-            )
+            with self.publishing:
+                if not self.closed:
+                    self.plan_pub.publish(
+                        gait_plan_msg(rejection, msg, self.now(), self.settings["frame_id"])
+                    )
 
     def work(self) -> None:
         """The worker thread: plan queued commands in order until the node stops."""
@@ -185,11 +243,11 @@ class PlannerNode(Node):
             try:
                 self.plan_command(msg)
             except Exception as error:  # noqa: BLE001 - the worker must outlive any one command
-                self.get_logger().error(f"answering a command failed: {error!r}")
+                if not self.closed:
+                    self.get_logger().error(f"answering a command failed: {error!r}")
 
     def plan_command(self, msg: StepCommandMsg) -> None:
         """Plan one command and publish everything it produces (exactly one GaitPlan)."""
-        frame = self.settings["frame_id"]
         command = command_from_msg(msg)
         relative = relative_start(self.state)
         try:
@@ -207,6 +265,13 @@ class PlannerNode(Node):
                 sequence=self.settings["sequence"],
                 reason=f"internal error: {error!r}",
             )
+        with self.publishing:
+            if not self.closed:
+                self.publish_plan(plan, msg, command, relative)
+
+    def publish_plan(self, plan: GaitPlan, msg: StepCommandMsg, command, relative) -> None:
+        """Publish a plan: its trajectory, markers and path if feasible, its GaitPlan always."""
+        frame = self.settings["frame_id"]
         now = self.now()
         start = 0.0
         if plan.success:
@@ -229,11 +294,15 @@ class PlannerNode(Node):
         self.plan_pub.publish(gait_plan_msg(plan, msg, now, frame, start))
 
     def stop(self) -> None:
-        """Stop the worker thread, then finish the recording (nothing is published after that)."""
+        """Stop the worker thread (STOP_GRACE for the command in hand, else its answer is
+        dropped), then finish the recording: nothing is published after that."""
         with self.condition:
             self.stopping = True
+            self.queue.clear()
             self.condition.notify()
-        self.worker.join(timeout=5.0)
+        self.worker.join(timeout=STOP_GRACE)
+        with self.publishing:
+            self.closed = True
         close_recording(self, self.recorder)
 
 
