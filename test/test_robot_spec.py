@@ -152,8 +152,57 @@ def _misspelt_top_key(raw):
     raw["bdy"] = raw.pop("body")
 
 
+def _tiny_body(raw):
+    raw["body"]["mass"] = 1e-300
+
+
+def _huge_body(raw):
+    raw["body"]["mass"] = 1e308
+
+
+def _zero_thigh(raw):
+    raw["legs"]["lf"]["dh"][1] = [0.0, 0.0, 0.0, 0.0]
+
+
+def _zero_shank(raw):
+    raw["legs"]["rh"]["dh"][2] = [0.0, 0.0, 0.0, 0.0]
+
+
+def _long_dh_row(raw):
+    raw["legs"]["lh"]["dh"][0][1] = 11.0
+
+
+def _far_com(raw):
+    raw["legs"]["rf"]["links"][0]["com"] = [0.0, 0.0, -1e6]
+
+
+def _far_mount(raw):
+    raw["legs"]["lf"]["mount"]["xyz"][0] = 1e308
+
+
+def _huge_inertia(raw):
+    raw["body"]["inertia"] = [[1e300, 0, 0], [0, 1e300, 0], [0, 0, 1e300]]
+
+
+def _tiny_inertia(raw):
+    raw["body"]["inertia"] = [[1e-300, 0, 0], [0, 1e-300, 0], [0, 0, 1e-300]]
+
+
+def _huge_int(raw):
+    raw["body"]["mass"] = 10**400
+
+
+def _big_foot(raw):
+    raw["foot_radius"] = 5.0
+
+
 BAD_INPUTS = [
-    pytest.param(_negative_mass, r"legs\.lf\.links\[1\]\.mass", "positive", id="negative-mass"),
+    pytest.param(
+        _negative_mass,
+        r"legs\.lf\.links\[1\]\.mass",
+        "within [0.001, 10000] kg",
+        id="negative-mass",
+    ),
     pytest.param(
         _not_positive_definite,
         r"legs\.lh\.links\[2\]\.inertia",
@@ -180,6 +229,21 @@ BAD_INPUTS = [
         id="unknown-leg-key",
     ),
     pytest.param(_misspelt_top_key, r"^bdy", "did you mean 'body'?", id="unknown-top-key"),
+    pytest.param(_tiny_body, r"^body\.mass", "within [0.001, 10000] kg", id="body-mass-1e-300"),
+    pytest.param(_huge_body, r"^body\.mass", "within [0.001, 10000] kg", id="body-mass-1e308"),
+    pytest.param(
+        _zero_thigh, r"legs\.lf\.dh\[1\]", "thigh length sqrt(d^2 + a^2)", id="zero-thigh"
+    ),
+    pytest.param(
+        _zero_shank, r"legs\.rh\.dh\[2\]", "shank length sqrt(d^2 + a^2)", id="zero-shank"
+    ),
+    pytest.param(_long_dh_row, r"legs\.lh\.dh\[0\]\.d", "within [-10, 10] m", id="dh-d-long"),
+    pytest.param(_far_com, r"legs\.rf\.links\[0\]\.com\[2\]", "within [-10, 10] m", id="far-com"),
+    pytest.param(_far_mount, r"legs\.lf\.mount\.xyz\[0\]", "within", id="far-mount"),
+    pytest.param(_huge_inertia, r"^body\.inertia\[0\]\[0\]", "kg m^2", id="huge-inertia"),
+    pytest.param(_tiny_inertia, r"^body\.inertia", "principal moments", id="tiny-inertia"),
+    pytest.param(_huge_int, r"^body\.mass", "finite", id="int-beyond-floats"),
+    pytest.param(_big_foot, r"^foot_radius", "within [0, 1] m", id="foot-radius-big"),
 ]
 
 

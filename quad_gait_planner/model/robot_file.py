@@ -4,7 +4,16 @@ The shipped robots are ``config/robots/<name>.yaml`` (the name is the file's ste
 robot file is loaded by its path.  Everything is checked before anything is built, and every
 error is a RobotSpecError of one line naming the file and the field, e.g.
 ``solo12.yaml: legs.lf.knee: no joint 'FL_KNE' in the URDF (joints: FL_HAA, FL_HFE, ...)``.
-Unknown keys are refused (with a "did you mean"), numbers must be numbers (``true`` is not).
+Unknown keys are refused (with a "did you mean"), numbers must be numbers (``true`` is not),
+and so are duplicate keys.  A file is at most 1 MB (MAX_FILE_BYTES) of UTF-8 text with at most
+64 aliases (``*name``) and, aliases expanded, 20,000 values nested at most 32 deep (MAX_ALIASES,
+MAX_VALUES, MAX_DEPTH): anchors such as the default robot's ``&leg`` are fine, alias bombs not.
+
+Physical bounds (a value outside them is refused, naming the field): every mass (body, links)
+in [1e-3, 1e4] kg; every |coordinate| of a COM, a mount's xyz and a DH row's d and a at most
+10 m; the thigh and shank (DH rows 1 and 2) at least 1e-3 m long (sqrt(d^2 + a^2)); every
+inertia symmetric, positive definite, its principal moments in [1e-9, 1e6] kg m^2 and obeying
+the triangle inequality; foot_radius in [0, 1] m.
 
 Fields of every robot file::
 
@@ -61,7 +70,17 @@ from typing import Any, Mapping, Optional, Union
 import numpy as np
 import yaml
 
-from .spec_fields import RobotSpecError, mapping, number, positive, require, shown, text, vector
+from .spec_fields import (
+    RobotSpecError,
+    bounded,
+    mapping,
+    number,
+    require,
+    shown,
+    text,
+    vector,
+    within,
+)
 
 LEG_NAMES: tuple[str, ...] = ("lf", "rf", "lh", "rh")
 """Leg order used everywhere (crocoddyl / ANYmal convention): left-front, right-front, left-hind,
@@ -79,6 +98,21 @@ _COMMON_FIELDS = ("kind", "name", "description", "foot_radius", "templates")
 _DH_FIELDS = _COMMON_FIELDS + ("body", "legs")
 _URDF_FIELDS = _COMMON_FIELDS + ("model", "leg_prefixes", "legs", "standing") + LIMIT_FIELDS
 _KINDS = ("dh", "urdf")
+
+MASS_BOUNDS = (1e-3, 1e4)
+"""[kg]: the mass of the body and of every link of a DH robot."""
+
+MAX_LENGTH = 10.0
+"""[m]: every |coordinate| of a COM, a mount, a DH row's d and a, and the foot radius' bound."""
+
+MIN_LINK_LENGTH = 1e-3
+"""[m]: the thigh and shank (DH rows 1 and 2: sqrt(d^2 + a^2)) are at least this long."""
+
+INERTIA_BOUNDS = (1e-9, 1e6)
+"""[kg m^2]: the principal moments (eigenvalues) of every inertia; |entries| at most the top."""
+
+MAX_FOOT_RADIUS = 1.0
+"""[m]: the largest foot radius."""
 
 
 def _find_config_dir(module_file: Path = Path(__file__)) -> Path:
@@ -217,7 +251,7 @@ def _foot_radius(raw: Mapping[str, Any]) -> float:
     radius = number(raw.get("foot_radius", 0.0), "foot_radius")
     if radius < 0.0:
         raise RobotSpecError(f"foot_radius: must be 0 (point feet) or positive, got {radius}")
-    return radius
+    return within(radius, 0.0, MAX_FOOT_RADIUS, "foot_radius", "m")
 
 
 def _leg_values(value: Any, where: str) -> np.ndarray:
@@ -276,12 +310,26 @@ def check_limits(
 
 def _link(raw: Any, where: str) -> LinkInertia:
     raw = mapping(raw, where, ("mass", "com", "inertia"))
-    mass = positive(number(require(raw, "mass", where), f"{where}.mass"), f"{where}.mass")
-    com = vector(require(raw, "com", where), 3, f"{where}.com")
+    mass = within(
+        number(require(raw, "mass", where), f"{where}.mass"), *MASS_BOUNDS, f"{where}.mass", "kg"
+    )
+    com = bounded(
+        vector(require(raw, "com", where), 3, f"{where}.com"), MAX_LENGTH, f"{where}.com", "m"
+    )
     rows = require(raw, "inertia", where)
     if not isinstance(rows, list) or len(rows) != 3:
         raise RobotSpecError(f"{where}.inertia: expected a 3x3 matrix, got {shown(rows)}")
-    inertia = np.array([vector(row, 3, f"{where}.inertia[{i}]") for i, row in enumerate(rows)])
+    inertia = np.array(
+        [
+            bounded(
+                vector(row, 3, f"{where}.inertia[{i}]"),
+                INERTIA_BOUNDS[1],
+                f"{where}.inertia[{i}]",
+                "kg m^2",
+            )
+            for i, row in enumerate(rows)
+        ]
+    )
     if not np.allclose(inertia, inertia.T, atol=1e-12):
         raise RobotSpecError(f"{where}.inertia: must be symmetric")
     eigenvalues = np.linalg.eigvalsh(inertia)
@@ -289,6 +337,12 @@ def _link(raw: Any, where: str) -> LinkInertia:
         raise RobotSpecError(
             f"{where}.inertia: must be positive definite, smallest eigenvalue "
             f"{eigenvalues.min():.3g}"
+        )
+    low, high = INERTIA_BOUNDS
+    if eigenvalues.min() < low or eigenvalues.max() > high:
+        raise RobotSpecError(
+            f"{where}.inertia: principal moments must be within [{low:g}, {high:g}] kg m^2, "
+            f"got {eigenvalues.min():.3g} .. {eigenvalues.max():.3g}"
         )
     # A physical inertia also obeys the triangle inequality of its principal moments.
     if eigenvalues[0] + eigenvalues[1] < eigenvalues[2] * (1.0 - 1e-9):
@@ -305,12 +359,26 @@ def _rows(raw: Mapping[str, Any], key: str, where: str) -> list:
     return rows
 
 
+def _dh_row(raw: Any, index: int, where: str) -> DHRow:
+    row = DHRow(*vector(raw, 4, where))
+    for key in ("d", "a"):
+        within(getattr(row, key), -MAX_LENGTH, MAX_LENGTH, f"{where}.{key}", "m")
+    length = float(np.hypot(row.d, row.a))
+    if index > 0 and length < MIN_LINK_LENGTH:
+        kind = ("thigh", "shank")[index - 1]
+        raise RobotSpecError(
+            f"{where}: the {kind} length sqrt(d^2 + a^2) must be at least {MIN_LINK_LENGTH:g} m, "
+            f"got {length:g} m"
+        )
+    return row
+
+
 def _dh_leg(name: str, raw: Any) -> LegSpec:
     where = f"legs.{name}"
     raw = mapping(raw, where, ("mount", "dh", "links", "standing") + LIMIT_FIELDS)
     mount = mapping(require(raw, "mount", where), f"{where}.mount", ("xyz", "rpy"))
     dh = tuple(
-        DHRow(*vector(row, 4, f"{where}.dh[{i}]")) for i, row in enumerate(_rows(raw, "dh", where))
+        _dh_row(row, i, f"{where}.dh[{i}]") for i, row in enumerate(_rows(raw, "dh", where))
     )
     links = tuple(
         _link(link, f"{where}.links[{i}]") for i, link in enumerate(_rows(raw, "links", where))
@@ -329,7 +397,12 @@ def _dh_leg(name: str, raw: Any) -> LegSpec:
     )
     return LegSpec(
         name=name,
-        mount_xyz=vector(require(mount, "xyz", f"{where}.mount"), 3, f"{where}.mount.xyz"),
+        mount_xyz=bounded(
+            vector(require(mount, "xyz", f"{where}.mount"), 3, f"{where}.mount.xyz"),
+            MAX_LENGTH,
+            f"{where}.mount.xyz",
+            "m",
+        ),
         mount_rpy=vector(require(mount, "rpy", f"{where}.mount"), 3, f"{where}.mount.rpy"),
         dh=dh,
         links=links,
@@ -460,18 +533,148 @@ def parse_urdf_robot(raw: Any, folder: Path = Path("."), file: str = "") -> Urdf
 # --- files ------------------------------------------------------------------------------------
 
 
+MAX_FILE_BYTES = 1_000_000
+"""A robot file larger than this [bytes] is refused unread."""
+
+MAX_ALIASES = 64
+"""At most this many YAML aliases (``*name``; the default robot file has 12)."""
+
+MAX_VALUES = 20_000
+"""At most this many values (scalars, lists, mappings) with every alias expanded."""
+
+MAX_DEPTH = 32
+"""At most this many levels of nested lists and mappings, aliases expanded."""
+
+
+class _Refused(yaml.MarkedYAMLError):
+    """A YAML document the bounded loader will not build (too big, recursive, duplicate key)."""
+
+
+def _children(node: yaml.Node) -> list:
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    if isinstance(node, yaml.MappingNode):
+        return [item for pair in node.value for item in pair]
+    return []
+
+
+def _check_expanded(root: yaml.Node) -> None:
+    """Refuse a node graph that is recursive, or that expands (aliases followed) to more than
+    MAX_VALUES values or MAX_DEPTH levels; iterative, so a deep graph cannot exhaust the stack."""
+    size: dict = {}
+    depth: dict = {}
+    on_path: set = set()
+    stack = [(root, False)]
+    while stack:
+        node, finished = stack.pop()
+        key = id(node)
+        if finished:
+            on_path.discard(key)
+            children = _children(node)
+            size[key] = 1 + sum(size[id(child)] for child in children)
+            depth[key] = 1 + max((depth[id(child)] for child in children), default=0)
+            if size[key] > MAX_VALUES:
+                raise _Refused(
+                    None,
+                    None,
+                    f"expands to more than {MAX_VALUES} values (aliases followed)",
+                    node.start_mark,
+                )
+            if depth[key] > MAX_DEPTH:
+                raise _Refused(
+                    None, None, f"nested deeper than {MAX_DEPTH} levels", node.start_mark
+                )
+            continue
+        if key in size:
+            continue
+        if key in on_path:
+            raise _Refused(None, None, "recursive alias", node.start_mark)
+        on_path.add(key)
+        stack.append((node, True))
+        stack.extend((child, False) for child in _children(node) if id(child) not in size)
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """yaml.SafeLoader bounded against hostile files: at most MAX_ALIASES aliases, MAX_VALUES
+    values and MAX_DEPTH levels once expanded, no recursion, no duplicate keys."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._aliases = 0
+        self._depth = 0
+        self._values = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            self._aliases += 1
+            if self._aliases > MAX_ALIASES:
+                mark = self.peek_event().start_mark
+                raise _Refused(None, None, f"more than {MAX_ALIASES} aliases (*name)", mark)
+        else:
+            self._values += 1  # counted as composed: a long list stops early
+            if self._values > MAX_VALUES:
+                mark = self.peek_event().start_mark
+                raise _Refused(None, None, f"more than {MAX_VALUES} values", mark)
+        self._depth += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                mark = self.peek_event().start_mark
+                raise _Refused(None, None, f"nested deeper than {MAX_DEPTH} levels", mark)
+            return super().compose_node(parent, index)
+        finally:
+            self._depth -= 1
+
+    def construct_document(self, node):
+        _check_expanded(node)
+        return super().construct_document(node)
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = set()
+            for key_node, _ in node.value:
+                if not isinstance(key_node, yaml.ScalarNode) or key_node.tag.endswith(":merge"):
+                    continue
+                key = (key_node.tag, key_node.value)
+                if key in seen:
+                    raise _Refused(
+                        None, None, f"duplicate key {key_node.value!r}", key_node.start_mark
+                    )
+                seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
 def read_yaml(path: Path) -> Any:
-    """Read a YAML file, turning a syntax error into a one-line RobotSpecError naming the file."""
+    """Read a YAML robot file, turning every failure into a one-line RobotSpecError naming the
+    file: unreadable, larger than MAX_FILE_BYTES, not UTF-8 text, a syntax error, a duplicate
+    key, too many aliases or values once expanded (MAX_ALIASES, MAX_VALUES, MAX_DEPTH)."""
     path = Path(path)
     try:
-        return yaml.safe_load(path.read_text())
+        with open(path, "rb") as stream:
+            data = stream.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
-        raise RobotSpecError(f"{path}: cannot read ({exc.strerror})") from None
+        raise RobotSpecError(f"{path}: cannot read ({exc.strerror or exc})") from None
+    if len(data) > MAX_FILE_BYTES:
+        raise RobotSpecError(
+            f"{path.name}: larger than {MAX_FILE_BYTES // 1000} kB; not a robot file"
+        )
+    try:
+        content = data.decode("utf-8")
+    except UnicodeDecodeError:
+        raise RobotSpecError(f"robot file {path.name}: not a UTF-8 text file") from None
+    try:
+        return yaml.load(content, Loader=_BoundedLoader)
+    except _Refused as exc:
+        mark = exc.problem_mark
+        raise RobotSpecError(
+            f"{path.name}: {exc.problem} at line {mark.line + 1}, column {mark.column + 1}"
+        ) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
         problem = getattr(exc, "problem", None) or " ".join(str(exc).split())
         raise RobotSpecError(f"{path.name}: not valid YAML{at}: {problem}") from None
+    except RecursionError:
+        raise RobotSpecError(f"{path.name}: nested too deeply") from None
 
 
 def load_robot_file(path: Path) -> RobotSpec:

@@ -8,6 +8,7 @@ which Python counts as an int, nor a string), a mapping's keys must be known.
 from __future__ import annotations
 
 import difflib
+import math
 from typing import Any, Iterable, Mapping
 
 import numpy as np
@@ -50,9 +51,13 @@ def number(value: Any, where: str) -> float:
     # bool is a subclass of int, and YAML reads yes/no/true/false as bools.
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise RobotSpecError(f"{where}: expected a number, got {shown(value)}")
-    if not np.isfinite(value):
+    try:
+        converted = float(value)
+    except OverflowError:  # an int beyond the floats
+        raise RobotSpecError(f"{where}: must be finite, got {shown(value)}") from None
+    if not math.isfinite(converted):
         raise RobotSpecError(f"{where}: must be finite, got {value}")
-    return float(value)
+    return converted
 
 
 def vector(value: Any, length: int, where: str) -> np.ndarray:
@@ -74,3 +79,19 @@ def positive(value: float, where: str) -> float:
     if value <= 0.0:
         raise RobotSpecError(f"{where}: must be positive, got {value}")
     return value
+
+
+def within(value: float, low: float, high: float, where: str, unit: str) -> float:
+    """value, refused unless low <= value <= high (physical bounds; unit for the message)."""
+    if not low <= value <= high:
+        raise RobotSpecError(f"{where}: must be within [{low:g}, {high:g}] {unit}, got {value:g}")
+    return value
+
+
+def bounded(values: np.ndarray, limit: float, where: str, unit: str) -> np.ndarray:
+    """values, refused unless every |value| <= limit; the first offender is named by index."""
+    for i in np.flatnonzero(np.abs(values) > limit)[:1]:
+        raise RobotSpecError(
+            f"{where}[{i}]: must be within [{-limit:g}, {limit:g}] {unit}, got {values[i]:g}"
+        )
+    return values

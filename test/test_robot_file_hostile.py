@@ -1,0 +1,205 @@
+"""Hostile robot files: binary files, alias bombs, huge lists, deep nesting, duplicate keys, and
+hypothesis-generated mutations of config/robots/default.yaml.  Each one either loads or fails
+with one RobotSpecError line naming the file, quickly and in little memory -- never another
+exception."""
+
+from __future__ import annotations
+
+import copy
+import json
+import math
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from quad_gait_planner.model import robot_file as robot_spec
+from quad_gait_planner.model.robot_file import ROBOTS_DIR, RobotSpecError
+from quad_gait_planner.model.robot_model import load_robot
+
+DEFAULT_FILE = ROBOTS_DIR / "default.yaml"
+DEFAULT_TEXT = DEFAULT_FILE.read_text()
+RAW = json.loads(json.dumps(yaml.safe_load(DEFAULT_TEXT)))
+
+
+def _refused(path: Path) -> str:
+    """The one-line message of loading path, which must fail with RobotSpecError."""
+    started = time.perf_counter()
+    with pytest.raises(RobotSpecError) as caught:
+        load_robot(str(path))
+    assert time.perf_counter() - started < 5.0
+    message = str(caught.value)
+    assert "\n" not in message and path.name in message, message
+    return message
+
+
+def _write(tmp_path: Path, text: str, name: str = "hostile.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_the_default_file_with_its_anchors_still_loads() -> None:
+    assert "&leg" in DEFAULT_TEXT and "*front_lower" in DEFAULT_TEXT
+    assert robot_spec.load_robot_file(DEFAULT_FILE).name == "default"
+
+
+def test_a_binary_file_is_not_utf8_text(tmp_path: Path) -> None:
+    path = tmp_path / "robot.yaml"
+    path.write_bytes(bytes(range(256)) * 4)
+    assert _refused(path) == "robot file robot.yaml: not a UTF-8 text file"
+
+
+def test_an_alias_bomb_is_refused(tmp_path: Path) -> None:
+    """The billion laughs: 3.5 kB expanding to 9^9 strings (2.9 GB) are refused in milliseconds,
+    by the alias count or (fewer aliases, still too many values) by the expanded size."""
+    lines = ['a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]']
+    for level in range(1, 9):
+        name, previous = chr(97 + level), chr(96 + level)
+        lines.append(f"{name}: &{name} [{', '.join(['*' + previous] * 9)}]")
+    assert "more than 64 aliases" in _refused(_write(tmp_path, "\n".join(lines)))
+    lines = ['a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol","lol"]']
+    for level in range(1, 6):
+        name, previous = chr(97 + level), chr(96 + level)
+        lines.append(f"{name}: &{name} [{', '.join(['*' + previous] * 10)}]")
+    message = _refused(_write(tmp_path, "\n".join(lines), "bomb.yaml"))
+    assert "expands to more than 20000 values" in message, message
+
+
+def test_a_recursive_alias_is_refused(tmp_path: Path) -> None:
+    assert "recursive alias" in _refused(_write(tmp_path, "a: &a [1, *a]\n"))
+
+
+def test_a_file_over_one_megabyte_is_refused_unread(tmp_path: Path) -> None:
+    """A 2-million-element list (1.6 GB as Python objects) never reaches the parser."""
+    path = _write(tmp_path, "templates: [" + "0," * 2_000_000 + "0]\n")
+    assert "larger than 1000 kB" in _refused(path)
+
+
+def test_a_long_list_under_the_size_cap_is_refused_by_the_value_count(tmp_path: Path) -> None:
+    path = _write(tmp_path, "templates: [" + "0," * 100_000 + "0]\n")
+    assert "more than 20000 values" in _refused(path)
+
+
+def test_deep_nesting_is_refused(tmp_path: Path) -> None:
+    assert "nested deeper than 32 levels" in _refused(_write(tmp_path, "a: " + "[" * 200_000))
+
+
+@pytest.mark.parametrize(
+    "replace, key",
+    [
+        ("  mass: 24.0\n", "mass"),
+        ("name: default\n", "name"),
+        ("  lf:\n", "lf"),
+    ],
+)
+def test_a_duplicate_key_is_refused_naming_it(tmp_path: Path, replace: str, key: str) -> None:
+    assert replace in DEFAULT_TEXT
+    if key == "lf":  # a whole leg twice: the second lf block replaces the rf label
+        text = DEFAULT_TEXT.replace("  rf:\n", "  lf:\n")
+    else:
+        text = DEFAULT_TEXT.replace(replace, replace + replace, 1)
+    assert f"duplicate key {key!r}" in _refused(_write(tmp_path, text))
+
+
+def test_mass_true_is_refused(tmp_path: Path) -> None:
+    text = DEFAULT_TEXT.replace("  mass: 24.0\n", "  mass: true\n")
+    assert "body.mass: expected a number, got True (bool)" in _refused(_write(tmp_path, text))
+
+
+def test_a_misspelt_key_gets_a_guess(tmp_path: Path) -> None:
+    text = DEFAULT_TEXT.replace("foot_radius:", "foot_radus:")
+    assert "did you mean 'foot_radius'?" in _refused(_write(tmp_path, text))
+
+
+def test_a_directory_and_a_missing_file_are_one_line(tmp_path: Path) -> None:
+    for path in (tmp_path, tmp_path / "missing.yaml"):
+        with pytest.raises(RobotSpecError) as caught:
+            robot_spec.load_robot_file(path)
+        assert "\n" not in str(caught.value) and "cannot read" in str(caught.value)
+
+
+# --- hypothesis: mutations of the default robot file -----------------------------------------
+
+ODD_VALUES = st.one_of(
+    st.sampled_from(
+        [math.nan, math.inf, -math.inf, 1e308, -1e308, 1e-300, 0, -1, -0.5, 10**400, True]
+    ),
+    st.sampled_from([None, "", "text", [], {}, [0.0], {"a": 1}, [[1, 2], [3]]]),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.integers(min_value=-(10**30), max_value=10**30),
+)
+
+
+def _paths(value, prefix=()) -> list[tuple]:
+    """Every path (keys and indices) into value, value itself excluded."""
+    found = []
+    if isinstance(value, (dict, list)):
+        for key, child in value.items() if isinstance(value, dict) else enumerate(value):
+            found.append(prefix + (key,))
+            found.extend(_paths(child, prefix + (key,)))
+    return found
+
+
+def _parent(raw, path: tuple):
+    for key in path[:-1]:
+        raw = raw[key]
+    return raw
+
+
+@st.composite
+def mutated_files(draw) -> dict:
+    raw = json.loads(json.dumps(RAW))
+    for _ in range(draw(st.integers(min_value=1, max_value=4))):
+        paths = _paths(raw)
+        if not paths:
+            break
+        path = draw(st.sampled_from(paths))
+        parent, key = _parent(raw, path), path[-1]
+        action = draw(st.sampled_from(["delete", "rename", "replace", "scale"]))
+        if action == "delete":
+            del parent[key]
+        elif action == "rename" and isinstance(parent, dict):
+            new = draw(st.sampled_from([key + "s", key[:-1], key.upper(), "x" + key, "legs"]))
+            parent[new] = parent.pop(key)
+        elif action == "scale" and isinstance(parent[key], (int, float)):
+            parent[key] = parent[key] * draw(st.sampled_from([-1.0, 0.0, 1e-9, 1e9, 1e300]))
+        else:
+            parent[key] = copy.deepcopy(draw(ODD_VALUES))  # sampled values are shared
+    return raw
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(raw=mutated_files())
+def test_a_mutated_default_file_loads_or_fails_in_one_line(tmp_path: Path, raw: dict) -> None:
+    path = tmp_path / "mutant.yaml"
+    path.write_text(yaml.safe_dump(raw, allow_unicode=True))
+    try:
+        robot = load_robot(str(path))
+    except RobotSpecError as error:
+        message = str(error)
+        assert "\n" not in message and message.startswith("mutant.yaml: "), message
+    else:
+        assert robot.model.nq == 19 and math.isfinite(robot.total_mass)
+
+
+@settings(
+    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(data=st.data())
+def test_damaged_bytes_load_or_fail_in_one_line(tmp_path: Path, data) -> None:
+    content = bytearray(DEFAULT_TEXT.encode())
+    for _ in range(data.draw(st.integers(min_value=1, max_value=8))):
+        index = data.draw(st.integers(min_value=0, max_value=len(content) - 1))
+        content[index] = data.draw(st.integers(min_value=0, max_value=255))
+    path = tmp_path / "damaged.yaml"
+    path.write_bytes(bytes(content))
+    try:
+        load_robot(str(path))
+    except RobotSpecError as error:
+        assert "\n" not in str(error) and "damaged.yaml" in str(error), str(error)
