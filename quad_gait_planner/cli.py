@@ -3,30 +3,123 @@
     quad-gait plan --length L --height H --speed V [--robot solo12] [--sequence B]
                    [--cycles N] [--margin M] --json out.json --plot out.png
     quad-gait analyze [--robot default|solo12|both] [--out DIR]
+
+Every error is one line on stderr and a non-zero exit (2: a bad argument, checked before any
+solve: --cycles in [1, 1000], --margin in [0, 0.2] m, the robot loadable, the output paths
+writable; 1: a write that failed after the solve).
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
+import tempfile
 from dataclasses import replace
 from pathlib import Path
 
 from .gait.crawl import SEQUENCES, GaitState, StepCommand
+from .model.robot_file import RobotSpecError
+from .model.robot_model import load_robot
 from .planning.nlp import NlpOptions
 from .planning.plan_io import plot_plan, write_json
 from .planning.planner import Planner, PlannerConfig
 
+CYCLES = (1, 1000)
+"""--cycles bounds."""
+
+MARGIN = (0.0, 0.2)
+"""--margin bounds [m]: the planner node's zmp_margin range."""
+
+
+class UsageError(Exception):
+    """A bad argument: one line, exit status 2."""
+
+
+def fail(prog: str, message: str, status: int = 2) -> int:
+    """Print ``<prog>: error: <message>`` as one line on stderr and return the exit status."""
+    print(f"{prog}: error: {' '.join(str(message).split())}", file=sys.stderr, flush=True)
+    return status
+
+
+def check_output_file(option: str, value: str) -> Path:
+    """The path of a file option, refused (UsageError naming the option) unless it can be
+    written: not a directory, its parent an existing writable folder or creatable in one."""
+    path = Path(value)
+    if not value or "\0" in value:
+        raise UsageError(f"{option}: not a file path: {value!r}")
+    if path.is_dir():
+        raise UsageError(f"{option}: {value!r} is a directory")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise UsageError(f"{option}: cannot write {value!r}: permission denied")
+    check_output_folder(option, path.parent, value)
+    return path
+
+
+def check_output_folder(option: str, folder: Path, value: str | None = None) -> Path:
+    """folder, refused (UsageError naming the option) unless it is a writable folder or can be
+    created in one (a file is created and removed in the nearest existing folder)."""
+    value = str(folder) if value is None else value
+    ancestor = Path(os.path.abspath(folder))
+    while not ancestor.exists() and ancestor != ancestor.parent:
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise UsageError(f"{option}: cannot write {value!r}: {ancestor} is not a directory")
+    try:  # the real test (permissions, read-only or virtual file systems): create a file there
+        with tempfile.TemporaryFile(dir=ancestor, prefix=".quad-gait-probe-"):
+            pass
+    except OSError as error:
+        raise UsageError(f"{option}: cannot write {value!r}: {error.strerror or error}") from None
+    return folder
+
+
+def _check_plan_arguments(args: argparse.Namespace) -> None:
+    """Raise UsageError for an argument that cannot be planned with, before anything is built."""
+    low, high = CYCLES
+    if not low <= args.cycles <= high:
+        raise UsageError(f"--cycles: must be in [{low}, {high}], got {args.cycles}")
+    low, high = MARGIN
+    if not (math.isfinite(args.margin) and low <= args.margin <= high):
+        raise UsageError(
+            f"--margin: must be a finite margin in [{low:g}, {high:g}] m, got {args.margin}"
+        )
+    for option in ("json", "plot"):
+        if getattr(args, option) is not None:
+            check_output_file(f"--{option}", getattr(args, option))
+
 
 def _plan(args: argparse.Namespace) -> int:
-    config = PlannerConfig(
-        robot=args.robot, sequence=args.sequence, nlp=replace(NlpOptions(), zmp_margin=args.margin)
-    )
+    prog = "quad-gait plan"
+    try:
+        _check_plan_arguments(args)
+    except UsageError as error:
+        return fail(prog, error)
     print(
         f"loading {args.robot} and building the NLP (the first run compiles C code) ...",
         flush=True,
     )
-    planner = Planner(config)
+    try:
+        robot = load_robot(args.robot)
+        config = PlannerConfig(
+            robot=args.robot,
+            sequence=args.sequence,
+            nlp=replace(NlpOptions(), zmp_margin=args.margin),
+        )
+        planner = Planner(config, robot=robot)
+    except RobotSpecError as error:
+        text = str(error)
+        return fail(prog, f"--robot: {text[7:] if text.startswith('robot: ') else text}")
+    except (ValueError, RuntimeError) as error:  # a robot the planner cannot use (its IK)
+        return fail(prog, f"--robot {args.robot}: {error}")
+    try:
+        return _run(planner, args)
+    except OSError as error:
+        where = f" {error.filename}" if error.filename else ""
+        return fail(prog, f"cannot write{where}: {error.strerror or error}", status=1)
+
+
+def _run(planner: Planner, args: argparse.Namespace) -> int:
     state, warm_start, plans = GaitState.standing(planner.robot), None, []
     command = StepCommand(args.length, args.height, args.speed)
     for cycle in range(args.cycles):

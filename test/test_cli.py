@@ -238,3 +238,152 @@ def test_argument_that_is_not_a_number_is_refused(runs) -> None:
     assert completed.returncode == 2
     assert "--height" in completed.stderr and "invalid float value" in completed.stderr
     assert not json_path.exists()
+
+
+# --- bad invocations: one line on stderr, exit status 2, before any solve ----------------------
+
+GOOD = ["plan", "--length", "0.2", "--height", "0.05", "--speed", "0.05"]
+
+
+def _alias_bomb(directory: Path) -> Path:
+    path = directory / "bomb.yaml"
+    lines = ['a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]']
+    for level in range(1, 9):
+        name, previous = chr(97 + level), chr(96 + level)
+        lines.append(f"{name}: &{name} [{', '.join(['*' + previous] * 9)}]")
+    path.write_text("\n".join(lines))
+    return path
+
+
+def _bad_invocations(directory: Path) -> list:
+    binary = directory / "binary.yaml"
+    binary.write_bytes(bytes(range(256)))
+    return [
+        (GOOD + ["--cycles", "0"], "--cycles: must be in [1, 1000], got 0"),
+        (GOOD + ["--cycles", "-3"], "--cycles: must be in [1, 1000], got -3"),
+        (GOOD + ["--cycles", "200000"], "--cycles: must be in [1, 1000], got 200000"),
+        (GOOD + ["--margin", "inf"], "--margin: must be a finite margin in [0, 0.2] m, got inf"),
+        (GOOD + ["--margin", "nan"], "--margin: must be a finite margin in [0, 0.2] m, got nan"),
+        (GOOD + ["--margin", "10"], "--margin: must be a finite margin in [0, 0.2] m, got 10.0"),
+        (GOOD + ["--margin", "-0.01"], "--margin: must be a finite margin"),
+        (GOOD + ["--json", "/etc/passwd/x.json"], "--json: cannot write '/etc/passwd/x.json': "),
+        (GOOD + ["--plot", "/proc/x/plan.png"], "--plot: cannot write '/proc/x/plan.png': "),
+        (GOOD + ["--json", str(directory)], f"--json: {str(directory)!r} is a directory"),
+        (GOOD + ["--robot", "nosuch"], "--robot: unknown robot name 'nosuch'"),
+        (GOOD + ["--robot", str(binary)], "--robot: robot file binary.yaml: not a UTF-8 text"),
+        (GOOD + ["--robot", str(_alias_bomb(directory))], "--robot: bomb.yaml: more than 64"),
+        (["analyze", "--out", "/proc/x"], "--out: cannot write '/proc/x': "),
+        (["analyze", "--out", "/etc/passwd"], "--out: cannot write '/etc/passwd': "),
+        (["analyze", "--rate", "1e9"], "--rate: must be in [20, 1000] Hz"),
+    ]
+
+
+def test_each_bad_invocation_is_one_line_and_exit_2(tmp_path, capsys) -> None:
+    from quad_gait_planner.cli import main
+
+    for argv, expected in _bad_invocations(tmp_path):
+        status = main(argv)
+        captured = capsys.readouterr()
+        lines = captured.err.strip().splitlines()
+        assert status == 2, (argv, captured.err)
+        assert len(lines) == 1 and expected in lines[0], (argv, captured.err)
+        prog = "quad-gait analyze" if argv[0] == "analyze" else "quad-gait plan"
+        assert lines[0].startswith(f"{prog}: error: "), lines[0]
+        assert "cycle 1" not in captured.out
+    assert not list(tmp_path.glob("*.json"))
+
+
+def test_bad_invocations_as_a_user_runs_them(tmp_path) -> None:
+    """The console script itself: no traceback, one line, exit 2 (a few, run at once)."""
+    cases = [case for case in _bad_invocations(tmp_path) if "--cycles" in case[0]][:1]
+    cases += [case for case in _bad_invocations(tmp_path) if "binary.yaml" in " ".join(case[0])]
+    cases += [case for case in _bad_invocations(tmp_path) if case[0][:3] == ["analyze", "--out"]]
+    started = [
+        (
+            subprocess.Popen(
+                [*_command_line(), *argv],
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                text=True,
+            ),
+            expected,
+        )
+        for argv, expected in cases[:3]
+    ]
+    for process, expected in started:
+        stdout, stderr = process.communicate(timeout=120)
+        assert process.returncode == 2, stderr
+        assert "Traceback" not in stderr and len(stderr.strip().splitlines()) == 1, stderr
+        assert expected in stderr, stderr
+
+
+def test_a_write_that_fails_after_the_solve_is_one_line(tmp_path, capsys, monkeypatch) -> None:
+    """A full device under --json: the write fails after the plan; one line, exit 1."""
+    from quad_gait_planner import cli
+
+    def write_json(plans, robot, path):
+        raise OSError(28, "No space left on device", str(path))
+
+    class Plan:
+        success, reason = False, "length: stub"
+
+    class Planner:
+        def __init__(self, config, robot):
+            self.robot = robot
+
+        def plan(self, *arguments, **keywords):
+            return Plan()
+
+    monkeypatch.setattr(cli, "Planner", Planner)
+    monkeypatch.setattr(cli, "write_json", write_json)
+    status = cli.main(GOOD + ["--json", str(tmp_path / "plan.json")])
+    captured = capsys.readouterr()
+    assert status == 1 and len(captured.err.strip().splitlines()) == 1, captured.err
+    assert captured.err.strip().endswith("plan.json: No space left on device"), captured.err
+
+
+# --- hypothesis: random argument lists never end in a traceback --------------------------------
+
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+OPTIONS = ["--length", "--height", "--speed", "--robot", "--sequence", "--cycles", "--margin"]
+OPTIONS += ["--json", "--plot", "--out", "--rate", "--no-plan", "-h"]
+VALUES = ["0.2", "0.05", "nan", "inf", "-inf", "-1", "0", "1e400", "1e-300", "3", "1000", "1001"]
+VALUES += ["abc", "", "B", "Z", "default", "solo12", "both", "/proc/x", "/etc/passwd/x", "/"]
+VALUES += ["-3", "0.1", "10", "out.json", "\u00e9", "--", "=", "plan", "analyze"]
+TOKENS = st.one_of(
+    st.sampled_from(OPTIONS),
+    st.sampled_from(VALUES),
+    st.text(max_size=8),
+    st.floats().map(repr),
+    st.integers().map(str),
+)
+ARGUMENTS = st.tuples(
+    st.sampled_from(["plan", "analyze", "nonsense"]), st.lists(TOKENS, max_size=12)
+).map(lambda pair: [pair[0], *pair[1]])
+
+
+@settings(
+    max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(argv=ARGUMENTS)
+def test_random_arguments_never_raise_a_traceback(argv, tmp_path, monkeypatch, capsys) -> None:
+    """main(argv) in-process with the solve and the analyses stubbed out (the robot files are
+    loaded for real): it returns 0, 1 or 2, or argparse exits with 0 (help) or 2."""
+    from quad_gait_planner import cli
+    from quad_gait_planner.evaluation import analysis_cli
+
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(cli, "Planner", lambda config, robot: robot)
+    monkeypatch.setattr(cli, "_run", lambda planner, args: 0)
+    monkeypatch.setattr(analysis_cli, "_analyze", lambda args: 0)
+    try:
+        status = cli.main(list(argv))
+    except SystemExit as exit:
+        assert exit.code in (0, 2), argv
+    else:
+        assert status in (0, 1, 2), argv
+        if status:
+            assert len(capsys.readouterr().err.strip().splitlines()) == 1, argv
+    capsys.readouterr()

@@ -392,6 +392,10 @@ def write_outputs(analysis: RobotAnalysis, folder: Path) -> list[Path]:
     return paths
 
 
+RATE = (20.0, 1000.0)
+"""--rate bounds [Hz]."""
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="quad-gait analyze",
@@ -413,7 +417,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--rate",
         type=float,
         default=200.0,
-        help="sample rate [Hz] of the evaluated cycles (default 200)",
+        help="sample rate [Hz] of the evaluated cycles, 20 .. 1000 (default 200)",
     )
     parser.add_argument(
         "--no-plan", action="store_true", help="skip the NLP solve and its window check"
@@ -422,14 +426,28 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def analyze_main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``quad-gait analyze``; returns the exit status (0, or 2 for bad
-    arguments)."""
+    """Entry point of ``quad-gait analyze``; returns the exit status: 0, 2 for a bad argument
+    (one line on stderr, checked before any work: --rate in RATE, --out a folder that can be
+    written or created), 1 for a write that failed later (one line)."""
+    from ..cli import UsageError, check_output_folder, fail
+
+    prog = "quad-gait analyze"
     args = build_parser().parse_args(argv)
-    if not (math.isfinite(args.rate) and args.rate >= 20.0):
-        print(
-            f"quad-gait analyze: --rate must be at least 20 Hz, got {args.rate}", file=sys.stderr
-        )
-        return 2
+    low, high = RATE
+    if not (math.isfinite(args.rate) and low <= args.rate <= high):
+        return fail(prog, f"--rate: must be in [{low:g}, {high:g}] Hz, got {args.rate}")
+    try:
+        check_output_folder("--out", args.out)
+    except UsageError as error:
+        return fail(prog, error)
+    try:
+        return _analyze(args)
+    except OSError as error:
+        where = f" {error.filename}" if error.filename else ""
+        return fail(prog, f"cannot write{where}: {error.strerror or error}", status=1)
+
+
+def _analyze(args: argparse.Namespace) -> int:
     robots = ROBOT_NAMES if args.robot == "both" else (args.robot,)
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
