@@ -36,6 +36,15 @@ plant:
     plan_timeout: 1.0
     # trajectories that may wait while one is executed; range 1 .. 1000
     queue_length: 16
+    # a trajectory with more points is rejected (a point costs ~2.5 kB in memory); range 2 ..
+    # 1e+06
+    max_trajectory_points: 10000
+    # a trajectory whose last time_from_start is later is rejected (the targets of all its
+    # steps are computed at once) [s]; range 0.01 .. 3600
+    max_trajectory_duration: 60.0
+    # real_time: a trajectory whose header.stamp is further ahead of the node clock is
+    # rejected (it would hold every later one back) [s]; range 0 .. 86400
+    max_start_delay: 60.0
     # world frame of odom, contact_state, measured_zmp and markers
     frame_id: odom
     # child_frame_id of odom (the base)

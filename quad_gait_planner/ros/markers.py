@@ -81,15 +81,25 @@ def route_point(x: float, y: float) -> Point:
     return Point(x=float(x), y=float(y), z=0.003)
 
 
+ROUTE_PIECES = 3000
+"""Marker ids the measured CoP route's pieces cycle through: a piece replaces the one
+ROUTE_PIECES before it, so a viewer keeps a bounded route (at the default marker_rate of 10 Hz,
+the last 300 s: dozens of strides) however long the plant runs."""
+
+
 class MeasuredZmpMarkers:
     """measured_zmp_markers: the measured CoP route's newest piece (``route_point``s, line strip
-    ``piece`` of namespace measured_zmp: the pieces, each starting where the previous one ended,
-    draw the whole route while each message stays small; none when it has fewer than 2 points)
-    and the current contact polygon (k x 2 vertices in order [m], closed line strip; deleted when
-    it has fewer than 2).  Its two Marker objects are made once and refilled for every message
-    (a Marker builds about twenty default sub-messages when constructed)."""
+    of namespace measured_zmp with id ``piece`` modulo ``window``: the pieces, each starting
+    where the previous one ended, draw the route's last ``window`` pieces while each message
+    stays small; none when it has fewer than 2 points) and the current contact polygon (k x 2
+    vertices in order [m], closed line strip; deleted when it has fewer than 2).  Its two Marker
+    objects are made once and refilled for every message (a Marker builds about twenty default
+    sub-messages when constructed)."""
 
-    def __init__(self, frame_id: str):
+    def __init__(self, frame_id: str, window: int = ROUTE_PIECES):
+        if window < 1:
+            raise ValueError(f"window: must be at least 1, got {window}")
+        self.window = int(window)
         self.line = Marker(ns="measured_zmp", type=Marker.LINE_STRIP, action=Marker.ADD)
         self.line.scale.x, self.line.color = 0.004, _color(0.1, 0.6, 0.1)
         self.outline = Marker(ns="measured_contact_polygon", id=0, type=Marker.LINE_STRIP)
@@ -108,7 +118,7 @@ class MeasuredZmpMarkers:
         if len(route) >= 2:
             line = self.line
             line.header.stamp.sec, line.header.stamp.nanosec = sec, nanosec
-            line.id = int(piece)
+            line.id = int(piece) % self.window
             line.points = list(route)
             markers.markers.append(line)
         outline = self.outline

@@ -135,12 +135,23 @@ def _checked_columns(points, names: list[str]) -> tuple:
     return times, columns["positions"], columns["velocities"], columns["accelerations"], efforts
 
 
+QUATERNION_TOLERANCE = 1e-3
+"""How far from 1 a gait_plan's base quaternion's norm may be (the planner's are unit to 1e-15;
+a drawn-out quaternion is a corrupt message, not rounding)."""
+
+
 def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(time [s] from execution_start (N), base configuration N x 7 (position [m], quaternion x
     y z w), planned stance N x 4 bool in LEG_NAMES order) of a successful GaitPlan.
 
-    Raises ValueError naming the field when the series are missing or of unequal length.
+    Raises ValueError whose text starts with the offending field when the series are missing
+    or of unequal length, a value is not finite, the times do not strictly increase, a
+    quaternion's norm is not 1 within ``QUATERNION_TOLERANCE`` or execution_start.nanosec is
+    not below 1e9.
     """
+    stamp_error = nanosec_error(msg.execution_start, "execution_start")
+    if stamp_error:
+        raise ValueError(stamp_error)
     count = len(msg.time)
     if count < 2:
         raise ValueError(f"time: need at least 2 samples, got {count}")
@@ -156,13 +167,74 @@ def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np
             )
     if list(msg.leg_names) not in ([], list(LEG_NAMES)):
         raise ValueError(f"leg_names: expected {list(LEG_NAMES)}, got {list(msg.leg_names)}")
-    base = np.column_stack(
-        [
-            np.asarray(msg.base_positions, dtype=float).reshape(count, 3),
-            np.asarray(msg.base_orientations, dtype=float).reshape(count, 4),
-        ]
-    )
-    return np.asarray(msg.time, dtype=float), base, stance_from_mask(msg.contact_mask)
+    times = np.asarray(msg.time, dtype=float)
+    positions = np.asarray(msg.base_positions, dtype=float).reshape(count, 3)
+    orientations = np.asarray(msg.base_orientations, dtype=float).reshape(count, 4)
+    for field, values in (
+        ("time", times[:, None]),
+        ("base_positions", positions),
+        ("base_orientations", orientations),
+    ):
+        finite = np.isfinite(values).all(axis=1)
+        if not finite.all():
+            k = int(np.argmin(finite))
+            raise ValueError(f"{field}: sample {k} holds a non-finite value {values[k].tolist()}")
+    steps = np.diff(times)
+    if np.any(steps <= 0.0):
+        k = int(np.argmax(steps <= 0.0)) + 1
+        raise ValueError(
+            f"time: sample {k} ({times[k]!r} s) is not after sample {k - 1} "
+            f"({times[k - 1]!r} s); times must be strictly increasing"
+        )
+    norms = np.linalg.norm(orientations, axis=1)
+    off = np.abs(norms - 1.0) > QUATERNION_TOLERANCE
+    if off.any():
+        k = int(np.argmax(off))
+        raise ValueError(
+            f"base_orientations: sample {k} has norm {norms[k]:.6g}; a unit quaternion "
+            f"(x y z w) within {QUATERNION_TOLERANCE:g} is expected"
+        )
+    base = np.column_stack([positions, orientations])
+    return times, base, stance_from_mask(msg.contact_mask)
+
+
+def nanosec_error(stamp, field: str) -> str | None:
+    """``<field>.nanosec: ...`` when a Time or Duration's nanosec is not below 1e9, else None
+    (rclpy accepts any uint32 there, and seconds_of would read 3e9 ns as 3 s)."""
+    if stamp.nanosec >= 1_000_000_000:
+        return f"{field}.nanosec: {stamp.nanosec} is not below 1e9 (a second's nanoseconds)"
+    return None
+
+
+def trajectory_limit_error(
+    msg: JointTrajectory, max_points: int, max_duration: float
+) -> str | None:
+    """Why a trajectory is too large to execute (its field first), or None: more than
+    ``max_points`` points, a header.stamp or time_from_start nanosec of 1e9 or more, or a last
+    time_from_start beyond ``max_duration`` [s].  Checked before the points are converted, so
+    that a huge trajectory costs no more than its message."""
+    error = nanosec_error(msg.header.stamp, "header.stamp")
+    if error:
+        return error
+    points = msg.points
+    if len(points) > max_points:
+        return (
+            f"points: {len(points)} points, more than max_trajectory_points ({max_points}); "
+            "nothing executed"
+        )
+    for k, point in enumerate(points):
+        error = nanosec_error(point.time_from_start, f"points[{k}].time_from_start")
+        if error:
+            return error
+    if points:
+        k = len(points) - 1
+        last = seconds_of(points[k].time_from_start)
+        if last > max_duration:
+            return (
+                f"points[{k}].time_from_start: {last:.9g} s is beyond max_trajectory_duration "
+                f"({max_duration:g} s); nothing executed"
+            )
+    return None
 
 
 class PlantSampleMessages:

@@ -1,5 +1,5 @@
 """What the plant reports besides its state: the events of a step (tip, slip, fall, liftoff,
-touchdown) and the status of a step or run ("ok", "fell", "diverged").
+touchdown) and the status of a step or run ("ok", "fell", "diverged", "stopped").
 
 Times [s] are simulation times; legs are indices into ``LEG_NAMES`` (lf, rf, lh, rh).
 """
@@ -16,6 +16,7 @@ from ..model.robot_file import LEG_NAMES
 STATUS_OK = "ok"
 STATUS_FELL = "fell"
 STATUS_DIVERGED = "diverged"
+STATUS_STOPPED = "stopped"  # a run cut short by its ``cancel`` hook (the node is stopping)
 
 
 class EventKind(str, Enum):

@@ -49,11 +49,21 @@ from .config import PlantConfig, default_gains
 from .constrained_dynamics import ConstrainedDynamics
 from .contact_outputs import contact_outputs
 from .contact_schedule import ContactSchedule
-from .events import STATUS_DIVERGED, STATUS_FELL, STATUS_OK, EventKind, PlantEvent
+from .events import (
+    STATUS_DIVERGED,
+    STATUS_FELL,
+    STATUS_OK,
+    STATUS_STOPPED,
+    EventKind,
+    PlantEvent,
+)
 from .feedforward import contact_feedforward
 from .outputs import PlantReport, PlantState, PlantStep
 from .targets import JointTrajectoryTarget
 from .validation import float_array
+
+CANCEL_EVERY = 100
+"""Steps between two questions to ``PlantSimulator.cancel`` (0.1 s at 1 kHz: tens of ms)."""
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -115,6 +125,9 @@ class PlantSimulator:
     ):
         self.robot = robot
         self.config = config
+        # Asked every CANCEL_EVERY steps of a run: true ends it (status "stopped"), so that a
+        # node stopping need not wait for a long trajectory.
+        self.cancel: Optional[Callable[[], bool]] = None
         self.model = robot.model  # kinematics and the feed-forward
         self._data = self.model.createData()
         if self.model.nv != 18 or not np.array_equal(
@@ -593,7 +606,7 @@ class PlantSimulator:
             []
         )  # (step, its events before its slips, after them)
         status, reason, done = STATUS_OK, "ran to the end of the trajectory", count
-        advance = self._advance
+        advance, cancel = self._advance, self.cancel
         wall = _time.perf_counter()
         for k in range(count):
             step = advance(
@@ -629,6 +642,10 @@ class PlantSimulator:
                     reason = f"fell at t = {step.time:.4f} s: {why}"
                 else:
                     reason = f"the state became non-finite at t = {step.time:.4f} s"
+                break
+            if cancel is not None and k % CANCEL_EVERY == CANCEL_EVERY - 1 and cancel():
+                done, status = k + 1, STATUS_STOPPED
+                reason = f"stopped at t = {step.time:.4f} s"
                 break
         anchors = np.array(snapshots).reshape(-1, 4, 2)[snapshot_of_step]
         forces, cop, slips, self._slipping = contact_outputs(

@@ -12,9 +12,18 @@ import math
 import threading
 import time
 from collections import OrderedDict, deque
-from typing import Optional
+from dataclasses import dataclass
+from typing import Optional, Union
 
 from .execution import PlanSchedule, QueuedTrajectory
+
+
+@dataclass(frozen=True)
+class BadPlan:
+    """A gait plan that failed validation, kept in its place: its trajectory is rejected with
+    ``reason`` (which starts with the plan's field) rather than run without it."""
+
+    reason: str
 
 
 def _plan_key(queued: QueuedTrajectory) -> tuple[int, int]:
@@ -42,9 +51,11 @@ class TrajectoryQueue:
         """The trajectories waiting."""
         return len(self._waiting)
 
-    def add_plan(self, execution_start: tuple[int, int], plan: PlanSchedule) -> None:
-        """Keep a plan by its execution_start (sec, nanosec), dropping the oldest beyond
-        4 x length."""
+    def add_plan(
+        self, execution_start: tuple[int, int], plan: Union[PlanSchedule, BadPlan]
+    ) -> None:
+        """Keep a plan (or why it is bad) by its execution_start (sec, nanosec), dropping the
+        oldest beyond 4 x length."""
         with self._condition:
             self._plans[execution_start] = plan
             self._plans.move_to_end(execution_start)
@@ -64,8 +75,11 @@ class TrajectoryQueue:
                 self._condition.notify_all()
         return reason
 
-    def plan_for(self, queued: QueuedTrajectory) -> tuple[Optional[PlanSchedule], str]:
-        """The plan of a trajectory (or None) and a note on why there is none."""
+    def plan_for(
+        self, queued: QueuedTrajectory
+    ) -> tuple[Optional[Union[PlanSchedule, BadPlan]], str]:
+        """The plan of a trajectory (a ``BadPlan`` when it failed validation, or None) and a
+        note on why there is none."""
         with self._condition:
             plan = self._plans.get(_plan_key(queued))
         if plan is not None:
@@ -122,6 +136,11 @@ class TrajectoryQueue:
             self.ended = reason
             rejected, self._waiting = list(self._waiting), deque()
         return rejected
+
+    @property
+    def stopping(self) -> bool:
+        """Whether ``stop`` has been called."""
+        return self._stopping
 
     def stop(self) -> None:
         """Wake and end every wait (the node is stopping)."""

@@ -11,21 +11,25 @@ Topics (relative, so remappable):
     contact_state         quad_gait_msgs/ContactState       out: contacts, forces, CoP, its margin
     measured_zmp          geometry_msgs/PointStamped        out: the CoP (when a foot carries load)
     measured_zmp_markers  visualization_msgs/MarkerArray    out, marker_rate: the measured CoP
-                          route (line strips, one piece per message, ids counting up) and the
-                          current contact polygon
+                          route (line strips, one piece per message, ids cycling over
+                          markers.ROUTE_PIECES) and the current contact polygon
     plant_status          quad_gait_msgs/PlantStatus        out: "executing" at a trajectory's
                           start, one per tip, slip or fall as it happens, one "done" summary
-                          per executed trajectory, "rejected" answers, "idle" when the queue
-                          has run empty
+                          per executed trajectory, "rejected" and "aborted" answers, "idle"
+                          when the queue has run empty
     clock                 rosgraph_msgs/Clock               out when real_time is false
                           (resolves to /clock in the root namespace)
 
 With the parameter mcap_path set, the node records the topics it publishes into that MCAP file
 (closed when the node stops).
 
-Every trajectory is validated on arrival (a bad one is answered "rejected", naming the field, and
-nothing runs), then queued; trajectories run back-to-back from where the previous one ended,
-starting from the robot standing at the origin.  real_time: each starts at its header.stamp on
+Every trajectory gets exactly one last status: "done", "rejected" or "aborted".  It is validated
+on arrival (a bad one, or one beyond max_trajectory_points, max_trajectory_duration or, in real
+time, max_start_delay, is answered "rejected", naming the field, and nothing runs), then queued;
+a bad gait_plan is kept in its place and its trajectory rejected ("gait_plan.<field>: ...");
+an exception while one trajectory executes ends it "aborted" and the next one runs.  Queued
+trajectories run back-to-back from where the previous one ended, starting from the robot
+standing at the origin.  real_time: each starts at its header.stamp on
 the node clock (a zero stamp: at once) and a worker thread steps the physics to the clock every
 publish period, holding the last pose between trajectories.  Otherwise the worker thread runs
 each as soon as it is dequeued, as fast as it can, on a simulated clock that starts at 0 and
@@ -65,9 +69,9 @@ from visualization_msgs.msg import MarkerArray
 
 from ...sim.execution import Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins
 from ...sim.config import PlantConfig, default_gains
-from ...sim.events import STATUS_OK, EventKind, PlantEvent
+from ...sim.events import STATUS_OK, STATUS_STOPPED, EventKind, PlantEvent
 from ...sim.simulator import PlantSimulator
-from ...sim.trajectory_queue import TrajectoryQueue
+from ...sim.trajectory_queue import BadPlan, TrajectoryQueue
 from ...model.robot_model import ROBOT_NAMES, load_robot
 from ..markers import MeasuredZmpMarkers, route_point
 from ..plant_messages import (
@@ -76,6 +80,7 @@ from ..plant_messages import (
     plan_schedule_from_msg,
     plant_event_text,
     plant_status_msg,
+    trajectory_limit_error,
     trajectory_target_from_msg,
 )
 from ..stamps import seconds_of, split_stamps
@@ -155,6 +160,29 @@ PARAMETERS = (
     ),
     ParameterSpec("queue_length", 16, "trajectories that may wait while one is executed", 1, 1000),
     ParameterSpec(
+        "max_trajectory_points",
+        10000,
+        "a trajectory with more points is rejected (a point costs ~2.5 kB in memory)",
+        2,
+        1000000,
+    ),
+    ParameterSpec(
+        "max_trajectory_duration",
+        60.0,
+        "a trajectory whose last time_from_start is later is rejected (the targets of all its "
+        "steps are computed at once) [s]",
+        0.01,
+        3600.0,
+    ),
+    ParameterSpec(
+        "max_start_delay",
+        60.0,
+        "real_time: a trajectory whose header.stamp is further ahead of the node clock is "
+        "rejected (it would hold every later one back) [s]",
+        0.0,
+        86400.0,
+    ),
+    ParameterSpec(
         "frame_id", "odom", "world frame of odom, contact_state, measured_zmp and markers"
     ),
     ParameterSpec("base_frame", "base_link", "child_frame_id of odom (the base)"),
@@ -191,6 +219,8 @@ class PlantNode(Node):
             fall_tilt=p["fall_tilt"],
         )
         self.simulator = PlantSimulator(self.robot, self.config)  # standing at the origin, t = 0
+        self.trajectories = TrajectoryQueue(p["queue_length"], p["plan_timeout"])
+        self.simulator.cancel = lambda: self.trajectories.stopping  # a stop cuts a run short
         self.publish_every = max(1, int(round(1.0 / (p["publish_rate"] * dt))))
         self.marker_every = max(1, int(round(1.0 / (p["marker_rate"] * dt))))
         self.joint_q, self.joint_v = self.robot.joint_q_indices(), self.robot.joint_v_indices()
@@ -198,7 +228,6 @@ class PlantNode(Node):
         # starts at 0.
         self.origin = self.now() if p["real_time"] else 0.0
         self.step = 0
-        self.trajectories = TrajectoryQueue(p["queue_length"], p["plan_timeout"])
         self.execution: Optional[Execution] = None
         self.route: list = []  # the CoP route's piece not yet in a marker
         self.piece = 0  # its marker id
@@ -256,19 +285,33 @@ class PlantNode(Node):
 
     # --- inputs ----------------------------------------------------------------------------
     def on_plan(self, msg: GaitPlanMsg) -> None:
-        """Keep the latest successful plans by execution_start."""
+        """Keep the latest successful plans by execution_start (a bad one as a ``BadPlan``: its
+        trajectory is rejected, naming the plan's field)."""
         if not msg.success:
             return
         try:
             plan = PlanSchedule(*plan_schedule_from_msg(msg))
         except ValueError as error:
-            self.get_logger().warning(f"ignoring a gait_plan: {error}")
-            return
+            plan = BadPlan(f"gait_plan.{error}")
+            self.get_logger().warning(f"{plan.reason}; its trajectory will be rejected")
         self.trajectories.add_plan((msg.execution_start.sec, msg.execution_start.nanosec), plan)
 
     def on_trajectory(self, msg: JointTrajectory) -> None:
         """Validate and queue a trajectory, or answer "rejected" at once."""
-        stamp = msg.header.stamp
+        stamp, p = msg.header.stamp, self.settings
+        reason = trajectory_limit_error(
+            msg, p["max_trajectory_points"], p["max_trajectory_duration"]
+        )
+        if reason is None and p["real_time"]:
+            ahead = seconds_of(stamp) - self.now()
+            if ahead > p["max_start_delay"]:
+                reason = (
+                    f"header.stamp: {ahead:.9g} s ahead of the node clock, beyond "
+                    f"max_start_delay ({p['max_start_delay']:g} s); nothing executed"
+                )
+        if reason is not None:
+            self.reject(stamp, reason)
+            return
         try:
             target = trajectory_target_from_msg(msg, self.robot)
         except ValueError as error:
@@ -294,23 +337,43 @@ class PlantNode(Node):
             plant_status_msg(self.origin + self.sim_time(), "rejected", reason, stamp)
         )
 
+    def abort(self, stamp: Time, reason: str, execution: Optional[Execution] = None) -> None:
+        """End a trajectory whose execution failed with "aborted" (with its counts so far when
+        it had begun); the node goes on with the next one, from the state the robot is in."""
+        self.get_logger().warning(f"trajectory aborted: {reason}")
+        if execution is not None:
+            self.publish_status(execution, "aborted", reason)
+        else:
+            self.status_pub.publish(
+                plant_status_msg(self.origin + self.sim_time(), "aborted", reason, stamp)
+            )
+
     # --- execution -------------------------------------------------------------------------
-    def begin(self, queued: QueuedTrajectory) -> Execution:
-        """Prepare a dequeued trajectory at the current simulated time and announce it."""
+    def begin(self, queued: QueuedTrajectory) -> Optional[Execution]:
+        """Prepare a dequeued trajectory at the current simulated time and announce it; None
+        when it was answered instead: "rejected" (its gait_plan is bad) or "aborted" (preparing
+        it failed)."""
         wall_start = time.monotonic()
         plan, note = self.trajectories.plan_for(queued)
+        if isinstance(plan, BadPlan):
+            self.reject(queued.stamp_msg, plan.reason)
+            return None
         state_x = float(self.simulator.state.q[0])
-        execution = Execution.prepare(
-            queued,
-            plan,
-            note,
-            self.robot,
-            self.settings["feedforward"],
-            self.sim_time(),
-            state_x,
-            self.config,
-            wall_start,
-        )
+        try:
+            execution = Execution.prepare(
+                queued,
+                plan,
+                note,
+                self.robot,
+                self.settings["feedforward"],
+                self.sim_time(),
+                state_x,
+                self.config,
+                wall_start,
+            )
+        except Exception as error:  # noqa: BLE001 - answered, and the node goes on
+            self.abort(queued.stamp_msg, f"preparing it failed: {one_line(error)}")
+            return None
         # Fast mode keeps its own clock: a stamp there only identifies the trajectory.
         late = (
             self.origin + execution.start - queued.stamp
@@ -492,18 +555,27 @@ class PlantNode(Node):
             queued = self.trajectories.next_settled()
             if queued is None:
                 return
+            self.execution = None
             try:
                 self.run_fast(queued)
             except Exception as error:  # noqa: BLE001 - the worker must outlive any one trajectory
-                self.get_logger().error(f"executing a trajectory failed: {error!r}")
+                if self.stopping():
+                    return
+                self.abort(queued.stamp_msg, one_line(error), self.execution)
+            self.execution = None
 
     def run_fast(self, queued: QueuedTrajectory) -> None:
-        execution = self.begin(queued)
+        execution = self.execution = self.begin(queued)
+        if execution is None:
+            return
         state = self.simulator.state
         report = self.simulator.run(
             execution.target, execution.schedule, initial_q=state.q, initial_v=state.v
         )
         first, self.step = self.step, self.step + len(report.time)
+        if report.status == STATUS_STOPPED:  # the node is stopping: the trajectory is dropped
+            self.get_logger().info("stopping: the trajectory in hand is dropped")
+            return
         self.emit(execution, report, first)
         physics = (
             f"; the physics alone ran at {report.real_time_factor:.1f}x real time"
@@ -528,7 +600,15 @@ class PlantNode(Node):
             try:
                 self.on_tick()
             except Exception as error:  # noqa: BLE001 - the worker must outlive any one tick
-                self.get_logger().error(f"stepping the physics failed: {error!r}")
+                if self.stopping():
+                    return
+                execution, self.execution, self.hold = self.execution, None, None
+                if execution is not None:
+                    self.abort(execution.queued.stamp_msg, one_line(error), execution)
+                else:
+                    self.get_logger().warning(
+                        f"holding the pose failed: {one_line(error)}", throttle_duration_sec=10.0
+                    )
             # The next period's tick; after a stall, from now (on_tick catches up on the clock).
             tick = max(tick + period, time.monotonic())
 
@@ -628,11 +708,24 @@ class PlantNode(Node):
             None if effort is None else np.tile(effort, (count, 1)),
         )
 
+    def stopping(self) -> bool:
+        """The node is stopping (``stop``, or the context shut down by a signal): what fails
+        now is not reported (the publishers may be gone)."""
+        return self.trajectories.stopping or not self.context.ok()
+
     def stop(self) -> None:
-        """Stop the worker thread, then finish the recording (nothing is published after that)."""
+        """Stop the worker thread (a run in hand is cut short within ~100 steps; the real-time
+        worker within a tick), then finish the recording (nothing is published after that)."""
         self.trajectories.stop()
         self.worker.join(timeout=5.0)
         close_recording(self, self.recorder)
+
+
+def one_line(error: BaseException) -> str:
+    """An exception as one line of at most 200 characters: its type and first line."""
+    text = str(error).strip().splitlines()
+    line = f"{type(error).__name__}: {text[0]}" if text else type(error).__name__
+    return line if len(line) <= 200 else line[:197] + "..."
 
 
 def main(argv: list[str] | None = None) -> None:
