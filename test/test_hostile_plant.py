@@ -3,8 +3,8 @@ terminal plant_status (done, rejected or aborted) naming the offending field, th
 executing afterwards, and a signal during execution ends it cleanly.
 
 The plant runs through its installed executable on a private ROS domain, in real time and as
-fast as possible; every wait has a deadline.  The validation functions are tested without ROS
-at the end.
+fast as possible; every wait has a deadline.  The checks themselves are tested without a node in
+test_plant_input_checks.py (which uses this module's cases).
 """
 
 from __future__ import annotations
@@ -24,12 +24,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from quad_gait_planner.model.robot_file import LEG_NAMES
 from quad_gait_planner.model.robot_model import load_robot
-from quad_gait_planner.ros.markers import MeasuredZmpMarkers, route_point
 from quad_gait_planner.ros.node_processes import node_output
-from quad_gait_planner.ros.plant_messages import (
-    plan_schedule_from_msg,
-    trajectory_limit_error,
-)
 from ros_harness import close_client, domain_id, make_client, start_node, stop_node
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -267,47 +262,3 @@ def test_a_signal_during_execution_stops_the_plant_cleanly(real_time, signal_num
     with open(mcap, "rb") as file:
         data = file.read()
     assert data[:8] == data[-8:] == b"\x89MCAP0\r\n", "the MCAP file is closed (footer magic)"
-
-
-# --- the validation functions, without a node -------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    "spoil, field", [(case[1], case[3]) for case in CASES if case[1] is not None]
-)
-def test_a_bad_plan_is_named(spoil, field):
-    plan = hold_plan(Time(sec=5))
-    plan_schedule_from_msg(plan)  # valid as built
-    spoil(plan)
-    with pytest.raises(ValueError, match="^" + field.removeprefix("gait_plan.")):
-        plan_schedule_from_msg(plan)
-
-
-def test_a_drawn_out_quaternion_or_bad_execution_start_is_named():
-    plan = hold_plan(Time(sec=5))
-    plan.base_orientations = (np.array(plan.base_orientations) * 1.01).tolist()
-    with pytest.raises(ValueError, match="^base_orientations: sample 0 has norm 1.01"):
-        plan_schedule_from_msg(plan)
-    plan = hold_plan(Time(sec=5, nanosec=1_000_000_000))
-    with pytest.raises(ValueError, match="^execution_start.nanosec:"):
-        plan_schedule_from_msg(plan)
-
-
-@pytest.mark.parametrize(
-    "spoil, field",
-    [(case[2], case[3]) for case in CASES if case[2] not in (None, _huge_stamp)],
-)
-def test_a_trajectory_over_the_limits_is_named(spoil, field):
-    message = hold_trajectory(Time(sec=5))
-    assert trajectory_limit_error(message, 10_000, 60.0) is None
-    spoil(message)
-    assert trajectory_limit_error(message, 10_000, 60.0).startswith(field)
-
-
-def test_measured_zmp_marker_ids_stay_within_the_window():
-    markers = MeasuredZmpMarkers("odom", window=50)
-    route, ids = [route_point(0.0, 0.0), route_point(0.01, 0.0)], set()
-    for piece in range(36_000):  # an hour at 10 Hz
-        message = markers.message(0.1 * piece, route, piece, np.zeros((0, 2)))
-        ids.update(m.id for m in message.markers if m.ns == "measured_zmp")
-    assert ids == set(range(50))
