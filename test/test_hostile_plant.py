@@ -112,6 +112,10 @@ def _many_points(message):
     message.points = _MANY_POINTS
 
 
+def _overflowing_positions(message):
+    message.points[2].positions = [1e308] * 12  # finite, but its interpolation overflows
+
+
 def _stamp_nanosec(message):
     message.header.stamp = Time(sec=message.header.stamp.sec, nanosec=3_000_000_000)
 
@@ -120,7 +124,7 @@ def _point_nanosec(message):
     message.points[2].time_from_start = Duration(sec=0, nanosec=3_000_000_000)
 
 
-# (name, spoil the plan, spoil the trajectory, expected (state, reason prefix) per mode)
+# (name, spoil the plan, spoil the trajectory, the rejection's field; None: it is "aborted")
 CASES = [
     ("nan_base_position", _nan_base_position, None, "gait_plan.base_positions:"),
     ("inf_quaternion", _inf_quaternion, None, "gait_plan.base_orientations:"),
@@ -130,6 +134,7 @@ CASES = [
     ("100000_points", None, _many_points, "points:"),
     ("stamp_nanosec_3e9", None, _stamp_nanosec, "header.stamp.nanosec:"),
     ("point_nanosec_3e9", None, _point_nanosec, "points[2].time_from_start.nanosec:"),
+    ("overflowing_positions", None, _overflowing_positions, None),
 ]
 
 
@@ -211,7 +216,10 @@ def test_hostile_input_gets_one_answer_naming_the_field(
     plant.plans.publish(plan)
     plant.trajectories.publish(trajectory)
     answer = plant.wait_terminal(trajectory.header.stamp)
-    if field == "header.stamp:" and not plant.real_time:
+    if field is None:
+        assert answer.state == "aborted", (answer.state, answer.reason)
+        assert answer.reason and "\n" not in answer.reason
+    elif field == "header.stamp:" and not plant.real_time:
         # As fast as possible a stamp only identifies the trajectory: it runs at once.
         assert answer.state == "done", (answer.state, answer.reason)
     else:

@@ -42,7 +42,7 @@ def test_a_drawn_out_quaternion_or_bad_execution_start_is_named():
 
 @pytest.mark.parametrize(
     "spoil, field",
-    [(case[2], case[3]) for case in CASES if case[2] not in (None, _huge_stamp)],
+    [(case[2], case[3]) for case in CASES if case[2] not in (None, _huge_stamp) and case[3]],
 )
 def test_a_trajectory_over_the_limits_is_named(spoil, field):
     message = hold_trajectory(Time(sec=5))

@@ -221,6 +221,7 @@ class PlantNode(Node):
         self.simulator = PlantSimulator(self.robot, self.config)  # standing at the origin, t = 0
         self.trajectories = TrajectoryQueue(p["queue_length"], p["plan_timeout"])
         self.simulator.cancel = lambda: self.trajectories.stopping  # a stop cuts a run short
+        self.before = self.simulator.state  # where the trajectory in hand started
         self.publish_every = max(1, int(round(1.0 / (p["publish_rate"] * dt))))
         self.marker_every = max(1, int(round(1.0 / (p["marker_rate"] * dt))))
         self.joint_q, self.joint_v = self.robot.joint_q_indices(), self.robot.joint_v_indices()
@@ -339,8 +340,12 @@ class PlantNode(Node):
 
     def abort(self, stamp: Time, reason: str, execution: Optional[Execution] = None) -> None:
         """End a trajectory whose execution failed with "aborted" (with its counts so far when
-        it had begun); the node goes on with the next one, from the state the robot is in."""
+        it had begun); the node goes on with the next one, from the state the robot is in (the
+        one the trajectory started from, if the failure left it non-finite)."""
         self.get_logger().warning(f"trajectory aborted: {reason}")
+        state, before = self.simulator.state, self.before
+        if not (np.all(np.isfinite(state.q)) and np.all(np.isfinite(state.v))):
+            self.simulator.reset(before.q, before.v, self.sim_time())
         if execution is not None:
             self.publish_status(execution, "aborted", reason)
         else:
@@ -358,6 +363,7 @@ class PlantNode(Node):
         if isinstance(plan, BadPlan):
             self.reject(queued.stamp_msg, plan.reason)
             return None
+        self.before = self.simulator.state  # restored if the trajectory fails non-finite
         state_x = float(self.simulator.state.q[0])
         try:
             execution = Execution.prepare(
