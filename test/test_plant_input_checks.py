@@ -4,12 +4,18 @@ short, and the measured CoP markers stay within a fixed window of ids."""
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 from builtin_interfaces.msg import Time
 
 from quad_gait_planner.ros.markers import MeasuredZmpMarkers, route_point
-from quad_gait_planner.ros.plant_messages import plan_schedule_from_msg, trajectory_limit_error
+from quad_gait_planner.ros.plant_messages import (
+    plan_schedule_from_msg,
+    trajectory_limit_error,
+    trajectory_target_from_msg,
+)
 from quad_gait_planner.sim.config import PlantConfig
 from quad_gait_planner.sim.events import STATUS_STOPPED
 from quad_gait_planner.sim.execution import QueuedTrajectory
@@ -81,3 +87,14 @@ def test_a_run_is_cut_short_when_cancelled():
     simulator.cancel = lambda: asked.append(1) or len(asked) >= 2
     report = simulator.run(target)
     assert report.status == STATUS_STOPPED and len(report.time) == 2 * CANCEL_EVERY
+
+
+def test_thousands_of_joint_names_are_answered_at_once_in_one_short_line():
+    for names in (["x" * 1000] * 100_000, [f"joint_{k}" for k in range(100_000)]):
+        message = hold_trajectory(Time(sec=5))
+        message.joint_names = names
+        start = time.monotonic()
+        with pytest.raises(ValueError, match="^joint_names: ") as error:
+            trajectory_target_from_msg(message, ROBOT)
+        assert time.monotonic() - start < 1.0
+        assert len(str(error.value)) < 1000 and "\n" not in str(error.value)

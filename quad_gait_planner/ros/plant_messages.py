@@ -11,6 +11,7 @@ trajectory's from its ``header.stamp``).
 from __future__ import annotations
 
 import math
+from collections import Counter
 
 import numpy as np
 from builtin_interfaces.msg import Time
@@ -42,13 +43,13 @@ def trajectory_target_from_msg(msg: JointTrajectory, robot: RobotModel) -> Joint
     names = list(msg.joint_names)
     wanted = list(robot.joint_names)
     if len(set(names)) != len(names):
-        repeated = sorted({name for name in names if names.count(name) > 1})
-        raise ValueError(f"joint_names: repeated names {repeated}")
+        repeated = sorted(name for name, count in Counter(names).items() if count > 1)
+        raise ValueError(f"joint_names: repeated names {_few(repeated)}")
     if set(names) != set(wanted):
         raise ValueError(
             f"joint_names: must be the {len(wanted)} joints of robot {robot.name!r} (any "
-            f"order); missing {sorted(set(wanted) - set(names))}, unknown "
-            f"{sorted(set(names) - set(wanted))}"
+            f"order); missing {_few(sorted(set(wanted) - set(names)))}, unknown "
+            f"{_few(sorted(set(names) - set(wanted)))}"
         )
     points = msg.points
     if len(points) < 2:
@@ -66,6 +67,14 @@ def trajectory_target_from_msg(msg: JointTrajectory, robot: RobotModel) -> Joint
 
 
 _POINT_FIELDS = ("positions", "velocities", "accelerations", "effort")
+
+
+def _few(names: list, at_most: int = 12) -> str:
+    """A list of names as text, the first ``at_most`` of them (a hostile message may hold
+    thousands: its answer stays one short line)."""
+    shown = [name[:40] for name in names[:at_most]]
+    more = f" and {len(names) - at_most} more" if len(names) > at_most else ""
+    return f"{shown}{more}"
 
 
 def _regular_columns(points, width: int) -> tuple | None:
