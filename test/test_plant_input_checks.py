@@ -98,3 +98,12 @@ def test_thousands_of_joint_names_are_answered_at_once_in_one_short_line():
             trajectory_target_from_msg(message, ROBOT)
         assert time.monotonic() - start < 1.0
         assert len(str(error.value)) < 1000 and "\n" not in str(error.value)
+
+
+def test_a_plan_beyond_the_trajectory_limits_is_named():
+    plan = hold_plan(Time(sec=5))
+    with pytest.raises(ValueError, match="^time: 5 samples, more than the 4"):
+        plan_schedule_from_msg(plan, max_samples=4)
+    with pytest.raises(ValueError, match="^time: the plan lasts 0.4 s, beyond 0.3 s"):
+        plan_schedule_from_msg(plan, max_duration=0.3)
+    plan_schedule_from_msg(plan, max_samples=5, max_duration=0.4)

@@ -149,14 +149,17 @@ QUATERNION_TOLERANCE = 1e-3
 a drawn-out quaternion is a corrupt message, not rounding)."""
 
 
-def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def plan_schedule_from_msg(
+    msg: GaitPlanMsg, max_samples: int | None = None, max_duration: float = math.inf
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(time [s] from execution_start (N), base configuration N x 7 (position [m], quaternion x
     y z w), planned stance N x 4 bool in LEG_NAMES order) of a successful GaitPlan.
 
     Raises ValueError whose text starts with the offending field when the series are missing
     or of unequal length, a value is not finite, the times do not strictly increase, a
-    quaternion's norm is not 1 within ``QUATERNION_TOLERANCE`` or execution_start.nanosec is
-    not below 1e9.
+    quaternion's norm is not 1 within ``QUATERNION_TOLERANCE``, execution_start.nanosec is
+    not below 1e9, or it has more than ``max_samples`` samples or lasts beyond ``max_duration``
+    [s] (what the plant keeps of a plan stays bounded).
     """
     stamp_error = nanosec_error(msg.execution_start, "execution_start")
     if stamp_error:
@@ -164,6 +167,8 @@ def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np
     count = len(msg.time)
     if count < 2:
         raise ValueError(f"time: need at least 2 samples, got {count}")
+    if max_samples is not None and count > max_samples:
+        raise ValueError(f"time: {count} samples, more than the {max_samples} the plant keeps")
     for field, per_sample in (
         ("base_positions", 3),
         ("base_orientations", 4),
@@ -194,6 +199,11 @@ def plan_schedule_from_msg(msg: GaitPlanMsg) -> tuple[np.ndarray, np.ndarray, np
         raise ValueError(
             f"time: sample {k} ({times[k]!r} s) is not after sample {k - 1} "
             f"({times[k - 1]!r} s); times must be strictly increasing"
+        )
+    if times[-1] - times[0] > max_duration:
+        raise ValueError(
+            f"time: the plan lasts {times[-1] - times[0]:.9g} s, beyond {max_duration:g} s "
+            "(max_trajectory_duration)"
         )
     norms = np.linalg.norm(orientations, axis=1)
     off = np.abs(norms - 1.0) > QUATERNION_TOLERANCE

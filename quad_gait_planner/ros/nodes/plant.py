@@ -291,7 +291,10 @@ class PlantNode(Node):
         if not msg.success:
             return
         try:
-            plan = PlanSchedule(*plan_schedule_from_msg(msg))
+            # At most one sample per physics step over the longest trajectory.
+            longest = self.settings["max_trajectory_duration"]
+            samples = int(longest / self.settings["time_step"]) + 2
+            plan = PlanSchedule(*plan_schedule_from_msg(msg, samples, longest))
         except ValueError as error:
             plan = BadPlan(f"gait_plan.{error}")
             self.get_logger().warning(f"{plan.reason}; its trajectory will be rejected")
