@@ -346,15 +346,20 @@ class PlantNode(Node):
         it had begun); the node goes on with the next one, from the state the robot is in (the
         one the trajectory started from, if the failure left it non-finite)."""
         self.get_logger().warning(f"trajectory aborted: {reason}")
-        state, before = self.simulator.state, self.before
-        if not (np.all(np.isfinite(state.q)) and np.all(np.isfinite(state.v))):
-            self.simulator.reset(before.q, before.v, self.sim_time())
+        self.recover()
         if execution is not None:
             self.publish_status(execution, "aborted", reason)
         else:
             self.status_pub.publish(
                 plant_status_msg(self.origin + self.sim_time(), "aborted", reason, stamp)
             )
+
+    def recover(self) -> None:
+        """Back to the state the last trajectory started from if the simulator's is no longer
+        finite (after an exception in the physics), so that the node can go on."""
+        state, before = self.simulator.state, self.before
+        if not (np.all(np.isfinite(state.q)) and np.all(np.isfinite(state.v))):
+            self.simulator.reset(before.q, before.v, self.sim_time())
 
     # --- execution -------------------------------------------------------------------------
     def begin(self, queued: QueuedTrajectory) -> Optional[Execution]:
@@ -570,7 +575,10 @@ class PlantNode(Node):
             except Exception as error:  # noqa: BLE001 - the worker must outlive any one trajectory
                 if self.stopping():
                     return
-                self.abort(queued.stamp_msg, one_line(error), self.execution)
+                try:
+                    self.abort(queued.stamp_msg, one_line(error), self.execution)
+                except Exception as failure:  # noqa: BLE001 - and still the worker goes on
+                    self.get_logger().warning(f"answering a failure failed: {one_line(failure)}")
             self.execution = None
 
     def run_fast(self, queued: QueuedTrajectory) -> None:
@@ -612,11 +620,19 @@ class PlantNode(Node):
                 if self.stopping():
                     return
                 execution, self.execution, self.hold = self.execution, None, None
-                if execution is not None:
-                    self.abort(execution.queued.stamp_msg, one_line(error), execution)
-                else:
+                try:
+                    if execution is not None:
+                        self.abort(execution.queued.stamp_msg, one_line(error), execution)
+                    else:
+                        self.get_logger().warning(
+                            f"holding the pose failed: {one_line(error)}",
+                            throttle_duration_sec=10.0,
+                        )
+                        self.recover()
+                except Exception as failure:  # noqa: BLE001 - and still the worker goes on
                     self.get_logger().warning(
-                        f"holding the pose failed: {one_line(error)}", throttle_duration_sec=10.0
+                        f"answering a failure failed: {one_line(failure)}",
+                        throttle_duration_sec=10.0,
                     )
             # The next period's tick; after a stall, from now (on_tick catches up on the clock).
             tick = max(tick + period, time.monotonic())
