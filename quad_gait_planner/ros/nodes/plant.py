@@ -583,7 +583,7 @@ class PlantNode(Node):
 
     def run_fast(self, queued: QueuedTrajectory) -> None:
         execution = self.execution = self.begin(queued)
-        if execution is None:
+        if execution is None or self.trajectories.stopping:
             return
         state = self.simulator.state
         report = self.simulator.run(
