@@ -39,10 +39,16 @@ from ..gait.trajectory_points import quintic_points
 
 DURATION_CLASS_BASE = 0.25
 DURATION_CLASS_RATIO = 1.5
-NLP_CACHE_CLASSES = 4
-"""Built NLPs a Planner keeps per mode ("plan", "speed"): the least recently used step-duration
-class is dropped beyond this (an NLP holds 20-200 MB; a stream of many classes would otherwise
-keep one of each, and rebuilding a dropped one gives the same answers, ~0.7 s later)."""
+NLP_CACHE_SIZE = 3
+"""Built NLPs a Planner keeps, keyed by (mode, step-duration class): beyond this the least
+recently used one is dropped.  Each holds 25-30 MB once solved; a stream of many classes would
+otherwise keep one per class and mode (a planner node grew past 600 MB), and rebuilding a dropped
+one gives the same answers, ~0.7 s later.  3: a normal stream's class, its speed search and one
+more; the node then stays under 300 MB (bench/bench_hostile_memory.py)."""
+RECHECK_BUFFER_SAMPLES = 10_000
+"""The 1 kHz re-check keeps its evaluation buffers (BatchFunction's, by sample count) for cycles
+of at most this many samples (a 4 s cycle has 4,001); a longer cycle's, tens of MB for steps of
+several seconds, are freed after its plan."""
 
 TRAJECTORY_POINTS = ("adaptive", "uniform")
 """PlannerConfig.trajectory_points: how the joint trajectory's points are chosen."""
@@ -174,8 +180,8 @@ class Planner:
         NLPs are cached by step-duration class (upper bounds 0.25 s x 1.5^k): a class's NLP
         samples its longest step at the configured rate, so every shorter step is sampled more
         densely, and commands of similar duration share one compiled NLP.  The cache keeps the
-        NLP_CACHE_CLASSES most recently used classes per mode (least recently used dropped), so
-        that its memory is bounded whatever the stream of commands.
+        NLP_CACHE_SIZE most recently used (mode, class) NLPs (the least recently used is dropped),
+        so that its memory is bounded whatever the stream of commands.
         """
         bound = DURATION_CLASS_BASE
         while bound < step_duration * (1 - 1e-12):
@@ -184,9 +190,8 @@ class Planner:
         if key in self._nlps:
             self._nlps.move_to_end(key)
             return self._nlps[key]
-        same_mode = [cached for cached in self._nlps if cached[0] == mode]
-        if len(same_mode) >= NLP_CACHE_CLASSES:
-            del self._nlps[same_mode[0]]
+        if len(self._nlps) >= NLP_CACHE_SIZE:
+            self._nlps.popitem(last=False)
             _release_freed_memory()
         nlp = GaitNlp(
             self.robot, self.geometries, self.config.sequence, bound, self.config.nlp, mode
@@ -262,6 +267,16 @@ class Planner:
         walking on with one command), the answer is that plan moved on, without a solve or a
         re-check: the NLP, the re-check and the joint motion are all invariant under it.
         """
+        try:
+            return self._plan(command, state, warm_start, previous)
+        finally:
+            buffers = self.recheck._keypoints._buffers  # bounded memory: RECHECK_BUFFER_SAMPLES
+            for key in [key for key in buffers if key[1] > RECHECK_BUFFER_SAMPLES]:
+                del buffers[key]
+
+    def _plan(
+        self, command: StepCommand, state: GaitState, warm_start: Any, previous: GaitPlan | None
+    ) -> GaitPlan:
         sequence = self.config.sequence
         try:
             command = self.command_checks.validate(command, state)

@@ -20,8 +20,8 @@ that finds the queue full is answered at once with success = false (reason ``que
 Solving happens on a worker thread so that the subscription keeps accepting (and answering)
 commands; the subscription is reliable KEEP_ALL, so that no command is dropped before the node's
 own queue sees it (a fast reliable publisher is held back by DDS flow control instead; the
-callback only queues or rejects, so the DDS history drains as fast as commands come).  The
-gait_plan publisher keeps the last GAIT_PLAN_DEPTH answers for slow subscribers.
+callback only queues or rejects, so the DDS history drains as fast as commands come).
+gait_plan is reliable KEEP_ALL as well, so that a burst's answers are not overwritten.
 
 Robustness: a second publisher on gait_plan (another planner on the domain) is reported with one
 WARN line per appearance (checked at start and every second).  On SIGINT/SIGTERM (``run_node``)
@@ -111,9 +111,6 @@ PARAMETERS = (
     ParameterSpec("frame_id", "odom", "world frame of markers, paths and poses"),
     MCAP_PATH_PARAMETER,
 )
-GAIT_PLAN_DEPTH = 10000
-"""gait_plan's publisher history: the answers a slow subscriber may lag behind (a burst's
-rejections come as fast as the commands)."""
 STOP_GRACE = 0.5
 """[s] how long stop() waits for the command being solved before dropping its answer."""
 DUPLICATE_CHECK_PERIOD = 1.0
@@ -164,11 +161,9 @@ class PlannerNode(Node):
             history=HistoryPolicy.KEEP_ALL, depth=1, reliability=ReliabilityPolicy.RELIABLE
         )
         self.trajectory_pub = self.create_publisher(JointTrajectory, "joint_trajectory", reliable)
-        self.plan_pub = self.create_publisher(
-            GaitPlanMsg,
-            "gait_plan",
-            QoSProfile(depth=GAIT_PLAN_DEPTH, reliability=ReliabilityPolicy.RELIABLE),
-        )
+        # KEEP_ALL too: a burst's rejections come as fast as its commands, and a KEEP_LAST
+        # history would overwrite answers not yet acknowledged; KEEP_ALL holds only those.
+        self.plan_pub = self.create_publisher(GaitPlanMsg, "gait_plan", every_command)
         self.marker_pub = self.create_publisher(MarkerArray, "zmp_markers", reliable)
         self.path_pub = self.create_publisher(Path, "planned_path", reliable)
         self.recorder = record_published(self, p["mcap_path"], PUBLISHED_TOPICS)
@@ -226,10 +221,14 @@ class PlannerNode(Node):
                 "waiting; command rejected, nothing planned",
             )
             with self.publishing:
-                if not self.closed:
+                if self.closed:
+                    return
+                try:
                     self.plan_pub.publish(
                         gait_plan_msg(rejection, msg, self.now(), self.settings["frame_id"])
                     )
+                except Exception as error:  # noqa: BLE001 - e.g. a subscriber that stopped reading
+                    self.get_logger().warning(f"gait_plan: rejection not published: {error!r}")
 
     def work(self) -> None:
         """The worker thread: plan queued commands in order until the node stops."""
