@@ -45,10 +45,10 @@ recently used one is dropped.  Each holds 25-30 MB once solved; a stream of many
 otherwise keep one per class and mode (a planner node grew past 600 MB), and rebuilding a dropped
 one gives the same answers, ~0.7 s later.  3: a normal stream's class, its speed search and one
 more; the node then stays under 300 MB (bench/bench_hostile_memory.py)."""
-RECHECK_BUFFER_SAMPLES = 10_000
-"""The 1 kHz re-check keeps its evaluation buffers (BatchFunction's, by sample count) for cycles
-of at most this many samples (a 4 s cycle has 4,001); a longer cycle's, tens of MB for steps of
-several seconds, are freed after its plan."""
+RECHECK_BUFFER_SAMPLES = 3_000
+"""The 1 kHz re-check keeps its evaluation buffers (BatchFunction's, by chunk and sample count)
+for chunks of at most this many samples (a 4 s cycle's 4,001 samples make two chunks); a longer
+cycle's, tens of MB for steps of several seconds, are freed after its plan."""
 
 TRAJECTORY_POINTS = ("adaptive", "uniform")
 """PlannerConfig.trajectory_points: how the joint trajectory's points are chosen."""
@@ -271,8 +271,11 @@ class Planner:
             return self._plan(command, state, warm_start, previous)
         finally:
             buffers = self.recheck._keypoints._buffers  # bounded memory: RECHECK_BUFFER_SAMPLES
-            for key in [key for key in buffers if key[1] > RECHECK_BUFFER_SAMPLES]:
+            large = [key for key in buffers if key[1] > RECHECK_BUFFER_SAMPLES]
+            for key in large:
                 del buffers[key]
+            if large:
+                _release_freed_memory(collect=False)
 
     def _plan(
         self, command: StepCommand, state: GaitState, warm_start: Any, previous: GaitPlan | None
@@ -426,10 +429,12 @@ class Planner:
         )
 
 
-def _release_freed_memory() -> None:
-    """Collect a dropped NLP's reference cycles and hand glibc's freed heap back to the system
-    (malloc_trim; without it the process keeps the dropped NLP's pages); no-op elsewhere."""
-    gc.collect()
+def _release_freed_memory(collect: bool = True) -> None:
+    """Collect a dropped NLP's reference cycles (``collect``) and hand glibc's freed heap back to
+    the system (malloc_trim; without it the process keeps the freed pages: a planner node over a
+    hostile stream 375 MB instead of 314 MB); no-op without glibc."""
+    if collect:
+        gc.collect()
     name = ctypes.util.find_library("c")
     if name is None:
         return
