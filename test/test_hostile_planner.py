@@ -153,9 +153,13 @@ def test_a_signal_during_a_solve_stops_cleanly_within_a_second(tmp_path, signum)
     assert (tmp_path / "plan.mcap").read_bytes()[-8:] == b"\x89MCAP0\r\n"  # closed: the footer
 
 
-def test_a_signal_during_start_up_stops_cleanly():
+@pytest.mark.parametrize("when", ["imports", "robot"])
+def test_a_signal_during_start_up_stops_cleanly(when):
     process = start_node("planner", domain_id(31), "-p", "prepare_step_duration:=5.0")
-    wait_log(process, "loading robot", 60)
+    if when == "imports":
+        time.sleep(0.3)  # rclpy, casadi, pinocchio are being imported
+    else:
+        wait_log(process, "loading robot", 60)
     process.send_signal(signal.SIGINT)
     took = wait_process(process, 10.0)
     output = stop_node(process)

@@ -31,6 +31,9 @@ dropped, and nothing is published after ``stop()``.
 
 from __future__ import annotations
 
+# First: a signal while the modules below load ends the planner executable quietly.
+from .. import quiet_start  # noqa: F401
+
 import threading
 from collections import deque
 from dataclasses import replace
