@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import gc
+import os
 import signal
 import sys
 import threading
@@ -82,6 +83,10 @@ def with_default_parameters(argv: list[str], node_name: str) -> list[str]:
     return argv + ["--ros-args", "--params-file", path]
 
 
+STARTUP_STOP_DEADLINE = 0.9
+"""[s] after a signal during start-up, the process ends by this time whatever it is doing."""
+
+
 class _Stop(BaseException):
     """Raised by the start-up signal handler: SIGINT or SIGTERM before the node is up."""
 
@@ -92,7 +97,8 @@ def _one_line(error: BaseException) -> str:
 
 def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | None = None) -> None:
     """init, spin and shut down one node (its optional ``stop()`` is called before it is
-    destroyed), with config/<node_name>.yaml as the default parameters.
+    destroyed), with config/<node_name>.yaml as the default parameters.  A node whose
+    ``abandoned_work`` is true after ``stop()`` (a thread still busy) ends with os._exit.
 
     SIGINT and SIGTERM stop it cleanly: during start-up at once; afterwards the executor's loop
     ends (within 0.1 s), then ``stop()``, the node and the context go, in that order (rclpy's own
@@ -107,6 +113,12 @@ def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | No
     stop = threading.Event()
 
     def starting(signum, frame):  # before the node is up: abandon the start-up
+        stop.set()
+        # The exception may land where Python ignores it (a __del__, a weakref callback): then
+        # start-up goes on, and this ends the process still within a second.
+        watchdog = threading.Timer(STARTUP_STOP_DEADLINE, os._exit, (0,))
+        watchdog.daemon = True
+        watchdog.start()
         raise _Stop()
 
     def running(signum, frame):  # the node is up: let the spin loop end
@@ -120,6 +132,8 @@ def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | No
         node = make_node()
         for signum in handled:
             signal.signal(signum, running)
+        if stop.is_set():  # a signal during start-up whose exception got lost
+            raise _Stop()
         # What start-up built (robot model, compiled functions, NLPs, message types) lives as long
         # as the node: frozen, the collector's full passes skip it, so that no ~25 ms pass falls
         # in the middle of answering a command.
@@ -143,5 +157,12 @@ def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | No
             rclpy.shutdown()
         for signum, handler in previous.items():
             signal.signal(signum, handler)
+    if node is not None and getattr(node, "abandoned_work", False):
+        # A worker thread is still inside a solve (C++): the interpreter's normal exit would
+        # destroy C++ statics under it ("pure virtual method called", SIGABRT).  Everything is
+        # closed by now.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(code)
     if code:
         raise SystemExit(code)

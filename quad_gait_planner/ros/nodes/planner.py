@@ -303,6 +303,7 @@ class PlannerNode(Node):
             self.queue.clear()
             self.condition.notify()
         self.worker.join(timeout=STOP_GRACE)
+        self.abandoned_work = self.worker.is_alive()  # run_node then exits without finalizing
         with self.publishing:
             self.closed = True
         close_recording(self, self.recorder)
