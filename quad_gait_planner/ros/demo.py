@@ -246,7 +246,7 @@ def run(
                     (
                         s
                         for s in client.status
-                        if s.state in ("done", "fell", "rejected")
+                        if s.state in ("done", "fell", "rejected", "aborted")
                         and abs(seconds_of(s.trajectory_stamp) - stamp) < 1e-6
                     ),
                     None,

@@ -64,7 +64,7 @@ class SoakResult:
     done: list = field(
         default_factory=list
     )  # (tips, slips, falls, min CoP margin [m], distance [m])
-    rejected: list = field(default_factory=list)  # reasons of "rejected" / "fell" answers
+    rejected: list = field(default_factory=list)  # reasons of "rejected" / "aborted" answers
     unscheduled: int = 0  # trajectories run without their gait_plan
     warmup: int = 0
     wall_time: float = 0.0  # [s] the commands, without start-up
@@ -222,7 +222,7 @@ def run_command(bench: BenchClient, result: SoakResult, index: int, command: Com
     def summary():
         return first(
             bench.status,
-            lambda s: s.state in ("done", "rejected")
+            lambda s: s.state in ("done", "rejected", "aborted")
             and s.trajectory_stamp == answer.execution_start,
         )
 
@@ -232,7 +232,7 @@ def run_command(bench: BenchClient, result: SoakResult, index: int, command: Com
         result.outcome.append("no summary")
         return
     done = bench.status[summary()]
-    if done.state == "rejected":
+    if done.state in ("rejected", "aborted"):
         result.outcome.append("rejected by the plant")
         result.rejected.append(done.reason)
         return

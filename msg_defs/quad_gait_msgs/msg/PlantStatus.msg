@@ -1,9 +1,10 @@
 # The plant's account of what really happened.  SI units.
-# Sent when something happens (an event), when a trajectory is rejected, and once at the end of
-# every executed trajectory (a summary of it).
+# Sent when something happens (an event), and exactly once per trajectory as its terminal answer:
+# "done" (the summary of an executed one), "rejected" (refused before it ran, the field named) or
+# "aborted" (ended by a failure while it ran).
 
 std_msgs/Header header               # stamp: simulated time
-string state                         # "executing", "done" (summary), "fell", "rejected", "idle"
+string state                         # "executing", "done" (summary), "fell", "rejected", "aborted", "idle"
 string reason                        # why: the event, or the rejected field and the problem
 builtin_interfaces/Time trajectory_stamp  # header.stamp of the trajectory this is about
 string[] events                      # "kind leg t=...: detail" for tip, slip, fall, liftoff, touchdown
