@@ -150,6 +150,11 @@ def _parent(raw, path: tuple):
     return raw
 
 
+def is_scalable(value) -> bool:
+    """A number whose product with the scale factors stays a float (huge ints overflow)."""
+    return isinstance(value, (int, float)) and abs(value) < 1e9
+
+
 @st.composite
 def mutated_files(draw) -> dict:
     raw = json.loads(json.dumps(RAW))
@@ -165,7 +170,7 @@ def mutated_files(draw) -> dict:
         elif action == "rename" and isinstance(parent, dict):
             new = draw(st.sampled_from([key + "s", key[:-1], key.upper(), "x" + key, "legs"]))
             parent[new] = parent.pop(key)
-        elif action == "scale" and isinstance(parent[key], (int, float)):
+        elif action == "scale" and is_scalable(parent[key]):
             parent[key] = parent[key] * draw(st.sampled_from([-1.0, 0.0, 1e-9, 1e9, 1e300]))
         else:
             parent[key] = copy.deepcopy(draw(ODD_VALUES))  # sampled values are shared

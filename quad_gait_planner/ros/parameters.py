@@ -124,6 +124,11 @@ def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | No
     def running(signum, frame):  # the node is up: let the spin loop end
         stop.set()
 
+    def unraisable(report) -> None:  # a _Stop that Python ignores must not print a traceback
+        if not isinstance(report.exc_value, _Stop):
+            sys.__unraisablehook__(report)
+
+    sys.unraisablehook = unraisable
     handled = (signal.SIGINT, signal.SIGTERM)
     previous = {signum: signal.signal(signum, starting) for signum in handled}
     node = None
