@@ -77,3 +77,15 @@ def close_client(client: Client) -> None:
     client.node.destroy_node()
     client.executor.shutdown()
     rclpy.shutdown(context=client.context)
+
+
+def wait_for_planner(client: Client, commands, process, timeout: float = 120.0) -> None:
+    """Until the planner ``process`` takes ``commands`` (a step_command publisher of the client)
+    and publishes gait_plan; the first start on a machine compiles its C code."""
+    client.wait_for(
+        lambda: commands.get_subscription_count() > 0
+        and client.node.count_publishers("gait_plan") > 0,
+        timeout,
+        "the planner node",
+        process,
+    )

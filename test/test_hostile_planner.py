@@ -14,7 +14,14 @@ from quad_gait_msgs.msg import GaitPlan, StepCommand
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from quad_gait_planner.ros.node_processes import node_output
-from ros_harness import close_client, domain_id, make_client, start_node, stop_node
+from ros_harness import (
+    close_client,
+    domain_id,
+    make_client,
+    start_node,
+    stop_node,
+    wait_for_planner,
+)
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -69,13 +76,7 @@ def session():
     plans: list = []
     client.node.create_subscription(GaitPlan, "gait_plan", plans.append, KEEP_ALL)
     publisher = client.node.create_publisher(StepCommand, "step_command", KEEP_ALL)
-    client.wait_for(
-        lambda: publisher.get_subscription_count() > 0
-        and client.node.count_publishers("gait_plan") > 0,
-        120,
-        "the planner node",
-        process,
-    )
+    wait_for_planner(client, publisher, process)
     try:
         yield domain, client, process, publisher, plans
     finally:

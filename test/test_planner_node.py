@@ -11,7 +11,14 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from quad_gait_planner.model.robot_model import load_robot
-from ros_harness import close_client, domain_id, make_client, start_node, stop_node
+from ros_harness import (
+    close_client,
+    domain_id,
+    make_client,
+    start_node,
+    stop_node,
+    wait_for_planner,
+)
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]  # slow: the 1,000-command property test
 
@@ -34,13 +41,7 @@ def session():
     trajectories = client.collect(JointTrajectory, "joint_trajectory")
     markers = client.collect(MarkerArray, "zmp_markers")
     publisher = client.node.create_publisher(StepCommand, "step_command", RELIABLE)
-    client.wait_for(
-        lambda: publisher.get_subscription_count() > 0
-        and client.node.count_publishers("gait_plan") > 0,
-        120,
-        "the planner node",
-        process,
-    )
+    wait_for_planner(client, publisher, process)
     try:
         yield Session((client, process, publisher, plans, trajectories, markers))
     finally:
