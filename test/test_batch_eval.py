@@ -60,3 +60,14 @@ def test_a_batch_split_over_threads_equals_the_ordinary_call() -> None:
         for e, g in zip(expected, split(x, y)):
             np.testing.assert_array_equal(g, e)
     assert {chunk for chunk, _ in split._buffers} == {0, 1, 2}  # the large batches were split
+
+
+def test_buffers_of_chunks_over_max_kept_samples_are_not_kept() -> None:
+    function, rng = _function(), np.random.default_rng(2)
+    bounded = BatchFunction(function, chunks=1, max_kept_samples=50)
+    for count in (50, 51, 400, 50):
+        x, y = rng.normal(size=(3, count)), rng.normal(size=(2, count))
+        expected = [np.array(out).reshape(-1, count) for out in function(x, y)]
+        for e, g in zip(expected, bounded(x, y)):
+            np.testing.assert_array_equal(g, e)
+    assert list(bounded._buffers) == [(0, 50)] and bounded.unkept == 2

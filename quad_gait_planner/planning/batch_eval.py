@@ -64,11 +64,19 @@ class BatchFunction:
     """``function`` (dense inputs and outputs, one column each) evaluated on arrays of samples:
     call it with one (rows x N) array per input and get one (rows x N) array per output.
 
-    Mapped buffers are kept for the most recent ``cache_size`` (chunk, sample count) pairs.  Not
+    Mapped buffers are kept for the most recent ``cache_size`` (chunk, sample count) pairs, and
+    only for chunks of at most ``max_kept_samples`` samples (None: any); a larger chunk's buffers
+    are released after its call (memory stays bounded however long the inputs).  Not
     thread-safe: the buffers are shared by calls.
     """
 
-    def __init__(self, function: ca.Function, cache_size: int = 16, chunks: int | None = None):
+    def __init__(
+        self,
+        function: ca.Function,
+        cache_size: int = 16,
+        chunks: int | None = None,
+        max_kept_samples: int | None = None,
+    ):
         for k in range(function.n_in()):
             if function.size2_in(k) != 1 or not function.sparsity_in(k).is_dense():
                 raise ValueError(f"{function.name()}: input {k} must be a dense column")
@@ -79,6 +87,8 @@ class BatchFunction:
         if chunks < 1:
             raise ValueError(f"chunks: must be at least 1, got {chunks}")
         self.function, self.cache_size, self.chunks = function, cache_size, chunks
+        self.max_kept_samples = max_kept_samples
+        self.unkept = 0  # buffers made for one call only (chunks over max_kept_samples)
         self._buffers: OrderedDict[tuple[int, int], _MappedBuffers] = OrderedDict()
 
     def __call__(self, *inputs: np.ndarray) -> list[np.ndarray]:
@@ -98,7 +108,7 @@ class BatchFunction:
         bounds = np.linspace(0, count, chunks + 1).astype(int)
         parts = []
         for chunk, (start, stop) in enumerate(zip(bounds[:-1], bounds[1:])):
-            buffers = self._buffers_for(chunk, stop - start)
+            buffers = self._buffers_for(chunk, int(stop - start))
             for target, value in zip(buffers.inputs, inputs):
                 target[...] = value[:, start:stop]
             parts.append(buffers)
@@ -118,6 +128,9 @@ class BatchFunction:
         ]
 
     def _buffers_for(self, chunk: int, count: int) -> _MappedBuffers:
+        if self.max_kept_samples is not None and count > self.max_kept_samples:
+            self.unkept += 1
+            return _MappedBuffers(self.function, count)  # freed with this call's parts
         key = (chunk, count)
         if key in self._buffers:
             self._buffers.move_to_end(key)

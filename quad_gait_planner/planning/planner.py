@@ -45,10 +45,6 @@ recently used one is dropped.  Each holds 25-30 MB once solved; a stream of many
 otherwise keep one per class and mode (a planner node grew past 600 MB), and rebuilding a dropped
 one gives the same answers, ~0.7 s later.  3: a normal stream's class, its speed search and one
 more; the node then stays under 300 MB (bench/bench_hostile_memory.py)."""
-RECHECK_BUFFER_SAMPLES = 3_000
-"""The 1 kHz re-check keeps its evaluation buffers (BatchFunction's, by chunk and sample count)
-for chunks of at most this many samples (a 4 s cycle's 4,001 samples make two chunks); a longer
-cycle's, tens of MB for steps of several seconds, are freed after its plan."""
 
 TRAJECTORY_POINTS = ("adaptive", "uniform")
 """PlannerConfig.trajectory_points: how the joint trajectory's points are chosen."""
@@ -267,14 +263,11 @@ class Planner:
         walking on with one command), the answer is that plan moved on, without a solve or a
         re-check: the NLP, the re-check and the joint motion are all invariant under it.
         """
+        unkept = self.recheck.unkept_buffers()
         try:
             return self._plan(command, state, warm_start, previous)
         finally:
-            buffers = self.recheck._keypoints._buffers  # bounded memory: RECHECK_BUFFER_SAMPLES
-            large = [key for key in buffers if key[1] > RECHECK_BUFFER_SAMPLES]
-            for key in large:
-                del buffers[key]
-            if large:
+            if self.recheck.unkept_buffers() != unkept:  # a long cycle's, now freed
                 _release_freed_memory(collect=False)
 
     def _plan(

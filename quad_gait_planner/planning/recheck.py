@@ -34,6 +34,10 @@ from .constraints import ConstraintFamily, RowContext
 from .nlp import NlpOptions
 from .symbolic_model import keypoint_function
 
+KEPT_BUFFER_SAMPLES = 3_000
+"""The re-check keeps its evaluation buffers for chunks of at most this many samples (a 4 s
+cycle's 4,001 samples at 1 kHz make two chunks); a longer cycle's, tens of MB for steps of
+several seconds, are freed after its evaluation (``BatchFunction(max_kept_samples=...)``)."""
 KNEE_REACH_COLUMNS = [k for k in range(12) if k % 3]
 """Columns of the 12 reach residuals (3 per leg) that bound the knee: outer and inner reach."""
 
@@ -86,7 +90,13 @@ class DenseRecheck:
         distinct, self._keypoint_outputs = _distinct_outputs(
             keypoint_function(robot, geometries, options.families)
         )
-        self._keypoints = BatchFunction(compiled(distinct, directions=()))
+        self._keypoints = BatchFunction(
+            compiled(distinct, directions=()), max_kept_samples=KEPT_BUFFER_SAMPLES
+        )
+
+    def unkept_buffers(self) -> int:
+        """How many evaluations so far used buffers that were freed afterwards (long cycles)."""
+        return self._keypoints.unkept
 
     def cycle(
         self, command: StepCommand, state: GaitState, per: float, yh: float, rate: float
