@@ -86,6 +86,7 @@ def test_gait_plan_fields():
         "foot_positions": "sequence<double>",
         "success": "boolean",
         "reason": "string",
+        "start_state": "string",
         "sequence": "string",
         "per": "double",
         "yh": "double",

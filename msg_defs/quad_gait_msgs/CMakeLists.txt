@@ -6,13 +6,18 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
+find_package(action_msgs REQUIRED)
+find_package(sensor_msgs REQUIRED)
+find_package(trajectory_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StepCommand.msg"
   "msg/GaitPlan.msg"
   "msg/ContactState.msg"
   "msg/PlantStatus.msg"
-  DEPENDENCIES std_msgs geometry_msgs builtin_interfaces
+  "srv/Plan.srv"
+  "action/Walk.action"
+  DEPENDENCIES std_msgs geometry_msgs builtin_interfaces action_msgs sensor_msgs trajectory_msgs
 )
 
 # The ROS 2 Jazzy PyPI wheels export their <pkg>__rosidl_generator_py targets

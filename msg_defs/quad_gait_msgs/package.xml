@@ -3,7 +3,7 @@
 <package format="3">
   <name>quad_gait_msgs</name>
   <version>0.1.0</version>
-  <description>Messages of the quad_gait_planner: step commands and planned gaits.</description>
+  <description>Interfaces of the quad_gait_planner: step commands, planned gaits, the Plan service and the Walk action.</description>
   <maintainer email="dev@quad-gait-planner.org">quad_gait_planner developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -13,6 +13,9 @@
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
   <depend>builtin_interfaces</depend>
+  <depend>action_msgs</depend>
+  <depend>sensor_msgs</depend>
+  <depend>trajectory_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -12,6 +12,7 @@ builtin_interfaces/Time execution_start  # the header.stamp of this plan's Joint
 # Outcome
 bool success                  # true when the planner produced a feasible plan
 string reason                 # "ok" on success, else the human-readable reason it failed
+string start_state            # where the cycle starts: "nominal" (the standing pattern), "chained" (the previous plan's end), "measured" (the robot's measured state)
 
 # Gait parameters
 string sequence               # leg swing sequence of the paper's fig. 7: "A", "B" or "C"
