@@ -29,7 +29,8 @@ BUILD_INPUTS := package.xml setup.py setup.cfg resource/quad_gait_planner \
 	$(MSG_PKG)/package.xml $(MSG_PKG)/CMakeLists.txt \
 	$(wildcard $(MSG_PKG)/msg/*.msg) $(wildcard $(MSG_PKG)/srv/*.srv) \
 	$(wildcard $(MSG_PKG)/action/*.action) \
-	$(TF2_MSGS_PKG)/package.xml $(TF2_MSGS_PKG)/CMakeLists.txt $(wildcard $(TF2_MSGS_PKG)/msg/*.msg)
+	$(TF2_MSGS_PKG)/package.xml $(TF2_MSGS_PKG)/CMakeLists.txt $(wildcard $(TF2_MSGS_PKG)/msg/*.msg) \
+	$(wildcard launch/*.launch.py)
 
 # Succeeds (inside WITH_ENV) when a prefix (.venv, a sourced ROS 2) has a tf2_msgs other than ours.
 HAS_ENV_TF2_MSGS := IFS=:; for p in $$AMENT_PREFIX_PATH; do \

@@ -14,33 +14,13 @@ peak RSS [MB]).  The planner keeps at most planning.planner.NLP_CACHE_CLASSES NL
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import time
 
+from quad_gait_planner.evaluation.command_streams import hostile_stream
 from quad_gait_planner.ros.bench_client import BenchClient
 from quad_gait_planner.ros.node_processes import start_node, stop_node
 from quad_gait_planner.ros.soak import rss_mb
-
-STEP_DURATIONS = (0.3, 0.45, 0.7, 1.0, 1.5, 2.2, 3.3, 5.0, 7.5, 9.0)
-"""[s] one step per step-duration class (upper bounds 0.25 s x 1.5^k up to 10 s)."""
-OUT_OF_RANGE = (
-    (-0.1, 0.05, 0.05),
-    (0.2, math.nan, 0.05),
-    (0.2, 0.05, 0.0),
-    (1e9, 0.05, 0.05),
-    (0.2, 0.05, math.inf),
-)
-
-
-def hostile_stream() -> list[tuple[str, tuple[float, float, float]]]:
-    """One pass: (kind, command) for every class, then the out-of-range commands."""
-    stream = []
-    for duration in STEP_DURATIONS:
-        stream.append(("valid", (0.2, 0.05, 0.2 / (4 * duration))))
-        stream.append(("infeasible", (0.4, 0.12, 0.4 / (4 * duration))))
-    stream += [("out of range", command) for command in OUT_OF_RANGE]
-    return stream
 
 
 def main() -> None:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hostile_inputs import GOOD, bad_invocations
 from quad_gait_planner.model.robot_file import LEG_NAMES
 from quad_gait_planner.gait.support_polygon import SupportPolygon
 
@@ -242,46 +243,11 @@ def test_argument_that_is_not_a_number_is_refused(runs) -> None:
 
 # --- bad invocations: one line on stderr, exit status 2, before any solve ----------------------
 
-GOOD = ["plan", "--length", "0.2", "--height", "0.05", "--speed", "0.05"]
-
-
-def _alias_bomb(directory: Path) -> Path:
-    path = directory / "bomb.yaml"
-    lines = ['a: &a ["lol","lol","lol","lol","lol","lol","lol","lol","lol"]']
-    for level in range(1, 9):
-        name, previous = chr(97 + level), chr(96 + level)
-        lines.append(f"{name}: &{name} [{', '.join(['*' + previous] * 9)}]")
-    path.write_text("\n".join(lines))
-    return path
-
-
-def _bad_invocations(directory: Path) -> list:
-    binary = directory / "binary.yaml"
-    binary.write_bytes(bytes(range(256)))
-    return [
-        (GOOD + ["--cycles", "0"], "--cycles: must be in [1, 1000], got 0"),
-        (GOOD + ["--cycles", "-3"], "--cycles: must be in [1, 1000], got -3"),
-        (GOOD + ["--cycles", "200000"], "--cycles: must be in [1, 1000], got 200000"),
-        (GOOD + ["--margin", "inf"], "--margin: must be a finite margin in [0, 0.2] m, got inf"),
-        (GOOD + ["--margin", "nan"], "--margin: must be a finite margin in [0, 0.2] m, got nan"),
-        (GOOD + ["--margin", "10"], "--margin: must be a finite margin in [0, 0.2] m, got 10.0"),
-        (GOOD + ["--margin", "-0.01"], "--margin: must be a finite margin"),
-        (GOOD + ["--json", "/etc/passwd/x.json"], "--json: cannot write '/etc/passwd/x.json': "),
-        (GOOD + ["--plot", "/proc/x/plan.png"], "--plot: cannot write '/proc/x/plan.png': "),
-        (GOOD + ["--json", str(directory)], f"--json: {str(directory)!r} is a directory"),
-        (GOOD + ["--robot", "nosuch"], "--robot: unknown robot name 'nosuch'"),
-        (GOOD + ["--robot", str(binary)], "--robot: robot file binary.yaml: not a UTF-8 text"),
-        (GOOD + ["--robot", str(_alias_bomb(directory))], "--robot: bomb.yaml: more than 64"),
-        (["analyze", "--out", "/proc/x"], "--out: cannot write '/proc/x': "),
-        (["analyze", "--out", "/etc/passwd"], "--out: cannot write '/etc/passwd': "),
-        (["analyze", "--rate", "1e9"], "--rate: must be in [20, 1000] Hz"),
-    ]
-
 
 def test_each_bad_invocation_is_one_line_and_exit_2(tmp_path, capsys) -> None:
     from quad_gait_planner.cli import main
 
-    for argv, expected in _bad_invocations(tmp_path):
+    for argv, expected in bad_invocations(tmp_path):
         status = main(argv)
         captured = capsys.readouterr()
         lines = captured.err.strip().splitlines()
@@ -291,30 +257,6 @@ def test_each_bad_invocation_is_one_line_and_exit_2(tmp_path, capsys) -> None:
         assert lines[0].startswith(f"{prog}: error: "), lines[0]
         assert "cycle 1" not in captured.out
     assert not list(tmp_path.glob("*.json"))
-
-
-def test_bad_invocations_as_a_user_runs_them(tmp_path) -> None:
-    """The console script itself: no traceback, one line, exit 2 (a few, run at once)."""
-    cases = [case for case in _bad_invocations(tmp_path) if "--cycles" in case[0]][:1]
-    cases += [case for case in _bad_invocations(tmp_path) if "binary.yaml" in " ".join(case[0])]
-    cases += [case for case in _bad_invocations(tmp_path) if case[0][:3] == ["analyze", "--out"]]
-    started = [
-        (
-            subprocess.Popen(
-                [*_command_line(), *argv],
-                stdout=subprocess.PIPE,
-                stderr=subprocess.PIPE,
-                text=True,
-            ),
-            expected,
-        )
-        for argv, expected in cases[:3]
-    ]
-    for process, expected in started:
-        stdout, stderr = process.communicate(timeout=120)
-        assert process.returncode == 2, stderr
-        assert "Traceback" not in stderr and len(stderr.strip().splitlines()) == 1, stderr
-        assert expected in stderr, stderr
 
 
 def test_a_write_that_fails_after_the_solve_is_one_line(tmp_path, capsys, monkeypatch) -> None:

@@ -22,7 +22,7 @@ from quad_gait_planner.sim.execution import QueuedTrajectory
 from quad_gait_planner.sim.simulator import CANCEL_EVERY, PlantSimulator
 from quad_gait_planner.sim.trajectory_queue import BadPlan, TrajectoryQueue
 from quad_gait_planner.sim.targets import JointTrajectoryTarget
-from test_hostile_plant import CASES, ROBOT, STANDING, _huge_stamp, hold_plan, hold_trajectory
+from hostile_inputs import CASES, ROBOT, STANDING, _huge_stamp, hold_plan, hold_trajectory
 
 
 @pytest.mark.parametrize(

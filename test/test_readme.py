@@ -4,6 +4,7 @@ handler knows fails the test.  The demo's printed table must be the README's."""
 
 from __future__ import annotations
 
+import ast
 import re
 import shlex
 import subprocess
@@ -12,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from ament_index_python.packages import get_package_prefix
+from ament_index_python.packages import get_package_prefix, get_package_share_directory
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 README = (REPO_ROOT / "README.md").read_text()
@@ -88,6 +89,21 @@ def check_ros2_run(command: str, tmp_path: Path) -> None:
     assert path.is_file(), f"{command}: ros2 run resolves {path}, which is missing"
 
 
+def check_ros2_launch(command: str, tmp_path: Path) -> None:
+    """The launch file is installed and declares every argument the command gives."""
+    package, launch_file, *arguments = command.split()[2:]
+    path = Path(get_package_share_directory(package)) / "launch" / launch_file
+    assert path.is_file(), f"{command}: {path} is missing"
+    declared = {
+        call.args[0].value
+        for call in ast.walk(ast.parse(path.read_text()))
+        if isinstance(call, ast.Call)
+        and getattr(call.func, "id", None) == "DeclareLaunchArgument"
+    }
+    for argument in arguments:
+        assert argument.split(":=")[0] in declared, f"{command}: {argument} is not declared"
+
+
 def check_colcon_build(command: str, tmp_path: Path) -> None:
     paths = command.split("--paths")[1].split()
     for path in paths:
@@ -121,6 +137,7 @@ HANDLERS = [
     (r"^make (demo|test|test-fast|lint)$", check_make_target),
     (r"^pip install ", check_pip_pins),
     (r"^ros2 run quad_gait_planner \w+$", check_ros2_run),
+    (r"^ros2 launch quad_gait_planner \S+\.launch\.py( \w+:=\S+)*$", check_ros2_launch),
     (r"^colcon build --paths ", check_colcon_build),
     (
         r"^(mkdir -p ~/ws/src && cd ~/ws/src && git clone|cd ~/ws && source"

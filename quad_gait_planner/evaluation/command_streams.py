@@ -8,6 +8,7 @@ same (table, count, seed) is the same stream in every process and on every machi
 
 from __future__ import annotations
 
+import math
 from typing import Mapping, Sequence
 
 import numpy as np
@@ -51,3 +52,26 @@ def draw_commands(values: Mapping[str, Sequence[float]], count: int, seed: int) 
 def varied_stream(robot: str, count: int, seed: int) -> list[Command]:
     """``count`` commands drawn from ``VARIED[robot]`` with ``seed``."""
     return draw_commands(VARIED[robot], count, seed)
+
+
+CLASS_STEP_DURATIONS = (0.3, 0.45, 0.7, 1.0, 1.5, 2.2, 3.3, 5.0, 7.5, 9.0)
+"""[s] one step per step-duration class (upper bounds 0.25 s x 1.5^k up to 10 s)."""
+OUT_OF_RANGE_COMMANDS = (
+    (-0.1, 0.05, 0.05),
+    (0.2, math.nan, 0.05),
+    (0.2, 0.05, 0.0),
+    (1e9, 0.05, 0.05),
+    (0.2, 0.05, math.inf),
+)
+
+
+def hostile_stream() -> list[tuple[str, Command]]:
+    """A stream a fuzzer would send the planner: (kind, command) for every step-duration class
+    (each builds its own NLP) a valid and an infeasible command (a long, high, fast stride: the
+    speed search builds its NLP too), then out-of-range ones (negative, NaN, zero, huge)."""
+    stream = []
+    for duration in CLASS_STEP_DURATIONS:
+        stream.append(("valid", (0.2, 0.05, 0.2 / (4 * duration))))
+        stream.append(("infeasible", (0.4, 0.12, 0.4 / (4 * duration))))
+    stream += [("out of range", command) for command in OUT_OF_RANGE_COMMANDS]
+    return stream

@@ -22,8 +22,9 @@ def executable(name: str) -> str:
     return path
 
 
-def start_node(name: str, domain: int, *ros_args: str) -> subprocess.Popen:
-    """Start an installed node on ROS domain ``domain`` with ``--ros-args`` ros_args.
+def start_node(name: str, domain: int, *ros_args: str, **popen) -> subprocess.Popen:
+    """Start an installed node on ROS domain ``domain`` with ``--ros-args`` ros_args (popen:
+    more ``subprocess.Popen`` arguments, e.g. a ``preexec_fn``).
 
     Its output goes to a log file (``process.log_path``), not a pipe: a pipe nobody reads fills
     up and then blocks the node's logging.
@@ -32,7 +33,9 @@ def start_node(name: str, domain: int, *ros_args: str) -> subprocess.Popen:
     args = [executable(name)] + (["--ros-args", *ros_args] if ros_args else [])
     log = tempfile.NamedTemporaryFile("w", prefix=f"{name}-", suffix=".log", delete=False)
     with log:
-        process = subprocess.Popen(args, env=env, stdout=log, stderr=subprocess.STDOUT, text=True)
+        process = subprocess.Popen(
+            args, env=env, stdout=log, stderr=subprocess.STDOUT, text=True, **popen
+        )
     process.log_path = log.name
     return process
 

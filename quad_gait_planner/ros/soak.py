@@ -40,13 +40,18 @@ LOST = ("no plan", "no trajectory", "no summary")
 OUTCOMES = ("executed", "not planned", "rejected by the plant") + LOST
 
 
-def rss_mb(pid: int) -> float:
+def rss_mb(pid: int, field: str = "VmRSS") -> float:
     """Resident memory of a process [MB] (VmRSS of /proc/<pid>/status, kB / 1024)."""
     with open(f"/proc/{pid}/status") as status:
         for line in status:
-            if line.startswith("VmRSS:"):
+            if line.startswith(f"{field}:"):
                 return int(line.split()[1]) / 1024.0
-    raise RuntimeError(f"/proc/{pid}/status: no VmRSS line (has the process exited?)")
+    raise RuntimeError(f"/proc/{pid}/status: no {field} line (has the process exited?)")
+
+
+def peak_rss_mb(pid: int) -> float:
+    """The largest resident memory a process has had [MB] (VmHWM of /proc/<pid>/status)."""
+    return rss_mb(pid, "VmHWM")
 
 
 @dataclass

@@ -5,8 +5,11 @@ Topics (relative, so remappable):
     joint_trajectory  trajectory_msgs/JointTrajectory   out, one per feasible command
                       (trajectory_points)
     gait_plan         quad_gait_msgs/GaitPlan      out, exactly one per command
-    zmp_markers       visualization_msgs/MarkerArray   out: ZMP route, support polygons, COM path
-    planned_path      nav_msgs/Path                out: the planned base path
+    zmp_markers       visualization_msgs/MarkerArray   out (latched): ZMP route, support
+                      polygons, COM path
+    planned_path      nav_msgs/Path                out (latched): the planned base path
+    /diagnostics      diagnostic_msgs/DiagnosticArray  out, every second: queue, answers,
+                      last solve, recording (``ros.diagnostics``)
 
 With the parameter mcap_path set, the node records the four topics it publishes into that MCAP file
 (closed when the node stops).
@@ -34,15 +37,16 @@ from __future__ import annotations
 # First: a signal while the modules below load ends the planner executable quietly.
 from .. import quiet_start  # noqa: F401
 
+import math
 import threading
-from collections import deque
+from collections import Counter, deque
 from dataclasses import replace
 
 from nav_msgs.msg import Path
 from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
 from quad_gait_msgs.msg import StepCommand as StepCommandMsg
 from rclpy.node import Node
-from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -50,6 +54,7 @@ from ...gait.crawl import SEQUENCES, GaitState
 from ...model.robot_model import ROBOT_NAMES
 from ...model.spec_fields import RobotSpecError
 from ...planning.nlp import NlpOptions
+from ..diagnostics import OK, WARN, Health, Status, recording_status
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
 from ...planning.planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
@@ -118,6 +123,10 @@ STOP_GRACE = 0.5
 """[s] how long stop() waits for the command being solved before dropping its answer."""
 DUPLICATE_CHECK_PERIOD = 1.0
 """[s] how often the node looks for another publisher on gait_plan."""
+TRAJECTORY_DEPTH = 10
+"""joint_trajectory's history: trajectories not yet acknowledged by a slow reliable reader."""
+INTERNAL_ERROR = "internal error: "
+"""How the reason of a command that failed unexpectedly begins."""
 PUBLISHED_TOPICS = (
     ("joint_trajectory", JointTrajectory),
     ("gait_plan", GaitPlanMsg),
@@ -147,7 +156,7 @@ class PlannerNode(Node):
         try:
             self.planner = Planner(config)
         except RobotSpecError as error:
-            raise ValueError(f"parameter robot: {error}") from None
+            raise ValueError(f"parameter robot: {str(error).removeprefix('robot: ')}") from None
         if p["prepare_step_duration"] > 0.0:
             self.planner.nlp(p["prepare_step_duration"])
         self.state = GaitState.standing(self.planner.robot)
@@ -159,7 +168,14 @@ class PlannerNode(Node):
         self.stopping = False
         self.publishing = threading.Lock()  # held while an answer is published; stop() takes it
         self.closed = False  # set by stop(): nothing is published after that
-        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        reliable = QoSProfile(depth=TRAJECTORY_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
+        # The last markers and path, for a viewer that joins late (and never more: a long
+        # cycle's are megabytes).
+        latched = QoSProfile(
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
         every_command = QoSProfile(
             history=HistoryPolicy.KEEP_ALL, depth=1, reliability=ReliabilityPolicy.RELIABLE
         )
@@ -167,9 +183,14 @@ class PlannerNode(Node):
         # KEEP_ALL too: a burst's rejections come as fast as its commands, and a KEEP_LAST
         # history would overwrite answers not yet acknowledged; KEEP_ALL holds only those.
         self.plan_pub = self.create_publisher(GaitPlanMsg, "gait_plan", every_command)
-        self.marker_pub = self.create_publisher(MarkerArray, "zmp_markers", reliable)
-        self.path_pub = self.create_publisher(Path, "planned_path", reliable)
-        self.recorder = record_published(self, p["mcap_path"], PUBLISHED_TOPICS)
+        self.marker_pub = self.create_publisher(MarkerArray, "zmp_markers", latched)
+        self.path_pub = self.create_publisher(Path, "planned_path", latched)
+        self.answers = Counter()  # gait_plan answers sent: planned, rejected, queue_full, failed
+        self.last_answer: GaitPlan | None = None
+        self.health = Health(self, self.health_report)
+        self.recorder = record_published(
+            self, p["mcap_path"], PUBLISHED_TOPICS, on_stopped=lambda _: self.health.publish()
+        )
         self.create_subscription(StepCommandMsg, "step_command", self.on_command, every_command)
         self.worker = threading.Thread(target=self.work, name="planner-worker", daemon=True)
         self.worker.start()
@@ -199,6 +220,30 @@ class PlannerNode(Node):
                 "one domain both answer every step_command (remap or use another ROS_DOMAIN_ID)"
             )
         self.other_planners = others
+
+    def health_report(self) -> list:
+        """/diagnostics: the command queue, the answers so far and the last solve; the
+        recording."""
+        last = self.last_answer
+        values = {
+            "queue": len(self.queue),
+            "queue_length": self.settings["queue_length"],
+            **{
+                kind: self.answers[kind]
+                for kind in ("planned", "rejected", "queue_full", "failed")
+            },
+            "last_solve_time": math.nan if last is None else last.solve_time,
+            "last_iterations": 0 if last is None else last.iterations,
+            "last_reason": "" if last is None else last.reason,
+        }
+        failed = self.answers["failed"]
+        message = f"{sum(self.answers.values())} commands answered, {len(self.queue)} waiting" + (
+            f"; {failed} failed with an internal error" if failed else ""
+        )
+        return [
+            Status("planning", WARN if failed else OK, message, values),
+            recording_status(self.recorder),
+        ]
 
     def now(self) -> float:
         """The node clock [s] (simulated time when use_sim_time is set)."""
@@ -230,6 +275,7 @@ class PlannerNode(Node):
                     self.plan_pub.publish(
                         gait_plan_msg(rejection, msg, self.now(), self.settings["frame_id"])
                     )
+                    self.answers["queue_full"] += 1
                 except Exception as error:  # noqa: BLE001 - e.g. a subscriber that stopped reading
                     self.get_logger().warning(f"gait_plan: rejection not published: {error!r}")
 
@@ -265,7 +311,7 @@ class PlannerNode(Node):
                 command=command,
                 success=False,
                 sequence=self.settings["sequence"],
-                reason=f"internal error: {error!r}",
+                reason=f"{INTERNAL_ERROR}{error!r}",
             )
         with self.publishing:
             if not self.closed:
@@ -294,6 +340,9 @@ class PlannerNode(Node):
         else:
             self.get_logger().warning(f"command rejected: {plan.reason}")
         self.plan_pub.publish(gait_plan_msg(plan, msg, now, frame, start))
+        failed = plan.reason.startswith(INTERNAL_ERROR)
+        self.answers["planned" if plan.success else "failed" if failed else "rejected"] += 1
+        self.last_answer = plan
 
     def stop(self) -> None:
         """Stop the worker thread (STOP_GRACE for the command in hand, else its answer is

@@ -19,6 +19,8 @@ Topics (relative, so remappable):
                           when the queue has run empty
     clock                 rosgraph_msgs/Clock               out when real_time is false
                           (resolves to /clock in the root namespace)
+    /diagnostics          diagnostic_msgs/DiagnosticArray   out, every second: execution state,
+                          answers, events, recording (``ros.diagnostics``)
 
 With the parameter mcap_path set, the node records the topics it publishes into that MCAP file
 (closed when the node stops).
@@ -50,7 +52,7 @@ from __future__ import annotations
 import math
 import threading
 import time
-from collections import deque
+from collections import Counter, deque
 from typing import Optional
 
 import numpy as np
@@ -73,6 +75,7 @@ from ...sim.events import STATUS_OK, STATUS_STOPPED, EventKind, PlantEvent
 from ...sim.simulator import PlantSimulator
 from ...sim.trajectory_queue import BadPlan, TrajectoryQueue
 from ...model.robot_model import ROBOT_NAMES, load_robot
+from ...model.spec_fields import RobotSpecError
 from ..markers import MeasuredZmpMarkers, route_point
 from ..plant_messages import (
     PlantSampleMessages,
@@ -84,6 +87,7 @@ from ..plant_messages import (
     trajectory_target_from_msg,
 )
 from ..stamps import seconds_of, split_stamps
+from ..diagnostics import OK, WARN, Health, Status, recording_status
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
 from ...gait.support_polygon import SupportPolygon
@@ -208,7 +212,10 @@ class PlantNode(Node):
                 f"1 / time_step = {1.0 / dt:.0f} Hz"
             )
         self.get_logger().info(f"loading robot {p['robot']!r}")
-        self.robot = load_robot(p["robot"])
+        try:
+            self.robot = load_robot(p["robot"])
+        except RobotSpecError as error:
+            raise ValueError(f"parameter robot: {str(error).removeprefix('robot: ')}") from None
         kp, _ = default_gains(self.robot)
         self.config = PlantConfig(
             time_step=dt,
@@ -260,7 +267,13 @@ class PlantNode(Node):
             ("measured_zmp", PointStamped),
             ("measured_zmp_markers", MarkerArray),
         ] + ([] if p["real_time"] else [("clock", Clock)])
-        self.recorder = record_published(self, p["mcap_path"], published)
+        self.answers: Counter = Counter()  # plant_status messages sent, by state
+        self.totals: Counter = Counter()  # tips, slips, falls of the finished trajectories
+        self.last_real_time_factor = math.nan
+        self.health = Health(self, self.health_report)
+        self.recorder = record_published(
+            self, p["mcap_path"], published, on_stopped=lambda _: self.health.publish()
+        )
         self.create_subscription(GaitPlanMsg, "gait_plan", self.on_plan, reliable)
         self.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)
         if not p["real_time"]:
@@ -335,9 +348,35 @@ class PlantNode(Node):
         if reason is not None:
             self.reject(stamp, reason)
 
+    def send_status(self, msg: PlantStatusMsg) -> None:
+        """Publish a PlantStatus and count it (diagnostics)."""
+        self.answers[msg.state] += 1
+        if msg.state in ("done", "aborted"):
+            self.totals.update(tips=msg.tips, slips=msg.slips, falls=msg.falls)
+        if msg.state == "done":
+            self.last_real_time_factor = msg.real_time_factor
+        self.status_pub.publish(msg)
+
+    def health_report(self) -> list:
+        """/diagnostics: the execution's state and counts, and the recording."""
+        fell = self.trajectories.ended is not None
+        running = "executing" if self.execution is not None else "idle"
+        answers = {state: self.answers[state] for state in ("done", "rejected", "aborted")}
+        values = {
+            "queued": len(self.trajectories),
+            **answers,
+            **{kind: self.totals[kind] for kind in ("tips", "slips", "falls")},
+            "real_time_factor": self.last_real_time_factor,
+        }
+        summary = ", ".join(f"{count} {state}" for state, count in answers.items())
+        message = f"fell: restart the node ({summary})" if fell else f"{running} ({summary})"
+        return [Status("execution", WARN if fell else OK, message, values)] + [
+            recording_status(self.recorder)
+        ]
+
     def reject(self, stamp: Time, reason: str) -> None:
         self.get_logger().warning(f"trajectory rejected: {reason}")
-        self.status_pub.publish(
+        self.send_status(
             plant_status_msg(self.origin + self.sim_time(), "rejected", reason, stamp)
         )
 
@@ -350,7 +389,7 @@ class PlantNode(Node):
         if execution is not None:
             self.publish_status(execution, "aborted", reason)
         else:
-            self.status_pub.publish(
+            self.send_status(
                 plant_status_msg(self.origin + self.sim_time(), "aborted", reason, stamp)
             )
 
@@ -405,7 +444,7 @@ class PlantNode(Node):
 
     def publish_status(self, execution: Execution, state: str, reason: str, events=()) -> None:
         """A PlantStatus about ``execution`` with its counts so far."""
-        self.status_pub.publish(
+        self.send_status(
             plant_status_msg(
                 self.origin + self.sim_time(),
                 state,
@@ -466,7 +505,7 @@ class PlantNode(Node):
         """A tip, slip or fall as it happens (state "fell" for a fall), with the running counts."""
         state = "fell" if event.kind == EventKind.FALL else "executing"
         if execution is None:
-            self.status_pub.publish(
+            self.send_status(
                 plant_status_msg(
                     self.origin + event.time,
                     state,
@@ -526,7 +565,7 @@ class PlantNode(Node):
         elif execution.schedule is None:
             reason = f"{reason}; {execution.note}"
         summary = execution.counts()
-        self.status_pub.publish(
+        self.send_status(
             plant_status_msg(
                 self.origin + self.sim_time(),
                 "done",
@@ -548,7 +587,7 @@ class PlantNode(Node):
         if status != STATUS_OK:
             self.end_run("fell: " + reason.removeprefix("fell "))
         elif not self.trajectories:
-            self.status_pub.publish(
+            self.send_status(
                 plant_status_msg(
                     self.origin + self.sim_time(),
                     "idle",
