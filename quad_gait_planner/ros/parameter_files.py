@@ -17,6 +17,7 @@ from typing import Sequence
 import yaml
 
 from .parameters import ParameterSpec
+from .parameters import type_name as value_type_name
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 WIDTH = 99
@@ -50,10 +51,13 @@ def bounds(spec: ParameterSpec) -> str:
 
 def type_name(spec: ParameterSpec) -> str:
     """The ROS parameter type of a spec's default."""
-    for kind, name in ((bool, "bool"), (int, "integer"), (float, "double")):
-        if isinstance(spec.default, kind):
-            return name
-    return "string"
+    return value_type_name(spec.default)
+
+
+def when_set(spec: ParameterSpec) -> str:
+    """When the parameter can be set: ``runtime`` (also while the node runs) or ``start-up``
+    (read-only afterwards)."""
+    return "runtime" if spec.runtime else "start-up"
 
 
 def render_yaml(node: str, specs: Sequence[ParameterSpec]) -> str:
@@ -77,13 +81,17 @@ def render_yaml(node: str, specs: Sequence[ParameterSpec]) -> str:
 
 
 def render_table(specs: Sequence[ParameterSpec]) -> str:
-    """The README's Markdown table of one node's parameters."""
-    rows = ["| parameter | type | default | accepted | description |", "|---|---|---|---|---|"]
+    """The README's Markdown table of one node's parameters; its ``set`` column says whether a
+    parameter can be set while the node runs (``runtime``) or only at ``start-up``."""
+    rows = [
+        "| parameter | type | default | accepted | set | description |",
+        "|---|---|---|---|---|---|",
+    ]
     for spec in specs:
         description = spec.description.replace("|", "\\|")
         rows.append(
             f"| `{spec.name}` | {type_name(spec)} | `{yaml_value(spec.default)}` | {bounds(spec)} "
-            f"| {description} |"
+            f"| {when_set(spec)} | {description} |"
         )
     return "\n".join(rows) + "\n"
 
