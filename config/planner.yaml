@@ -29,6 +29,17 @@ planner:
     prepare_step_duration: 1.0
     # world frame of markers, paths and poses
     frame_id: odom
+    # the robot's measured base (nav_msgs/Odometry)
+    odom_topic: odom
+    # the robot's measured joints (sensor_msgs/JointState)
+    joint_states_topic: joint_states
+    # a measured state older than this is not used (the cycle chains from the planned end
+    # state); 0: never plan from the measured state [s]; range 0 .. 10
+    state_timeout: 0.5
+    # a robot at rest further than this from the planned end state (base or a foot), or a
+    # drift measured at a cycle's end beyond it, moves the next start to the measured state
+    # [m]; range 0 .. 1
+    state_tolerance: 0.01
     # record the topics this node publishes into this MCAP file (Foxglove opens it; a
     # relative path is from the node's working directory, an existing file is overwritten);
     # empty: no recording

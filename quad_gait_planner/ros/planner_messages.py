@@ -101,15 +101,18 @@ def gait_plan_msg(
     stamp: float,
     frame_id: str,
     execution_start: float = 0.0,
+    start_state: str = "",
 ) -> GaitPlanMsg:
     """The GaitPlan message of a plan (or of a rejection: success false with the reason);
-    execution_start [s] is its trajectory's header.stamp."""
+    execution_start [s] is its trajectory's header.stamp, start_state where the cycle starts
+    (``planning.start_states``: nominal, chained, measured)."""
     message = GaitPlanMsg()
     message.header = Header(stamp=time_msg(stamp), frame_id=frame_id)
     message.execution_start = time_msg(execution_start)
     message.command = command
     message.success = bool(plan.success)
     message.reason = plan.reason
+    message.start_state = start_state
     message.sequence = plan.sequence
     for field in ("per", "yh", "step_duration"):
         value = getattr(plan, field)

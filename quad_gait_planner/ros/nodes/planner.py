@@ -43,6 +43,8 @@ from collections import Counter, deque
 from dataclasses import replace
 
 from nav_msgs.msg import Path
+from quad_gait_msgs.msg import PlantStatus
+from std_srvs.srv import Trigger
 from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
 from quad_gait_msgs.msg import StepCommand as StepCommandMsg
 from rclpy.node import Node
@@ -50,7 +52,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from ...gait.crawl import SEQUENCES, GaitState
+from ...gait.crawl import SEQUENCES
 from ...model.robot_model import ROBOT_NAMES
 from ...model.spec_fields import RobotSpecError
 from ...planning.nlp import NlpOptions
@@ -58,8 +60,11 @@ from ..diagnostics import OK, WARN, Health, Status, recording_status
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
 from ...planning.planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
+from ...planning.start_states import KEPT_CYCLES, CycleChain, Start
 from ...planning.warm_starts import WarmStartMemory
 from ..markers import zmp_markers
+from ..measured_state import STAMP_TOLERANCE, StateListener
+from ..stamps import seconds_of, time_msg
 from ..planner_messages import base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg
 
 PARAMETERS = (
@@ -117,10 +122,35 @@ PARAMETERS = (
         10.0,
     ),
     ParameterSpec("frame_id", "odom", "world frame of markers, paths and poses"),
+    ParameterSpec("odom_topic", "odom", "the robot's measured base (nav_msgs/Odometry)"),
+    ParameterSpec(
+        "joint_states_topic",
+        "joint_states",
+        "the robot's measured joints (sensor_msgs/JointState)",
+    ),
+    ParameterSpec(
+        "state_timeout",
+        0.5,
+        "a measured state older than this is not used (the cycle chains from the planned end "
+        "state); 0: never plan from the measured state [s]",
+        0.0,
+        10.0,
+    ),
+    ParameterSpec(
+        "state_tolerance",
+        0.01,
+        "a robot at rest further than this from the planned end state (base or a foot), or "
+        "a drift measured at a cycle's end beyond it, moves the next start to the measured "
+        "state [m]",
+        0.0,
+        1.0,
+    ),
     MCAP_PATH_PARAMETER,
 )
 STOP_GRACE = 0.5
 """[s] how long stop() waits for the command being solved before dropping its answer."""
+PLANT_EVENTS = 1000
+"""plant_status messages (and restarts, resets) kept until the worker's next command."""
 DUPLICATE_CHECK_PERIOD = 1.0
 """[s] how often the node looks for another publisher on gait_plan."""
 TRAJECTORY_DEPTH = 10
@@ -159,10 +189,14 @@ class PlannerNode(Node):
             raise ValueError(f"parameter robot: {str(error).removeprefix('robot: ')}") from None
         if p["prepare_step_duration"] > 0.0:
             self.planner.nlp(p["prepare_step_duration"])
-        self.state = GaitState.standing(self.planner.robot)
+        self.chain = CycleChain(self.planner.robot, p["state_tolerance"])
         self.warm_starts = WarmStartMemory()
-        self.last_plan: GaitPlan | None = None  # the last successful plan (its end is self.state)
         self.execution_end = 0.0  # [s] node clock: where the next trajectory may start
+        self.outstanding: dict = {}  # trajectory stamps published and not yet answered, in order
+        self.plant_events: deque = deque(maxlen=PLANT_EVENTS)  # from the executor to the worker
+        self.executed: deque = deque(maxlen=8)  # (trajectory stamp, end [s]) to measure at
+        self.plant_gids: frozenset | None = None
+        self.last_end: float | None = None  # [s] plant clock: the end of its last executed cycle
         self.queue: deque = deque()
         self.condition = threading.Condition()
         self.stopping = False
@@ -192,12 +226,91 @@ class PlannerNode(Node):
             self, p["mcap_path"], PUBLISHED_TOPICS, on_stopped=lambda _: self.health.publish()
         )
         self.create_subscription(StepCommandMsg, "step_command", self.on_command, every_command)
+        self.listener = StateListener(
+            self, self.planner.robot, p["odom_topic"], p["joint_states_topic"]
+        )
+        self.create_subscription(PlantStatus, "plant_status", self.on_plant_status, reliable)
+        self.create_service(Trigger, "~/reset", self.on_reset)
         self.worker = threading.Thread(target=self.work, name="planner-worker", daemon=True)
         self.worker.start()
         self.other_planners: frozenset = frozenset()
         self.check_other_planners()
         self.create_timer(DUPLICATE_CHECK_PERIOD, self.check_other_planners)
+        self.create_timer(DUPLICATE_CHECK_PERIOD, self.check_plant)
         self.get_logger().info(f"ready: robot {self.planner.robot.name}, sequence {p['sequence']}")
+
+    def check_plant(self) -> None:
+        """A plant_status publisher that goes away or appears (a plant restarted) ends the
+        chain."""
+        gids = frozenset(
+            bytes(info.endpoint_gid) for info in self.get_publishers_info_by_topic("plant_status")
+        )
+        if self.plant_gids is not None and gids != self.plant_gids:
+            self.plant_events.append("the plant restarted (its plant_status publisher changed)")
+        self.plant_gids = gids
+
+    def on_plant_status(self, msg: PlantStatus) -> None:
+        """The plant's answers (for the worker: ``absorb_plant_events``)."""
+        if msg.state in ("done", "rejected", "aborted", "fell"):
+            self.plant_events.append(msg)
+
+    def on_reset(self, request, response):
+        """~/reset: end the chain; the next command starts from the measured state."""
+        self.plant_events.append("reset (~/reset)")
+        response.success = True
+        response.message = (
+            "chain ended: the next command starts from the measured state "
+            "(if fresh; else from the planned end state)"
+        )
+        return response
+
+    def absorb_plant_events(self) -> None:
+        """In the worker, before a command: the plant's answers and restarts, resets; the drift
+        measured at the end of executed cycles."""
+        while self.plant_events:
+            event = self.plant_events.popleft()
+            if isinstance(event, str):
+                self.end_chain(event)
+                continue
+            key = (event.trajectory_stamp.sec, event.trajectory_stamp.nanosec)
+            if key not in self.outstanding:
+                continue  # not one of this planner's trajectories
+            if event.state in ("done", "rejected", "aborted"):
+                self.outstanding.pop(key, None)
+            if event.state in ("rejected", "aborted", "fell") or (
+                event.state == "done" and event.falls > 0
+            ):
+                self.end_chain(f"plant_status {event.state}: {event.reason}")
+            elif event.state == "done":
+                self.last_end = seconds_of(event.header.stamp)
+                self.executed.append((key, self.last_end))
+        for item in list(self.executed):
+            measured = self.listener.at(item[1])
+            if measured is not None:
+                self.executed.remove(item)
+                self.chain.executed(item[0], measured)
+
+    def end_chain(self, reason: str) -> None:
+        self.chain.end(reason)
+        self.outstanding.clear()
+        self.executed.clear()
+        self.execution_end = 0.0
+        self.last_end = None
+        self.get_logger().info(f"{reason}: the next cycle starts from the measured state")
+
+    def next_start(self) -> Start:
+        """Where the next cycle starts (``CycleChain.start``)."""
+        self.absorb_plant_events()
+        now, timeout = self.now(), self.settings["state_timeout"]
+        latest = self.listener.fresh(now, timeout) if timeout > 0.0 else None
+        measured = None
+        if latest is not None:
+            stamp, measured = latest
+            if self.last_end is not None and stamp < self.last_end - STAMP_TOLERANCE:
+                # the plant's last answer came before its last samples: take the end's
+                measured = self.listener.at(self.last_end)
+        at_rest = not self.outstanding or now >= self.execution_end
+        return self.chain.start(measured, at_rest)
 
     def check_other_planners(self) -> None:
         """One WARN line when another node starts publishing on gait_plan (each would answer
@@ -297,13 +410,14 @@ class PlannerNode(Node):
     def plan_command(self, msg: StepCommandMsg) -> None:
         """Plan one command and publish everything it produces (exactly one GaitPlan)."""
         command = command_from_msg(msg)
-        relative = relative_start(self.state)
+        start = self.next_start()
+        relative = relative_start(start.state)
         try:
             plan = self.planner.plan(
                 command,
-                self.state,
+                start.state,
                 self.warm_starts.for_command(command, relative),
-                previous=self.last_plan,
+                previous=start.previous,
             )
         except Exception as error:  # noqa: BLE001 - the node must answer and keep serving
             self.get_logger().error(f"planning failed unexpectedly: {error!r}")
@@ -315,9 +429,11 @@ class PlannerNode(Node):
             )
         with self.publishing:
             if not self.closed:
-                self.publish_plan(plan, msg, command, relative)
+                self.publish_plan(plan, msg, command, relative, start)
 
-    def publish_plan(self, plan: GaitPlan, msg: StepCommandMsg, command, relative) -> None:
+    def publish_plan(
+        self, plan: GaitPlan, msg: StepCommandMsg, command, relative, source: Start
+    ) -> None:
         """Publish a plan: its trajectory, markers and path if feasible, its GaitPlan always."""
         frame = self.settings["frame_id"]
         now = self.now()
@@ -330,7 +446,12 @@ class PlannerNode(Node):
             )
             self.marker_pub.publish(zmp_markers(plan, now, frame))
             self.path_pub.publish(base_path_msg(plan, start, frame))
-            self.state, self.last_plan = plan.end_state, plan
+            stamp = time_msg(start)
+            key = (stamp.sec, stamp.nanosec)
+            self.chain.published(key, plan, source)
+            self.outstanding[key] = None
+            while len(self.outstanding) > KEPT_CYCLES:  # no plant answers: the clock decides
+                self.outstanding.pop(next(iter(self.outstanding)))
             self.warm_starts.remember(plan.command, plan.warm_start, relative)
             self.get_logger().info(
                 f"planned length {command.length} m, height {command.height} m, "
@@ -339,7 +460,7 @@ class PlannerNode(Node):
             )
         else:
             self.get_logger().warning(f"command rejected: {plan.reason}")
-        self.plan_pub.publish(gait_plan_msg(plan, msg, now, frame, start))
+        self.plan_pub.publish(gait_plan_msg(plan, msg, now, frame, start, source.source))
         failed = plan.reason.startswith(INTERNAL_ERROR)
         self.answers["planned" if plan.success else "failed" if failed else "rejected"] += 1
         self.last_answer = plan

@@ -1,0 +1,123 @@
+"""The planner closes the loop over standard interfaces: it plans from the robot's measured state
+(odom, joint_states) when the chain of planned cycles no longer describes the robot, follows the
+plant's answers and restarts, and ends the chain on ~/reset (std_srvs/Trigger).
+
+Installed planner and plant nodes (real time, so that the plant publishes its state between
+trajectories, as a robot does) on a private ROS domain.
+"""
+
+from __future__ import annotations
+
+import pytest
+from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from ros_harness import close_client, domain_id, make_client, start_node, stop_node
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+KEEP_ALL = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL, depth=1, reliability=ReliabilityPolicy.RELIABLE
+)
+COMMAND = (0.2, 0.05, 0.05)  # a 4 s cycle
+
+
+class Walk:
+    """The planner and a (restartable) plant, and the test's client."""
+
+    def __init__(self, domain: int):
+        self.domain = domain
+        self.planner = start_node("planner", domain, "-p", "start_delay:=0.3")
+        self.plant = start_node("plant", domain)
+        self.client = make_client(domain, "closed_loop_test")
+        node = self.client.node
+        self.plans: list = []
+        node.create_subscription(GaitPlan, "gait_plan", self.plans.append, KEEP_ALL)
+        self.status = self.client.collect(PlantStatus, "plant_status")
+        self.commands = node.create_publisher(StepCommand, "step_command", KEEP_ALL)
+        self.reset = node.create_client(Trigger, "planner/reset")
+        self.wait_plant()
+        self.client.wait_for(
+            lambda: self.commands.get_subscription_count() > 0, 120, "the planner", self.planner
+        )
+
+    def wait_plant(self) -> None:
+        self.client.wait_for(
+            lambda: self.client.node.count_publishers("odom") > 0
+            and self.client.node.count_subscribers("joint_trajectory") > 0,
+            120,
+            "the plant",
+            self.plant,
+        )
+
+    def send(self) -> GaitPlan:
+        """Send COMMAND; its GaitPlan."""
+        before = len(self.plans)
+        msg = StepCommand(length=COMMAND[0], height=COMMAND[1], speed=COMMAND[2])
+        self.commands.publish(msg)
+        self.client.wait_for(lambda: len(self.plans) > before, 60, "a GaitPlan", self.planner)
+        plan = self.plans[-1]
+        assert plan.success, plan.reason
+        return plan
+
+    def answer(self, plan: GaitPlan, *states: str, timeout: float = 30.0) -> PlantStatus:
+        """The plant's first status in ``states`` about ``plan``'s trajectory."""
+
+        def found():
+            return [
+                s
+                for s in self.status
+                if s.trajectory_stamp == plan.execution_start and s.state in states
+            ]
+
+        self.client.wait_for(found, timeout, f"plant_status {states}", self.plant)
+        return found()[0]
+
+    def close(self) -> str:
+        close_client(self.client)
+        return stop_node(self.planner) + stop_node(self.plant)
+
+
+@pytest.fixture(scope="module")
+def walk():
+    walk = Walk(domain_id(91))
+    try:
+        yield walk
+    finally:
+        output = walk.close()
+        assert "Traceback" not in output, output[-3000:]
+
+
+def test_a_plant_restarted_mid_walk_is_walked_on_from_where_it_stands(walk):
+    first = walk.send()
+    assert first.start_state == "nominal"
+    done = walk.answer(first, "done")
+    assert done.tips == done.slips == done.falls == 0
+    second = walk.send()
+    assert second.start_state == "chained"
+    walk.answer(second, "executing")
+    walk.client.spin_for(1.0)  # mid-cycle: the robot is swaying over three feet
+    stop_node(walk.plant)
+    walk.plant = start_node("plant", walk.domain)  # standing at the origin again
+    walk.wait_plant()
+    walk.client.spin_for(2.0)  # the planner looks for a new plant every second
+    third = walk.send()
+    assert third.start_state == "measured", third.start_state
+    assert abs(third.base_positions[0]) < 0.01, third.base_positions[:3]  # from the origin
+    result = walk.answer(third, "done", "rejected", "aborted", timeout=30.0)
+    assert result.state == "done", result.reason
+    assert (result.tips, result.slips, result.falls) == (0, 0, 0), result.events
+    assert result.distance == pytest.approx(COMMAND[0], rel=0.1)
+
+
+def test_reset_ends_the_chain_and_the_walk_goes_on(walk):
+    walk.client.wait_for(lambda: walk.reset.service_is_ready(), 30, "~/reset")
+    future = walk.reset.call_async(Trigger.Request())
+    walk.client.wait_for(future.done, 30, "the ~/reset answer")
+    assert future.result().success and "measured state" in future.result().message
+    plan = walk.send()
+    # the robot stands where the chain ended: within tolerance, the plan's exact state is kept
+    assert plan.start_state in ("chained", "measured"), plan.start_state
+    result = walk.answer(plan, "done", "rejected", "aborted")
+    assert result.state == "done" and (result.tips, result.slips, result.falls) == (0, 0, 0)
