@@ -112,6 +112,9 @@ def test_planner_and_plant_record_their_published_topics(tmp_path):
         "/measured_zmp",
         "/measured_zmp_markers",
         "/clock",
+        "/robot_description",
+        "/tf_static",
+        "/tf",
     }
     states = [s.state for s in recorded["/plant_status"]]
     assert states.count("executing") == 1 and states.count("done") == 1, states

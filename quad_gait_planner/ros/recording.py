@@ -26,10 +26,12 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 from nav_msgs.msg import Odometry, Path as PathMsg
 from quad_gait_msgs.msg import ContactState, GaitPlan, PlantStatus, StepCommand
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from rosidl_parser.definition import AbstractNestedType, NamespacedType
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -46,8 +48,16 @@ DEMO_TOPICS = [
     ("contact_state", ContactState),
     ("measured_zmp", PointStamped),
     ("plant_status", PlantStatus),
+    ("robot_description", String),
+    ("/tf_static", TFMessage),
+    ("/tf", TFMessage),
 ]
-"""The topics of a demo run (planner in and out, and the plant's measurements)."""
+"""The topics of a demo run (planner in and out, the plant's measurements, and what Foxglove
+draws the robot from)."""
+
+LATCHED_TOPICS = ("robot_description", "/tf_static")
+"""Topics published once, transient local (ROS's convention): McapRecorder subscribes to them
+transient local too, so that it records their message whenever it starts."""
 
 DEFAULT_TOPICS = DEMO_TOPICS + [("measured_zmp_markers", MarkerArray), ("clock", Clock)]
 """Every topic of the planner and plant nodes."""
@@ -130,6 +140,7 @@ class McapRecorder:
     """Subscribes ``node`` to each (topic, type) and writes what arrives to the MCAP file ``path``.
 
     The node must be spun by its owner; ``close()`` unsubscribes and finishes the file.
+    Subscriptions are reliable and volatile, except to LATCHED_TOPICS: transient local.
 
     Recording is best effort: the constructor raises OSError when the file cannot be created or
     its first bytes cannot be written (a test write and flush: ``/dev/full`` fails here); a later
@@ -171,10 +182,19 @@ class McapRecorder:
             _close_quietly(self._stream)
             raise
         qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE)
+        latched = QoSProfile(
+            depth=depth,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
         for (topic, message_type), channel in zip(topics, channels):
             self._subscriptions.append(
                 node.create_subscription(
-                    message_type, topic, self._writer_for(channel), qos, raw=True
+                    message_type,
+                    topic,
+                    self._writer_for(channel),
+                    latched if topic in LATCHED_TOPICS else qos,
+                    raw=True,
                 )
             )
 

@@ -21,6 +21,19 @@ Topics (relative, so remappable):
                           (resolves to /clock in the root namespace)
     /diagnostics          diagnostic_msgs/DiagnosticArray   out, every second: execution state,
                           answers, events, recording (``ros.diagnostics``)
+    robot_description     std_msgs/String                   out once at start (reliable,
+                          transient local, depth 1): the robot's URDF (``robot_urdf``)
+    /tf_static            tf2_msgs/TFMessage                out once at start (reliable,
+                          transient local, depth 1): every fixed URDF joint, parent -> child
+                          link, in one message (``ros.transforms``)
+    /tf                   tf2_msgs/TFMessage                out with joint_states, stamped like
+                          it (reliable, volatile): frame_id -> base_frame at odom's pose and
+                          every moving URDF joint, parent -> child link, as
+                          robot_state_publisher would publish them
+
+/tf and /tf_static are absolute, as everywhere in ROS (remap them, or give frame_id and
+base_frame a prefix, to run several robots).  RViz and Foxglove draw the robot from
+robot_description and these transforms.
 
 With the parameter mcap_path set, the node records the topics it publishes into that MCAP file
 (closed when the node stops).
@@ -63,9 +76,11 @@ from quad_gait_msgs.msg import ContactState as ContactStateMsg
 from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
 from quad_gait_msgs.msg import PlantStatus as PlantStatusMsg
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -75,6 +90,7 @@ from ...sim.events import STATUS_OK, STATUS_STOPPED, EventKind, PlantEvent
 from ...sim.simulator import PlantSimulator
 from ...sim.trajectory_queue import BadPlan, TrajectoryQueue
 from ...model.robot_model import ROBOT_NAMES, load_robot
+from ...model.urdf_export import robot_urdf
 from ...model.spec_fields import RobotSpecError
 from ..markers import MeasuredZmpMarkers, route_point
 from ..plant_messages import (
@@ -86,7 +102,8 @@ from ..plant_messages import (
     trajectory_limit_error,
     trajectory_target_from_msg,
 )
-from ..stamps import seconds_of, split_stamps
+from ..stamps import seconds_of, split_stamps, time_msg
+from ..transforms import RobotTransforms
 from ..diagnostics import OK, WARN, Health, Status, recording_status
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
@@ -247,6 +264,13 @@ class PlantNode(Node):
         self.messages = PlantSampleMessages(self.robot.joint_names, p["frame_id"], p["base_frame"])
         self.markers = MeasuredZmpMarkers(p["frame_id"])
         self.hold: Optional[tuple] = None
+        try:
+            self.urdf = robot_urdf(self.robot)
+            self.transforms = RobotTransforms(
+                self.urdf, self.robot.joint_names, p["frame_id"], p["base_frame"]
+            )
+        except ValueError as error:
+            raise ValueError(f"parameter robot: no URDF of it: {error}") from None
 
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         # Fast mode publishes a trajectory's samples in one burst: a deep history keeps a reliable
@@ -259,6 +283,20 @@ class PlantNode(Node):
         self.zmp_pub = self.create_publisher(PointStamped, "measured_zmp", depth)
         self.marker_pub = self.create_publisher(MarkerArray, "measured_zmp_markers", depth)
         self.clock_pub = None if p["real_time"] else self.create_publisher(Clock, "clock", depth)
+        # tf2's QoS: /tf reliable and volatile (depth 100, deeper in fast mode's bursts),
+        # /tf_static and robot_description latched for late subscribers.
+        latched = QoSProfile(
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        self.description_pub = self.create_publisher(String, "robot_description", latched)
+        self.tf_static_pub = self.create_publisher(TFMessage, "/tf_static", latched)
+        self.tf_pub = self.create_publisher(
+            TFMessage,
+            "/tf",
+            QoSProfile(depth=max(100, depth), reliability=ReliabilityPolicy.RELIABLE),
+        )
         published = [
             ("plant_status", PlantStatusMsg),
             ("joint_states", JointState),
@@ -266,6 +304,9 @@ class PlantNode(Node):
             ("contact_state", ContactStateMsg),
             ("measured_zmp", PointStamped),
             ("measured_zmp_markers", MarkerArray),
+            ("robot_description", String),
+            ("/tf_static", TFMessage),
+            ("/tf", TFMessage),
         ] + ([] if p["real_time"] else [("clock", Clock)])
         self.answers: Counter = Counter()  # plant_status messages sent, by state
         self.totals: Counter = Counter()  # tips, slips, falls of the finished trajectories
@@ -274,6 +315,9 @@ class PlantNode(Node):
         self.recorder = record_published(
             self, p["mcap_path"], published, on_stopped=lambda _: self.health.publish()
         )
+        # After the recorder: it records them too (its subscriptions to them are latched).
+        self.description_pub.publish(String(data=self.urdf))
+        self.tf_static_pub.publish(self.transforms.static_message(time_msg(self.origin)))
         self.create_subscription(GaitPlanMsg, "gait_plan", self.on_plan, reliable)
         self.create_subscription(JointTrajectory, "joint_trajectory", self.on_trajectory, reliable)
         if not p["real_time"]:
@@ -534,6 +578,8 @@ class PlantNode(Node):
                 self.clock_pub.publish(messages.clock)
             self.joint_pub.publish(messages.joint_state)
             self.odom_pub.publish(messages.odometry)
+            # values: sec, nanosec, joint positions, ..., base pose (fill's arguments)
+            self.tf_pub.publish(self.transforms.serialized(*values[:2], values[5], values[2]))
             self.contact_pub.publish(messages.contact_state)
             if math.isfinite(cop_x):
                 self.zmp_pub.publish(messages.zmp)
