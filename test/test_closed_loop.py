@@ -1,6 +1,7 @@
 """The planner closes the loop over standard interfaces: it plans from the robot's measured state
 (odom, joint_states) when the chain of planned cycles no longer describes the robot, follows the
-plant's answers and restarts, and ends the chain on ~/reset (std_srvs/Trigger).
+plant's answers and restarts, ends the chain on ~/reset (std_srvs/Trigger), and answers ~/plan
+(quad_gait_msgs/Plan) without executing anything.
 
 Installed planner and plant nodes (real time, so that the plant publishes its state between
 trajectories, as a robot does) on a private ROS domain.
@@ -9,10 +10,15 @@ trajectories, as a robot does) on a private ROS domain.
 from __future__ import annotations
 
 import pytest
+from geometry_msgs.msg import Pose, Quaternion
 from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
+from quad_gait_msgs.srv import Plan as PlanSrv
+from sensor_msgs.msg import JointState
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
+from quad_gait_planner.model.robot_model import load_robot
+from quad_gait_planner.ros.node_processes import node_output
 from ros_harness import close_client, domain_id, make_client, start_node, stop_node
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -58,7 +64,7 @@ class Walk:
         self.commands.publish(msg)
         self.client.wait_for(lambda: len(self.plans) > before, 60, "a GaitPlan", self.planner)
         plan = self.plans[-1]
-        assert plan.success, plan.reason
+        assert plan.success, plan.reason + "\n" + node_output(self.planner)[-3000:]
         return plan
 
     def answer(self, plan: GaitPlan, *states: str, timeout: float = 30.0) -> PlantStatus:
@@ -121,3 +127,54 @@ def test_reset_ends_the_chain_and_the_walk_goes_on(walk):
     assert plan.start_state in ("chained", "measured"), plan.start_state
     result = walk.answer(plan, "done", "rejected", "aborted")
     assert result.state == "done" and (result.tips, result.slips, result.falls) == (0, 0, 0)
+
+
+def plan_request(walk: Walk, **fields) -> PlanSrv.Response:
+    client = walk.client.node.create_client(PlanSrv, "planner/plan")
+    walk.client.wait_for(client.service_is_ready, 30, "~/plan")
+    request = PlanSrv.Request(command=StepCommand(length=0.2, height=0.05, speed=0.05))
+    for name, value in fields.items():
+        setattr(request, name, value)
+    future = client.call_async(request)
+    walk.client.wait_for(future.done, 60, "the ~/plan answer")
+    return future.result()
+
+
+def standing_joints() -> JointState:
+    robot = load_robot("default")
+    angles = robot.q_standing[robot.joint_q_indices()].tolist()
+    return JointState(name=list(robot.joint_names), position=angles)
+
+
+def test_the_plan_service_answers_without_executing(walk):
+    executing = len([s for s in walk.status if s.state == "executing"])
+    answer = plan_request(walk)
+    assert answer.plan.success, answer.plan.reason
+    assert answer.trajectory.points and answer.plan.min_zmp_margin >= 0.03
+    assert answer.plan.start_state in ("chained", "measured")
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = 1.0, -2.0, 0.2909
+    pose.orientation.w = 1.0
+    given = plan_request(walk, use_start_state=True, base_pose=pose, joints=standing_joints())
+    assert given.plan.success and given.plan.start_state == "measured", given.plan.reason
+    assert given.plan.base_positions[:2] == pytest.approx([1.0, -2.0], abs=1e-9)
+    walk.client.spin_for(1.0)
+    assert len([s for s in walk.status if s.state == "executing"]) == executing  # nothing ran
+
+
+@pytest.mark.parametrize(
+    "fields, reason",
+    [
+        (
+            {"use_start_state": True, "base_pose": Pose(orientation=Quaternion(w=0.0))},
+            "start state: base_pose, base_twist: orientation: not a rotation",
+        ),
+        ({"use_start_state": True, "base_pose": Pose(orientation=Quaternion(w=1.0))}, "joints:"),
+        ({"command": StepCommand(length=-1.0, height=0.05, speed=0.05)}, "length:"),
+    ],
+    ids=["zero_quaternion", "no_joints", "bad_length"],
+)
+def test_a_bad_plan_request_is_answered_naming_the_field(walk, fields, reason):
+    answer = plan_request(walk, **fields)
+    assert not answer.plan.success and reason in answer.plan.reason, answer.plan.reason
+    assert not answer.trajectory.points

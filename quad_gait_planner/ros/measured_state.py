@@ -32,6 +32,40 @@ STAMP_TOLERANCE = 0.006
 """[s] how far from the asked stamp a message may be stamped."""
 
 
+def base_state(pose, twist) -> tuple[list, list, np.ndarray]:
+    """(position, unit quaternion x y z w, world-frame velocity) of a geometry_msgs Pose and
+    its Twist in the base frame (REP 105); ValueError when not finite or not a rotation."""
+    quaternion = [pose.orientation.x, pose.orientation.y, pose.orientation.z, pose.orientation.w]
+    position = [pose.position.x, pose.position.y, pose.position.z]
+    linear = [twist.linear.x, twist.linear.y, twist.linear.z]
+    if not np.all(np.isfinite(quaternion + position + linear)):
+        raise ValueError("pose or twist not finite")
+    norm = np.linalg.norm(quaternion)
+    if norm < 1e-9:
+        raise ValueError("orientation: not a rotation (zero quaternion)")
+    x, y, z, w = np.asarray(quaternion) / norm
+    velocity = pin.Quaternion(w, x, y, z).toRotationMatrix() @ linear  # base -> world
+    return position, [x, y, z, w], velocity
+
+
+def joint_positions(msg: JointState, names: list) -> np.ndarray:
+    """The positions of ``names`` (in that order) in a JointState; ValueError naming what is
+    missing or not finite."""
+    if len(msg.position) != len(msg.name):
+        raise ValueError(
+            f"name and position differ in length ({len(msg.name)}, {len(msg.position)})"
+        )
+    index = {name: k for k, name in enumerate(msg.name)}
+    missing = [name for name in names if name not in index]
+    if missing:
+        shown = ", ".join(missing[:3]) + (", ..." if len(missing) > 3 else "")
+        raise ValueError(f"no position of {shown}")
+    joints = np.array([msg.position[index[name]] for name in names], dtype=float)
+    if not np.all(np.isfinite(joints)):
+        raise ValueError("position not finite")
+    return joints
+
+
 class StateListener:
     """The measured base pose and velocity, and joint angles, of one robot."""
 
@@ -43,7 +77,8 @@ class StateListener:
         self._joints: deque = deque(maxlen=HISTORY)  # (stamp [s], joint angles in robot order)
         self._received = {"odom": -np.inf, "joints": -np.inf}
         self.problem: Optional[str] = None  # why the last message could not be used
-        qos = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+        # A short history: a busy executor then reads recent states, not a backlog.
+        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         node.create_subscription(Odometry, odom_topic, self.on_odom, qos)
         node.create_subscription(JointState, joint_states_topic, self.on_joints, qos)
 
@@ -51,38 +86,20 @@ class StateListener:
         return self.node.get_clock().now().nanoseconds * 1e-9
 
     def on_odom(self, msg: Odometry) -> None:
-        pose, twist = msg.pose.pose, msg.twist.twist
-        quaternion = [
-            pose.orientation.x,
-            pose.orientation.y,
-            pose.orientation.z,
-            pose.orientation.w,
-        ]
-        position = [pose.position.x, pose.position.y, pose.position.z]
-        linear = [twist.linear.x, twist.linear.y, twist.linear.z]
-        values = np.array(quaternion + position + linear, dtype=float)
-        if not np.all(np.isfinite(values)) or np.linalg.norm(quaternion) < 1e-9:
-            self.problem = "odom: pose or twist not finite"
+        try:
+            position, quaternion, velocity = base_state(msg.pose.pose, msg.twist.twist)
+        except ValueError as error:
+            self.problem = f"odom: {error}"
             return
-        x, y, z, w = np.asarray(quaternion) / np.linalg.norm(quaternion)
-        velocity = pin.Quaternion(w, x, y, z).toRotationMatrix() @ linear  # base -> world
         with self._lock:
             self._odom.append((seconds_of(msg.header.stamp), position, quaternion, velocity))
             self._received["odom"] = self._now()
 
     def on_joints(self, msg: JointState) -> None:
-        index = {name: k for k, name in enumerate(msg.name)}
-        missing = [name for name in self.names if name not in index]
-        if missing or len(msg.position) != len(msg.name):
-            self.problem = (
-                f"joint_states: no position of {missing[:3]}"
-                if missing
-                else "joint_states: name and position differ in length"
-            )
-            return
-        joints = np.array([msg.position[index[name]] for name in self.names], dtype=float)
-        if not np.all(np.isfinite(joints)):
-            self.problem = "joint_states: position not finite"
+        try:
+            joints = joint_positions(msg, self.names)
+        except ValueError as error:
+            self.problem = f"joint_states: {error}"
             return
         with self._lock:
             self._joints.append((seconds_of(msg.header.stamp), joints))
@@ -96,16 +113,16 @@ class StateListener:
             return None
 
     def fresh(self, now: float, timeout: float) -> Optional[tuple[float, GaitState]]:
-        """(odom stamp [s], the latest measured state), if both topics arrived within
-        ``timeout`` [s] of ``now``."""
+        """(stamp [s], the latest measured state: the odom and joint_states of one stamp), if
+        both topics arrived within ``timeout`` [s] of ``now``."""
         with self._lock:
             if not self._odom or not self._joints:
                 return None
             if now - min(self._received.values()) > timeout:
                 return None
-            odom, joints = self._odom[-1], self._joints[-1]
-        state = self._state(odom, joints)
-        return None if state is None else (odom[0], state)
+            stamp = min(self._odom[-1][0], self._joints[-1][0])
+        state = self.at(stamp)
+        return None if state is None else (stamp, state)
 
     def at(self, stamp: float) -> Optional[GaitState]:
         """The measured state stamped nearest ``stamp`` [s] (None: none within

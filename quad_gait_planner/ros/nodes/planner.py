@@ -42,8 +42,10 @@ import threading
 from collections import Counter, deque
 from dataclasses import replace
 
+import numpy as np
 from nav_msgs.msg import Path
 from quad_gait_msgs.msg import PlantStatus
+from quad_gait_msgs.srv import Plan as PlanSrv
 from std_srvs.srv import Trigger
 from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
 from quad_gait_msgs.msg import StepCommand as StepCommandMsg
@@ -60,10 +62,17 @@ from ..diagnostics import OK, WARN, Health, Status, recording_status
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..parameters import ParameterSpec, declare, run_node
 from ...planning.planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
-from ...planning.start_states import KEPT_CYCLES, CycleChain, Start
+from ...planning.start_states import (
+    deviation,
+    KEPT_CYCLES,
+    MEASURED,
+    CycleChain,
+    Start,
+    measured_gait_state,
+)
 from ...planning.warm_starts import WarmStartMemory
 from ..markers import zmp_markers
-from ..measured_state import STAMP_TOLERANCE, StateListener
+from ..measured_state import STAMP_TOLERANCE, StateListener, base_state, joint_positions
 from ..stamps import seconds_of, time_msg
 from ..planner_messages import base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg
 
@@ -197,11 +206,13 @@ class PlannerNode(Node):
         self.executed: deque = deque(maxlen=8)  # (trajectory stamp, end [s]) to measure at
         self.plant_gids: frozenset | None = None
         self.last_end: float | None = None  # [s] plant clock: the end of its last executed cycle
+        self.measured_stamp = math.nan  # [s] the stamp of the last measured state used
         self.queue: deque = deque()
         self.condition = threading.Condition()
         self.stopping = False
         self.publishing = threading.Lock()  # held while an answer is published; stop() takes it
         self.closed = False  # set by stop(): nothing is published after that
+        self.planning = threading.Lock()  # the Planner, the chain: one solve at a time
         reliable = QoSProfile(depth=TRAJECTORY_DEPTH, reliability=ReliabilityPolicy.RELIABLE)
         # The last markers and path, for a viewer that joins late (and never more: a long
         # cycle's are megabytes).
@@ -231,6 +242,7 @@ class PlannerNode(Node):
         )
         self.create_subscription(PlantStatus, "plant_status", self.on_plant_status, reliable)
         self.create_service(Trigger, "~/reset", self.on_reset)
+        self.create_service(PlanSrv, "~/plan", self.on_plan_request)
         self.worker = threading.Thread(target=self.work, name="planner-worker", daemon=True)
         self.worker.start()
         self.other_planners: frozenset = frozenset()
@@ -306,11 +318,21 @@ class PlannerNode(Node):
         measured = None
         if latest is not None:
             stamp, measured = latest
+            self.measured_stamp = stamp
             if self.last_end is not None and stamp < self.last_end - STAMP_TOLERANCE:
                 # the plant's last answer came before its last samples: take the end's
                 measured = self.listener.at(self.last_end)
         at_rest = not self.outstanding or now >= self.execution_end
-        return self.chain.start(measured, at_rest)
+        start = self.chain.start(measured, at_rest)
+        if start.source == MEASURED:
+            moved = "" if start.shift is None else f", the chain moved by {start.shift} m"
+            self.get_logger().info(
+                f"the cycle starts from the measured state: base at "
+                f"{np.round(start.state.body_position, 4).tolist()}, "
+                f"{deviation(start.state, self.chain.state):.4f} m from the planned end (measured "
+                f"at {self.measured_stamp:.3f} s, now {now:.3f} s){moved}"
+            )
+        return start
 
     def check_other_planners(self) -> None:
         """One WARN line when another node starts publishing on gait_plan (each would answer
@@ -374,13 +396,7 @@ class PlannerNode(Node):
                 self.queue.append(msg)
                 self.condition.notify()
         if full:
-            rejection = GaitPlan(
-                command=command_from_msg(msg),
-                success=False,
-                sequence=self.settings["sequence"],
-                reason=f"queue_length: {self.settings['queue_length']} commands already "
-                "waiting; command rejected, nothing planned",
-            )
+            rejection = self.queue_full(msg)
             with self.publishing:
                 if self.closed:
                     return
@@ -392,6 +408,76 @@ class PlannerNode(Node):
                 except Exception as error:  # noqa: BLE001 - e.g. a subscriber that stopped reading
                     self.get_logger().warning(f"gait_plan: rejection not published: {error!r}")
 
+    def queue_full(self, msg: StepCommandMsg) -> GaitPlan:
+        """The answer to a command that finds the queue full."""
+        return GaitPlan(
+            command=command_from_msg(msg),
+            success=False,
+            sequence=self.settings["sequence"],
+            reason=f"queue_length: {self.settings['queue_length']} commands already "
+            "waiting; command rejected, nothing planned",
+        )
+
+    def on_plan_request(self, request: PlanSrv.Request, response: PlanSrv.Response):
+        """~/plan: plan one command from the request's start state, or from where the next
+        command would start, and answer with the plan and its trajectory; nothing is published
+        or executed, and the chain does not change.  Solved in the executor's thread, between
+        two commands of the worker (PLANNING)."""
+        with self.planning:
+            self.answer_plan_request(request, response)
+        return response
+
+    def answer_plan_request(self, request: PlanSrv.Request, response: PlanSrv.Response) -> None:
+        """Plan a ~/plan request into its response."""
+        frame = self.settings["frame_id"]
+        command = command_from_msg(request.command)
+        try:
+            start = self.requested_start(request) if request.use_start_state else None
+        except ValueError as error:
+            plan = GaitPlan(
+                command=command,
+                success=False,
+                sequence=self.settings["sequence"],
+                reason=f"start state: {error}; nothing planned",
+            )
+            response.plan = gait_plan_msg(plan, request.command, self.now(), frame)
+            return
+        start = start or self.next_start()
+        relative = relative_start(start.state)
+        try:
+            plan = self.planner.plan(
+                command,
+                start.state,
+                self.warm_starts.for_command(command, relative),
+                previous=start.previous,
+            )
+        except Exception as error:  # noqa: BLE001 - the request must be answered
+            self.get_logger().error(f"planning failed unexpectedly: {error!r}")
+            plan = GaitPlan(
+                command=command,
+                success=False,
+                sequence=self.settings["sequence"],
+                reason=f"{INTERNAL_ERROR}{error!r}",
+            )
+        now = self.now()
+        response.plan = gait_plan_msg(plan, request.command, now, frame, 0.0, start.source)
+        if plan.success:
+            response.trajectory = joint_trajectory_msg(plan, self.planner.robot, 0.0, frame)
+
+    def requested_start(self, request: PlanSrv.Request) -> Start:
+        """The start state a ~/plan request gives (ValueError naming what is wrong)."""
+        robot = self.planner.robot
+        try:
+            position, quaternion, velocity = base_state(request.base_pose, request.base_twist)
+        except ValueError as error:
+            raise ValueError(f"base_pose, base_twist: {error}") from None
+        try:
+            joints = joint_positions(request.joints, list(robot.joint_names))
+        except ValueError as error:
+            raise ValueError(f"joints: {error}") from None
+        state = measured_gait_state(robot, position, quaternion, velocity, joints)
+        return Start(replace(state, time=self.chain.state.time), MEASURED)
+
     def work(self) -> None:
         """The worker thread: plan queued commands in order until the node stops."""
         while True:
@@ -402,7 +488,8 @@ class PlannerNode(Node):
                     return
                 msg = self.queue.popleft()
             try:
-                self.plan_command(msg)
+                with self.planning:
+                    self.plan_command(msg)
             except Exception as error:  # noqa: BLE001 - the worker must outlive any one command
                 if not self.closed:
                     self.get_logger().error(f"answering a command failed: {error!r}")
