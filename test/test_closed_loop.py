@@ -1,7 +1,7 @@
 """The planner closes the loop over standard interfaces: it plans from the robot's measured state
 (odom, joint_states) when the chain of planned cycles no longer describes the robot, follows the
-plant's answers and restarts, ends the chain on ~/reset (std_srvs/Trigger), and answers ~/plan
-(quad_gait_msgs/Plan) without executing anything.
+plant's answers and restarts, ends the chain on ~/reset (std_srvs/Trigger), answers ~/plan
+(quad_gait_msgs/Plan) without executing anything, and takes its planning parameters at runtime.
 
 Installed planner and plant nodes (real time, so that the plant publishes its state between
 trajectories, as a robot does) on a private ROS domain.
@@ -14,6 +14,8 @@ from geometry_msgs.msg import Pose, Quaternion
 from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
 from quad_gait_msgs.srv import Plan as PlanSrv
 from sensor_msgs.msg import JointState
+from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
@@ -178,3 +180,31 @@ def test_a_bad_plan_request_is_answered_naming_the_field(walk, fields, reason):
     answer = plan_request(walk, **fields)
     assert not answer.plan.success and reason in answer.plan.reason, answer.plan.reason
     assert not answer.trajectory.points
+
+
+def set_parameters(walk: Walk, **values) -> list:
+    """Set the planner's parameters; the SetParametersResult of each."""
+    client = AsyncParameterClient(walk.client.node, "planner")
+    walk.client.wait_for(lambda: client.wait_for_services(timeout_sec=0.0), 30, "parameters")
+    future = client.set_parameters([Parameter(name, value=v) for name, v in values.items()])
+    walk.client.wait_for(future.done, 30, "set_parameters")
+    return future.result().results
+
+
+def test_planning_parameters_change_at_runtime_with_validation(walk):
+    (result,) = set_parameters(walk, zmp_margin=0.06)  # more than the command's best 51.7 mm
+    assert result.successful, result.reason
+    answer = plan_request(walk)
+    assert not answer.plan.success and "margin" in answer.plan.reason, answer.plan.reason
+    (result,) = set_parameters(walk, zmp_margin=0.03)
+    assert result.successful and plan_request(walk).plan.success
+    refused = {
+        "recheck_rate": (150.0, "recheck_rate"),  # not a multiple of output_rate
+        "sequence": ("Z", "sequence"),
+        "zmp_margin": (0.5, "zmp_margin"),
+        "robot": ("solo12", "read-only"),
+    }
+    for name, (value, reason) in refused.items():
+        (result,) = set_parameters(walk, **{name: value})
+        assert not result.successful and reason in result.reason, (name, result.reason)
+    assert plan_request(walk).plan.success  # the planner still plans as before

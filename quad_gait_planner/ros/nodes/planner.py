@@ -87,9 +87,15 @@ PARAMETERS = (
         "B",
         "leg swing sequence of the paper's fig. 7",
         choices=tuple(sorted(SEQUENCES)),
+        runtime=True,
     ),
     ParameterSpec(
-        "zmp_margin", 0.03, "required ZMP distance inside the support polygon [m]", 0.0, 0.2
+        "zmp_margin",
+        0.03,
+        "required ZMP distance inside the support polygon [m]",
+        0.0,
+        0.2,
+        runtime=True,
     ),
     ParameterSpec(
         "sample_rate",
@@ -97,9 +103,15 @@ PARAMETERS = (
         "NLP constraint samples per second in every phase [Hz]",
         100.0,
         1000.0,
+        runtime=True,
     ),
     ParameterSpec(
-        "output_rate", 100.0, "gait_plan, marker and path samples per second [Hz]", 10.0, 1000.0
+        "output_rate",
+        100.0,
+        "gait_plan, marker and path samples per second [Hz]",
+        10.0,
+        1000.0,
+        runtime=True,
     ),
     ParameterSpec(
         "recheck_rate",
@@ -107,6 +119,7 @@ PARAMETERS = (
         "dense re-check rate, a multiple of output_rate [Hz]",
         100.0,
         10000.0,
+        runtime=True,
     ),
     ParameterSpec(
         "trajectory_points",
@@ -117,10 +130,18 @@ PARAMETERS = (
             *PlannerConfig().trajectory_tolerance, PlannerConfig().trajectory_spacing
         ),
         choices=TRAJECTORY_POINTS,
+        runtime=True,
     ),
-    ParameterSpec("queue_length", 8, "commands that may wait while one is solved", 1, 1000),
     ParameterSpec(
-        "start_delay", 0.5, "from the first trajectory's publication to its start [s]", 0.0, 10.0
+        "queue_length", 8, "commands that may wait while one is solved", 1, 1000, runtime=True
+    ),
+    ParameterSpec(
+        "start_delay",
+        0.5,
+        "from the first trajectory's publication to its start [s]",
+        0.0,
+        10.0,
+        runtime=True,
     ),
     ParameterSpec(
         "prepare_step_duration",
@@ -144,6 +165,7 @@ PARAMETERS = (
         "state); 0: never plan from the measured state [s]",
         0.0,
         10.0,
+        runtime=True,
     ),
     ParameterSpec(
         "state_tolerance",
@@ -153,6 +175,7 @@ PARAMETERS = (
         "state [m]",
         0.0,
         1.0,
+        runtime=True,
     ),
     MCAP_PATH_PARAMETER,
 )
@@ -174,21 +197,37 @@ PUBLISHED_TOPICS = (
 )
 
 
+PLANNER_PARAMETERS = (
+    "sequence",
+    "zmp_margin",
+    "sample_rate",
+    "output_rate",
+    "recheck_rate",
+    "trajectory_points",
+)
+"""The runtime parameters that are the Planner's configuration."""
+
+
+def planner_config(p: dict) -> PlannerConfig:
+    """The PlannerConfig of the node's parameters."""
+    return PlannerConfig(
+        robot=p["robot"],
+        sequence=p["sequence"],
+        output_rate=p["output_rate"],
+        recheck_rate=p["recheck_rate"],
+        trajectory_points=p["trajectory_points"],
+        nlp=replace(NlpOptions(), zmp_margin=p["zmp_margin"], sample_rate=p["sample_rate"]),
+    )
+
+
 class PlannerNode(Node):
     """Plans each step command from the end of the previous plan and publishes the results."""
 
     def __init__(self) -> None:
         super().__init__("planner")
-        self.settings = declare(self, PARAMETERS)
+        self.settings = declare(self, PARAMETERS, on_change=self.on_parameters)
         p = self.settings
-        config = PlannerConfig(
-            robot=p["robot"],
-            sequence=p["sequence"],
-            output_rate=p["output_rate"],
-            recheck_rate=p["recheck_rate"],
-            trajectory_points=p["trajectory_points"],
-            nlp=replace(NlpOptions(), zmp_margin=p["zmp_margin"], sample_rate=p["sample_rate"]),
-        )
+        config = planner_config(p)
         self.get_logger().info(
             f"loading robot {p['robot']!r} (the first run on a machine compiles C code)"
         )
@@ -250,6 +289,25 @@ class PlannerNode(Node):
         self.create_timer(DUPLICATE_CHECK_PERIOD, self.check_other_planners)
         self.create_timer(DUPLICATE_CHECK_PERIOD, self.check_plant)
         self.get_logger().info(f"ready: robot {self.planner.robot.name}, sequence {p['sequence']}")
+
+    def on_parameters(self, changed: dict) -> None:
+        """Runtime parameters: a change of the planning ones builds a new Planner (the next
+        command waits for a solve in hand; warm starts and the repeat shortcut start afresh);
+        a ValueError (e.g. recheck_rate not a multiple of output_rate) rejects the change."""
+        if changed.keys() & set(PLANNER_PARAMETERS):
+            with self.planning:
+                try:
+                    planner = Planner(planner_config(self.settings), robot=self.planner.robot)
+                except (ValueError, RobotSpecError) as error:
+                    raise ValueError(str(error)) from None
+                self.planner, self.warm_starts = planner, WarmStartMemory()
+                self.chain.previous = None
+        if "state_tolerance" in changed:
+            self.chain.tolerance = changed["state_tolerance"]
+        self.get_logger().info(
+            "parameters set: "
+            + ", ".join(f"{name} = {value!r}" for name, value in changed.items())
+        )
 
     def check_plant(self) -> None:
         """A plant_status publisher that goes away or appears (a plant restarted) ends the
