@@ -1,0 +1,75 @@
+"""Two robots on one ROS domain, each a planner and a plant under its own namespace (/r1, /r2),
+walk side by side without crosstalk: each plant executes exactly its own planner's trajectories,
+and neither planner reports the other as a second planner."""
+
+from __future__ import annotations
+
+import pytest
+from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
+from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from ros_harness import close_client, domain_id, make_client, start_node, stop_node
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+
+KEEP_ALL = QoSProfile(
+    history=HistoryPolicy.KEEP_ALL, depth=1, reliability=ReliabilityPolicy.RELIABLE
+)
+COMMANDS = {"r1": [(0.2, 0.05, 0.05)] * 2, "r2": [(0.16, 0.04, 0.05)]}
+
+
+def test_two_namespaced_robots_walk_without_crosstalk():
+    domain = domain_id(95)
+    processes = {
+        (ns, node): (
+            start_node(node, domain, "-r", f"__ns:=/{ns}", "-p", "real_time:=false")
+            if node == "plant"
+            else start_node(node, domain, "-r", f"__ns:=/{ns}")
+        )
+        for ns in COMMANDS
+        for node in ("planner", "plant")
+    }
+    client = make_client(domain, "namespaces_test")
+    try:
+        plans = {ns: [] for ns in COMMANDS}
+        status = {ns: client.collect(PlantStatus, f"/{ns}/plant_status") for ns in COMMANDS}
+        publishers = {}
+        for ns in COMMANDS:
+            client.node.create_subscription(
+                GaitPlan, f"/{ns}/gait_plan", plans[ns].append, KEEP_ALL
+            )
+            publishers[ns] = client.node.create_publisher(
+                StepCommand, f"/{ns}/step_command", KEEP_ALL
+            )
+        client.wait_for(
+            lambda: all(
+                publishers[ns].get_subscription_count() > 0
+                and client.node.count_subscribers(f"/{ns}/joint_trajectory") > 0
+                for ns in COMMANDS
+            ),
+            180,
+            "both robots",
+        )
+        for ns, commands in COMMANDS.items():
+            for length, height, speed in commands:
+                publishers[ns].publish(StepCommand(length=length, height=height, speed=speed))
+        client.wait_for(
+            lambda: all(
+                len([s for s in status[ns] if s.state == "done"]) == len(COMMANDS[ns])
+                for ns in COMMANDS
+            ),
+            120,
+            "every trajectory done",
+        )
+        client.spin_for(1.0)  # nothing more may come
+    finally:
+        close_client(client)
+        outputs = {key: stop_node(process) for key, process in processes.items()}
+    for ns, commands in COMMANDS.items():
+        assert [plan.command.length for plan in plans[ns]] == [c[0] for c in commands]
+        done = [s for s in status[ns] if s.state == "done"]
+        assert [s.trajectory_stamp for s in done] == [p.execution_start for p in plans[ns]]
+        assert sum(s.distance for s in done) == pytest.approx(sum(c[0] for c in commands), 0.05)
+        assert all(s.tips == s.slips == s.falls == 0 for s in done)
+        assert "another publisher on" not in outputs[(ns, "planner")], outputs[(ns, "planner")]
+    assert not [key for key, output in outputs.items() if "Traceback" in output]
