@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import pytest
 from geometry_msgs.msg import Pose, Quaternion
+from nav_msgs.msg import Odometry
 from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
 from quad_gait_msgs.srv import Plan as PlanSrv
 from sensor_msgs.msg import JointState
@@ -43,6 +44,7 @@ class Walk:
         self.plans: list = []
         node.create_subscription(GaitPlan, "gait_plan", self.plans.append, KEEP_ALL)
         self.status = self.client.collect(PlantStatus, "plant_status")
+        self.odom = self.client.collect(Odometry, "odom", depth=10)
         self.commands = node.create_publisher(StepCommand, "step_command", KEEP_ALL)
         self.reset = node.create_client(Trigger, "planner/reset")
         self.wait_plant()
@@ -60,7 +62,9 @@ class Walk:
         )
 
     def send(self) -> GaitPlan:
-        """Send COMMAND; its GaitPlan."""
+        """Send COMMAND, once the plant's state flows (as the planner sees it); its GaitPlan."""
+        count = len(self.odom)
+        self.client.wait_for(lambda: len(self.odom) >= count + 10, 30, "odom", self.plant)
         before = len(self.plans)
         msg = StepCommand(length=COMMAND[0], height=COMMAND[1], speed=COMMAND[2])
         self.commands.publish(msg)
@@ -100,10 +104,10 @@ def walk():
 def test_a_plant_restarted_mid_walk_is_walked_on_from_where_it_stands(walk):
     first = walk.send()
     assert first.start_state == "nominal"
+    second = walk.send()  # while the first executes: it chains
+    assert second.start_state == "chained"
     done = walk.answer(first, "done")
     assert done.tips == done.slips == done.falls == 0
-    second = walk.send()
-    assert second.start_state == "chained"
     walk.answer(second, "executing")
     walk.client.spin_for(1.0)  # mid-cycle: the robot is swaying over three feet
     stop_node(walk.plant)
@@ -111,7 +115,7 @@ def test_a_plant_restarted_mid_walk_is_walked_on_from_where_it_stands(walk):
     walk.wait_plant()
     walk.client.spin_for(2.0)  # the planner looks for a new plant every second
     third = walk.send()
-    assert third.start_state == "measured", third.start_state
+    assert third.start_state == "measured", node_output(walk.planner)[-3000:]
     assert abs(third.base_positions[0]) < 0.01, third.base_positions[:3]  # from the origin
     result = walk.answer(third, "done", "rejected", "aborted", timeout=30.0)
     assert result.state == "done", result.reason
@@ -125,10 +129,14 @@ def test_reset_ends_the_chain_and_the_walk_goes_on(walk):
     walk.client.wait_for(future.done, 30, "the ~/reset answer")
     assert future.result().success and "measured state" in future.result().message
     plan = walk.send()
-    # the robot stands where the chain ended: within tolerance, the plan's exact state is kept
-    assert plan.start_state in ("chained", "measured"), plan.start_state
+    # the robot has stopped where the chain ended, which planned it to walk on
+    assert plan.start_state == "measured", plan.start_state
     result = walk.answer(plan, "done", "rejected", "aborted")
-    assert result.state == "done" and (result.tips, result.slips, result.falls) == (0, 0, 0)
+    assert result.state == "done", result.reason
+    assert (result.tips, result.slips, result.falls) == (0, 0, 0), (
+        plan.start_state,
+        result.events,
+    )
 
 
 def plan_request(walk: Walk, **fields) -> PlanSrv.Response:

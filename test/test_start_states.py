@@ -3,6 +3,7 @@ start (nominal, chained, measured) with the drift it moves the chain by."""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -122,3 +123,12 @@ def test_a_drift_measured_at_a_cycle_end_moves_the_chain_once():
     chain.executed("k3", moved(ends[2], (0.05, 0.0)))
     assert chain.start(None, at_rest=False).shift == pytest.approx([0.02, 0.0])
     assert chain.executed("unknown", ends[0]) is None
+
+
+def test_a_robot_that_stopped_at_rest_starts_from_its_measured_state():
+    chain = CycleChain(ROBOT, TOLERANCE)
+    walking = replace(GaitState.standing(ROBOT), body_velocity=np.array([0.05, 0.0, 0.0]))
+    chain.published("k1", plan_ending_at(walking), chain.start(None, True))
+    stopped = standing_measurement()  # where the plan ends, but at rest
+    assert chain.start(stopped, at_rest=False).source == CHAINED
+    assert chain.start(stopped, at_rest=True).source == MEASURED

@@ -9,7 +9,8 @@ velocity in the world frame [m/s] and the 12 joint angles [rad] in the robot's j
   ended without a fresh measurement, under the last planned base);
 - ``chained``: the previous plan's end state;
 - ``measured``: the robot's measured state, when it is further than ``tolerance`` from the
-  planned end state while at rest (every planned cycle executed) or after the chain was ended
+  planned end state (or its base velocity differs by more than tolerance / VELOCITY_TIME) while
+  at rest (every planned cycle executed) or after the chain was ended
   (a fault, a plant restart, a reset); or the chained end state moved on the ground by the
   drift measured at the end of an executed cycle, when the robot is still walking.  Within
   tolerance the planned state is kept: it is exact, the measurement is not.  Moving a cycle on
@@ -31,6 +32,9 @@ from ..model.robot_model import RobotModel
 
 NOMINAL, CHAINED, MEASURED = "nominal", "chained", "measured"
 """GaitPlan.start_state's values."""
+VELOCITY_TIME = 1.0
+"""[s] a base velocity differs beyond tolerance when it differs by more than the position
+tolerance per this time (a robot that stopped at the end of a cycle planned to go on)."""
 KEPT_CYCLES = 32
 """Published cycles remembered for the drift measured at their end."""
 
@@ -73,6 +77,11 @@ def deviation(a: GaitState, b: GaitState) -> float:
     body = np.linalg.norm(np.asarray(a.body_position) - np.asarray(b.body_position))
     feet = np.linalg.norm(np.asarray(a.feet)[:, :2] - np.asarray(b.feet)[:, :2], axis=1)
     return float(max(body, feet.max()))
+
+
+def velocity_deviation(a: GaitState, b: GaitState) -> float:
+    """The difference of two states' base velocities [m/s]."""
+    return float(np.linalg.norm(np.asarray(a.body_velocity) - np.asarray(b.body_velocity)))
 
 
 def moved(state: GaitState, shift) -> GaitState:
@@ -124,7 +133,10 @@ class CycleChain:
         """The next cycle's start, from the fresh measured state (None: none) and whether the
         robot is at rest (every planned cycle executed)."""
         if measured is not None and (self.ended is not None or at_rest):
-            if deviation(measured, self.state) > self.tolerance:
+            if (
+                deviation(measured, self.state) > self.tolerance
+                or velocity_deviation(measured, self.state) > self.tolerance / VELOCITY_TIME
+            ):
                 return Start(replace(measured, time=self.state.time), MEASURED)
         if self.ended is not None:
             if self.previous is None:

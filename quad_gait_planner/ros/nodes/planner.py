@@ -10,11 +10,20 @@ Topics (relative, so remappable):
     planned_path      nav_msgs/Path                out (latched): the planned base path
     /diagnostics      diagnostic_msgs/DiagnosticArray  out, every second: queue, answers,
                       last solve, recording (``ros.diagnostics``)
+    odom, joint_states  nav_msgs/Odometry, sensor_msgs/JointState  in: the measured state
+                      (parameters odom_topic, joint_states_topic)
+    plant_status      quad_gait_msgs/PlantStatus   in: the plant's answers
 
-With the parameter mcap_path set, the node records the four topics it publishes into that MCAP file
-(closed when the node stops).
+Services: ``~/reset`` (std_srvs/Trigger) ends the chain of cycles; ``~/plan``
+(quad_gait_msgs/Plan) plans a command, from a given start state or the next command's, without
+publishing or executing anything.  The planning parameters can be set at runtime
+(``on_parameters``).
 
-Commands are planned one after another, each from the state where the previous plan ends, and
+With the parameter mcap_path set, the node records the four topics it publishes into that MCAP
+file (closed when the node stops).
+
+Commands are planned one after another, each from the state where the previous plan ends or,
+when that no longer describes the robot, from its measured state (``ros.cycle_starts``), and
 each solve starts from the remembered answer nearest to its command and start state
 (``warm_starts``); a command repeated from where its own cycle ended is the previous plan moved
 on (``Planner.plan``).
@@ -42,15 +51,13 @@ import threading
 from collections import Counter, deque
 from dataclasses import replace
 
-import numpy as np
 from nav_msgs.msg import Path
-from quad_gait_msgs.msg import PlantStatus
-from quad_gait_msgs.srv import Plan as PlanSrv
-from std_srvs.srv import Trigger
 from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
 from quad_gait_msgs.msg import StepCommand as StepCommandMsg
+from quad_gait_msgs.srv import Plan as PlanSrv
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -58,23 +65,16 @@ from ...gait.crawl import SEQUENCES
 from ...model.robot_model import ROBOT_NAMES
 from ...model.spec_fields import RobotSpecError
 from ...planning.nlp import NlpOptions
-from ..diagnostics import OK, WARN, Health, Status, recording_status
-from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
-from ..parameters import ParameterSpec, declare, run_node
 from ...planning.planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
-from ...planning.start_states import (
-    deviation,
-    KEPT_CYCLES,
-    MEASURED,
-    CycleChain,
-    Start,
-    measured_gait_state,
-)
+from ...planning.start_states import MEASURED, Start, measured_gait_state
 from ...planning.warm_starts import WarmStartMemory
+from ..cycle_starts import CycleStarts
+from ..diagnostics import OK, WARN, Health, Status, recording_status
 from ..markers import zmp_markers
-from ..measured_state import STAMP_TOLERANCE, StateListener, base_state, joint_positions
-from ..stamps import seconds_of, time_msg
+from ..measured_state import base_state, joint_positions
+from ..parameters import ParameterSpec, declare, run_node
 from ..planner_messages import base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg
+from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 
 PARAMETERS = (
     ParameterSpec(
@@ -181,8 +181,6 @@ PARAMETERS = (
 )
 STOP_GRACE = 0.5
 """[s] how long stop() waits for the command being solved before dropping its answer."""
-PLANT_EVENTS = 1000
-"""plant_status messages (and restarts, resets) kept until the worker's next command."""
 DUPLICATE_CHECK_PERIOD = 1.0
 """[s] how often the node looks for another publisher on gait_plan."""
 TRAJECTORY_DEPTH = 10
@@ -237,15 +235,7 @@ class PlannerNode(Node):
             raise ValueError(f"parameter robot: {str(error).removeprefix('robot: ')}") from None
         if p["prepare_step_duration"] > 0.0:
             self.planner.nlp(p["prepare_step_duration"])
-        self.chain = CycleChain(self.planner.robot, p["state_tolerance"])
         self.warm_starts = WarmStartMemory()
-        self.execution_end = 0.0  # [s] node clock: where the next trajectory may start
-        self.outstanding: dict = {}  # trajectory stamps published and not yet answered, in order
-        self.plant_events: deque = deque(maxlen=PLANT_EVENTS)  # from the executor to the worker
-        self.executed: deque = deque(maxlen=8)  # (trajectory stamp, end [s]) to measure at
-        self.plant_gids: frozenset | None = None
-        self.last_end: float | None = None  # [s] plant clock: the end of its last executed cycle
-        self.measured_stamp = math.nan  # [s] the stamp of the last measured state used
         self.queue: deque = deque()
         self.condition = threading.Condition()
         self.stopping = False
@@ -276,10 +266,7 @@ class PlannerNode(Node):
             self, p["mcap_path"], PUBLISHED_TOPICS, on_stopped=lambda _: self.health.publish()
         )
         self.create_subscription(StepCommandMsg, "step_command", self.on_command, every_command)
-        self.listener = StateListener(
-            self, self.planner.robot, p["odom_topic"], p["joint_states_topic"]
-        )
-        self.create_subscription(PlantStatus, "plant_status", self.on_plant_status, reliable)
+        self.starts = CycleStarts(self, self.planner.robot, self.settings)
         self.create_service(Trigger, "~/reset", self.on_reset)
         self.create_service(PlanSrv, "~/plan", self.on_plan_request)
         self.worker = threading.Thread(target=self.work, name="planner-worker", daemon=True)
@@ -287,7 +274,6 @@ class PlannerNode(Node):
         self.other_planners: frozenset = frozenset()
         self.check_other_planners()
         self.create_timer(DUPLICATE_CHECK_PERIOD, self.check_other_planners)
-        self.create_timer(DUPLICATE_CHECK_PERIOD, self.check_plant)
         self.get_logger().info(f"ready: robot {self.planner.robot.name}, sequence {p['sequence']}")
 
     def on_parameters(self, changed: dict) -> None:
@@ -301,32 +287,17 @@ class PlannerNode(Node):
                 except (ValueError, RobotSpecError) as error:
                     raise ValueError(str(error)) from None
                 self.planner, self.warm_starts = planner, WarmStartMemory()
-                self.chain.previous = None
+                self.starts.chain.previous = None
         if "state_tolerance" in changed:
-            self.chain.tolerance = changed["state_tolerance"]
+            self.starts.chain.tolerance = changed["state_tolerance"]
         self.get_logger().info(
             "parameters set: "
             + ", ".join(f"{name} = {value!r}" for name, value in changed.items())
         )
 
-    def check_plant(self) -> None:
-        """A plant_status publisher that goes away or appears (a plant restarted) ends the
-        chain."""
-        gids = frozenset(
-            bytes(info.endpoint_gid) for info in self.get_publishers_info_by_topic("plant_status")
-        )
-        if self.plant_gids is not None and gids != self.plant_gids:
-            self.plant_events.append("the plant restarted (its plant_status publisher changed)")
-        self.plant_gids = gids
-
-    def on_plant_status(self, msg: PlantStatus) -> None:
-        """The plant's answers (for the worker: ``absorb_plant_events``)."""
-        if msg.state in ("done", "rejected", "aborted", "fell"):
-            self.plant_events.append(msg)
-
     def on_reset(self, request, response):
         """~/reset: end the chain; the next command starts from the measured state."""
-        self.plant_events.append("reset (~/reset)")
+        self.starts.reset("reset (~/reset)")
         response.success = True
         response.message = (
             "chain ended: the next command starts from the measured state "
@@ -334,63 +305,9 @@ class PlannerNode(Node):
         )
         return response
 
-    def absorb_plant_events(self) -> None:
-        """In the worker, before a command: the plant's answers and restarts, resets; the drift
-        measured at the end of executed cycles."""
-        while self.plant_events:
-            event = self.plant_events.popleft()
-            if isinstance(event, str):
-                self.end_chain(event)
-                continue
-            key = (event.trajectory_stamp.sec, event.trajectory_stamp.nanosec)
-            if key not in self.outstanding:
-                continue  # not one of this planner's trajectories
-            if event.state in ("done", "rejected", "aborted"):
-                self.outstanding.pop(key, None)
-            if event.state in ("rejected", "aborted", "fell") or (
-                event.state == "done" and event.falls > 0
-            ):
-                self.end_chain(f"plant_status {event.state}: {event.reason}")
-            elif event.state == "done":
-                self.last_end = seconds_of(event.header.stamp)
-                self.executed.append((key, self.last_end))
-        for item in list(self.executed):
-            measured = self.listener.at(item[1])
-            if measured is not None:
-                self.executed.remove(item)
-                self.chain.executed(item[0], measured)
-
-    def end_chain(self, reason: str) -> None:
-        self.chain.end(reason)
-        self.outstanding.clear()
-        self.executed.clear()
-        self.execution_end = 0.0
-        self.last_end = None
-        self.get_logger().info(f"{reason}: the next cycle starts from the measured state")
-
     def next_start(self) -> Start:
-        """Where the next cycle starts (``CycleChain.start``)."""
-        self.absorb_plant_events()
-        now, timeout = self.now(), self.settings["state_timeout"]
-        latest = self.listener.fresh(now, timeout) if timeout > 0.0 else None
-        measured = None
-        if latest is not None:
-            stamp, measured = latest
-            self.measured_stamp = stamp
-            if self.last_end is not None and stamp < self.last_end - STAMP_TOLERANCE:
-                # the plant's last answer came before its last samples: take the end's
-                measured = self.listener.at(self.last_end)
-        at_rest = not self.outstanding or now >= self.execution_end
-        start = self.chain.start(measured, at_rest)
-        if start.source == MEASURED:
-            moved = "" if start.shift is None else f", the chain moved by {start.shift} m"
-            self.get_logger().info(
-                f"the cycle starts from the measured state: base at "
-                f"{np.round(start.state.body_position, 4).tolist()}, "
-                f"{deviation(start.state, self.chain.state):.4f} m from the planned end (measured "
-                f"at {self.measured_stamp:.3f} s, now {now:.3f} s){moved}"
-            )
-        return start
+        """Where the next cycle starts (``CycleStarts.next_start``)."""
+        return self.starts.next_start(self.now())
 
     def check_other_planners(self) -> None:
         """One WARN line when another node starts publishing on gait_plan (each would answer
@@ -534,7 +451,7 @@ class PlannerNode(Node):
         except ValueError as error:
             raise ValueError(f"joints: {error}") from None
         state = measured_gait_state(robot, position, quaternion, velocity, joints)
-        return Start(replace(state, time=self.chain.state.time), MEASURED)
+        return Start(replace(state, time=self.starts.chain.state.time), MEASURED)
 
     def work(self) -> None:
         """The worker thread: plan queued commands in order until the node stops."""
@@ -584,19 +501,12 @@ class PlannerNode(Node):
         now = self.now()
         start = 0.0
         if plan.success:
-            start = max(now + self.settings["start_delay"], self.execution_end)
-            self.execution_end = start + float(plan.motion.time[-1] - plan.motion.time[0])
+            start = self.starts.published(plan, source, now)
             self.trajectory_pub.publish(
                 joint_trajectory_msg(plan, self.planner.robot, start, frame)
             )
             self.marker_pub.publish(zmp_markers(plan, now, frame))
             self.path_pub.publish(base_path_msg(plan, start, frame))
-            stamp = time_msg(start)
-            key = (stamp.sec, stamp.nanosec)
-            self.chain.published(key, plan, source)
-            self.outstanding[key] = None
-            while len(self.outstanding) > KEPT_CYCLES:  # no plant answers: the clock decides
-                self.outstanding.pop(next(iter(self.outstanding)))
             self.warm_starts.remember(plan.command, plan.warm_start, relative)
             self.get_logger().info(
                 f"planned length {command.length} m, height {command.height} m, "
