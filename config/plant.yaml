@@ -24,6 +24,10 @@ plant:
     # factor on the robot-scaled PD stiffness kp (kd stays critically damping) [-]; range
     # 0.01 .. 100
     gain_scale: 1.0
+    # model error: the simulated base body's mass and rotational inertia are this factor
+    # times the robot file's (trajectories, PD gains and feed-forward stay the nominal
+    # robot's) [-]; range 0.5 .. 2
+    body_mass_scale: 1.0
     # friction coefficient: a contact force outside its cone is a slip [-]; range 0 .. 10
     mu: 0.8
     # a fall: the base lower than this fraction of its standing height [-]; range 0.05 ..

@@ -10,7 +10,7 @@ import os
 import signal
 import sys
 
-NODE_EXECUTABLES = ("planner",)
+NODE_EXECUTABLES = ("planner", "plant", "viewer", "recorder")
 
 
 def _exit_quietly(signum, frame) -> None:

@@ -55,6 +55,14 @@ to plan_timeout for that plan: the planner publishes the plan just after the tra
 one it runs without a contact schedule: no tip checks, and its status reasons say so.  After a
 fall the run ends: every later trajectory is rejected ("fell: ...") until the node is restarted.
 
+Parameters set while the node runs (``set`` runtime in the table): the trajectory limits
+(max_trajectory_points, max_trajectory_duration, max_start_delay) apply to trajectories that
+arrive afterwards, plan_timeout to trajectories waiting for their plan from then on, and the
+physics checks (mu, fall_height_fraction, fall_tilt) from the next trajectory that starts: a
+change during a trajectory does not touch it.  body_mass_scale (read-only) simulates a robot
+whose base body is heavier or lighter than the robot file says, while the trajectories it
+receives, the PD gains and the feed-forward are the nominal robot's (``evaluation.robustness``).
+
 Over 500 lines as one node: its parameter table, and its two ways of executing (as fast as
 possible, or paced to the node clock) sharing its publishers, simulator and current execution;
 what needs no node is in ``sim.execution`` and ``sim.trajectory_queue``.
@@ -62,10 +70,13 @@ what needs no node is in ``sim.execution`` and ``sim.trajectory_queue``.
 
 from __future__ import annotations
 
+from .. import quiet_start  # noqa: F401
+
 import math
 import threading
 import time
 from collections import Counter, deque
+from dataclasses import replace
 from typing import Optional
 
 import numpy as np
@@ -84,6 +95,7 @@ from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from ...evaluation.robustness import ROOT_JOINT, ModelError, perturbed_model
 from ...sim.execution import Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins
 from ...sim.config import PlantConfig, default_gains
 from ...sim.events import STATUS_OK, STATUS_STOPPED, EventKind, PlantEvent
@@ -151,11 +163,21 @@ PARAMETERS = (
         100.0,
     ),
     ParameterSpec(
+        "body_mass_scale",
+        1.0,
+        "model error: the simulated base body's mass and rotational inertia are this factor "
+        "times the robot file's (trajectories, PD gains and feed-forward stay the nominal "
+        "robot's) [-]",
+        0.5,
+        2.0,
+    ),
+    ParameterSpec(
         "mu",
         0.8,
         "friction coefficient: a contact force outside its cone is a slip [-]",
         0.0,
         10.0,
+        runtime=True,
     ),
     ParameterSpec(
         "fall_height_fraction",
@@ -163,6 +185,7 @@ PARAMETERS = (
         "a fall: the base lower than this fraction of its standing " "height [-]",
         0.05,
         0.95,
+        runtime=True,
     ),
     ParameterSpec(
         "fall_tilt",
@@ -170,6 +193,7 @@ PARAMETERS = (
         "a fall: the base tilted more than this from the vertical [rad]",
         0.01,
         3.0,
+        runtime=True,
     ),
     ParameterSpec(
         "plan_timeout",
@@ -178,6 +202,7 @@ PARAMETERS = (
         "without a contact schedule (wall clock) [s]",
         0.0,
         60.0,
+        runtime=True,
     ),
     ParameterSpec("queue_length", 16, "trajectories that may wait while one is executed", 1, 1000),
     ParameterSpec(
@@ -186,6 +211,7 @@ PARAMETERS = (
         "a trajectory with more points is rejected (a point costs ~2.5 kB in memory)",
         2,
         1000000,
+        runtime=True,
     ),
     ParameterSpec(
         "max_trajectory_duration",
@@ -194,6 +220,7 @@ PARAMETERS = (
         "steps are computed at once) [s]",
         0.01,
         3600.0,
+        runtime=True,
     ),
     ParameterSpec(
         "max_start_delay",
@@ -202,6 +229,7 @@ PARAMETERS = (
         "rejected (it would hold every later one back) [s]",
         0.0,
         86400.0,
+        runtime=True,
     ),
     ParameterSpec(
         "frame_id", "odom", "world frame of odom, contact_state, measured_zmp and markers"
@@ -211,6 +239,8 @@ PARAMETERS = (
 )
 
 _PROBLEMS = (EventKind.TIP, EventKind.SLIP, EventKind.FALL)
+CHECK_SETTINGS = ("mu", "fall_height_fraction", "fall_tilt")
+"""Runtime parameters that are ``PlantConfig`` fields: taken when the next trajectory starts."""
 
 
 # --- the node ------------------------------------------------------------------------------
@@ -221,7 +251,7 @@ class PlantNode(Node):
 
     def __init__(self) -> None:
         super().__init__("plant")
-        self.settings = p = declare(self, PARAMETERS)
+        self.settings = p = declare(self, PARAMETERS, self.on_parameters)
         dt = p["time_step"]
         if p["publish_rate"] * dt > 1.0 + 1e-9:
             raise ValueError(
@@ -233,18 +263,27 @@ class PlantNode(Node):
             self.robot = load_robot(p["robot"])
         except RobotSpecError as error:
             raise ValueError(f"parameter robot: {str(error).removeprefix('robot: ')}") from None
-        kp, _ = default_gains(self.robot)
+        kp, _ = default_gains(self.robot)  # the nominal robot's, whatever body_mass_scale is
         self.config = PlantConfig(
             time_step=dt,
             kp=(kp * p["gain_scale"]).tolist(),
             feedforward=p["feedforward"] != "none",
-            mu=p["mu"],
-            fall_height_fraction=p["fall_height_fraction"],
-            fall_tilt=p["fall_tilt"],
+            **{name: p[name] for name in CHECK_SETTINGS},
         )
-        self.simulator = PlantSimulator(self.robot, self.config)  # standing at the origin, t = 0
+        self.plant_model = None  # the nominal robot's dynamics
+        if p["body_mass_scale"] != 1.0:
+            self.plant_model = perturbed_model(
+                self.robot, ModelError(body_mass_scale=p["body_mass_scale"])
+            )
+            self.get_logger().info(
+                f"model error: the simulated base body's mass and rotational inertia are "
+                f"{p['body_mass_scale']:g} x the robot file's "
+                f"({self.robot.model.inertias[ROOT_JOINT].mass:.3f} kg -> "
+                f"{self.plant_model.inertias[ROOT_JOINT].mass:.3f} kg); trajectories, PD gains "
+                "and feed-forward are the nominal robot's"
+            )
         self.trajectories = TrajectoryQueue(p["queue_length"], p["plan_timeout"])
-        self.simulator.cancel = lambda: self.trajectories.stopping  # a stop cuts a run short
+        self.simulator = self.make_simulator()  # standing at the origin, t = 0
         self.before = self.simulator.state  # where the trajectory in hand started
         self.publish_every = max(1, int(round(1.0 / (p["publish_rate"] * dt))))
         self.marker_every = max(1, int(round(1.0 / (p["marker_rate"] * dt))))
@@ -331,6 +370,44 @@ class PlantNode(Node):
             f"{'real time' if p['real_time'] else 'as fast as possible'}, "
             f"feed-forward {p['feedforward']}"
         )
+
+    def make_simulator(self, state=None) -> PlantSimulator:
+        """A simulator with ``self.config`` and the plant's dynamics, at ``state`` (a
+        ``PlantState``; None: standing at the origin at t = 0)."""
+        if state is None:
+            simulator = PlantSimulator(self.robot, self.config, plant_model=self.plant_model)
+        else:
+            simulator = PlantSimulator(
+                self.robot,
+                self.config,
+                state.q,
+                state.v,
+                state.time,
+                plant_model=self.plant_model,
+            )
+        simulator.cancel = lambda: self.trajectories.stopping  # a stop cuts a run short
+        return simulator
+
+    # --- runtime parameters ----------------------------------------------------------------
+    def on_parameters(self, changed: dict) -> None:
+        """Runtime parameters: the trajectory limits are read from ``settings`` as each
+        trajectory arrives; plan_timeout applies to trajectories waiting for their plan from
+        now on; the checks of the physics (mu, fall_height_fraction, fall_tilt) apply from the
+        next trajectory that starts (``begin``), never inside one."""
+        if "plan_timeout" in changed:
+            self.trajectories.plan_timeout = changed["plan_timeout"]
+        shown = ", ".join(f"{name} {value:g}" for name, value in sorted(changed.items()))
+        self.get_logger().info(f"set: {shown}")
+
+    def take_runtime_checks(self) -> None:
+        """In the worker, before a trajectory starts: the physics checks set at runtime (mu,
+        fall_height_fraction, fall_tilt) go into ``config`` and a new simulator at the current
+        state."""
+        values = dict(self.settings)  # one request's values together
+        config = replace(self.config, **{name: values[name] for name in CHECK_SETTINGS})
+        if config != self.config:
+            self.config = config
+            self.simulator = self.make_simulator(self.simulator.state)
 
     # --- time ------------------------------------------------------------------------------
     def now(self) -> float:
@@ -454,6 +531,7 @@ class PlantNode(Node):
         if isinstance(plan, BadPlan):
             self.reject(queued.stamp_msg, plan.reason)
             return None
+        self.take_runtime_checks()
         self.before = self.simulator.state  # restored if the trajectory fails non-finite
         state_x = float(self.simulator.state.q[0])
         try:

@@ -5,6 +5,8 @@
 
 from __future__ import annotations
 
+from .. import quiet_start  # noqa: F401
+
 import argparse
 import os
 import sys

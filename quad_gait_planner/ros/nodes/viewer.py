@@ -17,6 +17,8 @@ route_rate [Hz].
 
 from __future__ import annotations
 
+from .. import quiet_start  # noqa: F401
+
 import math
 
 import numpy as np
