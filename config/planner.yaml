@@ -39,7 +39,7 @@ planner:
     # a robot at rest further than this from the planned end state (base or a foot), or a
     # drift measured at a cycle's end beyond it, moves the next start to the measured state
     # [m]; range 0 .. 1
-    state_tolerance: 0.01
+    state_tolerance: 0.005
     # record the topics this node publishes into this MCAP file (Foxglove opens it; a
     # relative path is from the node's working directory, an existing file is overwritten);
     # empty: no recording

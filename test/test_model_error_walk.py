@@ -11,9 +11,8 @@ the plant's stamp ``executing.header.stamp + t - time[0]`` (its "executing" stat
 where it starts).
 
 The same walk with the planner's state_timeout 0 (never planning from the measured state) is the
-open-loop reference, and one with state_tolerance 0.003 shows the closed loop correcting a drift
-smaller than the default tolerance (0.01 m); their largest foothold errors are printed (the third
-walk's with its tips and falls; of it only that every cycle is planned and executed is asserted).
+open-loop reference: its footholds drift from the measured ones cycle after cycle; the closed
+loop's stay closer, and within 1 cm.
 """
 
 from __future__ import annotations
@@ -43,7 +42,6 @@ CYCLES = 10
 BODY_MASS_SCALE = 1.2
 FOOTHOLD_TOLERANCE = 0.01  # [m] horizontal
 SAMPLE_TOLERANCE = 0.0105  # [s] a sample within one publish period (100 Hz) of a touchdown
-TIGHT_TOLERANCE = 0.003  # [m] the planner's state_tolerance of the third walk
 ROBOT = load_robot("default")
 
 
@@ -189,23 +187,18 @@ def test_the_closed_loop_keeps_the_footholds_on_the_measured_ones_under_model_er
     closed_time = time.monotonic() - began
     opened = walk(162, "-p", "state_timeout:=0.0")
     open_time = time.monotonic() - began - closed_time
-    tight = walk(163, "-p", f"state_tolerance:={TIGHT_TOLERANCE}")
-    tight_time = time.monotonic() - began - closed_time - open_time
     print(
         f"\nbody_mass_scale {BODY_MASS_SCALE}, {CYCLES} cycles of {COMMAND}, largest foothold "
         f"error: closed loop {largest(closed) * 1000:.2f} mm ({closed_time:.1f} s), open loop "
-        f"(state_timeout 0) {largest(opened) * 1000:.2f} mm ({open_time:.1f} s), closed loop "
-        f"with state_tolerance {TIGHT_TOLERANCE} {largest(tight) * 1000:.2f} mm "
-        f"({tight_time:.1f} s)\n"
+        f"(state_timeout 0) {largest(opened) * 1000:.2f} mm ({open_time:.1f} s)\n"
         f"  closed, per cycle [mm]: {describe(closed)}\n"
-        f"  open, per cycle [mm]: {describe(opened)}\n"
-        f"  state_tolerance {TIGHT_TOLERANCE}, per cycle [mm]: {describe(tight)}; tips, falls: "
-        f"{[(cycle['done'].tips, cycle['done'].falls) for cycle in tight]}"
+        f"  open, per cycle [mm]: {describe(opened)}"
     )
     for name, cycles in (("closed", closed), ("open", opened)):
+        assert len(cycles) == CYCLES
         for k, cycle in enumerate(cycles):
             done = cycle["done"]
             assert (done.tips, done.falls) == (0, 0), f"{name} loop, cycle {k}: {done.events}"
-    assert len(closed) == len(opened) == CYCLES
+    assert any(cycle["plan"].start_state == "measured" for cycle in closed), describe(closed)
     assert largest(closed) <= FOOTHOLD_TOLERANCE, describe(closed)
-    assert largest(closed) <= largest(opened) + 1e-9, (describe(closed), describe(opened))
+    assert largest(closed) < largest(opened), (describe(closed), describe(opened))

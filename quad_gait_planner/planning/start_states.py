@@ -73,8 +73,8 @@ def measured_gait_state(
 
 
 def deviation(a: GaitState, b: GaitState) -> float:
-    """The largest distance between two states' bases and between their feet on the ground [m]."""
-    body = np.linalg.norm(np.asarray(a.body_position) - np.asarray(b.body_position))
+    """The largest horizontal distance between two states' bases and between their feet [m]."""
+    body = np.linalg.norm(np.asarray(a.body_position[:2]) - np.asarray(b.body_position[:2]))
     feet = np.linalg.norm(np.asarray(a.feet)[:, :2] - np.asarray(b.feet)[:, :2], axis=1)
     return float(max(body, feet.max()))
 
@@ -137,7 +137,7 @@ class CycleChain:
                 deviation(measured, self.state) > self.tolerance
                 or velocity_deviation(measured, self.state) > self.tolerance / VELOCITY_TIME
             ):
-                return Start(replace(measured, time=self.state.time), MEASURED)
+                return Start(self.anchored(measured), MEASURED)
         if self.ended is not None:
             if self.previous is None:
                 return Start(self.state, NOMINAL)
@@ -148,6 +148,14 @@ class CycleChain:
             correction = self._correction
             return Start(moved(self.state, correction), MEASURED, self.previous, correction)
         return Start(self.state, CHAINED, self.previous)
+
+    def anchored(self, measured: GaitState) -> GaitState:
+        """A measured state as a cycle's start: where the robot is on the ground, at the
+        planned body height (a tracking robot sags under its load; planning from the sagged
+        height would take away the joint error that carries it) and the chain's time."""
+        body = np.asarray(measured.body_position, dtype=float).copy()
+        body[2] = self.state.body_position[2]
+        return replace(measured, body_position=body, time=self.state.time)
 
     def standing_under(self, state: GaitState) -> GaitState:
         """The robot's standing pattern with its base over ``state``'s, at ``state``'s time."""

@@ -169,7 +169,7 @@ PARAMETERS = (
     ),
     ParameterSpec(
         "state_tolerance",
-        0.01,
+        0.005,
         "a robot at rest further than this from the planned end state (base or a foot), or "
         "a drift measured at a cycle's end beyond it, moves the next start to the measured "
         "state [m]",
