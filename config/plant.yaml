@@ -53,6 +53,9 @@ plant:
     frame_id: odom
     # child_frame_id of odom (the base)
     base_frame: base_link
+    # put in front of every URDF link frame on /tf and /tf_static (several robots in one TF
+    # tree: e.g. 'r1/' with base_frame 'r1/base_link' and frame_id 'r1/odom')
+    frame_prefix: ''
     # record the topics this node publishes into this MCAP file (Foxglove opens it; a
     # relative path is from the node's working directory, an existing file is overwritten);
     # empty: no recording

@@ -7,6 +7,7 @@ from __future__ import annotations
 import pytest
 from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from tf2_msgs.msg import TFMessage
 
 from ros_harness import close_client, domain_id, make_client, start_node, stop_node
 
@@ -18,21 +19,27 @@ KEEP_ALL = QoSProfile(
 COMMANDS = {"r1": [(0.2, 0.05, 0.05)] * 2, "r2": [(0.16, 0.04, 0.05)]}
 
 
+def frames(ns: str, node: str) -> tuple:
+    """The frame parameters that keep a robot's frames apart in the one TF tree (the planner
+    has frame_id only)."""
+    odom = ("-p", f"frame_id:={ns}/odom")
+    if node == "planner":
+        return odom
+    return odom + ("-p", f"base_frame:={ns}/base_link", "-p", f"frame_prefix:={ns}/")
+
+
 def test_two_namespaced_robots_walk_without_crosstalk():
     domain = domain_id(95)
     processes = {
-        (ns, node): (
-            start_node(node, domain, "-r", f"__ns:=/{ns}", "-p", "real_time:=false")
-            if node == "plant"
-            else start_node(node, domain, "-r", f"__ns:=/{ns}")
-        )
+        (ns, node): start_node(node, domain, "-r", f"__ns:=/{ns}", *frames(ns, node), *more)
         for ns in COMMANDS
-        for node in ("planner", "plant")
+        for node, more in (("planner", ()), ("plant", ("-p", "real_time:=false")))
     }
     client = make_client(domain, "namespaces_test")
     try:
         plans = {ns: [] for ns in COMMANDS}
         status = {ns: client.collect(PlantStatus, f"/{ns}/plant_status") for ns in COMMANDS}
+        tf = client.collect(TFMessage, "/tf")
         publishers = {}
         for ns in COMMANDS:
             client.node.create_subscription(
@@ -73,3 +80,8 @@ def test_two_namespaced_robots_walk_without_crosstalk():
         assert all(s.tips == s.slips == s.falls == 0 for s in done)
         assert "another publisher on" not in outputs[(ns, "planner")], outputs[(ns, "planner")]
     assert not [key for key, output in outputs.items() if "Traceback" in output]
+    frames_seen = {(t.header.frame_id, t.child_frame_id) for m in tf for t in m.transforms}
+    assert frames_seen and all(
+        parent.split("/")[0] == child.split("/")[0] in COMMANDS for parent, child in frames_seen
+    ), sorted(frames_seen)[:5]
+    assert {child.split("/")[0] for _, child in frames_seen} == set(COMMANDS)  # two trees

@@ -141,6 +141,24 @@ def test_a_base_frame_other_than_the_root_link_hangs_the_tree_below_it():
     )
 
 
+def test_a_frame_prefix_names_every_link_frame():
+    robot = load_robot("default")
+    urdf = robot_urdf(robot)
+    plain = RobotTransforms(urdf, robot.joint_names)
+    prefixed = RobotTransforms(urdf, robot.joint_names, "r1/odom", "r1/base_link", "r1/")
+    static, message = prefixed.static_transforms(Time()), prefixed.transforms(
+        0, 0, [0.0] * 6 + [1.0], [0.1] * 12
+    )
+    frames = [(t.header.frame_id, t.child_frame_id) for t in static + message.transforms]
+    assert all(parent.startswith("r1/") and child.startswith("r1/") for parent, child in frames)
+    expected = [
+        ("r1/" + t.header.frame_id, "r1/" + t.child_frame_id)
+        for t in plain.static_transforms(Time())
+        + plain.transforms(0, 0, [0.0] * 6 + [1.0], [0.1] * 12).transforms
+    ]
+    assert frames == expected  # the same tree, renamed (no base_frame -> root link joint)
+
+
 PRISMATIC_URDF = """<?xml version="1.0"?>
 <robot name="slider">
   <link name="base"/>

@@ -1,8 +1,10 @@
 """The robot's TF tree, as robot_state_publisher would publish it from its URDF: what RViz and
 Foxglove need (with ``robot_description``) to draw the robot.
 
-``RobotTransforms(urdf, joint_names, frame_id, base_frame)`` reads a URDF (``robot_urdf`` of a
-loaded robot: its root link is the floating base) and gives
+``RobotTransforms(urdf, joint_names, frame_id, base_frame, frame_prefix)`` reads a URDF
+(``robot_urdf`` of a loaded robot: its root link is the floating base), its link frames named
+with ``frame_prefix`` in front (robot_state_publisher's frame_prefix: several robots in one TF
+tree), and gives
 
 - ``static_transforms(stamp)`` / ``static_message(stamp)``: for every fixed URDF joint, parent
   link -> child link at the joint's origin (``/tf_static``: all of them in one TFMessage); and
@@ -99,6 +101,7 @@ class RobotTransforms:
         joint_names: Sequence[str],
         frame_id: str = "odom",
         base_frame: str = "base_link",
+        frame_prefix: str = "",
     ):
         tree = ET.fromstring(urdf)
         joints = tree.findall("joint")
@@ -107,14 +110,14 @@ class RobotTransforms:
         roots = [name for name in roots if name not in children]
         if len(roots) != 1:
             raise ValueError(f"the URDF has root links {roots}; it must have exactly one")
-        self.root_link = roots[0]
+        self.root_link = frame_prefix + roots[0]
         self.frame_id, self.base_frame = frame_id, base_frame
         self.joint_names = list(joint_names)
 
         fixed, moving = [], []
         for joint in joints:
             name, kind = joint.get("name"), joint.get("type")
-            link = (joint.find("parent").get("link"), joint.find("child").get("link"))
+            link = tuple(frame_prefix + joint.find(end).get("link") for end in ("parent", "child"))
             if kind == "fixed":
                 fixed.append((*link, _origin(joint)))
             elif kind in MOVING_TYPES:

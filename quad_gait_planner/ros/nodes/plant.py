@@ -235,6 +235,12 @@ PARAMETERS = (
         "frame_id", "odom", "world frame of odom, contact_state, measured_zmp and markers"
     ),
     ParameterSpec("base_frame", "base_link", "child_frame_id of odom (the base)"),
+    ParameterSpec(
+        "frame_prefix",
+        "",
+        "put in front of every URDF link frame on /tf and /tf_static (several robots in one "
+        "TF tree: e.g. 'r1/' with base_frame 'r1/base_link' and frame_id 'r1/odom')",
+    ),
     MCAP_PATH_PARAMETER,
 )
 
@@ -306,7 +312,11 @@ class PlantNode(Node):
         try:
             self.urdf = robot_urdf(self.robot)
             self.transforms = RobotTransforms(
-                self.urdf, self.robot.joint_names, p["frame_id"], p["base_frame"]
+                self.urdf,
+                self.robot.joint_names,
+                p["frame_id"],
+                p["base_frame"],
+                p["frame_prefix"],
             )
         except ValueError as error:
             raise ValueError(f"parameter robot: no URDF of it: {error}") from None
