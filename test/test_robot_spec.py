@@ -552,6 +552,23 @@ URDF_BAD_FILES = [
         id="missing-urdf",
     ),
     pytest.param(
+        [("foot: FL_FOOT", "foot: FL_UPPER_LEG")],
+        r"legs\.lf\.foot: frame 'FL_UPPER_LEG' hangs on 2 joints below the base "
+        r"\(FL_HAA, FL_HFE\); a leg has 3$",
+        id="leg-with-two-joints",
+    ),
+    pytest.param(
+        [
+            (
+                "reference: standing",
+                "joints: {front: [0.0, 0.8, -1.6], hind: [0.0, -1.2, 2.4]}",
+            )
+        ],
+        r"standing: the pose does not reach the ground with every foot: with the lowest foot "
+        r"on it, lh is 0\.107 m above it, rh is 0\.107 m above it$",
+        id="standing-off-the-ground",
+    ),
+    pytest.param(
         [("name: solo12", "name: [solo")],
         r"not valid YAML at line \d+, column \d+",
         id="yaml-syntax",
@@ -571,18 +588,56 @@ def test_bad_urdf_robot_file(tmp_path: Path, replacements, field: str) -> None:
     assert re.match(r"solo12\.yaml: " + field, message), message
 
 
-def test_urdf_leg_order_must_be_the_planners(tmp_path: Path) -> None:
-    # ANYmal's URDF orders its legs LF, LH, RF, RH in q; the planner and the plant index q[7:] as
-    # lf, rf, lh, rh, so such a model is refused rather than planned wrongly.
+def test_urdf_leg_order_other_than_the_planners(tmp_path: Path) -> None:
+    # ANYmal's URDF orders its legs LF, LH, RF, RH in q; the loader rebuilds the model with the
+    # joints in the planner's order lf, rf, lh, rh (legs and feet found from the names).
+    import example_robot_data
+
     path = tmp_path / "anymal.yaml"
     path.write_text(
         "kind: urdf\nname: anymal\nmodel: {example_robot_data: anymal}\n"
         "standing: {reference: standing}\n"
     )
+    robot = load_robot(str(path))
+    urdf = example_robot_data.load("anymal").model
+    assert [urdf.names[j] for j in range(2, 5)] + [urdf.names[5]] == [
+        "LF_HAA",
+        "LF_HFE",
+        "LF_KFE",
+        "LH_HAA",
+    ]
+    assert robot.joint_names == tuple(
+        f"{leg}_{kind}" for leg in ("LF", "RF", "LH", "RH") for kind in ("HAA", "HFE", "KFE")
+    )
+    assert tuple(robot.model.names[2:]) == robot.joint_names
+    np.testing.assert_array_equal(robot.joint_q_indices(), np.arange(7, 19))
+    np.testing.assert_array_equal(robot.joint_v_indices(), np.arange(6, 18))
+    assert [robot.model.frames[f].name for f in robot.foot_frame_ids] == [
+        "LF_FOOT",
+        "RF_FOOT",
+        "LH_FOOT",
+        "RH_FOOT",
+    ]
+    # The SRDF's standing joints, in the new order: LF, RF from the URDF's q[7:10], q[13:16].
+    reference = np.array(urdf.referenceConfigurations["standing"])
+    np.testing.assert_array_equal(
+        robot.q_standing[7:], reference[np.r_[7:10, 13:16, 10:13, 16:19]]
+    )
+    np.testing.assert_array_equal(
+        np.array(robot.model.referenceConfigurations["standing"])[7:], robot.q_standing[7:]
+    )
+    assert robot.total_mass == pytest.approx(sum(i.mass for i in urdf.inertias), abs=1e-12)
+
+
+def test_urdf_two_feet_on_one_leg(tmp_path: Path) -> None:
+    path = _solo_copy(tmp_path, *_without_legs())
+    path.write_text(path.read_text() + "legs:\n  rf: {foot: FL_ANKLE}\n")
     with pytest.raises(RobotSpecError) as caught:
         load_robot(str(path))
+    message = str(caught.value)
+    assert "\n" not in message
     assert re.match(
-        r"anymal\.yaml: legs: the URDF orders the joints "
-        r"LF_HAA, LF_HFE, LF_KFE, LH_HAA, .* in q; ",
-        str(caught.value),
-    ), str(caught.value)
+        r"solo12\.yaml: legs\.rf\.foot: frame 'FL_ANKLE' hangs on the joints of lf's foot "
+        r"'FL_FOOT' \(FL_HAA, FL_HFE, FL_KFE\)$",
+        message,
+    ), message

@@ -45,6 +45,17 @@ class _Fail:
         )
 
 
+MAX_LISTED = 40
+"""An error message lists at most this many of the URDF's joint or frame names."""
+
+
+def _listed(names: list[str]) -> str:
+    """names joined with commas, the list cut after MAX_LISTED names with how many there are."""
+    if len(names) <= MAX_LISTED:
+        return ", ".join(names)
+    return f"{', '.join(names[:MAX_LISTED])}, ... ({len(names)} in all)"
+
+
 def _joint_names(model: pin.Model) -> list[str]:
     return [model.names[j] for j in range(2, model.njoints)]
 
@@ -95,7 +106,7 @@ def _check_structure(model: pin.Model, fail: _Fail) -> None:
         raise fail(
             "model",
             f"expected a free-flyer root and 12 one-DOF joints (nq 19, nv 18), got "
-            f"nq {model.nq}, nv {model.nv} (joints: {', '.join(model.names[1:])})",
+            f"nq {model.nq}, nv {model.nv} (joints: {_listed(list(model.names[1:]))})",
         )
 
 
@@ -124,7 +135,7 @@ def _prefixes(spec: UrdfRobotSpec, model: pin.Model, fail: _Fail) -> dict[str, s
     raise fail(
         "leg_prefixes",
         f"no foot frames '<prefix>_foot' for the prefixes {tried}; give "
-        f"leg_prefixes or legs.<leg>.foot (frames: {', '.join(_frame_names(model))})",
+        f"leg_prefixes or legs.<leg>.foot (frames: {_listed(_frame_names(model))})",
     )
 
 
@@ -152,7 +163,7 @@ def _leg(
         if _find_frame(model, foot) is None:
             raise fail(
                 f"{where}.foot",
-                f"no frame {foot!r} in the URDF (frames: {', '.join(_frame_names(model))})",
+                f"no frame {foot!r} in the URDF (frames: {_listed(_frame_names(model))})",
             )
     else:
         foot = _default_foot(model, prefixes[leg])
@@ -160,7 +171,7 @@ def _leg(
             raise fail(
                 f"leg_prefixes.{leg}",
                 f"no frame {prefixes[leg] + '_FOOT'!r} (any case) in the URDF; "
-                f"give {where}.foot (frames: {', '.join(_frame_names(model))})",
+                f"give {where}.foot (frames: {_listed(_frame_names(model))})",
             )
     foot_id = _find_frame(model, foot)
     chain = _chain(model, model.frames[foot_id].parentJoint)
@@ -178,7 +189,7 @@ def _leg(
         if not model.existJointName(given) or model.getJointId(given) < 2:
             raise fail(
                 f"{where}.{field}",
-                f"no joint {given!r} in the URDF " f"(joints: {', '.join(_joint_names(model))})",
+                f"no joint {given!r} in the URDF " f"(joints: {_listed(_joint_names(model))})",
             )
         if model.getJointId(given) != joint:
             raise fail(
@@ -208,20 +219,101 @@ def _legs(spec: UrdfRobotSpec, model: pin.Model, fail: _Fail) -> tuple[tuple[int
                 f"frame {model.frames[foot_id].name!r} is already "
                 f"{LEG_NAMES[feet.index(foot_id)]}'s foot",
             )
+        for other, other_ids in enumerate(joints):
+            if set(ids) & set(other_ids):
+                raise fail(
+                    f"legs.{leg}.foot",
+                    f"frame {model.frames[foot_id].name!r} hangs on the joints of "
+                    f"{LEG_NAMES[other]}'s foot {model.frames[feet[other]].name!r} "
+                    f"({', '.join(model.names[j] for j in ids)})",
+                )
         feet.append(foot_id)
         joints.append(ids)
-    order = [model.idx_qs[j] for ids in joints for j in ids]
-    if order != list(range(7, 19)):
-        in_q = ", ".join(
-            name
-            for _, name in sorted((model.idx_qs[j], model.names[j]) for ids in joints for j in ids)
-        )
-        raise fail(
-            "legs",
-            f"the URDF orders the joints {in_q} in q; the planner and the plant need "
-            "them in the order lf, rf, lh, rh x hip_abduction, hip_flexion, knee",
-        )
     return tuple(feet), tuple(joints)
+
+
+def leg_order_in_q(model: pin.Model, leg_joint_ids: tuple) -> str:
+    """The legs in the order the model keeps them in q, e.g. 'lf, lh, rf, rh' (ANYmal)."""
+    first_q = [model.idx_qs[ids[0]] for ids in leg_joint_ids]
+    return ", ".join(LEG_NAMES[leg] for leg in np.argsort(first_q))
+
+
+_Q_FIELDS = ("lowerPositionLimit", "upperPositionLimit", "positionLimitMargin")
+"""pin.Model's per-q arrays (nq)."""
+
+# effortLimit and velocityLimit are the upper limits under their older names: set last, they
+# leave the same values.
+_V_FIELDS = (
+    "lowerEffortLimit",
+    "upperEffortLimit",
+    "lowerVelocityLimit",
+    "upperVelocityLimit",
+    "lowerDryFrictionLimit",
+    "upperDryFrictionLimit",
+    "friction",
+    "damping",
+    "armature",
+    "rotorInertia",
+    "rotorGearRatio",
+    "effortLimit",
+    "velocityLimit",
+)
+"""pin.Model's per-v arrays (nv)."""
+
+
+def _permuted(values: np.ndarray, order: list[int]) -> np.ndarray:
+    return np.asarray(values)[order].copy()
+
+
+def reorder_joints(model: pin.Model, joint_order: list[int]) -> pin.Model:
+    """A copy of model with its joints added in joint_order (old joint ids, the root first; every
+    joint after its parent), so that their q and v come in that order.
+
+    Names, placements, inertias, frames (same ids), limits, friction, damping, armature, rotor
+    data and reference configurations are carried over: only the joint ids and the q / v order
+    change.
+    """
+    new = pin.Model()
+    new.name = model.name
+    new.gravity = model.gravity
+    new_id = {0: 0}
+    for old in joint_order:
+        new_id[old] = new.addJoint(
+            new_id[model.parents[old]],
+            model.joints[old],
+            model.jointPlacements[old],
+            model.names[old],
+        )
+        new.inertias[new_id[old]] = model.inertias[old]
+    for frame in list(model.frames)[1:]:
+        new.addFrame(
+            pin.Frame(
+                frame.name,
+                new_id[frame.parentJoint],
+                frame.parentFrame,
+                frame.placement,
+                frame.type,
+                frame.inertia,
+            ),
+            False,
+        )
+    q_order = [
+        i
+        for old in joint_order
+        for i in range(model.idx_qs[old], model.idx_qs[old] + model.nqs[old])
+    ]
+    v_order = [
+        i
+        for old in joint_order
+        for i in range(model.idx_vs[old], model.idx_vs[old] + model.nvs[old])
+    ]
+    for name in _Q_FIELDS:
+        setattr(new, name, _permuted(getattr(model, name), q_order))
+    for name in _V_FIELDS:
+        setattr(new, name, _permuted(getattr(model, name), v_order))
+    for entry in model.referenceConfigurations:
+        new.referenceConfigurations[entry.key()] = _permuted(entry.data(), q_order)
+    return new
 
 
 def _limits(spec: UrdfRobotSpec, model: pin.Model, joint_ids: list[int]) -> dict[str, np.ndarray]:
@@ -263,6 +355,32 @@ def _standing(
     return np.array(model.referenceConfigurations[spec.standing_reference])
 
 
+GROUND_TOLERANCE = 1e-6
+"""[m]: in the standing pose every foot frame is within this of z = foot_radius."""
+
+
+def _check_on_ground(
+    model: pin.Model, q: np.ndarray, foot_ids: tuple[int, ...], foot_radius: float, fail: _Fail
+) -> None:
+    """Refuse a standing pose (put on the ground by its lowest foot) whose other feet do not
+    reach the ground, or whose base does not stand above every foot."""
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, q)
+    heights = [data.oMf[f].translation[2] - foot_radius for f in foot_ids]
+    lifted = [(leg, h) for leg, h in zip(LEG_NAMES, heights) if h > GROUND_TOLERANCE]
+    if lifted:
+        raise fail(
+            "standing",
+            "the pose does not reach the ground with every foot: with the lowest foot on it, "
+            + ", ".join(f"{leg} is {h:.4g} m above it" for leg, h in lifted),
+        )
+    if q[2] <= 0.0:
+        raise fail(
+            "standing",
+            f"the pose puts the base {-q[2]:.4g} m below the ground with the feet on it",
+        )
+
+
 def build_urdf_robot(spec: UrdfRobotSpec) -> RobotModel:
     """Load a URDF robot's model, check the robot file against it, and write in its limits."""
     fail = _Fail(spec.file)
@@ -270,6 +388,13 @@ def build_urdf_robot(spec: UrdfRobotSpec) -> RobotModel:
     _check_structure(model, fail)
     foot_ids, leg_joint_ids = _legs(spec, model, fail)
     flat_ids = [j for ids in leg_joint_ids for j in ids]
+    if [model.idx_qs[j] for j in flat_ids] != list(range(7, 19)):
+        # Another leg order in q (ANYmal: lf, lh, rf, rh): the model is rebuilt with its joints
+        # in the planner's order, so that q[7:] and v[6:] are lf, rf, lh, rh for every consumer.
+        names = [model.names[j] for j in flat_ids]
+        model = reorder_joints(model, [1] + flat_ids)
+        flat_ids = [model.getJointId(name) for name in names]
+        leg_joint_ids = tuple(tuple(flat_ids[3 * leg : 3 * leg + 3]) for leg in range(4))
     limits = _limits(spec, model, flat_ids)
     joint_q = np.array([model.idx_qs[j] for j in flat_ids])
     q = _standing(spec, model, joint_q, fail)
@@ -289,13 +414,15 @@ def build_urdf_robot(spec: UrdfRobotSpec) -> RobotModel:
         model.upperPositionLimit[iq] = limits["upper_limit"][index]
         model.effortLimit[iv] = limits["effort_limit"][index]
         model.velocityLimit[iv] = limits["velocity_limit"][index]
+    q_standing = place_on_ground(model, q, foot_ids, spec.foot_radius)
+    _check_on_ground(model, q_standing, foot_ids, spec.foot_radius, fail)
     return RobotModel(
         name=spec.name,
         model=model,
         joint_names=tuple(model.names[j] for j in flat_ids),
         foot_frame_ids=foot_ids,
         leg_joint_ids=leg_joint_ids,
-        q_standing=place_on_ground(model, q, foot_ids, spec.foot_radius),
+        q_standing=q_standing,
         foot_radius=spec.foot_radius,
         spec=spec,
         **limits,
