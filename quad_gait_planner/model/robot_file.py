@@ -40,7 +40,10 @@ always lf, rf, lh, rh (left-front, right-front, left-hind, right-hind).
       standing, lower_limit, upper_limit [rad], effort_limit [N m], velocity_limit [rad/s]:
                    3 numbers each
 
-``kind: urdf`` -- a URDF model under a free-flyer root, with 12 one-DOF leg joints::
+``kind: urdf`` -- a URDF model under a free-flyer root, with 12 one-DOF leg joints, each leg an
+abduction joint about body x and two flexion joints about body y (either direction).  The URDF
+may keep its legs in q in any order (ANYmal's is lf, lh, rf, rh): the model is then rebuilt with
+its joints in the order lf, rf, lh, rh, the order of q and v for every robot::
 
     model:         {example_robot_data: <robot name>}
                    or {urdf: <file>, package_root: <folder>, srdf: <file>} (package_root, the
@@ -55,7 +58,9 @@ always lf, rf, lh, rh (left-front, right-front, left-hind, right-hind).
                    defaults to the frame named <prefix>_foot (any case), the joints to the
                    three joints between the base and the foot; given names must be exactly those.
     standing:      {reference: <SRDF reference configuration name>} or {joints: leg values [rad]}
-                   (joints: the base level at x = y = 0); either way put on the ground.
+                   (joints: the base level at x = y = 0); either way put on the ground: the base
+                   height set so that the lowest foot frame is at z = foot_radius, and every other
+                   foot frame must then be there too (within 1e-6 m), below the base.
     lower_limit, upper_limit [rad], effort_limit [N m], velocity_limit [rad/s]: leg values, each
                    optional: where omitted the URDF's limits are kept.
 """

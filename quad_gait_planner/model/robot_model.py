@@ -2,10 +2,12 @@
 
 Robot files (``config/robots/<name>.yaml``, format in robot_file.py) are of two kinds: ``dh``,
 built in code from DH rows (dh_robot.py; the paper's ``default`` robot), and ``urdf``, a URDF
-model with the limits it lacks (urdf_robot.py; ``solo12`` from example-robot-data).
+model with the limits it lacks (urdf_robot.py; solo12, go1, go2, a1, b1, laikago, anymal,
+anymal_c and hyq from example-robot-data).
 
 Every robot has a free-flyer root joint (q = [x, y, z, qx, qy, qz, qw, 12 joints], v of size
-18) and the 12 actuated joints in the order lf, rf, lh, rh x haa, hfe, kfe.
+18) and the 12 actuated joints in q and v in the order lf, rf, lh, rh x haa, hfe, kfe (a URDF
+that keeps its legs in another order is rebuilt into this one).
 """
 
 from __future__ import annotations
