@@ -1,7 +1,8 @@
 """The planner closes the loop over standard interfaces: it plans from the robot's measured state
 (odom, joint_states) when the chain of planned cycles no longer describes the robot, follows the
 plant's answers and restarts, ends the chain on ~/reset (std_srvs/Trigger), answers ~/plan
-(quad_gait_msgs/Plan) without executing anything, and takes its planning parameters at runtime.
+(quad_gait_msgs/Plan) without executing anything, takes its planning parameters at runtime, and
+walks goals of the walk action (quad_gait_msgs/Walk) to rest, cancelled or not.
 
 Installed planner and plant nodes (real time, so that the plant publishes its state between
 trajectories, as a robot does) on a private ROS domain.
@@ -13,7 +14,10 @@ import pytest
 from geometry_msgs.msg import Pose, Quaternion
 from nav_msgs.msg import Odometry
 from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
+from action_msgs.msg import GoalStatus
+from quad_gait_msgs.action import Walk as WalkAction
 from quad_gait_msgs.srv import Plan as PlanSrv
+from rclpy.action import ActionClient
 from sensor_msgs.msg import JointState
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
@@ -216,3 +220,71 @@ def test_planning_parameters_change_at_runtime_with_validation(walk):
         (result,) = set_parameters(walk, **{name: value})
         assert not result.successful and reason in result.reason, (name, result.reason)
     assert plan_request(walk).plan.success  # the planner still plans as before
+
+
+class WalkClient:
+    """The walk action's client on the test's node."""
+
+    def __init__(self, walk: Walk):
+        self.walk = walk
+        self.client = ActionClient(walk.client.node, WalkAction, "walk")
+        walk.client.wait_for(lambda: self.client.server_is_ready(), 30, "the walk action")
+        self.feedback: list = []
+
+    def send(self, **goal):
+        future = self.client.send_goal_async(
+            WalkAction.Goal(**goal), feedback_callback=lambda m: self.feedback.append(m.feedback)
+        )
+        self.walk.client.wait_for(future.done, 30, "the goal's acceptance")
+        handle = future.result()
+        assert handle.accepted
+        return handle
+
+    def result(self, handle, timeout: float = 90.0):
+        future = handle.get_result_async()
+        self.walk.client.wait_for(future.done, timeout, "the walk's result", self.walk.planner)
+        return future.result()
+
+
+def at_rest(walk: Walk) -> bool:
+    """The robot's last measured base speed is below 1 mm/s."""
+    walk.client.spin_for(0.5)
+    twist = walk.odom[-1].twist.twist.linear
+    return (twist.x**2 + twist.y**2 + twist.z**2) ** 0.5 < 1e-3
+
+
+def test_a_walk_goes_its_cycles_and_stops_at_rest(walk):
+    actions = WalkClient(walk)
+    command = StepCommand(length=COMMAND[0], height=COMMAND[1], speed=COMMAND[2])
+    answer = actions.result(actions.send(command=command, cycles=2))
+    assert answer.status == GoalStatus.STATUS_SUCCEEDED, answer.result.reason
+    result = answer.result
+    assert result.success and result.reason == "" and result.cycles_walked == 2
+    assert [f.cycle for f in actions.feedback] == [0, 1]
+    assert all(f.planned_margin >= 0.03 and f.measured_margin > 0.0 for f in actions.feedback)
+    assert result.distance == pytest.approx(2 * COMMAND[0], rel=0.1)
+    assert not [e for e in result.events if e.startswith(("tip", "slip", "fall"))]
+    assert at_rest(walk)
+
+
+def test_a_cancelled_walk_stops_at_rest_on_four_feet(walk):
+    actions = WalkClient(walk)
+    command = StepCommand(length=COMMAND[0], height=COMMAND[1], speed=COMMAND[2])
+    handle = actions.send(command=command, cycles=5)
+    walk.client.wait_for(lambda: actions.feedback, 60, "the first cycle's feedback")
+    cancel = handle.cancel_goal_async()
+    walk.client.wait_for(cancel.done, 30, "the cancel's answer")
+    answer = actions.result(handle)
+    assert answer.status == GoalStatus.STATUS_CANCELED, answer.result.reason
+    result = answer.result
+    assert not result.success and result.reason.startswith("cancelled: at rest on four feet")
+    assert 1 <= result.cycles_walked < 5
+    assert not [e for e in result.events if e.startswith(("tip", "slip", "fall"))]
+    assert at_rest(walk)
+
+
+def test_a_walk_without_commands_is_aborted_naming_the_field(walk):
+    actions = WalkClient(walk)
+    answer = actions.result(actions.send(cycles=0))
+    assert answer.status == GoalStatus.STATUS_ABORTED
+    assert answer.result.reason.startswith("commands:"), answer.result.reason

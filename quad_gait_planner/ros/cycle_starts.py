@@ -13,7 +13,8 @@ the drift) and ``published(...)`` after each plan.
 from __future__ import annotations
 
 import math
-from collections import deque
+import threading
+from collections import OrderedDict, deque
 from typing import Optional
 
 import numpy as np
@@ -47,6 +48,8 @@ class CycleStarts:
         self.plant_gids: Optional[frozenset] = None
         self.last_end: Optional[float] = None  # [s] plant clock: its last executed cycle's end
         self.measured_stamp = math.nan  # [s] the stamp of the last measured state used
+        self._answered: OrderedDict = OrderedDict()  # the plant's last terminal answers
+        self._answered_changed = threading.Condition()
         reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         node.create_subscription(PlantStatus, "plant_status", self.on_plant_status, reliable)
         node.create_timer(PLANT_CHECK_PERIOD, self.check_plant)
@@ -55,6 +58,19 @@ class CycleStarts:
     def on_plant_status(self, msg: PlantStatus) -> None:
         if msg.state in ("done", "rejected", "aborted", "fell"):
             self.events.append(msg)
+        if msg.state in ("done", "rejected", "aborted"):
+            with self._answered_changed:
+                self._answered[(msg.trajectory_stamp.sec, msg.trajectory_stamp.nanosec)] = msg
+                while len(self._answered) > KEPT_CYCLES:
+                    self._answered.popitem(last=False)
+                self._answered_changed.notify_all()
+
+    def wait_answer(self, key: tuple, timeout: float) -> Optional[PlantStatus]:
+        """The plant's terminal answer about the trajectory stamped ``key`` (sec, nanosec),
+        waiting up to ``timeout`` [s] for it (any thread but the executor's)."""
+        with self._answered_changed:
+            self._answered_changed.wait_for(lambda: key in self._answered, timeout)
+            return self._answered.get(key)
 
     def check_plant(self) -> None:
         """A plant_status publisher that goes away or appears (a plant restarted) ends the

@@ -67,6 +67,7 @@ from ...model.spec_fields import RobotSpecError
 from ...planning.nlp import NlpOptions
 from ...planning.planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
 from ...planning.start_states import MEASURED, Start, measured_gait_state
+from ...planning.stopping import STOP_STATUS, plan_stop
 from ...planning.warm_starts import WarmStartMemory
 from ..cycle_starts import CycleStarts
 from ..diagnostics import OK, WARN, Health, Status, recording_status
@@ -75,6 +76,7 @@ from ..measured_state import base_state, joint_positions
 from ..parameters import ParameterSpec, declare, run_node
 from ..planner_messages import base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
+from ..walk_action import WalkJob, WalkServer
 
 PARAMETERS = (
     ParameterSpec(
@@ -271,6 +273,7 @@ class PlannerNode(Node):
         self.create_service(PlanSrv, "~/plan", self.on_plan_request)
         self.worker = threading.Thread(target=self.work, name="planner-worker", daemon=True)
         self.worker.start()
+        self.walks = WalkServer(self)
         self.other_planners: frozenset = frozenset()
         self.check_other_planners()
         self.create_timer(DUPLICATE_CHECK_PERIOD, self.check_other_planners)
@@ -383,6 +386,16 @@ class PlannerNode(Node):
                 except Exception as error:  # noqa: BLE001 - e.g. a subscriber that stopped reading
                     self.get_logger().warning(f"gait_plan: rejection not published: {error!r}")
 
+    def submit(self, job: WalkJob) -> bool:
+        """Queue a walk's command for the worker (past queue_length: a walk sends one at a
+        time); false when the node is stopping."""
+        with self.condition:
+            if self.stopping:
+                return False
+            self.queue.append(job)
+            self.condition.notify()
+        return True
+
     def queue_full(self, msg: StepCommandMsg) -> GaitPlan:
         """The answer to a command that finds the queue full."""
         return GaitPlan(
@@ -462,25 +475,36 @@ class PlannerNode(Node):
                 if self.stopping:
                     return
                 msg = self.queue.popleft()
+            job = msg if isinstance(msg, WalkJob) else None
             try:
                 with self.planning:
-                    self.plan_command(msg)
+                    if job is None:
+                        self.plan_command(msg)
+                    else:
+                        job.answer = self.plan_command(job.command, job.stop)
             except Exception as error:  # noqa: BLE001 - the worker must outlive any one command
                 if not self.closed:
                     self.get_logger().error(f"answering a command failed: {error!r}")
+            finally:
+                if job is not None:
+                    job.done.set()
 
-    def plan_command(self, msg: StepCommandMsg) -> None:
-        """Plan one command and publish everything it produces (exactly one GaitPlan)."""
+    def plan_command(self, msg: StepCommandMsg, stop: bool = False) -> GaitPlanMsg | None:
+        """Plan one command (``stop``: the stopping motion instead, ``planning.stopping``) and
+        publish everything it produces (exactly one GaitPlan, returned; None once closed)."""
         command = command_from_msg(msg)
         start = self.next_start()
         relative = relative_start(start.state)
         try:
-            plan = self.planner.plan(
-                command,
-                start.state,
-                self.warm_starts.for_command(command, relative),
-                previous=start.previous,
-            )
+            if stop:
+                plan = plan_stop(self.planner, start.state, command)
+            else:
+                plan = self.planner.plan(
+                    command,
+                    start.state,
+                    self.warm_starts.for_command(command, relative),
+                    previous=start.previous,
+                )
         except Exception as error:  # noqa: BLE001 - the node must answer and keep serving
             self.get_logger().error(f"planning failed unexpectedly: {error!r}")
             plan = GaitPlan(
@@ -491,11 +515,12 @@ class PlannerNode(Node):
             )
         with self.publishing:
             if not self.closed:
-                self.publish_plan(plan, msg, command, relative, start)
+                return self.publish_plan(plan, msg, command, relative, start)
+        return None
 
     def publish_plan(
         self, plan: GaitPlan, msg: StepCommandMsg, command, relative, source: Start
-    ) -> None:
+    ) -> GaitPlanMsg:
         """Publish a plan: its trajectory, markers and path if feasible, its GaitPlan always."""
         frame = self.settings["frame_id"]
         now = self.now()
@@ -507,18 +532,26 @@ class PlannerNode(Node):
             )
             self.marker_pub.publish(zmp_markers(plan, now, frame))
             self.path_pub.publish(base_path_msg(plan, start, frame))
-            self.warm_starts.remember(plan.command, plan.warm_start, relative)
+            if plan.warm_start is not None:
+                self.warm_starts.remember(plan.command, plan.warm_start, relative)
+            what = (
+                f"a stop in {plan.step_duration:.2f} s"
+                if plan.solver_status == STOP_STATUS
+                else f"length {command.length} m, height {command.height} m, "
+                f"speed {command.speed} m/s: per {plan.per:.3f}, yh {plan.yh:.4f} m"
+            )
             self.get_logger().info(
-                f"planned length {command.length} m, height {command.height} m, "
-                f"speed {command.speed} m/s: per {plan.per:.3f}, yh {plan.yh:.4f} m, "
-                f"margin {plan.recheck_margin * 1000:.1f} mm, {plan.solve_time * 1000:.0f} ms"
+                f"planned {what}, margin {plan.recheck_margin * 1000:.1f} mm, "
+                f"{plan.solve_time * 1000:.0f} ms"
             )
         else:
             self.get_logger().warning(f"command rejected: {plan.reason}")
-        self.plan_pub.publish(gait_plan_msg(plan, msg, now, frame, start, source.source))
+        answer = gait_plan_msg(plan, msg, now, frame, start, source.source)
+        self.plan_pub.publish(answer)
         failed = plan.reason.startswith(INTERNAL_ERROR)
         self.answers["planned" if plan.success else "failed" if failed else "rejected"] += 1
         self.last_answer = plan
+        return answer
 
     def stop(self) -> None:
         """Stop the worker thread (STOP_GRACE for the command in hand, else its answer is
@@ -527,6 +560,7 @@ class PlannerNode(Node):
             self.stopping = True
             self.queue.clear()
             self.condition.notify()
+        self.walks.close()
         self.worker.join(timeout=STOP_GRACE)
         self.abandoned_work = self.worker.is_alive()  # run_node then exits without finalizing
         with self.publishing:

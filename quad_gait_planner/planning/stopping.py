@@ -1,0 +1,155 @@
+"""The stopping motion: from the end of a cycle (four feet down, the body moving) to rest over the
+feet, with its exact multibody ZMP kept inside the support polygon.
+
+The feet stay where they are; the level body follows one quintic per axis from the start state
+(position, velocity, acceleration) to its standing place over the feet (the standing pattern's
+body offset from the feet's centroid) at rest, at the start height.  The shortest duration of
+STOP_DURATIONS whose ZMP, re-checked at the planner's recheck_rate, keeps ``zmp_margin`` inside
+the four feet's polygon is chosen.  The answer is a ``GaitPlan`` like a cycle's: its samples and
+motion at output_rate (all four feet in stance, one phase), its trajectory uniform at that rate.
+"""
+
+from __future__ import annotations
+
+import math
+import time as clock
+
+import numpy as np
+
+from ..gait.crawl import GaitState, SampledCycle, StepCommand
+from ..gait.motion import WholeBodyMotion, whole_body_motion
+from ..gait.quintic import coefficients, evaluate
+from ..gait.support_polygon import SupportPolygon
+from ..gait.zmp import zmp_trajectory
+from ..model.kinematics import UnreachableError
+from .planner import GaitPlan, Planner
+
+STOP_STATUS = "stop"
+"""GaitPlan.solver_status of a stopping motion."""
+STOP_DURATIONS = (1.0, 1.5, 2.0, 3.0, 4.0)
+"""[s] the stopping durations tried, shortest first."""
+
+
+def resting_place(planner: Planner, feet: np.ndarray) -> np.ndarray:
+    """Where the body stands at rest over ``feet`` (x, y) [m]: the standing pattern's offset of
+    the body from the feet's centroid."""
+    standing = GaitState.standing(planner.robot)
+    offset = np.asarray(standing.body_position[:2]) - standing.feet[:, :2].mean(axis=0)
+    return np.asarray(feet)[:, :2].mean(axis=0) + offset
+
+
+def _body(start: GaitState, target: np.ndarray, duration: float, times: np.ndarray):
+    """Body position, velocity, acceleration (N x 3) of the quintic stop at ``times``."""
+    p0 = np.asarray(start.body_position, dtype=float)
+    p1 = np.array([target[0], target[1], p0[2]])
+    h = np.array([[duration]])
+    c = coefficients(
+        h,
+        p0[None, :],
+        np.asarray(start.body_velocity, dtype=float)[None, :],
+        np.asarray(start.body_acceleration, dtype=float)[None, :],
+        p1[None, :],
+        np.zeros((1, 3)),
+        np.zeros((1, 3)),
+    )
+    s = (times / duration)[:, None]
+    return evaluate(p0[None, :], c, h, s)
+
+
+def _motion(planner: Planner, start: GaitState, target, duration: float, rate: float):
+    """(times, body p/v/a, WholeBodyMotion) of the stop sampled at ``rate`` [Hz], end included."""
+    count = int(math.floor(duration * rate + 1e-9))
+    times = (
+        np.append(np.arange(count) / rate, duration)
+        if count / rate < duration - 1e-9
+        else (np.arange(count + 1) / rate)
+    )
+    position, velocity, acceleration = _body(start, target, duration, times)
+    feet = np.repeat(np.asarray(start.feet, dtype=float)[None], len(times), axis=0)
+    zeros = np.zeros_like(feet)
+    motion = whole_body_motion(
+        planner.robot,
+        planner.geometries,
+        start.time + times,
+        position,
+        velocity,
+        acceleration,
+        feet,
+        zeros,
+        zeros,
+    )
+    return times, (position, velocity, acceleration), motion
+
+
+def plan_stop(planner: Planner, start: GaitState, command: StepCommand) -> GaitPlan:
+    """The stopping motion from ``start`` (a GaitPlan; success false with the reason when no
+    duration keeps the margin).  ``command`` is echoed (the walk's last)."""
+    began = clock.perf_counter()
+    config = planner.config
+    margin_required = config.nlp.zmp_margin
+    polygon = SupportPolygon.from_points(np.asarray(start.feet)[:, :2])
+    target = resting_place(planner, start.feet)
+    best = -math.inf
+    for duration in STOP_DURATIONS:
+        try:
+            _, _, dense = _motion(planner, start, target, duration, config.recheck_rate)
+        except UnreachableError as error:
+            return GaitPlan(
+                command=command,
+                success=False,
+                reason=f"stop: {error}",
+                sequence=config.sequence,
+            )
+        zmp = zmp_trajectory(planner.robot, dense.q, dense.v, dense.a)
+        margin = float(np.min(polygon.signed_distance(zmp)))
+        best = max(best, margin)
+        if margin >= margin_required:
+            break
+    else:
+        return GaitPlan(
+            command=command,
+            success=False,
+            reason=f"stop: the ZMP keeps at most {best * 1000:.1f} mm of the "
+            f"{margin_required * 1000:.1f} mm margin inside the four feet (stopping in up to "
+            f"{STOP_DURATIONS[-1]} s)",
+            sequence=config.sequence,
+        )
+    times, body, motion = _motion(planner, start, target, duration, config.output_rate)
+    zmp = zmp_trajectory(planner.robot, motion.q, motion.v, motion.a)
+    count = len(times)
+    feet = np.repeat(np.asarray(start.feet, dtype=float)[None], count, axis=0)
+    samples = SampledCycle(
+        start.time + times,
+        *body,
+        feet,
+        np.zeros_like(feet),
+        np.zeros_like(feet),
+        np.ones((count, 4), dtype=bool),
+        np.zeros(count, dtype=int),
+        np.ones(count, dtype=int),
+    )
+    end = GaitState(
+        body_position=body[0][-1].copy(),
+        body_velocity=np.zeros(3),
+        body_acceleration=np.zeros(3),
+        feet=np.asarray(start.feet, dtype=float).copy(),
+        time=start.time + duration,
+    )
+    return GaitPlan(
+        command=command,
+        success=True,
+        reason="ok",
+        sequence=config.sequence,
+        step_duration=duration,
+        min_margin=margin,
+        recheck_margin=margin,
+        solve_time=clock.perf_counter() - began,
+        solver_status=STOP_STATUS,
+        samples=samples,
+        motion=motion,
+        trajectory=WholeBodyMotion(motion.time, motion.q, motion.v, motion.a),
+        zmp=zmp,
+        margin=polygon.signed_distance(zmp),
+        start_state=start,
+        end_state=end,
+    )
