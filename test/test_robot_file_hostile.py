@@ -1,5 +1,7 @@
-"""Hostile robot files: binary files, alias bombs, huge lists, deep nesting, duplicate keys, and
-hypothesis-generated mutations of config/robots/default.yaml.  Each one either loads or fails
+"""Hostile robot files: binary files, alias bombs, huge lists, deep nesting, duplicate keys,
+hypothesis-generated mutations of config/robots/default.yaml, and URDF robot files that do not
+fit their URDF (misnamed joints and feet, wrong leg prefixes, limits in the wrong order, a
+standing pose off the ground, a URDF that is not a quadruped).  Each one either loads or fails
 with one RobotSpecError line naming the file, quickly and in little memory -- never another
 exception."""
 
@@ -11,6 +13,7 @@ import math
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from hypothesis import HealthCheck, given, settings
@@ -208,3 +211,123 @@ def test_damaged_bytes_load_or_fail_in_one_line(tmp_path: Path, data) -> None:
         load_robot(str(path))
     except RobotSpecError as error:
         assert "\n" not in str(error) and "damaged.yaml" in str(error), str(error)
+
+
+# --- URDF robot files that do not fit their URDF ----------------------------------------------
+
+
+def _robot_copy(tmp_path: Path, name: str, *replacements: tuple[str, str]) -> Path:
+    """config/robots/<name>.yaml in tmp_path as bad.yaml, each (old, new) replaced once."""
+    text = (ROBOTS_DIR / f"{name}.yaml").read_text()
+    for old, new in replacements:
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    return _write(tmp_path, text, "bad.yaml")
+
+
+def _without_leg_names(text: str) -> str:
+    return "".join(
+        line
+        for line in text.splitlines(keepends=True)
+        if not line.startswith("legs:") and "{hip_abduction:" not in line
+    )
+
+
+def test_a_misnamed_unitree_joint_lists_the_urdfs_joints(tmp_path: Path) -> None:
+    path = _robot_copy(tmp_path, "go2", ("knee: FL_calf_joint", "knee: FL_knee_joint"))
+    assert _refused(path) == (
+        "bad.yaml: legs.lf.knee: no joint 'FL_knee_joint' in the URDF (joints: FL_hip_joint, "
+        "FL_thigh_joint, FL_calf_joint, FR_hip_joint, FR_thigh_joint, FR_calf_joint, "
+        "RL_hip_joint, RL_thigh_joint, RL_calf_joint, RR_hip_joint, RR_thigh_joint, "
+        "RR_calf_joint)"
+    )
+
+
+def test_a_misnamed_foot_lists_the_frames_shortened(tmp_path: Path) -> None:
+    path = _robot_copy(tmp_path, "anymal_c", ("foot: RH_FOOT", "foot: RH_TOE"))
+    message = _refused(path)
+    assert message.startswith(
+        "bad.yaml: legs.rh.foot: no frame 'RH_TOE' in the URDF (frames: root_joint, base, "
+    ), message
+    assert message.endswith(", ... (144 in all))"), message
+    assert message.count(", ") == 40, message
+
+
+def test_leg_prefixes_the_urdf_does_not_have(tmp_path: Path) -> None:
+    text = _without_leg_names((ROBOTS_DIR / "hyq.yaml").read_text())
+    text += "leg_prefixes: {lf: LF, rf: RF, lh: HL, rh: HR}\n"
+    message = _refused(_write(tmp_path, text, "bad.yaml"))
+    assert message.startswith(
+        "bad.yaml: leg_prefixes.lh: no frame 'HL_FOOT' (any case) in the URDF; give "
+        "legs.lh.foot (frames: root_joint, base_link, "
+    ), message
+
+
+def test_the_legs_found_from_the_names_of_every_urdf(tmp_path: Path) -> None:
+    """Without legs: the loader finds the same joints and feet as the shipped files name."""
+    for name in ("go2", "anymal_c", "hyq"):
+        text = _without_leg_names((ROBOTS_DIR / f"{name}.yaml").read_text())
+        assert "legs:" not in text
+        robot = load_robot(str(_write(tmp_path, text, f"{name}_found.yaml")))
+        shipped = load_robot(name)
+        assert robot.joint_names == shipped.joint_names
+        assert robot.foot_frame_ids == shipped.foot_frame_ids
+        np.testing.assert_array_equal(robot.q_standing, shipped.q_standing)
+
+
+def test_limits_in_the_wrong_order(tmp_path: Path) -> None:
+    path = _robot_copy(tmp_path, "anymal", ("  rh: [-0.49, -1.6, 0.05]", "  rh: [0.72, 1.6, 2.6]"))
+    assert _refused(path) == (
+        "bad.yaml: lower_limit: must be below upper_limit, rh.haa has 0.72 >= 0.72"
+    )
+
+
+def test_a_standing_pose_that_does_not_reach_the_ground(tmp_path: Path) -> None:
+    path = _robot_copy(
+        tmp_path,
+        "laikago",
+        (
+            "joints: [0.0, 0.67, -1.3]",
+            "joints: {front: [0.0, 0.67, -1.3], hind: [0.0, 0.9, -2.2]}",
+        ),
+    )
+    message = _refused(path)
+    assert message.startswith(
+        "bad.yaml: standing: the pose does not reach the ground with every foot: with the "
+        "lowest foot on it, lh is 0."
+    ), message
+    assert "rh is 0." in message and "lf is" not in message, message
+
+
+def test_a_urdf_that_is_not_a_quadruped(tmp_path: Path) -> None:
+    """A URDF of two 3-joint legs: 6 joints, not 12."""
+    links = ['<link name="base"/>']
+    joints = []
+    for leg in ("left", "right"):
+        parent = "base"
+        for kind, axis in (("haa", "1 0 0"), ("hfe", "0 1 0"), ("kfe", "0 1 0")):
+            child = f"{leg}_{kind}_link"
+            links.append(
+                f'<link name="{child}"><inertial><mass value="0.5"/>'
+                '<inertia ixx="1e-3" iyy="1e-3" izz="1e-3" ixy="0" ixz="0" iyz="0"/>'
+                "</inertial></link>"
+            )
+            joints.append(
+                f'<joint name="{leg}_{kind}" type="revolute"><parent link="{parent}"/>'
+                f'<child link="{child}"/><origin xyz="0 0 -0.1"/><axis xyz="{axis}"/>'
+                '<limit lower="-1" upper="1" effort="10" velocity="10"/></joint>'
+            )
+            parent = child
+    (tmp_path / "biped.urdf").write_text(
+        f'<robot name="biped">{"".join(links)}{"".join(joints)}</robot>'
+    )
+    path = _write(
+        tmp_path,
+        "kind: urdf\nname: biped\nmodel: {urdf: biped.urdf}\nstanding: {joints: [0, 0, 0]}\n",
+        "bad.yaml",
+    )
+    assert _refused(path) == (
+        "bad.yaml: model: expected a free-flyer root and 12 one-DOF joints (nq 19, nv 18), got "
+        "nq 13, nv 12 (joints: root_joint, left_haa, left_hfe, left_kfe, right_haa, right_hfe, "
+        "right_kfe)"
+    )
