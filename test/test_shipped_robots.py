@@ -8,12 +8,15 @@ of it example-robot-data reading meshes.
 
 from __future__ import annotations
 
+import casadi
 import numpy as np
 import pinocchio as pin
 import pytest
 
 from quad_gait_planner.model.kinematics import (
     leg_geometries,
+    leg_ik_expression,
+    leg_reach_residuals,
     solve_leg_ik,
     solve_leg_ik_numeric,
 )
@@ -109,7 +112,7 @@ def test_standing_pose_on_the_ground_within_limits(robot) -> None:
     np.testing.assert_array_equal(model.upperPositionLimit[7:], robot.upper_limit)
     np.testing.assert_array_equal(model.effortLimit[6:], robot.effort_limit)
     np.testing.assert_array_equal(model.velocityLimit[6:], robot.velocity_limit)
-    # The base stands above the hips' feet and is the height the robot stands at.
+    # The base stands well above the ground (the smallest robot, Solo-12, at 0.216 m).
     assert q[2] > 0.15
 
 
@@ -175,6 +178,37 @@ def test_ik_standing(robot) -> None:
         np.testing.assert_allclose(
             solve_leg_ik(geometry, feet[leg]), q[robot.leg_q_indices(leg)], atol=1e-12, rtol=0
         )
+
+
+def test_casadi_expression_equals_numeric(robot) -> None:
+    """The symbolic IK and reach residuals the NLP uses are the numeric ones, leg frame or not."""
+    symbol = casadi.SX.sym("p", 3)
+    rng = np.random.default_rng(20)
+    for leg, geometry in enumerate(leg_geometries(robot)):
+        ik = casadi.Function(
+            "ik", [symbol], [casadi.vertcat(*leg_ik_expression(geometry, symbol, casadi))]
+        )
+        reach = casadi.Function(
+            "reach", [symbol], [casadi.vertcat(*leg_reach_residuals(geometry, symbol, casadi))]
+        )
+        for _ in range(10):
+            _, target, _ = _workspace_sample(robot, geometry, leg, rng)
+            np.testing.assert_allclose(
+                np.array(ik(target)).ravel(), solve_leg_ik(geometry, target), atol=1e-12, rtol=0
+            )
+            np.testing.assert_allclose(
+                np.array(reach(target)).ravel(),
+                leg_reach_residuals(geometry, target),
+                atol=1e-12,
+                rtol=0,
+            )
+
+
+def test_leg_frame_only_where_the_urdf_axes_are_off_the_body_axes(robot) -> None:
+    """Legs whose axes lie exactly along body x and y keep the plain formulas (frame None);
+    ANYmal C's and HyQ's URDF axes are off by about 5e-12 rad (rounded rpy angles)."""
+    framed = [geometry.frame is not None for geometry in leg_geometries(robot)]
+    assert framed == [robot.name in ("anymal_c", "hyq")] * 4
 
 
 def test_numeric_ik_agrees_with_closed_form(robot) -> None:
