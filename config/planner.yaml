@@ -4,7 +4,8 @@
 # `scripts/with_env.sh python -m quad_gait_planner.ros.parameter_files --write`.
 planner:
   ros__parameters:
-    # a shipped robot's name (default, solo12) or a robot file path
+    # a shipped robot's name (a1, anymal, anymal_c, b1, default, go1, go2, hyq, laikago,
+    # solo12) or a robot file path
     robot: default
     # leg swing sequence of the paper's fig. 7; one of A, B, C
     sequence: B

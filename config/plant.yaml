@@ -4,7 +4,8 @@
 # `scripts/with_env.sh python -m quad_gait_planner.ros.parameter_files --write`.
 plant:
   ros__parameters:
-    # a shipped robot's name (default, solo12) or a robot file path; must be the planner's
+    # a shipped robot's name (a1, anymal, anymal_c, b1, default, go1, go2, hyq, laikago,
+    # solo12) or a robot file path; must be the planner's
     robot: default
     # physics integration step [s]; range 0.0001 .. 0.01
     time_step: 0.001

@@ -4,7 +4,8 @@
 # `scripts/with_env.sh python -m quad_gait_planner.ros.parameter_files --write`.
 viewer:
   ros__parameters:
-    # a shipped robot's name (default, solo12) or a robot file path; must be the plant's
+    # a shipped robot's name (a1, anymal, anymal_c, b1, default, go1, go2, hyq, laikago,
+    # solo12) or a robot file path; must be the plant's
     robot: default
     # address the web server listens on ('0.0.0.0': every interface)
     host: 127.0.0.1

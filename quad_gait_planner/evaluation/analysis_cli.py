@@ -28,9 +28,11 @@ import numpy as np
 from .analysis_records import analysis_record, window_record
 from .lateral_peak import PAPER_A, PAPER_B, PeakFit
 from .periodic_cycles import ZmpRoute
-from .robot_analysis import RobotAnalysis, analyze_robot
+from .robot_analysis import DEFAULT_COMMANDS, RobotAnalysis, analyze_robot
 from .yh_windows import PAPER_WINDOWS
-from ..model.robot_model import ROBOT_NAMES
+
+ANALYSED = tuple(DEFAULT_COMMANDS)
+"""The robots the paper's analyses are drawn for (those with an analysed command)."""
 
 
 def _cm(value: float) -> str:
@@ -403,9 +405,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--robot",
-        choices=(*ROBOT_NAMES, "both"),
+        choices=(*ANALYSED, "both"),
         default="both",
-        help="robot to analyse (default both)",
+        help="robot to analyse (default both: the paper's robot and Solo-12)",
     )
     parser.add_argument(
         "--out",
@@ -448,7 +450,7 @@ def analyze_main(argv: Sequence[str] | None = None) -> int:
 
 
 def _analyze(args: argparse.Namespace) -> int:
-    robots = ROBOT_NAMES if args.robot == "both" else (args.robot,)
+    robots = ANALYSED if args.robot == "both" else (args.robot,)
     args.out.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     records, written = [], []
