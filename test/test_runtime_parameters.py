@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import re
+import sys
 import time
 
 import pytest
@@ -20,7 +21,13 @@ from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 
 from quad_gait_planner.ros.parameter_files import node_parameters, render_table, render_yaml
-from quad_gait_planner.ros.parameters import READ_ONLY, ParameterSpec, declare, problem
+from quad_gait_planner.ros.parameters import (
+    READ_ONLY,
+    ParameterSpec,
+    declare,
+    problem,
+    run_node,
+)
 from ros_harness import domain_id
 
 pytestmark = pytest.mark.ros
@@ -299,3 +306,21 @@ def test_every_node_default_is_accepted_by_its_own_spec():
     for node, specs in node_parameters().items():
         for spec in specs:
             assert problem(spec, spec.default) is None, f"{node}: {spec.name}"
+
+
+def test_an_unexpected_start_up_failure_is_one_line_and_exit_code_2(capfd):
+    """Whatever start-up raises (not only the ValueErrors of bad parameters) is one line."""
+
+    def broken_node():
+        raise RuntimeError("the model\n  could not be built")
+
+    hook = sys.unraisablehook
+    try:
+        with pytest.raises(SystemExit) as exit:
+            run_node(broken_node, "planner", ["planner"])
+    finally:
+        sys.unraisablehook = hook
+    assert exit.value.code == 2
+    assert capfd.readouterr().err.strip() == (
+        "[planner] start-up failed: RuntimeError: the model could not be built"
+    )

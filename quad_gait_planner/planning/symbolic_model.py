@@ -59,7 +59,8 @@ def _joint_axis(joint: pin.JointModel) -> np.ndarray | None:
     if name in _REVOLUTE_AXES:
         return np.array(_REVOLUTE_AXES[name])
     if name == "JointModelRevoluteUnaligned":
-        return np.array(joint.axis)
+        concrete = joint.extract() if hasattr(joint, "extract") else joint  # a variant's type
+        return np.array(concrete.axis)
     raise ValueError(f"joint type {name}: not supported by the symbolic model")
 
 

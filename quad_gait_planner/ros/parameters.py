@@ -232,7 +232,8 @@ def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | No
     ends (within 0.1 s), then ``stop()``, the node and the context go, in that order (rclpy's own
     handlers are off: they would invalidate the context under a worker thread still publishing).
     A start-up error in the parameters or the robot (ValueError, rclpy's ParameterException)
-    prints one line naming it on stderr and exits with code 2.
+    prints one line naming it on stderr and exits with code 2; so does any other exception
+    while the node is built (its type named).
     """
     rclpy.init(
         args=with_default_parameters(list(sys.argv if argv is None else argv), node_name),
@@ -279,6 +280,12 @@ def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | No
         pass
     except (ValueError, ParameterException) as error:
         print(f"[{node_name}] start-up failed: {_one_line(error)}", file=sys.stderr, flush=True)
+        code = 2
+    except Exception as error:  # noqa: BLE001 - what start-up could not build, in one line too
+        if node is not None:
+            raise
+        line = f"{type(error).__name__}: {_one_line(error)}"
+        print(f"[{node_name}] start-up failed: {line}", file=sys.stderr, flush=True)
         code = 2
     finally:
         for signum in handled:  # a second signal while stopping: ignored, the stop is under way
