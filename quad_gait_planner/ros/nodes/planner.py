@@ -303,8 +303,8 @@ class PlannerNode(Node):
         self.starts.reset("reset (~/reset)")
         response.success = True
         response.message = (
-            "chain ended: the next command starts from the measured state "
-            "(if fresh; else from the planned end state)"
+            "chain ended: the next command starts from the measured state (when it is fresh "
+            "and away from the plan; without one, from the standing pattern)"
         )
         return response
 
