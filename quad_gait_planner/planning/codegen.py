@@ -22,7 +22,7 @@ import casadi as ca
 
 CACHE_DIR = Path(os.environ.get("QUAD_GAIT_CACHE", Path.home() / ".cache" / "quad_gait_planner"))
 COMPILER_FLAGS = ("-O1", "-fPIC")
-"""-O1: the same answers and evaluation speed as -O2 (bench_paired), a quarter less compile time."""
+"""-O1: the answers and evaluation speed of -O2 (bench_paired), a quarter less compile time."""
 FORWARD_DIRECTIONS = (1, 2, 3, 4)
 
 
