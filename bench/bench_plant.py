@@ -24,7 +24,6 @@ import time
 
 from quad_gait_planner.evaluation.command_streams import COMMANDS
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
-from quad_gait_planner.model.robot_model import ROBOT_NAMES
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 from quad_gait_planner.sim.config import PlantConfig
 from quad_gait_planner.sim.contact_schedule import ContactSchedule
@@ -47,7 +46,7 @@ def main() -> int:
 
     rows = []
     profiles = []
-    for name in ROBOT_NAMES:
+    for name in COMMANDS:  # the robots with a typical command
         planner = Planner(PlannerConfig(robot=name))
         robot = planner.robot
         command = StepCommand(*COMMANDS[name])

@@ -39,7 +39,7 @@ from quad_gait_planner.evaluation.robustness import (
     run_trial,
 )
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
-from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
+from quad_gait_planner.model.robot_model import load_robot
 from quad_gait_planner.planning.nlp import NlpOptions
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 
@@ -82,13 +82,13 @@ def main() -> int:
     parser.add_argument("--quick", action="store_true", help="3 margins, 3 models, 3 pushes")
     parser.add_argument("--models", type=int, help="model errors per plan [default 6, quick 3]")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--robot", choices=ROBOT_NAMES + ("both",), default="both")
+    parser.add_argument("--robot", choices=(*COMMANDS, "both"), default="both")
     parser.add_argument("--out", type=Path, default=Path("docs/figures/robustness.png"))
     args = parser.parse_args()
     margins = QUICK_MARGINS if args.quick else MARGINS
     delta_v = QUICK_DELTA_V if args.quick else DELTA_V
     models = args.models or (QUICK_MODELS if args.quick else 6)
-    robots = ROBOT_NAMES if args.robot == "both" else (args.robot,)
+    robots = tuple(COMMANDS) if args.robot == "both" else (args.robot,)
     wall = time.perf_counter()
 
     results = {}  # (robot, kind, margin) -> dict

@@ -19,7 +19,8 @@ import pinocchio as pin
 from quad_gait_planner.gait.motion import WholeBodyMotion, whole_body_motion
 from quad_gait_planner.gait.zmp import zmp_trajectory
 from quad_gait_planner.model.kinematics import leg_geometries
-from quad_gait_planner.model.robot_model import ROBOT_NAMES, RobotModel, load_robot
+from quad_gait_planner.evaluation.command_streams import COMMANDS
+from quad_gait_planner.model.robot_model import RobotModel, load_robot
 
 METHODS = ("centroidal", "link_sum", "cart_table")
 DURATION = 2.0  # [s]
@@ -74,7 +75,7 @@ def main(argv: list[str] | None = None) -> None:
     header = f"{'robot':<8} {'method':<11} {'samples':>8} {'total ms':>10} {'us/sample':>10}"
     print(header)
     print("-" * len(header))
-    for name in ROBOT_NAMES:
+    for name in COMMANDS:  # the robots with a typical command
         robot = load_robot(name)
         motion = realistic_motion(robot, args.samples)
         for method in METHODS:
