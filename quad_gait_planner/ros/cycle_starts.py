@@ -135,6 +135,13 @@ class CycleStarts:
                 # the plant's last answer came before its last samples: take the end's
                 measured = self.listener.at(self.last_end)
         at_rest = not self.outstanding or now >= self.execution_end
+        if measured is None and self.chain.ended and self.chain.previous and timeout > 0.0:
+            why = self.listener.problem or f"none received within {timeout:g} s"
+            self.node.get_logger().warning(
+                f"no measured state to start from ({why}): the cycle starts from the "
+                f"standing pattern",
+                throttle_duration_sec=10.0,
+            )
         start = self.chain.start(measured, at_rest)
         if start.source == MEASURED:
             moved = "" if start.shift is None else f", the chain moved by {start.shift} m"
