@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import pytest
 from geometry_msgs.msg import Pose, Quaternion
+from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
 from action_msgs.msg import GoalStatus
@@ -30,6 +32,7 @@ from ros_harness import close_client, domain_id, make_client, start_node, stop_n
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
+OK = DiagnosticStatus.OK
 KEEP_ALL = QoSProfile(
     history=HistoryPolicy.KEEP_ALL, depth=1, reliability=ReliabilityPolicy.RELIABLE
 )
@@ -49,6 +52,7 @@ class Walk:
         node.create_subscription(GaitPlan, "gait_plan", self.plans.append, KEEP_ALL)
         self.status = self.client.collect(PlantStatus, "plant_status")
         self.odom = self.client.collect(Odometry, "odom", depth=10)
+        self.health = self.client.collect(DiagnosticArray, "/diagnostics", depth=10)
         self.commands = node.create_publisher(StepCommand, "step_command", KEEP_ALL)
         self.reset = node.create_client(Trigger, "planner/reset")
         self.wait_plant()
@@ -66,9 +70,18 @@ class Walk:
         )
 
     def send(self) -> GaitPlan:
-        """Send COMMAND, once the plant's state flows (as the planner sees it); its GaitPlan."""
-        count = len(self.odom)
-        self.client.wait_for(lambda: len(self.odom) >= count + 10, 30, "odom", self.plant)
+        """Send COMMAND once the planner has a fresh measured state (its /diagnostics say so);
+        its GaitPlan."""
+        count = len(self.health)
+
+        def fresh() -> bool:
+            return any(
+                status.name == "/planner: measured state" and status.level == OK
+                for array in self.health[count:]
+                for status in array.status
+            )
+
+        self.client.wait_for(fresh, 30, "a fresh measured state at the planner", self.plant)
         before = len(self.plans)
         msg = StepCommand(length=COMMAND[0], height=COMMAND[1], speed=COMMAND[2])
         self.commands.publish(msg)

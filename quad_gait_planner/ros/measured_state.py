@@ -76,7 +76,7 @@ class StateListener:
         self._odom: deque = deque(maxlen=HISTORY)  # (stamp [s], position, quaternion, velocity)
         self._joints: deque = deque(maxlen=HISTORY)  # (stamp [s], joint angles in robot order)
         self._received = {"odom": -np.inf, "joints": -np.inf}
-        self.problem: Optional[str] = None  # why the last message could not be used
+        self.problem: Optional[str] = None  # why the last message could not be used (if it was)
         # A short history: a busy executor then reads recent states, not a backlog.
         qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         node.create_subscription(Odometry, odom_topic, self.on_odom, qos)
@@ -94,6 +94,7 @@ class StateListener:
         with self._lock:
             self._odom.append((seconds_of(msg.header.stamp), position, quaternion, velocity))
             self._received["odom"] = self._now()
+        self.problem = None
 
     def on_joints(self, msg: JointState) -> None:
         try:
@@ -104,6 +105,7 @@ class StateListener:
         with self._lock:
             self._joints.append((seconds_of(msg.header.stamp), joints))
             self._received["joints"] = self._now()
+        self.problem = None
 
     def _state(self, odom, joints) -> Optional[GaitState]:
         try:
@@ -111,6 +113,11 @@ class StateListener:
         except ValueError as error:
             self.problem = str(error)
             return None
+
+    def age(self, now: float) -> float:
+        """[s] since the older of the two topics last arrived (inf: one never did)."""
+        with self._lock:
+            return now - min(self._received.values())
 
     def fresh(self, now: float, timeout: float) -> Optional[tuple[float, GaitState]]:
         """(stamp [s], the latest measured state: the odom and joint_states of one stamp), if

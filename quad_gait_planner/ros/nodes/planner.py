@@ -355,8 +355,23 @@ class PlannerNode(Node):
         )
         return [
             Status("planning", WARN if failed else OK, message, values),
+            self.measured_status(),
             recording_status(self.recorder),
         ]
+
+    def measured_status(self) -> Status:
+        """/diagnostics: whether a measured state (odom and joint_states) is fresh."""
+        timeout, listener = self.settings["state_timeout"], self.starts.listener
+        if timeout <= 0.0:
+            return Status("measured state", OK, "not used (state_timeout 0)", {})
+        age = listener.age(self.now())
+        values = {"age": age, "state_timeout": timeout}
+        if age <= timeout:
+            return Status("measured state", OK, f"fresh ({age:.3f} s old)", values)
+        why = listener.problem or (
+            "none received" if age == math.inf else f"{age:.1f} s old, over state_timeout"
+        )
+        return Status("measured state", WARN, f"not fresh: {why}", values)
 
     def now(self) -> float:
         """The node clock [s] (simulated time when use_sim_time is set)."""
