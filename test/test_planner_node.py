@@ -42,6 +42,13 @@ def session():
     markers = client.collect(MarkerArray, "zmp_markers")
     publisher = client.node.create_publisher(StepCommand, "step_command", RELIABLE)
     wait_for_planner(client, publisher, process)
+    client.wait_for(  # the trajectory and markers of the first command must not go unseen
+        lambda: client.node.count_publishers("joint_trajectory") > 0
+        and client.node.count_publishers("zmp_markers") > 0,
+        30,
+        "the planner's trajectory and marker publishers",
+        process,
+    )
     try:
         yield Session((client, process, publisher, plans, trajectories, markers))
     finally:

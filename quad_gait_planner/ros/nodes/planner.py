@@ -446,22 +446,7 @@ class PlannerNode(Node):
             response.plan = gait_plan_msg(plan, request.command, self.now(), frame)
             return
         start = start or self.next_start()
-        relative = relative_start(start.state)
-        try:
-            plan = self.planner.plan(
-                command,
-                start.state,
-                self.warm_starts.for_command(command, relative),
-                previous=start.previous,
-            )
-        except Exception as error:  # noqa: BLE001 - the request must be answered
-            self.get_logger().error(f"planning failed unexpectedly: {error!r}")
-            plan = GaitPlan(
-                command=command,
-                success=False,
-                sequence=self.settings["sequence"],
-                reason=f"{INTERNAL_ERROR}{error!r}",
-            )
+        plan = self.solve(command, start, relative_start(start.state))
         now = self.now()
         response.plan = gait_plan_msg(plan, request.command, now, frame, 0.0, start.source)
         if plan.success:
@@ -504,30 +489,34 @@ class PlannerNode(Node):
                 if job is not None:
                     job.done.set()
 
-    def plan_command(self, msg: StepCommandMsg, stop: bool = False) -> GaitPlanMsg | None:
-        """Plan one command (``stop``: the stopping motion instead, ``planning.stopping``) and
-        publish everything it produces (exactly one GaitPlan, returned; None once closed)."""
-        command = command_from_msg(msg)
-        start = self.next_start()
-        relative = relative_start(start.state)
+    def solve(self, command, start: Start, relative: tuple, stop: bool = False) -> GaitPlan:
+        """The plan of ``command`` from ``start`` (``stop``: the stopping motion instead,
+        ``planning.stopping``); an unexpected failure is an answer too (INTERNAL_ERROR)."""
         try:
             if stop:
-                plan = plan_stop(self.planner, start.state, command)
-            else:
-                plan = self.planner.plan(
-                    command,
-                    start.state,
-                    self.warm_starts.for_command(command, relative),
-                    previous=start.previous,
-                )
+                return plan_stop(self.planner, start.state, command)
+            return self.planner.plan(
+                command,
+                start.state,
+                self.warm_starts.for_command(command, relative),
+                previous=start.previous,
+            )
         except Exception as error:  # noqa: BLE001 - the node must answer and keep serving
             self.get_logger().error(f"planning failed unexpectedly: {error!r}")
-            plan = GaitPlan(
+            return GaitPlan(
                 command=command,
                 success=False,
                 sequence=self.settings["sequence"],
                 reason=f"{INTERNAL_ERROR}{error!r}",
             )
+
+    def plan_command(self, msg: StepCommandMsg, stop: bool = False) -> GaitPlanMsg | None:
+        """Plan one command (or the stopping motion) and publish everything it produces
+        (exactly one GaitPlan, returned; None once closed)."""
+        command = command_from_msg(msg)
+        start = self.next_start()
+        relative = relative_start(start.state)
+        plan = self.solve(command, start, relative, stop)
         with self.publishing:
             if not self.closed:
                 return self.publish_plan(plan, msg, command, relative, start)
