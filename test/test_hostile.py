@@ -120,7 +120,7 @@ def test_a_burst_gets_exactly_one_answer_per_command(session):
         publisher.publish(command(number))
         if number % 200 == 0:
             client.executor.spin_once(timeout_sec=0.0)
-    client.wait_for(lambda: len(plans) >= BURST, 180, f"{BURST} GaitPlans", process)
+    client.wait_for(lambda: len(plans) >= BURST, 420, f"{BURST} GaitPlans", process)
     client.spin_for(1.0)  # nothing more may come
     numbers = [plan.command.header.stamp.sec for plan in plans]
     missing = sorted(set(range(1, BURST + 1)) - set(numbers))

@@ -48,6 +48,7 @@ from .. import quiet_start  # noqa: F401
 
 import math
 import threading
+import time
 from collections import Counter, deque
 from dataclasses import replace
 
@@ -488,6 +489,7 @@ class PlannerNode(Node):
             finally:
                 if job is not None:
                     job.done.set()
+            time.sleep(0)  # hand the GIL to the executor: the commands' intake keeps pace
 
     def solve(self, command, start: Start, relative: tuple, stop: bool = False) -> GaitPlan:
         """The plan of ``command`` from ``start`` (``stop``: the stopping motion instead,
