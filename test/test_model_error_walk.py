@@ -80,13 +80,16 @@ class Samples:
         self.joints[self.key(msg.header.stamp)] = msg
 
     def feet_at(self, stamp: float) -> np.ndarray:
-        """The feet's measured x, y [m] (4 x 2) in the sample stamped nearest ``stamp`` [s]
-        (odom and joint_states of the same stamp)."""
-        common = sorted(set(self.odom) & set(self.joints))
-        assert common, "no joint_states and odom of one stamp"
-        nearest = min(common, key=lambda key: abs(key * 1e-9 - stamp))
-        assert abs(nearest * 1e-9 - stamp) <= SAMPLE_TOLERANCE, (nearest * 1e-9, stamp)
-        odom, joints = self.odom[nearest], self.joints[nearest]
+        """The feet's measured x, y [m] (4 x 2) from the odom and the joint_states stamped
+        nearest ``stamp`` [s] (each within SAMPLE_TOLERANCE; their stamps may differ by a
+        nanosecond of rounding)."""
+        nearest = []
+        for messages in (self.odom, self.joints):
+            assert messages, "no odom or joint_states"
+            key = min(messages, key=lambda key: abs(key * 1e-9 - stamp))
+            assert abs(key * 1e-9 - stamp) <= SAMPLE_TOLERANCE, (key * 1e-9, stamp)
+            nearest.append(key)
+        odom, joints = self.odom[nearest[0]], self.joints[nearest[1]]
         position, quaternion, velocity = base_state(odom.pose.pose, odom.twist.twist)
         angles = joint_positions(joints, list(ROBOT.joint_names))
         state = measured_gait_state(ROBOT, position, quaternion, velocity, angles)
