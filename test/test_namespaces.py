@@ -1,6 +1,6 @@
 """Two robots on one ROS domain, each a planner and a plant under its own namespace (/r1, /r2),
 walk side by side without crosstalk: each plant executes exactly its own planner's trajectories,
-and neither planner reports the other as a second planner."""
+and neither planner reports the other as a second planner; a viewer started in /r2 follows /r2."""
 
 from __future__ import annotations
 
@@ -35,6 +35,7 @@ def test_two_namespaced_robots_walk_without_crosstalk():
         for ns in COMMANDS
         for node, more in (("planner", ()), ("plant", ("-p", "real_time:=false")))
     }
+    processes[("r2", "viewer")] = start_node("viewer", domain, "-r", "__ns:=/r2", "-p", "port:=0")
     client = make_client(domain, "namespaces_test")
     try:
         plans = {ns: [] for ns in COMMANDS}
@@ -69,6 +70,14 @@ def test_two_namespaced_robots_walk_without_crosstalk():
             "every trajectory done",
         )
         client.spin_for(1.0)  # nothing more may come
+        followers = {
+            ns: {
+                (info.node_namespace, info.node_name)
+                for topic in ("latest_gait_plan", "odom", "joint_states", "contact_state")
+                for info in client.node.get_subscriptions_info_by_topic(f"/{ns}/{topic}")
+            }
+            for ns in COMMANDS
+        }
     finally:
         close_client(client)
         outputs = {key: stop_node(process) for key, process in processes.items()}
@@ -80,6 +89,8 @@ def test_two_namespaced_robots_walk_without_crosstalk():
         assert all(s.tips == s.slips == s.falls == 0 for s in done)
         assert "another publisher on" not in outputs[(ns, "planner")], outputs[(ns, "planner")]
     assert not [key for key, output in outputs.items() if "Traceback" in output]
+    assert ("/r2", "viewer") in followers["r2"] and ("/r2", "viewer") not in followers["r1"]
+    assert "live view of robot default at http" in outputs[("r2", "viewer")]
     frames_seen = {(t.header.frame_id, t.child_frame_id) for m in tf for t in m.transforms}
     assert frames_seen and all(
         parent.split("/")[0] == child.split("/")[0] in COMMANDS for parent, child in frames_seen

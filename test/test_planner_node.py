@@ -5,8 +5,9 @@ from __future__ import annotations
 import math
 
 import pytest
+from nav_msgs.msg import Path
 from quad_gait_msgs.msg import GaitPlan, StepCommand
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
@@ -107,6 +108,30 @@ def test_an_infeasible_command_gets_a_reason_and_no_trajectory(session):
     assert "zmp" in plan.reason and "largest feasible speed" in plan.reason
     client.spin_for(1.0)
     assert len(trajectories) == before
+
+
+def test_a_late_viewer_gets_the_newest_feasible_plan_markers_and_path(session):
+    client, process, _, plans, _, _ = session
+    feasible = send(session, 0.16, 0.04, 0.05)
+    assert feasible.success, feasible.reason
+    assert not send(session, 0.2, 0.05, 0.2).success  # an answer, but nothing to draw
+    latched = QoSProfile(
+        depth=1,
+        reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    )
+    late = {topic: [] for topic in ("latest_gait_plan", "zmp_markers", "planned_path")}
+    for topic, kind in zip(late, (GaitPlan, MarkerArray, Path)):
+        client.node.create_subscription(kind, topic, late[topic].append, latched)
+    client.wait_for(lambda: all(late.values()), 10, "the latched messages", process)
+    client.spin_for(0.5)
+    assert {topic: len(messages) for topic, messages in late.items()} == dict.fromkeys(late, 1)
+    newest = late["latest_gait_plan"][0]
+    assert newest.header.stamp == feasible.header.stamp
+    assert newest.command.length == pytest.approx(0.16) and newest.success
+    assert late["planned_path"][0].poses[-1].pose.position.x == pytest.approx(
+        newest.base_positions[-3], abs=1e-9
+    )
 
 
 @pytest.mark.parametrize(

@@ -5,6 +5,8 @@ Topics (relative, so remappable):
     joint_trajectory  trajectory_msgs/JointTrajectory   out, one per feasible command
                       (trajectory_points)
     gait_plan         quad_gait_msgs/GaitPlan      out, exactly one per command
+    latest_gait_plan  quad_gait_msgs/GaitPlan      out (latched): the newest feasible plan, for
+                      a viewer that joins late
     zmp_markers       visualization_msgs/MarkerArray   out (latched): ZMP route, support
                       polygons, COM path
     planned_path      nav_msgs/Path                out (latched): the planned base path
@@ -33,7 +35,9 @@ Solving happens on a worker thread so that the subscription keeps accepting (and
 commands; the subscription is reliable KEEP_ALL, so that no command is dropped before the node's
 own queue sees it (a fast reliable publisher is held back by DDS flow control instead; the
 callback only queues or rejects, so the DDS history drains as fast as commands come).
-gait_plan is reliable KEEP_ALL as well, so that a burst's answers are not overwritten.
+gait_plan is reliable KEEP_ALL as well, so that a burst's answers are not overwritten; a
+transient-local depth-1 history would drop them (and the plant's contact schedules), hence the
+separate latched latest_gait_plan.
 
 Robustness: a second publisher on gait_plan (another planner on the domain) is reported with one
 WARN line per appearance (checked at start and every second).  On SIGINT/SIGTERM (``run_node``)
@@ -260,6 +264,7 @@ class PlannerNode(Node):
         # KEEP_ALL too: a burst's rejections come as fast as its commands, and a KEEP_LAST
         # history would overwrite answers not yet acknowledged; KEEP_ALL holds only those.
         self.plan_pub = self.create_publisher(GaitPlanMsg, "gait_plan", every_command)
+        self.latest_plan_pub = self.create_publisher(GaitPlanMsg, "latest_gait_plan", latched)
         self.marker_pub = self.create_publisher(MarkerArray, "zmp_markers", latched)
         self.path_pub = self.create_publisher(Path, "planned_path", latched)
         self.answers = Counter()  # gait_plan answers sent: planned, rejected, queue_full, failed
@@ -554,6 +559,8 @@ class PlannerNode(Node):
             self.get_logger().warning(f"command rejected: {plan.reason}")
         answer = gait_plan_msg(plan, msg, now, frame, start, source.source)
         self.plan_pub.publish(answer)
+        if plan.success:
+            self.latest_plan_pub.publish(answer)
         failed = plan.reason.startswith(INTERNAL_ERROR)
         self.answers["planned" if plan.success else "failed" if failed else "rejected"] += 1
         self.last_answer = plan

@@ -5,7 +5,8 @@ Topics (relative, so remappable), all in:
     joint_states   sensor_msgs/JointState       the plant's joint angles (matched by joint name)
     odom           nav_msgs/Odometry            the plant's base pose in the world frame
     contact_state  quad_gait_msgs/ContactState  which feet are in contact, the measured ZMP (CoP)
-    gait_plan      quad_gait_msgs/GaitPlan      each plan's ZMP route (successful plans only)
+    latest_gait_plan  quad_gait_msgs/GaitPlan   each feasible plan's ZMP route (latched: a
+                                                viewer that starts late draws the newest)
 
 Open ``http://<host>:<port>/`` (logged at start; when the port is taken, viser takes the next
 free one, and port 0 asks the system for any free port).  The scene (``viz/live_view.py``) is
@@ -27,7 +28,7 @@ from nav_msgs.msg import Odometry
 from quad_gait_msgs.msg import ContactState as ContactStateMsg
 from quad_gait_msgs.msg import GaitPlan as GaitPlanMsg
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from ...viz.live_view import LiveView
@@ -143,13 +144,17 @@ class ViewerNode(Node):
         self.stamp = math.nan
         self.fresh = False  # a pose arrived since the last redraw
         self.warned: set[str] = set()
-        reliable = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
         # The plant publishes these at up to 1 kHz: keep every sample for the routes.
         samples = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
         self.create_subscription(JointState, "joint_states", self.on_joint_state, samples)
         self.create_subscription(Odometry, "odom", self.on_odometry, samples)
         self.create_subscription(ContactStateMsg, "contact_state", self.on_contact_state, samples)
-        self.create_subscription(GaitPlanMsg, "gait_plan", self.on_gait_plan, reliable)
+        latched = QoSProfile(
+            depth=1,
+            reliability=ReliabilityPolicy.RELIABLE,
+            durability=DurabilityPolicy.TRANSIENT_LOCAL,
+        )
+        self.create_subscription(GaitPlanMsg, "latest_gait_plan", self.on_gait_plan, latched)
         self.create_timer(1.0 / p["update_rate"], self.on_timer)
         self.ticks, self.route_every = 0, max(1, round(p["update_rate"] / p["route_rate"]))
         # test_viewer_browser.py and ros/demo.py (--view) read the address from this line:
