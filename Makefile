@@ -7,7 +7,7 @@
 #                 Debian's chromium for the browser test when it can: scripts/install_chromium.sh)
 #   make test-fast - the pure core only: pytest -m "not ros and not browser and not slow" (no node
 #                 processes, no rclpy context, no browser, nothing over ~20 s; markers in pytest.ini)
-#   make demo   - the demo executable, inside scripts/with_env.sh
+#   make demo   - the demo executable, inside scripts/with_env.sh (ROBOT=go2: another robot)
 #   make clean  - remove build/, install/, log/ (make distclean also removes .venv)
 SHELL := /bin/bash
 .SHELLFLAGS := -eo pipefail -c
@@ -80,7 +80,7 @@ test-fast: build
 	$(WITH_ENV) pytest $(PYTEST_ARGS) -m "not ros and not browser and not slow" test
 
 demo: build
-	$(WITH_ENV) demo $(DEMO_ARGS)
+	$(WITH_ENV) demo $(if $(ROBOT),--robot $(ROBOT)) $(DEMO_ARGS)
 
 clean:
 	rm -rf build install log

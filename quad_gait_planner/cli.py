@@ -1,8 +1,11 @@
 """``quad-gait``: the planner without ROS.
 
-    quad-gait plan --length L --height H --speed V [--robot solo12] [--sequence B]
+    quad-gait plan [--robot go2] [--length L] [--height H] [--speed V] [--sequence B]
                    [--cycles N] [--margin M] --json out.json --plot out.png
-    quad-gait analyze [--robot default|solo12|both] [--out DIR]
+    quad-gait analyze [--robot NAME|both] [--out DIR]
+
+--length, --height and --speed default to the robot's default command (its robot file's
+``command``).
 
 Every error is one line on stderr and a non-zero exit (2: a bad argument, checked before any
 solve: --cycles in [1, 1000], --margin in [0, 0.2] m, the robot loadable, the output paths
@@ -21,7 +24,7 @@ from pathlib import Path
 
 from .gait.crawl import SEQUENCES, GaitState, StepCommand
 from .model.robot_file import RobotSpecError
-from .model.robot_model import load_robot
+from .model.robot_model import ROBOT_NAMES, load_robot
 from .planning.nlp import NlpOptions
 from .planning.plan_io import plot_plan, write_json
 from .planning.planner import Planner, PlannerConfig
@@ -121,7 +124,14 @@ def _plan(args: argparse.Namespace) -> int:
 
 def _run(planner: Planner, args: argparse.Namespace) -> int:
     state, warm_start, plans = GaitState.standing(planner.robot), None, []
+    defaults = planner.robot.default_command
+    given = (args.length, args.height, args.speed)
+    args.length, args.height, args.speed = (
+        default if value is None else value for value, default in zip(given, defaults)
+    )
     command = StepCommand(args.length, args.height, args.speed)
+    if None in given:
+        print(f"command: length {args.length} m, height {args.height} m, speed {args.speed} m/s")
     for cycle in range(args.cycles):
         plan = planner.plan(command, state, warm_start, previous=plans[-1] if plans else None)
         plans.append(plan)
@@ -155,13 +165,14 @@ def main(argv: list[str] | None = None) -> int:
     )
     commands = parser.add_subparsers(dest="command", required=True)
     plan = commands.add_parser("plan", help="plan gait cycles for one step command")
-    plan.add_argument("--length", type=float, required=True, help="stride per cycle [m]")
-    plan.add_argument("--height", type=float, required=True, help="swing apex height [m]")
-    plan.add_argument("--speed", type=float, required=True, help="mean forward speed [m/s]")
+    default = "(default: the robot's default command)"
+    plan.add_argument("--length", type=float, help=f"stride per cycle [m] {default}")
+    plan.add_argument("--height", type=float, help=f"swing apex height [m] {default}")
+    plan.add_argument("--speed", type=float, help=f"mean forward speed [m/s] {default}")
     plan.add_argument(
         "--robot",
         default="default",
-        help="a shipped robot's name (default, solo12) or a robot file path",
+        help=f"a shipped robot's name ({', '.join(ROBOT_NAMES)}) or a robot file path",
     )
     plan.add_argument("--sequence", default="B", choices=sorted(SEQUENCES))
     plan.add_argument("--cycles", type=int, default=1, help="consecutive cycles of this command")

@@ -14,8 +14,10 @@ import numpy as np
 import pytest
 
 from planning_fixtures import DEFAULT_COMMAND, SOLO12_COMMAND, reference_plan
-from quad_gait_planner.gait.crawl import GaitState
+from quad_gait_planner.evaluation.robot_walks import walk
+from quad_gait_planner.gait.crawl import GaitState, StepCommand
 from quad_gait_planner.model.robot_file import ROBOTS_DIR
+from quad_gait_planner.model.robot_model import load_robot
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 
 
@@ -78,3 +80,45 @@ def test_solo12_copy_with_a_crouched_standing_pose(tmp_path: Path) -> None:
     # The plan walks at the new standing height (the crawl keeps the base height).
     np.testing.assert_allclose(plan.motion.q[:, 2], robot.q_standing[2], atol=1e-9)
     assert plan.per != pytest.approx(original.per, abs=1e-6)
+
+
+def test_a_new_robot_made_as_the_readme_says_plans_and_walks(tmp_path: Path) -> None:
+    """README "Add a robot": solo12.yaml copied, renamed, pointed at another URDF (A1's), its
+    legs left to the loader, the URDF's own limits kept, its foot radius and a default command
+    set; it plans and walks 3 cycles in the plant with no tip, slip or fall."""
+    text = (ROBOTS_DIR / "solo12.yaml").read_text()
+    kept = []
+    for line in text.splitlines():
+        if line.startswith(("lower_limit:", "upper_limit:", "effort_limit:", "velocity_limit:")):
+            continue  # 5. only what the URDF lacks: A1's URDF has real limits
+        if line.startswith(("legs:", "  lf:", "  rf:", "  lh:", "  rh:")):
+            continue  # 3. the loader finds A1's FL/FR/RL/RR joints and feet by their names
+        kept.append(line)
+    text = "\n".join(kept) + "\n"
+    for old, new in (
+        ("name: solo12\n", "name: my_a1\n"),
+        ("example_robot_data: solo12", "example_robot_data: a1"),
+        ("foot_radius: 0.0\n", "foot_radius: 0.02\n"),
+        (
+            "command: {length: 0.1, height: 0.03, speed: 0.03}",
+            "command: {length: 0.14, " "height: 0.03, speed: 0.035}",
+        ),
+    ):
+        assert text.count(old) == 1, old
+        text = text.replace(old, new)
+    path = tmp_path / "my_a1.yaml"
+    path.write_text(text)
+    planner = Planner(PlannerConfig(robot=str(path)))
+    robot = planner.robot
+    assert robot.name == "my_a1" and robot.joint_names[:3] == (
+        "FL_hip_joint",
+        "FL_thigh_joint",
+        "FL_calf_joint",
+    )
+    shipped = load_robot("a1")
+    np.testing.assert_array_equal(robot.upper_limit, shipped.upper_limit)
+    np.testing.assert_allclose(robot.q_standing, shipped.q_standing, atol=1e-12)
+    result = walk(planner, StepCommand(*robot.default_command), cycles=3)
+    assert not result.refused, result.plans[-1].reason
+    assert (result.tips, result.slips, result.falls, result.status) == (0, 0, 0, "ok")
+    assert abs(result.distance_error) <= 0.1

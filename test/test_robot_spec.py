@@ -196,6 +196,14 @@ def _big_foot(raw):
     raw["foot_radius"] = 5.0
 
 
+def _negative_command_speed(raw):
+    raw["command"]["speed"] = -0.05
+
+
+def _command_without_height(raw):
+    del raw["command"]["height"]
+
+
 BAD_INPUTS = [
     pytest.param(
         _negative_mass,
@@ -244,6 +252,10 @@ BAD_INPUTS = [
     pytest.param(_tiny_inertia, r"^body\.inertia", "principal moments", id="tiny-inertia"),
     pytest.param(_huge_int, r"^body\.mass", "finite", id="int-beyond-floats"),
     pytest.param(_big_foot, r"^foot_radius", "within [0, 1] m", id="foot-radius-big"),
+    pytest.param(
+        _negative_command_speed, r"^command\.speed", "must be positive", id="command-speed"
+    ),
+    pytest.param(_command_without_height, r"^command\.height", "missing", id="command-height"),
 ]
 
 
@@ -345,6 +357,26 @@ def test_config_dir_in_the_source_tree_and_installed(tmp_path: Path) -> None:
         assert (installed / "robots" / f"{name}.yaml").read_text() == (
             source / "robots" / f"{name}.yaml"
         ).read_text()
+
+
+def test_default_command_is_the_files_or_scaled_from_the_standing_height(
+    tmp_path: Path, default_robot
+) -> None:
+    assert default_robot.default_command == (0.2, 0.05, 0.05)
+    raw = _raw()
+    del raw["command"]
+    raw["legs"]["lf"]["dh"][1][2] *= 1.5  # a taller robot: every thigh 1.5 x as long
+    for leg in ("rf", "lh", "rh"):
+        raw["legs"][leg]["dh"][1][2] = raw["legs"]["lf"]["dh"][1][2]
+    path = tmp_path / "tall.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    robot = load_robot(str(path))
+    scale = robot.q_standing[2] / 0.29
+    assert scale > 1.2
+    length, height, speed = robot.default_command
+    assert length == pytest.approx(0.2 * scale, abs=1e-3)
+    assert height == pytest.approx(0.05 * scale, abs=1e-3)
+    assert length / (4 * speed) == pytest.approx(scale**0.5, rel=1e-3)  # the step [s]
 
 
 def test_foot_radius_lifts_the_standing_pose(tmp_path: Path, default_robot) -> None:
@@ -504,6 +536,16 @@ URDF_BAD_FILES = [
         [("foot_radius: 0.0", "foot_radius: true")],
         r"foot_radius: expected a number, got True \(bool\)",
         id="bool-radius",
+    ),
+    pytest.param(
+        [("command: {length: 0.1,", "command: {length: 20,")],
+        r"command\.length: must be within \[0, 10\] m, got 20$",
+        id="command-too-long",
+    ),
+    pytest.param(
+        [("command: {length: 0.1,", "command: {stride: 0.1,")],
+        r"command\.stride: unknown key; \(known: length, height, speed\)$",
+        id="command-unknown-key",
     ),
     pytest.param(
         [("effort_limit: [2.7, 2.7, 2.7]", "effort_limit: [2.7, yes, 2.7]")],

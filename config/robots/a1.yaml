@@ -19,3 +19,5 @@ standing:
 # 21 rad/s).  The calf range keeps every knee on its standing side.
 # The URDF's foot collision is a sphere of radius 0.02 m centred on the foot frame.
 foot_radius: 0.02
+# The default step command (steps of 1 s); bench/bench_robots.py measures it.
+command: {length: 0.14, height: 0.03, speed: 0.035}

@@ -36,3 +36,5 @@ upper_limit:
 # The FOOT frames are the contact points (the SRDF's standing pose puts them on the ground); the
 # URDF's 31 mm collision sphere is centred 23 mm above the frame along the shank, not on it.
 foot_radius: 0.0
+# The default step command (steps of 1.5 s); bench/bench_robots.py measures it.
+command: {length: 0.3, height: 0.06, speed: 0.05}

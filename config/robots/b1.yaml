@@ -19,3 +19,5 @@ standing:
 # 19.69 / 23.32 / 15.55 rad/s).  The calf range keeps every knee on its standing side.
 # The URDF's foot collision is a sphere of radius 0.04 m centred on the foot frame.
 foot_radius: 0.04
+# The default step command (steps of 1.4 s); bench/bench_robots.py measures it.
+command: {length: 0.28, height: 0.06, speed: 0.05}

@@ -19,6 +19,8 @@ kind: dh
 name: default
 description: SILO4-like 18-DOF point-foot quadruped (the paper's robot)
 foot_radius: 0.0   # point feet, as in the paper: the foot is the end of the shank (DH frame 3)
+# The default step command (the paper's robot: steps of 1 s); bench/bench_robots.py measures it.
+command: {length: 0.2, height: 0.05, speed: 0.05}
 body:
   mass: 24.0
   com: [0.0, 0.0, 0.0]

@@ -21,3 +21,5 @@ standing:
 # knee on its standing side (front knees negative, hind knees positive).
 # The URDF's foot collision is a sphere of radius 0.02175 m centred on the foot frame.
 foot_radius: 0.02175
+# The default step command (steps of 1.5 s); bench/bench_robots.py measures it.
+command: {length: 0.3, height: 0.07, speed: 0.05}

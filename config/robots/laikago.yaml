@@ -22,3 +22,5 @@ standing:
 # knee on its standing side.
 # The URDF's foot collision is a sphere of radius 0.0265 m centred on the foot frame.
 foot_radius: 0.0265
+# The default step command (steps of 1.2 s); bench/bench_robots.py measures it.
+command: {length: 0.18, height: 0.05, speed: 0.0375}

@@ -26,3 +26,5 @@ effort_limit: [2.7, 2.7, 2.7]
 velocity_limit: [30.0, 30.0, 30.0]
 # The planner treats the FOOT frames as point contacts (the URDF's foot collision is a mesh).
 foot_radius: 0.0
+# The default step command (steps of 0.83 s); bench/bench_robots.py measures it.
+command: {length: 0.1, height: 0.03, speed: 0.03}

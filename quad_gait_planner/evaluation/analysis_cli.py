@@ -1,7 +1,7 @@
 """``quad-gait analyze``: the paper's fig. 8-16 analyses for our robots, as tables, CSV, JSON
 and PNG.
 
-    quad-gait analyze [--robot default|solo12|both] [--out DIR] [--rate HZ] [--no-plan]
+    quad-gait analyze [--robot NAME|both] [--out DIR] [--rate HZ] [--no-plan]
 
 For each robot: the peak lateral ZMP against yh per per with the eq. 20 fit (fig. 8), the
 largest yh against per (eq. 21, fig. 9), the smallest yh from the swinging leg with the
@@ -28,11 +28,13 @@ import numpy as np
 from .analysis_records import analysis_record, window_record
 from .lateral_peak import PAPER_A, PAPER_B, PeakFit
 from .periodic_cycles import ZmpRoute
+from ..model.robot_model import ROBOT_NAMES
 from .robot_analysis import DEFAULT_COMMANDS, RobotAnalysis, analyze_robot
 from .yh_windows import PAPER_WINDOWS
 
 ANALYSED = tuple(DEFAULT_COMMANDS)
-"""The robots the paper's analyses are drawn for (those with an analysed command)."""
+"""The robots ``--robot both`` analyses: the paper's robot and Solo-12 (any shipped robot can be
+named)."""
 
 
 def _cm(value: float) -> str:
@@ -405,7 +407,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument(
         "--robot",
-        choices=(*ANALYSED, "both"),
+        choices=(*ROBOT_NAMES, "both"),
         default="both",
         help="robot to analyse (default both: the paper's robot and Solo-12)",
     )

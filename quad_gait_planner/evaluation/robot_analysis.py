@@ -43,7 +43,8 @@ DEFAULT_COMMANDS = {
     # infeasible for the NLP (it reports 0.042 m/s as the fastest at this length and height).
     "solo12": StepCommand(length=0.1, height=0.04, speed=0.04),
 }
-"""The step command analysed for each robot (length [m], height [m], speed [m/s])."""
+"""The step command analysed for the paper's robot and Solo-12 (length [m], height [m], speed
+[m/s]); any other robot is analysed at its default command (``RobotModel.default_command``)."""
 
 Progress = Optional[Callable[[str], None]]
 
@@ -132,14 +133,16 @@ def analyze_robot(
 ) -> RobotAnalysis:
     """Run (a)-(f) for one robot.
 
-    command: default ``DEFAULT_COMMANDS[robot]``; rate [Hz] of the evaluated cycles; yhs [m]: the
-    fig. 8 grid (default ``default_yhs``); margins [m]: default (0, the planner's ZMP margin);
-    plan: also solve the NLP and check its (per, yh); planner: reuse a built Planner.
+    command: default ``DEFAULT_COMMANDS[robot]``, else the robot's default command; rate [Hz]
+    of the evaluated cycles; yhs [m]: the fig. 8 grid (default ``default_yhs``); margins [m]:
+    default (0, the planner's ZMP margin); plan: also solve the NLP and check its (per, yh);
+    planner: reuse a built Planner.
     """
     started = time.perf_counter()
     say = progress or (lambda message: None)
     planner = planner or Planner(PlannerConfig(robot=robot))
-    command = command or DEFAULT_COMMANDS[robot]
+    command = command or DEFAULT_COMMANDS.get(robot)
+    command = command or StepCommand(*planner.robot.default_command)
     margins = tuple(margins) if margins is not None else (0.0, planner.config.nlp.zmp_margin)
     cycles = CycleCache(planner, command, rate)
     yhs = tuple(yhs) if yhs is not None else default_yhs(cycles.limit)

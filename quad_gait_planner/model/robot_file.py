@@ -23,6 +23,9 @@ Fields of every robot file::
     foot_radius:  radius [m] of the contact sphere centred on each foot frame; 0 for point feet
                   (optional, default 0).  The standing pose is put on the ground with the lowest
                   foot frame at this height.
+    command:      {length [m], height [m], speed [m/s]}: the robot's default step command, one
+                  the planner accepts (optional; default_command scales one from the standing
+                  height otherwise).  The CLI, the demo, the analyses and the benches use it.
     templates:    anything, ignored: a place for YAML anchors (&name) that other fields reuse
 
 Leg values (joint angles and limits) are three numbers per leg in the order hip abduction
@@ -80,6 +83,7 @@ from .spec_fields import (
     bounded,
     mapping,
     number,
+    positive,
     require,
     shown,
     text,
@@ -99,7 +103,8 @@ URDF_JOINT_FIELDS: tuple[str, ...] = ("hip_abduction", "hip_flexion", "knee")
 
 LIMIT_FIELDS: tuple[str, ...] = ("lower_limit", "upper_limit", "effort_limit", "velocity_limit")
 
-_COMMON_FIELDS = ("kind", "name", "description", "foot_radius", "templates")
+_COMMON_FIELDS = ("kind", "name", "description", "foot_radius", "command", "templates")
+COMMAND_FIELDS = ("length", "height", "speed")
 _DH_FIELDS = _COMMON_FIELDS + ("body", "legs")
 _URDF_FIELDS = _COMMON_FIELDS + ("model", "leg_prefixes", "legs", "standing") + LIMIT_FIELDS
 _KINDS = ("dh", "urdf")
@@ -194,7 +199,8 @@ class LegSpec:
 class DHRobotSpec:
     """A whole DH robot: the body (floating base) and four legs in the order LEG_NAMES.
 
-    foot_radius [m]: contact sphere radius at each foot (0: point feet).
+    foot_radius [m]: contact sphere radius at each foot (0: point feet).  command: the default
+    step command (length [m], height [m], speed [m/s]) or None.
     """
 
     name: str
@@ -202,6 +208,7 @@ class DHRobotSpec:
     body: LinkInertia
     legs: tuple[LegSpec, ...]
     foot_radius: float = 0.0
+    command: Optional[tuple[float, float, float]] = None
 
 
 @dataclass(frozen=True)
@@ -231,7 +238,8 @@ class UrdfRobotSpec:
     file: the robot file's name, for error messages.  legs: in LEG_NAMES order.  Exactly one of
     standing_reference and standing_joints (12 angles [rad], LEG_NAMES x JOINT_KINDS) is set.
     The limits (12 values each; [rad], [N m], [rad/s]) are None where the URDF's are kept.
-    foot_radius [m]: contact sphere radius at each foot frame (0: point feet).
+    foot_radius [m]: contact sphere radius at each foot frame (0: point feet).  command: the
+    default step command (length [m], height [m], speed [m/s]) or None.
     """
 
     name: str
@@ -247,6 +255,7 @@ class UrdfRobotSpec:
     effort_limit: Optional[np.ndarray]
     velocity_limit: Optional[np.ndarray]
     foot_radius: float = 0.0
+    command: Optional[tuple[float, float, float]] = None
 
 
 RobotSpec = Union[DHRobotSpec, UrdfRobotSpec]
@@ -257,6 +266,18 @@ def _foot_radius(raw: Mapping[str, Any]) -> float:
     if radius < 0.0:
         raise RobotSpecError(f"foot_radius: must be 0 (point feet) or positive, got {radius}")
     return within(radius, 0.0, MAX_FOOT_RADIUS, "foot_radius", "m")
+
+
+def _command(raw: Mapping[str, Any]) -> Optional[tuple[float, float, float]]:
+    if "command" not in raw:
+        return None
+    given = mapping(raw["command"], "command", COMMAND_FIELDS)
+    values = []
+    for key, unit in zip(COMMAND_FIELDS, ("m", "m", "m/s")):
+        where = f"command.{key}"
+        value = positive(number(require(given, key, "command"), where), where)
+        values.append(within(value, 0.0, MAX_LENGTH, where, unit))
+    return tuple(values)
 
 
 def _leg_values(value: Any, where: str) -> np.ndarray:
@@ -446,6 +467,7 @@ def parse_dh_robot(raw: Any) -> DHRobotSpec:
         body=_link(require(raw, "body", ""), "body"),
         legs=tuple(_dh_leg(leg, legs[leg]) for leg in LEG_NAMES),
         foot_radius=_foot_radius(raw),
+        command=_command(raw),
     )
 
 
@@ -531,6 +553,7 @@ def parse_urdf_robot(raw: Any, folder: Path = Path("."), file: str = "") -> Urdf
         standing_reference=reference,
         standing_joints=joints,
         foot_radius=_foot_radius(raw),
+        command=_command(raw),
         **limits,
     )
 

@@ -69,6 +69,22 @@ class RobotModel:
         return self.spec if isinstance(self.spec, DHRobotSpec) else None
 
     @property
+    def default_command(self) -> tuple[float, float, float]:
+        """The robot's default step command (length [m], height [m], speed [m/s]): its robot
+        file's ``command``, else one scaled from the standing base height h (the default
+        robot's 0.2 m / 0.05 m at h = 0.29 m, with a step of sqrt(h / 0.29 m) s: the same
+        Froude number).  A scaled one is a first guess, not a feasibility promise."""
+        if self.spec is not None and self.spec.command is not None:
+            return self.spec.command
+        height = float(self.q_standing[2])
+        length = round(0.2 * height / 0.29, 3)
+        return (
+            length,
+            round(0.05 * height / 0.29, 3),
+            round(length / (4 * (height / 0.29) ** 0.5), 4),
+        )
+
+    @property
     def total_mass(self) -> float:
         """Total mass [kg]."""
         return float(sum(inertia.mass for inertia in self.model.inertias))

@@ -96,16 +96,9 @@ def write_json(plans: list[GaitPlan], robot: RobotModel, path: Path) -> None:
     Path(path).write_text(json.dumps(walk_to_dict(plans, robot), indent=1))
 
 
-def plot_plan(plans: list[GaitPlan], path: Path, title: str = "") -> None:
-    """ZMP route over the support polygons (top view) and the margin over time, as a PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    figure, (top, bottom) = plt.subplots(
-        2, 1, figsize=(9, 9), gridspec_kw={"height_ratios": [2, 1]}
-    )
+def draw_route(axes, plans: list[GaitPlan]) -> None:
+    """Top view on matplotlib ``axes``: each phase's support polygon, the planned ZMP and the
+    body's path of every successful plan, labelled, in metres, equal aspect."""
     for plan in plans:
         if not plan.success:
             continue
@@ -118,18 +111,33 @@ def plot_plan(plans: list[GaitPlan], path: Path, title: str = "") -> None:
             seen.add(key)
             vertices = np.array(_polygon_at(plan, k))
             closed = np.vstack([vertices, vertices[:1]])
-            top.plot(closed[:, 0], closed[:, 1], color="tab:blue", alpha=0.35, lw=1)
-        top.plot(plan.zmp[:, 0], plan.zmp[:, 1], color="tab:red", lw=1.5)
-        top.plot(
+            axes.plot(closed[:, 0], closed[:, 1], color="tab:blue", alpha=0.35, lw=1)
+        axes.plot(plan.zmp[:, 0], plan.zmp[:, 1], color="tab:red", lw=1.5)
+        axes.plot(
             samples.body_position[:, 0], samples.body_position[:, 1], color="k", lw=1, ls="--"
         )
-        bottom.plot(samples.time, plan.margin * 1000.0, color="tab:red")
-    top.plot([], [], color="tab:blue", label="support polygons")
-    top.plot([], [], color="tab:red", label="planned ZMP (exact multibody)")
-    top.plot([], [], color="k", ls="--", label="body COM path")
-    top.set_xlabel("x [m]")
-    top.set_ylabel("y [m]")
-    top.set_aspect("equal")
+    axes.plot([], [], color="tab:blue", label="support polygons")
+    axes.plot([], [], color="tab:red", label="planned ZMP (exact multibody)")
+    axes.plot([], [], color="k", ls="--", label="body COM path")
+    axes.set_xlabel("x [m]")
+    axes.set_ylabel("y [m]")
+    axes.set_aspect("equal")
+
+
+def plot_plan(plans: list[GaitPlan], path: Path, title: str = "") -> None:
+    """ZMP route over the support polygons (top view) and the margin over time, as a PNG."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, (top, bottom) = plt.subplots(
+        2, 1, figsize=(9, 9), gridspec_kw={"height_ratios": [2, 1]}
+    )
+    draw_route(top, plans)
+    for plan in plans:
+        if plan.success:
+            bottom.plot(plan.samples.time, plan.margin * 1000.0, color="tab:red")
     top.legend(loc="upper left", fontsize=8)
     top.set_title(title)
     bottom.axhline(0.0, color="k", lw=0.8)

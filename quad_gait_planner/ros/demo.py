@@ -24,7 +24,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from .node_processes import node_output, start_node, stop_node
 from .recording import DEMO_TOPICS, McapRecorder
-from ..model.robot_model import load_robot
+from ..model.robot_model import ROBOT_NAMES, load_robot
 from ..model.summary import print_summary
 from .planner_messages import stance_from_mask
 from .stamps import seconds_of
@@ -34,7 +34,17 @@ DEFAULT_COMMANDS = {
     "default": [(0.2, 0.05, 0.05), (0.2, 0.05, 0.05), (0.16, 0.04, 0.05), (0.2, 0.06, 0.05)],
     "solo12": [(0.1, 0.03, 0.03), (0.1, 0.03, 0.03), (0.08, 0.03, 0.028), (0.1, 0.04, 0.03)],
 }
-"""(length [m], height [m], speed [m/s]) of the demo's commands, per robot."""
+"""(length [m], height [m], speed [m/s]) of the demo's commands for the paper's robot and
+Solo-12; any other robot walks four cycles of its default command (``demo_commands``)."""
+
+
+def demo_commands(name: str) -> list:
+    """The demo's commands for a robot: DEFAULT_COMMANDS', else its default command four
+    times."""
+    if name in DEFAULT_COMMANDS:
+        return DEFAULT_COMMANDS[name]
+    return [load_robot(name).default_command] * 4
+
 
 READY_TIMEOUT = 600.0  # [s] the first start on a machine compiles the symbolic model to C
 ANSWER_TIMEOUT = 300.0  # [s] for one command: plan, then execution in the plant
@@ -297,7 +307,12 @@ def run(
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__)
-    parser.add_argument("--robot", default="default", choices=sorted(DEFAULT_COMMANDS) + ["both"])
+    parser.add_argument(
+        "--robot",
+        default="default",
+        choices=[*ROBOT_NAMES, "both"],
+        help="a shipped robot (both: default and solo12)",
+    )
     parser.add_argument(
         "--commands", type=_parse_commands, help="'length,height,speed;...' [m, m, m/s]"
     )
@@ -323,9 +338,7 @@ def main(argv: list[str] | None = None) -> int:
         mcap = args.mcap
         if mcap is not None and len(robots) > 1:
             mcap = mcap.with_name(f"{mcap.stem}_{name}{mcap.suffix}")
-        status |= run(
-            name, args.commands or DEFAULT_COMMANDS[name], args.out / name, mcap, args.view
-        )
+        status |= run(name, args.commands or demo_commands(name), args.out / name, mcap, args.view)
     print(f"\nplots are in {args.out.resolve()}")
     return status
 

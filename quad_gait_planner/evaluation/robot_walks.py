@@ -1,0 +1,108 @@
+"""A robot walking chained cycles of one command in the plant, without ROS.
+
+The cycles are planned as the planner node chains them (each from the previous plan's end state,
+warm-started from its answer) and executed one after another in one plant model, each from the
+state in which the previous cycle left the robot, with the plan's inverse-dynamics feed-forward
+(the plant node's default).  What comes out is what the README's robot table reports: the plans,
+the tip, slip and fall events, and the distance walked against the planned one.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from ..gait.crawl import GaitState, StepCommand
+from ..planning.planner import GaitPlan, Planner
+from ..sim.config import PlantConfig
+from ..sim.events import STATUS_FELL, STATUS_OK, EventKind
+from ..sim.simulator import PlantSimulator
+from .robustness import PreparedPlan
+
+
+@dataclass(frozen=True)
+class Walk:
+    """plans: the cycles planned (the last one refused when ``refused``); tips, slips, falls:
+    the plant's events over every executed cycle; planned [m]: the planned distance (the
+    strides of the executed cycles); walked [m]: the base's x travel in the plant; status:
+    the plant's last status ("ok", "fell", "diverged"; "" when nothing ran)."""
+
+    plans: tuple[GaitPlan, ...]
+    tips: int
+    slips: int
+    falls: int
+    planned: float
+    walked: float
+    status: str
+
+    @property
+    def refused(self) -> bool:
+        return not self.plans or not self.plans[-1].success
+
+    @property
+    def clean(self) -> bool:
+        """Every cycle planned and walked with no tip, slip or fall."""
+        return (
+            not self.refused
+            and self.status == STATUS_OK
+            and self.tips + self.slips + self.falls == 0
+        )
+
+    @property
+    def distance_error(self) -> float:
+        """(walked - planned) / planned; NaN when nothing was planned."""
+        return (self.walked - self.planned) / self.planned if self.planned > 0 else math.nan
+
+
+def plan_cycles(planner: Planner, command: StepCommand, cycles: int) -> tuple[GaitPlan, ...]:
+    """``cycles`` chained cycles of ``command`` from standing; stops at the first refusal."""
+    state, warm_start, plans = GaitState.standing(planner.robot), None, []
+    for _ in range(cycles):
+        plan = planner.plan(command, state, warm_start, previous=plans[-1] if plans else None)
+        plans.append(plan)
+        if not plan.success:
+            break
+        state, warm_start = plan.end_state, plan.warm_start
+    return tuple(plans)
+
+
+def walk(
+    planner: Planner,
+    command: StepCommand,
+    cycles: int = 3,
+    config: PlantConfig = PlantConfig(),
+) -> Walk:
+    """Plan ``cycles`` cycles of ``command`` and execute the planned ones in the plant."""
+    plans = plan_cycles(planner, command, cycles)
+    robot = planner.robot
+    simulator = PlantSimulator(robot, config)
+    counts = {EventKind.TIP: 0, EventKind.SLIP: 0, EventKind.FALL: 0}
+    start_x, state, status = math.nan, None, ""
+    executed = [plan for plan in plans if plan.success]
+    for plan in executed:
+        prepared = PreparedPlan.of(robot, plan)
+        if state is not None:
+            prepared = replace(prepared, initial_q=state[0], initial_v=state[1])
+        report = simulator.run(
+            prepared.target, prepared.schedule, prepared.initial_q, prepared.initial_v
+        )
+        if state is None:
+            start_x = float(report.initial_q[0])
+        for event in report.events:
+            if event.kind in counts:
+                counts[event.kind] += 1
+        status = report.status
+        state = (report.q[-1].copy(), report.v[-1].copy())
+        if status != STATUS_OK:
+            counts[EventKind.FALL] += status != STATUS_FELL  # diverged: counted as a fall
+            break
+    walked = float(state[0][0] - start_x) if state is not None else 0.0
+    return Walk(
+        plans=plans,
+        tips=counts[EventKind.TIP],
+        slips=counts[EventKind.SLIP],
+        falls=counts[EventKind.FALL],
+        planned=sum(plan.command.length for plan in executed),
+        walked=walked,
+        status=status,
+    )
