@@ -22,8 +22,12 @@ from ros_harness import close_client, domain_id, make_client, start_node, stop_n
 pytestmark = pytest.mark.ros
 
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
-COMMANDS = {"default": (0.2, 0.05, 0.05), "solo12": (0.1, 0.03, 0.03)}
-"""(length [m], height [m], speed [m/s]) of the walking test, per robot."""
+COMMANDS = {
+    "default": (0.2, 0.05, 0.05),
+    "solo12": (0.1, 0.03, 0.03),
+    "go2": (0.15, 0.05, 0.0375),  # a URDF robot beyond the paper's two, through the nodes
+}
+"""(length [m], height [m], speed [m/s]) of the walking test, per robot: its default command."""
 READY_TIMEOUT = 300.0  # [s] the planner's first start on a machine compiles its C code
 ANSWER_TIMEOUT = 120.0  # [s] one command planned and executed, or one trajectory answered
 

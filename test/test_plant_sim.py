@@ -10,6 +10,7 @@ import pytest
 
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
 from quad_gait_planner.model.kinematics import solve_leg_ik
+from quad_gait_planner.model.robot_model import load_robot
 from quad_gait_planner.sim.config import PlantConfig
 from quad_gait_planner.sim.contact_schedule import ContactSchedule
 from quad_gait_planner.sim.feedforward import motion_feedforward
@@ -78,6 +79,21 @@ def _kinds(report) -> list[str]:
 
 
 # --- (a) standing --------------------------------------------------------------------------
+
+
+def test_spherical_feet_stand_with_their_frames_a_radius_above_the_ground() -> None:
+    """A1's feet are 2 cm spheres: standing, each foot frame is a contact anchored at z = 0.02
+    m, and holding the standing pose for 1 s neither lands nor lifts a foot nor moves the base."""
+    robot = load_robot("a1")
+    assert robot.foot_radius == 0.02
+    simulator = PlantSimulator(robot, PlantConfig())
+    state = simulator.state
+    assert state.contact.all()
+    np.testing.assert_allclose(state.anchor[:, 2], robot.foot_radius, rtol=0, atol=1e-12)
+    report = simulator.run(_constant_target(robot, robot.q_standing, 1.0))
+    assert _kinds(report) == [] and report.status == "ok"
+    assert report.contact.all()
+    np.testing.assert_allclose(report.q[-1, :3], robot.q_standing[:3], atol=1e-4)
 
 
 def test_standing_still_for_one_second(robots) -> None:

@@ -30,7 +30,8 @@ DISTANCE_TOLERANCE = 0.10
 @pytest.mark.parametrize("name", ROBOT_NAMES)
 def test_symbolic_zmp_is_pinocchios_along_a_cycle(name: str) -> None:
     """A cycle of the default command at per 0.5 and a sway of 40 % of the half foot width,
-    sampled at 200 Hz: the ZMP of its whole-body motion, symbolic and pinocchio's."""
+    sampled at 200 Hz: it starts in the standing pose, and the ZMP of its whole-body motion is
+    the same, symbolic and pinocchio's."""
     robot = load_robot(name)
     geometries = leg_geometries(robot)
     standing = GaitState.standing(robot)
@@ -50,6 +51,10 @@ def test_symbolic_zmp_is_pinocchios_along_a_cycle(name: str) -> None:
         sampled.foot_velocity,
         sampled.foot_acceleration,
     )
+    # The cycle starts where the robot stands: the foot frames on the ground at foot_radius (a
+    # spherical foot's centre), the same joint angles.
+    np.testing.assert_allclose(standing.feet[:, 2], robot.foot_radius, rtol=0, atol=0)
+    np.testing.assert_allclose(motion.q[0], robot.q_standing, rtol=0, atol=1e-9)
     numeric = zmp_trajectory(robot, motion.q, motion.v, motion.a)
     symbolic = np.array(
         zmp_function(robot).map(len(motion.time))(motion.q.T, motion.v.T, motion.a.T)

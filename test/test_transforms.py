@@ -13,13 +13,13 @@ from builtin_interfaces.msg import Time
 from rclpy.serialization import deserialize_message, serialize_message
 from tf2_msgs.msg import TFMessage
 
-from quad_gait_planner.model.robot_model import load_robot
+from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
 from quad_gait_planner.model.urdf_export import robot_urdf
 from quad_gait_planner.ros.transforms import RobotTransforms
 
 pytestmark = pytest.mark.ros  # messages of the ROS wheels (no rclpy context)
 
-ROBOTS = ("default", "solo12")
+ROBOTS = ROBOT_NAMES
 SAMPLES = 50
 
 
@@ -62,8 +62,14 @@ def random_configuration(robot, rng) -> np.ndarray:
 
 
 def link_frames(robot) -> dict:
-    """{URDF link name: pinocchio frame id} for the links the original model has as frames."""
-    names = {robot.model.frames[f].name: f for f in range(robot.model.nframes)}
+    """{URDF link name: pinocchio frame id} for the links the original model has as frames.
+
+    A link is a BODY (or OP_FRAME, SENSOR) frame, never a JOINT or FIXED_JOINT frame of the same
+    name: ANYmal C's link LF_HAA is fixed on the base, its joint LF_HAA turns the hip below it."""
+    joints = (pin.FrameType.JOINT, pin.FrameType.FIXED_JOINT)
+    names = {
+        frame.name: f for f, frame in enumerate(robot.model.frames) if frame.type not in joints
+    }
     links = [link.get("name") for link in ET.fromstring(robot_urdf(robot)).findall("link")]
     return {name: names[name] for name in links if name in names}
 

@@ -14,9 +14,15 @@ from quad_gait_planner.model.urdf_export import ROOT_LINK, robot_urdf
 
 TOL = 1e-12
 N_CONFIGURATIONS = 20
+LINK = pin.FrameType(
+    int(pin.FrameType.BODY) | int(pin.FrameType.OP_FRAME) | int(pin.FrameType.SENSOR)
+)
+"""The frame types a URDF link can be (an OP_FRAME foot comes back a BODY): getFrameId(name,
+LINK) tells a link from a joint of the same name, as URDF allows (ANYmal C's link LF_HAA, fixed
+on the base, and the joint LF_HAA below it)."""
 
 
-@pytest.fixture(scope="module", params=["default", "solo12"])
+@pytest.fixture(scope="module", params=ROBOT_NAMES)
 def exported(request):
     """(robot, its URDF, the model pinocchio builds from that URDF)."""
     robot = load_robot(request.param)
@@ -60,8 +66,8 @@ def _placement_error(original: pin.Model, rebuilt: pin.Model, q: np.ndarray, fra
     ]
     errors += [
         np.abs(
-            data.oMf[original.getFrameId(name)].homogeneous
-            - data_back.oMf[rebuilt.getFrameId(name)].homogeneous
+            data.oMf[original.getFrameId(name, LINK)].homogeneous
+            - data_back.oMf[rebuilt.getFrameId(name, LINK)].homogeneous
         ).max()
         for name in frames
     ]
@@ -83,8 +89,8 @@ def _mass_matrix(model: pin.Model, q: np.ndarray) -> np.ndarray:
     return np.triu(matrix) + np.triu(matrix, 1).T
 
 
-def test_both_shipped_robots_are_covered():
-    assert {"default", "solo12"} <= set(ROBOT_NAMES)
+def test_every_shipped_robot_is_covered():
+    assert {"default", "solo12", "go2", "anymal", "hyq"} <= set(ROBOT_NAMES)
 
 
 def test_xml_parses_and_every_joint_names_existing_links(exported):
@@ -130,9 +136,9 @@ def test_joint_and_foot_placements_match_at_random_configurations(exported):
     original = robot.model
     feet = [original.frames[f].name for f in robot.foot_frame_ids]
     for name in feet:
-        assert rebuilt.existFrame(name)
-        assert rebuilt.frames[rebuilt.getFrameId(name)].parentJoint == (
-            original.frames[original.getFrameId(name)].parentJoint
+        assert rebuilt.existFrame(name, LINK)
+        assert rebuilt.frames[rebuilt.getFrameId(name, LINK)].parentJoint == (
+            original.frames[original.getFrameId(name, LINK)].parentJoint
         )
     frames = list(dict.fromkeys(feet + _named_frames(original)))
     for q in _configurations(robot, N_CONFIGURATIONS):

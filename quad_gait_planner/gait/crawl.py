@@ -93,7 +93,8 @@ class GaitState:
     """Where a cycle starts (and the previous one ended): world frame, level body.
 
     body_position [m], body_velocity [m/s], body_acceleration [m/s^2] (3 each); feet [m] (4 x 3,
-    LEG_NAMES order, on the ground); time [s].
+    LEG_NAMES order: the foot frames, standing on the ground at z = the robot's foot_radius, the
+    centre of a spherical foot); time [s].
     """
 
     body_position: np.ndarray
@@ -108,7 +109,7 @@ class GaitState:
         data = robot.model.createData()
         pin.framesForwardKinematics(robot.model, data, robot.q_standing)
         feet = np.array([data.oMf[f].translation for f in robot.foot_frame_ids])
-        feet[:, 2] = 0.0
+        feet[:, 2] = robot.foot_radius
         return GaitState(
             body_position=robot.q_standing[:3].copy(),
             body_velocity=np.zeros(3),
@@ -358,16 +359,21 @@ def cycle_segments(
             )
         )
         # Phases 2 and 3: the swing foot follows a minimum-jerk forward motion and a lift whose
-        # apex acceleration (-24 h / T_swing^2) is that of the smooth bump 64 h s^3 (1 - s)^3.
-        lift_x, lift_y = feet[leg][0], feet[leg][1]
+        # apex acceleration (-24 h / T_swing^2) is that of the smooth bump 64 h s^3 (1 - s)^3,
+        # from and back to its stance height (flat ground).
+        lift_x, lift_y, ground_z = feet[leg][0], feet[leg][1], feet[leg][2]
         half = d_swing / 2.0
         apex_vx = 1.875 * length / d_swing
         apex_az = -24.0 * height / (d_swing * d_swing)
         apex_x = lift_x + length / 2.0
         swing_x2 = quintic_control_points(lift_x, 0.0, 0.0, apex_x, apex_vx, 0.0, half)
-        swing_z2 = quintic_control_points(0.0, 0.0, 0.0, height, 0.0, apex_az, half)
+        swing_z2 = quintic_control_points(
+            ground_z, 0.0, 0.0, ground_z + height, 0.0, apex_az, half
+        )
         swing_x3 = quintic_control_points(apex_x, apex_vx, 0.0, lift_x + length, 0.0, 0.0, half)
-        swing_z3 = quintic_control_points(height, 0.0, apex_az, 0.0, 0.0, 0.0, half)
+        swing_z3 = quintic_control_points(
+            ground_z + height, 0.0, apex_az, ground_z, 0.0, 0.0, half
+        )
         flat_y = [y_target] * 6
         for phase, sx, sz, u0 in ((2, swing_x2, swing_z2, 0.0), (3, swing_x3, swing_z3, 0.5)):
             segments.append(

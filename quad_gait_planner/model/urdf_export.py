@@ -16,6 +16,9 @@ free one of ``<joint>_body``, ``<joint>_body_1``, ...  Every other BODY, OP_FRAM
 of the model (the feet, the DH robot's DH frames, Solo-12's fixed foot links) is a massless link
 on a fixed joint, named after the frame and placed where pinocchio places it; the fixed joint
 takes the name of the FIXED_JOINT frame pinocchio kept in front of it, else ``<frame>_joint``.
+Link names are not kept apart from joint names (URDF and TF name links and joints apart): ANYmal
+C's link LF_HAA, fixed on the base where the joint LF_HAA turns, keeps that name as in its own
+URDF, and pinocchio reads back a BODY frame and a JOINT frame LF_HAA, as in the robot's model.
 
 URDF parsers order a link's child joints by joint name, and pinocchio numbers the joints in
 that order; where the model's order differs (the DH robot's legs lf, rf, lh, rh), each child

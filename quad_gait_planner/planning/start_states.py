@@ -48,7 +48,7 @@ def measured_gait_state(
     time: float = 0.0,
 ) -> GaitState:
     """The GaitState of a measured robot: its base position and world-frame velocity, and its
-    feet's ground points (forward kinematics of the measured joints; z = 0)."""
+    feet (forward kinematics of the measured joints, put on the ground: z = foot_radius)."""
     quaternion = np.asarray(quaternion, dtype=float)
     norm = np.linalg.norm(quaternion)
     if not np.isfinite(norm) or norm < 1e-9:
@@ -62,7 +62,7 @@ def measured_gait_state(
     data = robot.model.createData()
     pin.framesForwardKinematics(robot.model, data, q)
     feet = np.array([data.oMf[f].translation for f in robot.foot_frame_ids])
-    feet[:, 2] = 0.0
+    feet[:, 2] = robot.foot_radius
     return GaitState(
         body_position=np.array(position, dtype=float),
         body_velocity=np.array(velocity, dtype=float),

@@ -46,7 +46,8 @@ def motion_feedforward(
     """Joint torques [N m] (N x 12, robot joint order) that realise a whole-body motion (q N x
     nq, v and a N x nv, e.g. a plan's ``motion``) with the ``stance`` feet (N x 4 bool) on the
     ground: tau = RNEA(q, v, a)_joints - J_joints^T f, the ground forces f spread over the
-    stance feet by ``distribute_wrench``.  Suitable as a trajectory's ``efforts``."""
+    stance feet by ``distribute_wrench`` at the feet's frames, ``robot.foot_radius`` above the
+    ground at ``ground_height`` [m].  Suitable as a trajectory's ``efforts``."""
     model, data = robot.model, robot.model.createData()
     feet = robot.foot_frame_ids
     torques = np.empty((len(q), 12))
@@ -71,7 +72,7 @@ def motion_feedforward(
             (rotation @ tau_full[3:6]).tolist(),
             placement.translation.tolist(),
             points,
-            ground_height,
+            ground_height + robot.foot_radius,
             floor,
         )
         for jacobian, force in zip(jacobians, forces):
@@ -99,7 +100,8 @@ def contact_feedforward(
     ``_LIFTING_MISFIT``, which the target moves like a swing foot, is left out of the fit
     and of the load); tau_full = RNEA(q, v, a); its base rows are the wrench the ground must
     supply, spread over the stance feet as forces f by ``distribute_wrench`` (with ``floor``,
-    over the ground at ``ground_height`` [m]); the joint torques are tau_full_joints - J_j^T f.
+    at the feet's frames, at height ``ground_height`` [m]: the ground's plus a spherical foot's
+    radius); the joint torques are tau_full_joints - J_j^T f.
     With no stance foot the base acceleration is taken as zero (no ground to push on).
     ``data`` (of ``model``) is a work buffer.
     """

@@ -23,7 +23,8 @@ Integration is semi-implicit Euler, v+ = v + dt q'', q+ = integrate(q, dt v+) on
 configuration manifold (the free-flyer's quaternion), at ``PlantConfig.time_step``; the PD
 part of the torque is linearly implicit (see ``ConstrainedDynamics``).
 
-Frames and units: world frame (REP 103, z up, flat ground at z = ``ground_height``); q and v
+Frames and units: world frame (REP 103, z up, flat ground at z = ``ground_height``; a foot's
+frame touches it at ``robot.foot_radius`` above, the centre of a spherical foot); q and v
 in pinocchio's order (base position [m], base quaternion x y z w, 12 joint angles [rad];
 base linear and angular velocity in the base frame, 12 joint rates [rad/s]); forces [N] in
 world axes, acting on the robot; torques [N m]; time [s].  Legs in ``LEG_NAMES`` order
@@ -156,6 +157,8 @@ class PlantSimulator:
         self._feet_ids = tuple(robot.foot_frame_ids)
         # q_standing has its feet on z = 0: its base z is the standing height above ground.
         self._standing_height = float(robot.q_standing[2])
+        # A foot touches the ground with its frame this high (a spherical foot's centre).
+        self._contact_height = config.ground_height + robot.foot_radius
         self._fall_height = (
             config.ground_height + config.fall_height_fraction * self._standing_height
         )
@@ -211,7 +214,7 @@ class PlantSimulator:
         self._anchor_epoch = 0  # counts anchor changes (run() snapshots the anchors per epoch)
         feet = self._foot_positions(q)
         for leg in range(4):
-            if feet[leg][2] <= self.config.ground_height + self.config.contact_tolerance:
+            if feet[leg][2] <= self._contact_height + self.config.contact_tolerance:
                 self._add_contact(leg, feet[leg])
         if any(self._contact):
             self._v, _ = self._dynamics.impact(self._q, self._v, self._contact_mask, 0)
@@ -223,7 +226,7 @@ class PlantSimulator:
         """Make ``leg`` a contact, anchored at the ground below ``foot`` [m] (world)."""
         self._contact[leg] = True
         self._contact_mask |= 1 << leg
-        self._dynamics.set_anchor(leg, [float(foot[0]), float(foot[1]), self.config.ground_height])
+        self._dynamics.set_anchor(leg, [float(foot[0]), float(foot[1]), self._contact_height])
         self._anchor_epoch += 1
 
     def _release(self, leg: int) -> None:
@@ -256,7 +259,7 @@ class PlantSimulator:
             v,
             joint_acceleration,
             stance,
-            self.config.ground_height,
+            self._contact_height,
             self.config.feedforward_min_share,
         )
 
@@ -336,7 +339,7 @@ class PlantSimulator:
         # at ground level from landing again at once.
         feet = self._foot_positions(q_next)
         if self._contact_mask != 15:  # (with four contacts no foot is free)
-            ground, tolerance = config.ground_height, config.contact_tolerance
+            ground, tolerance = self._contact_height, config.contact_tolerance
             before, contact = self._feet, self._contact
             landing = [
                 leg
@@ -538,7 +541,7 @@ class PlantSimulator:
             initial_q = self.robot.q_standing.copy()
             initial_q[self._iq] = trajectory.positions[0]
             lowest = min(foot[2] for foot in self._foot_positions(initial_q))
-            initial_q[2] -= lowest - self.config.ground_height
+            initial_q[2] -= lowest - self._contact_height
         if initial_v is None:
             initial_v = np.zeros(self.model.nv)
             initial_v[6:] = trajectory.velocities[0]
