@@ -103,7 +103,17 @@ class RecheckOnly:
     """
 
 
-Aggregation = Union[ExchangeRows, SoftMinimum, RecheckOnly]
+@dataclass(frozen=True)
+class AtZmpSlots:
+    """One NLP row per ZMP slot, at the slot's sample: for rows that need the whole-body
+    dynamics the ZMP's function computes anyway (the contact force), where a kinematic slot would
+    cost a dynamics evaluation of its own.  The slots are chosen by the ZMP's margin and by these
+    rows (``length`` [m] per unit of the family: how they weigh against the ZMP's distances)."""
+
+    length: float
+
+
+Aggregation = Union[ExchangeRows, SoftMinimum, RecheckOnly, AtZmpSlots]
 
 
 @dataclass(frozen=True)
@@ -125,7 +135,8 @@ class ConstraintFamily:
         margins, failure reasons); rows_per_sample: slack rows per sample; unit: theirs ("m",
         "rad", "-"); violation_unit [unit]: a comparable amount of violation, for naming the worst
         family of a solve and for how closely a kinematic row's slots must hold;
-    aggregation: ``ExchangeRows`` (the ZMP's), ``SoftMinimum(sharpness)`` or ``RecheckOnly``;
+    aggregation: ``ExchangeRows`` (the ZMP's), ``SoftMinimum(sharpness)``, ``AtZmpSlots`` or
+        ``RecheckOnly``;
     quantity(s) -> SX column: what the family bounds at one sample, from the symbolic model's
         ``SampleQuantities``; compiled into the key-point function;
     rows(value, context) -> rows_per_sample x samples: the slack rows, >= 0 where the constraint
@@ -203,6 +214,20 @@ def _foot_rows(feet: Any, context: RowContext) -> Any:
     return feet
 
 
+def _contact_force(s: "SampleQuantities") -> Any:
+    """The ground's force on the robot in units of its weight (world axes)."""
+    weight = s.robot.total_mass * float(-s.robot.model.gravity.linear[2])
+    return s.contact_force / weight
+
+
+def _friction_rows(force: Any, context: RowContext) -> Any:
+    """mu_plan F_z - |F_xy| [weights]: the tangential force the feet can carry at mu_plan with
+    every foot loaded in proportion (``gait.foot_loads``), minus the one needed (its norm
+    smoothed by 1e-4 weights, so that the row has a gradient at a zero tangential force)."""
+    tangential = (force[0:1, :] ** 2 + force[1:2, :] ** 2 + 1e-8) ** 0.5
+    return context.options.mu_plan * force[2:3, :] - tangential
+
+
 def _leg_of_each(per_leg: int) -> Callable[["RobotModel"], Sequence[str]]:
     return lambda robot: [leg for leg in robot.leg_names for _ in range(per_leg)]
 
@@ -262,12 +287,40 @@ SWING_CLEARANCE = ConstraintFamily(
     _leg_of_each(1),
 )
 
+FRICTION = ConstraintFamily(
+    "friction",
+    1,
+    "weights",
+    0.01,
+    AtZmpSlots(1.0),
+    _contact_force,
+    _friction_rows,
+    "the feet's tangential force exceeds mu_plan times their normal force by {amount:.4f} of the "
+    "robot's weight",
+)
+FOOT_LOAD = ConstraintFamily(
+    "foot_load",
+    EDGES,
+    "m",
+    0.01,
+    ExchangeRows(),
+    _zmp,
+    _zmp_rows,
+    "the ZMP is {amount:.4f} {unit} short of where every stance foot carries {share:.1%} of the "
+    "weight",
+)
+"""Every stance foot's share of the vertical force at least ``NlpOptions.min_foot_load``: the
+ZMP kept inside the support polygon shrunk about its feet's centroid (``gait.foot_loads``).  Not
+a family of the registry: the NLP holds its rows at the ZMP's slots (a second row per slot) when
+min_foot_load > 0, and this record names them."""
+
 FAMILIES: tuple[ConstraintFamily, ...] = (
     ZMP,
     JOINT_LIMITS,
     REACH,
     KNEE_CLEARANCE,
     SWING_CLEARANCE,
+    FRICTION,
 )
 """The shipped families, in the order the re-check tries them (the ZMP first: it is the NLP's
 objective and its exchange)."""
@@ -310,10 +363,15 @@ def check_families(families: Sequence[ConstraintFamily]) -> None:
             raise ValueError(f"{where}: the name must be an identifier")
         if family is not families[0] and isinstance(family.aggregation, ExchangeRows):
             raise ValueError(f"{where}: only the first family (the ZMP's) has ExchangeRows")
-        if not isinstance(family.aggregation, (ExchangeRows, SoftMinimum, RecheckOnly)):
+        if not isinstance(
+            family.aggregation, (ExchangeRows, SoftMinimum, RecheckOnly, AtZmpSlots)
+        ):
             raise ValueError(
-                f"{where}: aggregation must be ExchangeRows, SoftMinimum or RecheckOnly"
+                f"{where}: aggregation must be ExchangeRows, SoftMinimum, RecheckOnly or "
+                "AtZmpSlots"
             )
+        if isinstance(family.aggregation, AtZmpSlots) and family.rows_per_sample != 1:
+            raise ValueError(f"{where}: an AtZmpSlots family has one row per sample")
         if (
             isinstance(family.rows_per_sample, bool)
             or not isinstance(family.rows_per_sample, int)

@@ -166,14 +166,19 @@ class ExchangeSets:
         return np.array(slots, dtype=int)
 
     @staticmethod
-    def moved_duals(lam_g: np.ndarray, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    def moved_duals(
+        lam_g: np.ndarray, old: np.ndarray, new: np.ndarray, blocks: int = 1
+    ) -> np.ndarray:
         """The constraint duals for ZMP rows moved from slots ``old`` to ``new``: a (sample, edge)
         pair kept keeps its multiplier, a new one starts at 0.  Without this a multiplier stays
-        with its row index while the row itself moves, and SQP spends iterations undoing that."""
-        count = len(new)
-        kept = {(int(k), int(e)): lam_g[i] for i, (k, e) in enumerate(old)}
-        zmp = np.array([kept.get((int(k), int(e)), 0.0) for k, e in new])
-        return np.concatenate([zmp, lam_g[count:]])
+        with its row index while the row itself moves, and SQP spends iterations undoing that.
+        blocks: rows per slot, one block of len(slots) rows each (the ZMP's, the foot loads')."""
+        count, moved = len(new), []
+        for block in range(blocks):
+            duals = lam_g[block * count : (block + 1) * count]
+            kept = {(int(k), int(e)): duals[i] for i, (k, e) in enumerate(old)}
+            moved.append(np.array([kept.get((int(k), int(e)), 0.0) for k, e in new]))
+        return np.concatenate([*moved, lam_g[blocks * count :]])
 
     # --- the kinematic slots ------------------------------------------------------------------
     def sample_minima(self, values: dict[str, np.ndarray], extra: dict[str, float]) -> np.ndarray:
@@ -280,9 +285,11 @@ class ExchangeSets:
         values: dict[str, np.ndarray],
         slots: np.ndarray,
         kinematic_slots: np.ndarray,
+        slot_rows: list | tuple = (),
     ) -> tuple[np.ndarray, np.ndarray]:
         """Carried multipliers, with those of the constraints not active at the start x set to 0
-        (x, its bounds lbx, ubx and the rows' bounds lbg of the round about to be solved).
+        (x, its bounds lbx, ubx and the rows' bounds lbg of the round about to be solved;
+        slot_rows: the values at the slots of the NLP's other rows per slot, after the ZMP's).
 
         CasADi's SQP tests convergence by primal feasibility and stationarity alone, without
         complementarity: started with another solve's multipliers on rows that are no longer
@@ -293,7 +300,8 @@ class ExchangeSets:
         lam_x, lam_g = duals
         at_bound = (x - lbx <= ACTIVE_TOLERANCE) | (ubx - x <= ACTIVE_TOLERANCE)
         zmp = values[self.zmp_name][slots[:, 0] * EDGES + slots[:, 1]] - x[3]
-        slack = np.concatenate([zmp, self.kinematic_rows(values, kinematic_slots)]) - lbg
+        rows = [zmp, *slot_rows, self.kinematic_rows(values, kinematic_slots)]
+        slack = np.concatenate(rows) - lbg
         return np.where(at_bound, lam_x, 0.0), np.where(slack <= ACTIVE_TOLERANCE, lam_g, 0.0)
 
     def kinematic_violation(self, values: dict[str, np.ndarray]) -> float:

@@ -40,7 +40,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -59,7 +59,9 @@ from ..model.kinematics import LegGeometry
 from ..model.robot_model import RobotModel
 from .constraints import (
     EDGES,
+    AtZmpSlots,
     FAMILIES,
+    FOOT_LOAD,
     ConstraintFamily,
     RowContext,
     SoftMinimum,
@@ -80,13 +82,18 @@ POSITIONS = (0, 3)
 """The inputs that hold positions (body p, feet p)."""
 
 VARIABLES = ("per", "yh", "T", "s")
+_NOMINAL_STATE = GaitState(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((4, 3)))
+"""A start state for what does not depend on it (which feet are down in each phase)."""
 
 
 @dataclass(frozen=True)
 class NlpOptions:
     """Settings of the gait NLP.
 
-    zmp_margin [m]: required ZMP distance inside the support polygon; sample_rate [Hz]: constraint
+    zmp_margin [m]: required ZMP distance inside the support polygon; min_foot_load [-]: the
+    smallest share of the vertical contact force every stance foot must be able to carry (0: no
+    such rows; ``constraints.FOOT_LOAD``); mu_plan [-]: the friction coefficient the planned
+    contact force may use (the ``friction`` family); sample_rate [Hz]: constraint
     samples per second in every phase (>= 100); kinematic_rate [Hz]: samples per second for the
     kinematic (``SoftMinimum``) families, smooth and cheap to re-check densely; knee_clearance
     [m]; reach_margin [-]: on the knee's cos(gamma) residuals (both read by the shipped families'
@@ -106,6 +113,8 @@ class NlpOptions:
     """
 
     zmp_margin: float = 0.03
+    min_foot_load: float = 0.0
+    mu_plan: float = 0.6
     sample_rate: float = 100.0
     kinematic_rate: float = 50.0
     knee_clearance: float = 0.02
@@ -178,7 +187,20 @@ class GaitNlp:
         self._kinematic_families = tuple(
             f for f in options.families if isinstance(f.aggregation, SoftMinimum)
         )
+        self._slot_families = tuple(
+            f for f in options.families if isinstance(f.aggregation, AtZmpSlots)
+        )
         self._context = RowContext(robot, options)
+        self._loads = options.min_foot_load > 0.0
+        # The rows held at the ZMP's slots besides the ZMP's own.
+        self._slot_names = ([FOOT_LOAD.name] if self._loads else []) + [
+            f.name for f in self._slot_families
+        ]
+        if self._loads:
+            self.families[FOOT_LOAD.name] = FOOT_LOAD
+        # Stance feet per phase: they do not depend on the state or the gait's variables.
+        phases = cycle_segments(StepCommand(0.1, 0.01, 0.1), _NOMINAL_STATE, sequence, 0.5, 0.0)
+        self._stance_counts = np.array([len(phase.stance_legs()) for phase in phases])
         self.max_step_duration = max_step_duration
         per_low, per_high = options.per_bounds
         # Sample counts fixed by the longest phase durations any allowed (per, T) can give, so
@@ -243,6 +265,59 @@ class GaitNlp:
                 np.concatenate(halfplanes).ravel(),
             ]
         )
+
+    @staticmethod
+    def _stance_centroids(segments) -> Any:
+        """2 x phases: the centroid (x, y) [m] of each phase's stance feet (SX or numbers)."""
+        columns = []
+        for segment in segments:
+            legs = segment.stance_legs()
+            columns.append(
+                [sum(segment.feet[leg][k] for leg in legs) / len(legs) for k in range(2)]
+            )
+        if all(isinstance(c, (int, float)) for column in columns for c in column):
+            return np.array(columns, dtype=float).T
+        return ca.horzcat(*[ca.vertcat(*column) for column in columns])
+
+    def _load_rows(self, distance: np.ndarray, planes: np.ndarray, segments: list) -> np.ndarray:
+        """The foot-load rows (samples x EDGES, flattened as the ZMP's) from the ZMP's distances
+        inside the edges and the edges' half-planes (samples x EDGES x 3) of the check."""
+        centre = self._stance_centroids(segments)[:, self._zmp_segments]  # 2 x samples
+        inside = planes[:, :, 0] * centre[0][:, None] + planes[:, :, 1] * centre[1][:, None]
+        counts = self._stance_counts[self._zmp_segments][:, None]
+        required = self.options.min_foot_load * counts * (inside - planes[:, :, 2])
+        return distance - required.ravel()
+
+    def _at_slots(self, values: dict[str, np.ndarray], slots: np.ndarray) -> list:
+        """The values of the rows held at the ZMP's slots besides the ZMP's, at the slots."""
+        at = slots[:, 0] * EDGES + slots[:, 1]
+        blocks = [values[FOOT_LOAD.name][at]] if self._loads else []
+        return blocks + [values[f.name][slots[:, 0]] for f in self._slot_families]
+
+    def _slot_quantities(self, stacked: Any) -> list:
+        """The slot families' quantities (their rows of ``zmp_of``'s output, below the ZMP's)."""
+        parts, first = [], 2
+        for rows in self._slot_quantity_rows:
+            parts.append(stacked[first : first + rows, :])
+            first += rows
+        return parts
+
+    def _slot_rows(
+        self, values: dict[str, np.ndarray], margin: float, extra: dict[str, float]
+    ) -> np.ndarray:
+        """Per (sample, edge), what the ZMP slots are chosen by: the ZMP's distance, or with the
+        foot-load rows the smaller of it and the load row's slack above the margin, and so for
+        the families at the slots (their slack past their bound, times their length): so that
+        the slots also sit where a load or the friction binds."""
+        rows = values[self._zmp_family.name]
+        if self._loads:
+            rows = np.minimum(rows, values[FOOT_LOAD.name] + margin)
+        for family in self._slot_families:  # a sample's row, for every edge
+            scaled = family.aggregation.length * (
+                values[family.name] - extra.get(family.name, 0.0)
+            )
+            rows = np.minimum(rows, np.repeat(scaled, EDGES) + margin)
+        return rows
 
     # --- formulation -----------------------------------------------------------------------
     @staticmethod
@@ -319,8 +394,19 @@ class GaitNlp:
             [self._keypoint_matrix(segments, kinematic_layout)[kinematic_rows, :]],
         )
         slot_planes_of = ca.Function("slot_planes", [p], [slots[1:, :]])
+        # The ZMP and, below it, the quantities of the families held at its slots.
+        self._slot_quantity_rows = [outputs[f.name].size1() for f in self._slot_families]
         zmp_of = self._compiled(
-            ca.Function("zmp_of_keypoints", symbols, [outputs[self._zmp_family.name]])
+            ca.Function(
+                "zmp_of_keypoints",
+                symbols,
+                [
+                    ca.vertcat(
+                        outputs[self._zmp_family.name],
+                        *(outputs[f.name] for f in self._slot_families),
+                    )
+                ],
+            )
         )
         kinematics_of = self._compiled(
             ca.Function(
@@ -356,8 +442,28 @@ class GaitNlp:
         halfplanes = RowContext(
             self.robot, self.options, (planes[0, :], planes[1, :], planes[2, :])
         )
-        rows = [self._zmp_family.rows(slot_zmp, halfplanes).T - wm[3]]
+        slot_quantities = self._slot_quantities(slot_zmp)
+        slot_zmp = slot_zmp[:2, :]
+        distance = self._zmp_family.rows(slot_zmp, halfplanes).T
+        rows = [distance - wm[3]]
         self._family_rows = {self._zmp_family.name: slice(0, slot_count)}
+        if self._loads:
+            # The foot-load rows at the same slots: the ZMP at least n rho d_c inside the slot's
+            # edge (d_c: the phase's stance centroid's distance inside it), >= 0.
+            centroids = ca.Function("stance_centroids", [p], [self._stance_centroids(segments)])
+            centre = centroids(pm)[:, slot_segments.tolist()]
+            counts = ca.DM(self.options.min_foot_load * self._stance_counts[slot_segments]).T
+            required = counts * (
+                planes[0, :] * centre[0, :] + planes[1, :] * centre[1, :] - planes[2, :]
+            )
+            rows.append(distance - required.T)
+            self._family_rows[FOOT_LOAD.name] = slice(slot_count, 2 * slot_count)
+        for family, quantity in zip(self._slot_families, slot_quantities):
+            first = sum(row.shape[0] for row in rows)
+            rows.append(family.rows(quantity, self._context).T)
+            self._family_rows[family.name] = slice(first, first + slot_count)
+        self._slot_blocks = len(rows)  # rows per ZMP slot, one block each
+        self._kinematic_first = self._slot_blocks * slot_count
         # The kinematic families at each phase's kinematic slots, each phase's rows aggregated by a
         # Kreisselmeier-Steinhauser soft minimum: a lower bound of the smallest (by at most
         # ln(rows) / sharpness), so softmin >= 0 keeps every row, with 12 rows per family.  The
@@ -491,10 +597,11 @@ class GaitNlp:
             ):
                 x, duals, values = cold, None, cold_values
         zmp, zmp_rows = self._zmp_family.name, values[self._zmp_family.name]
-        slots = self.exchange.select_zmp_slots(zmp_rows, previous)
+        blocks = self._slot_blocks  # rows per slot: the ZMP's, the foot loads', the friction's
+        slots = self.exchange.select_zmp_slots(self._slot_rows(values, margin, extra), previous)
         kinematic_slots = self.exchange.select_kinematic_slots(values, extra, previous_kinematic)
         if duals is not None:
-            duals = (duals[0], self.exchange.moved_duals(duals[1], previous, slots))
+            duals = (duals[0], self.exchange.moved_duals(duals[1], previous, slots, blocks))
         if self.mode == "plan":
             # s starts at the lowest margin there, so every ZMP row holds at the start: the
             # first linearisation always has a feasible step (from another command's answer the
@@ -502,7 +609,15 @@ class GaitNlp:
             x[3] = np.clip(zmp_rows.min() - extra.get(zmp, 0.0), lbx[3], ubx[3])
         if duals is not None:
             duals = self.exchange.active_duals(
-                duals, x, lbx, ubx, lbg, values, slots, kinematic_slots
+                duals,
+                x,
+                lbx,
+                ubx,
+                lbg,
+                values,
+                slots,
+                kinematic_slots,
+                self._at_slots(values, slots),
             )
         iterations = 0
         for _ in range(self.options.exchange_rounds):
@@ -520,12 +635,18 @@ class GaitNlp:
             # s, a kinematic sample its phase's row.  The slots that broke it move.
             lowest = values[zmp].min() - extra.get(zmp, 0.0)
             zmp_holds = lowest >= x[3] - self.options.exchange_tolerance
+            for name in self._slot_names:
+                lowest_slack = values[name].min() - extra.get(name, 0.0)
+                zmp_holds &= lowest_slack >= -self.options.exchange_tolerance
             kinematics_hold = self.exchange.kinematic_slots_hold(values, kinematic_slots, extra)
             if (zmp_holds and kinematics_hold) or not stats["success"]:
                 break
             if not zmp_holds:
-                moved = self.exchange.select_zmp_slots(values[zmp], slots)
-                duals, slots = (duals[0], self.exchange.moved_duals(duals[1], slots, moved)), moved
+                moved = self.exchange.select_zmp_slots(
+                    self._slot_rows(values, margin, extra), slots
+                )
+                duals = (duals[0], self.exchange.moved_duals(duals[1], slots, moved, blocks))
+                slots = moved
             if not kinematics_hold:
                 kinematic_slots = self.exchange.select_kinematic_slots(
                     values, extra, kinematic_slots
@@ -534,13 +655,16 @@ class GaitNlp:
                 # started there can diverge (its first QP step with a fresh Hessian, measured:
                 # 18-120 iterations); the round's own start meets the new rows, so start again
                 # from there (s at its lowest margin, as at the first round).
-                bound = lbg[len(slots) :]  # the kinematic rows' bounds
+                bound = lbg[self._kinematic_first :]  # the kinematic rows' bounds
                 if np.any(
                     self.exchange.kinematic_rows(values, kinematic_slots) < bound
                 ) and np.all(self.exchange.kinematic_rows(start[1], kinematic_slots) >= bound):
                     x, values, duals = start[0].copy(), start[1], start[2]
                     if duals is not None:
-                        duals = (duals[0], self.exchange.moved_duals(duals[1], start[3], slots))
+                        duals = (
+                            duals[0],
+                            self.exchange.moved_duals(duals[1], start[3], slots, blocks),
+                        )
                     if self.mode == "plan":
                         x[3] = np.clip(values[zmp].min() - extra.get(zmp, 0.0), lbx[3], ubx[3])
         elapsed = time.perf_counter() - started
@@ -582,10 +706,10 @@ class GaitNlp:
     ) -> dict[str, np.ndarray]:
         """Every NLP family's slack rows at every sample of its layout for the decision values x,
         sample by sample (the family's rows_per_sample rows each)."""
-        zmp_inputs, kinematic_inputs = self._check_inputs(
-            self._numeric_segments(x, command, state)
-        )
-        zmp = self._zmp_batch(*zmp_inputs)[0]
+        segments = self._numeric_segments(x, command, state)
+        zmp_inputs, kinematic_inputs = self._check_inputs(segments)
+        stacked = self._zmp_batch(*zmp_inputs)[0]
+        zmp = stacked[:2]
         first = self._plane_offset
         planes = base[first : first + SEGMENTS_PER_CYCLE * EDGES * 3].reshape(
             SEGMENTS_PER_CYCLE, EDGES, 3
@@ -595,6 +719,11 @@ class GaitNlp:
             self.robot, self.options, (planes[:, :, 0].T, planes[:, :, 1].T, planes[:, :, 2].T)
         )
         values = {self._zmp_family.name: self._zmp_family.rows(zmp, halfplanes).T.ravel()}
+        if self._loads:
+            distance = values[self._zmp_family.name]
+            values[FOOT_LOAD.name] = self._load_rows(distance, planes, segments)
+        for family, quantity in zip(self._slot_families, self._slot_quantities(stacked)):
+            values[family.name] = family.rows(quantity, self._context).T.ravel()
         outputs = self._kinematics_batch(*(kinematic_inputs[k] for k in self._kinematic_inputs))
         for family, output in zip(self._kinematic_families, outputs):  # kinematics_of's outputs
             values[family.name] = family.rows(output, self._context).T.ravel()
@@ -610,13 +739,18 @@ class GaitNlp:
     def worst_violation(self, result: NlpResult, margin: float) -> Violation | None:
         """The most violated per-sample row of the NLP's families at a result, or None.  For the
         ZMP the amount is how far [m] the sampled ZMP falls short of ``margin`` (the row: the
-        nearest edge)."""
+        nearest edge), for the foot loads how far it is from where every foot carries its
+        share."""
         worst, worst_units = None, 0.0
-        for family in (self._zmp_family, *self._kinematic_families):
+        loads = (FOOT_LOAD,) if self._loads else ()
+        families = (self._zmp_family, *loads, *self._slot_families, *self._kinematic_families)
+        for family in families:
             slack = result.constraints[family.name]
-            if family is self._zmp_family:
+            if family is self._zmp_family or family is FOOT_LOAD:
                 edges = slack.reshape(-1, EDGES)
-                slack = edges.min(axis=1) - margin
+                slack = edges.min(axis=1) - (margin if family is self._zmp_family else 0.0)
+                per_sample, layout = 1, self.zmp_layout
+            elif family in self._slot_families:
                 per_sample, layout = 1, self.zmp_layout
             else:
                 per_sample, layout = family.rows_per_sample, self.kinematic_layout

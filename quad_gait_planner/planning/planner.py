@@ -28,7 +28,7 @@ from ..gait.crawl import (
     end_state,
 )
 from .command_checks import CommandChecks, CommandError
-from .constraints import RecheckOnly, check_families
+from .constraints import FOOT_LOAD, RecheckOnly, check_families
 from ..model.kinematics import UnreachableError, leg_geometries
 from ..gait.motion import WholeBodyMotion
 from .nlp import GaitNlp, NlpOptions, NlpResult
@@ -95,6 +95,7 @@ class GaitPlan:
     step_duration: float = math.nan
     min_margin: float = math.nan  # smallest ZMP margin at the NLP's samples [m]
     recheck_margin: float = math.nan  # smallest ZMP margin at recheck_rate [m]
+    min_load_share: float = math.nan  # smallest share every stance foot can carry, recheck [-]
     solve_time: float = 0.0
     iterations: int = 0
     solver_status: str = ""
@@ -165,6 +166,7 @@ class Planner:
         self.geometries = leg_geometries(self.robot)
         self._nlps: OrderedDict[tuple, GaitNlp] = OrderedDict()  # least recently used first
         self.families = {family.name: family for family in config.nlp.families}
+        self.families[FOOT_LOAD.name] = FOOT_LOAD
         self._zmp_family = config.nlp.families[0]
         self.recheck = DenseRecheck(self.robot, self.geometries, config.sequence, config.nlp)
         self.command_checks = CommandChecks(self.robot, self.geometries, config)
@@ -225,7 +227,7 @@ class Planner:
             else ", four feet down"
         )
         what = self.families[worst.family].describe(
-            self.robot, worst.row, worst.amount, margin=margin
+            self.robot, worst.row, worst.amount, margin=margin, share=self.config.nlp.min_foot_load
         )
         return (
             f"{what} at t = {when:.3f} s (step {segment.step + 1}, "
@@ -350,9 +352,19 @@ class Planner:
                 )
             recheck = float(dense.margin.min())
             violation = self.recheck.violation(dense)
-            if violation is None and recheck >= self.config.nlp.zmp_margin - 1e-4:
+            # How far the ZMP falls short of where every stance foot carries min_foot_load.
+            unloaded = -float(dense.load_slack.min()) if self.config.nlp.min_foot_load else 0.0
+            zmp_holds = recheck >= self.config.nlp.zmp_margin - 1e-4
+            if violation is None and zmp_holds and unloaded <= 1e-6:
                 break
-            if violation is not None:
+            if violation is None and zmp_holds:
+                extra[FOOT_LOAD.name] = extra.get(FOOT_LOAD.name, 0.0) + unloaded + 1e-4
+                what = FOOT_LOAD.describe(
+                    self.robot, 0, unloaded, share=self.config.nlp.min_foot_load
+                )
+                at = dense.samples.time[int(np.argmin(dense.load_slack))]
+                description = f"{what} at t = {at:.3f} s"
+            elif violation is not None:
                 family, amount, description = violation
                 if isinstance(family.aggregation, RecheckOnly):
                     # No NLP row to tighten: the gait's variables do not move this family's rows.
@@ -408,6 +420,7 @@ class Planner:
             step_duration=command.step_duration,
             min_margin=result.min_margin,
             recheck_margin=recheck,
+            min_load_share=float(dense.load_share.min()),
             solve_time=total_time,
             iterations=total_iterations,
             solver_status=result.status,

@@ -24,6 +24,7 @@ from ..gait.crawl import (
     keypoint_columns,
     sample_cycle,
 )
+from ..gait.foot_loads import required_distances
 from ..gait.motion import WholeBodyMotion
 from ..model.kinematics import LegGeometry, UnreachableError
 from ..model.robot_file import LEG_NAMES
@@ -46,7 +47,9 @@ KNEE_REACH_COLUMNS = [k for k in range(12) if k % 3]
 class DenseCycle:
     """A cycle evaluated densely: samples, the 12 joints' angles, rates and accelerations
     (N x 12 each) [rad, rad/s, rad/s^2], exact ZMP (N x 2) [m], its margin (N) [m], reach
-    residuals (N x 12) and every constraint family's quantity by name (N x its rows)."""
+    residuals (N x 12), every constraint family's quantity by name (N x its rows), the largest
+    share of the vertical force every stance foot can carry (N) [-] and how far [m] the ZMP is
+    inside where every foot carries ``min_foot_load`` (N; negative: short of it)."""
 
     samples: SampledCycle
     joints: np.ndarray
@@ -56,6 +59,8 @@ class DenseCycle:
     margin: np.ndarray
     reach: np.ndarray
     quantities: dict[str, np.ndarray]
+    load_share: np.ndarray
+    load_slack: np.ndarray
 
     def motion(self, robot: RobotModel, rows: Any = slice(None)) -> WholeBodyMotion:
         """The whole-body motion (floating base at the body key point, level) at samples
@@ -84,6 +89,7 @@ class DenseRecheck:
         options: NlpOptions,
     ):
         self.robot, self.sequence, self.families = robot, sequence, options.families
+        self.min_foot_load = options.min_foot_load
         self._zmp_family = options.families[0]
         self._context = RowContext(robot, options)
         # The dense re-check evaluates the same symbolic model as the NLP, compiled.
@@ -135,7 +141,7 @@ class DenseRecheck:
                 f"t = {sampled.time[sample]:.3f} s: foot of leg {', '.join(legs) or '?'} "
                 f"out of reach (per {per:.3f}, yh {yh:.4f} m)"
             )
-        margin = np.empty(count)
+        margin, share, slack = np.empty(count), np.empty(count), np.empty(count)
         # One polygon per phase and stance set (the cycle's last sample has its foot down again):
         # the samples are in time order, so each is one run of consecutive samples.
         keys = np.column_stack(
@@ -146,6 +152,11 @@ class DenseRecheck:
             margin[start:stop] = sampled.support_polygon(int(start)).signed_distance(
                 zmp[start:stop]
             )
+            feet = sampled.foot_position[start][sampled.stance[start]][:, :2]
+            normals, offsets, per_share = required_distances(feet, 1.0)
+            inside = zmp[start:stop] @ normals.T - offsets
+            share[start:stop] = np.min(inside / per_share, axis=1)
+            slack[start:stop] = np.min(inside - self.min_foot_load * per_share, axis=1)
         return DenseCycle(
             sampled,
             joints,
@@ -155,6 +166,8 @@ class DenseRecheck:
             margin,
             reach,
             {family.name: outputs[family.name] for family in self.families},
+            share,
+            slack,
         )
 
     def violation(self, dense: DenseCycle) -> tuple[ConstraintFamily, float, str] | None:

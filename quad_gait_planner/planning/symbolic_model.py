@@ -221,6 +221,7 @@ class SampleQuantities:
     reach: ca.SX
     placements: list
     zmp: ca.SX
+    contact_force: ca.SX
 
 
 def sample_quantities(robot: RobotModel, geometries: tuple[LegGeometry, ...]) -> SampleQuantities:
@@ -251,7 +252,12 @@ def sample_quantities(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
         rates.append(rate)
         accelerations.append(acceleration)
         reach.append(ca.vertcat(*leg_reach_residuals(geometry, relative, ca)))
-    placements, _ = symbolic_bodies(robot, q, v, a)
+    placements, bodies = symbolic_bodies(robot, q, v, a)
+    weight = robot.total_mass * float(-model.gravity.linear[2])
+    contact_force = sum(
+        (model.inertias[i].mass * body.acceleration for i, body in enumerate(bodies, start=1)),
+        ca.DM([0.0, 0.0, weight]),
+    )
     return SampleQuantities(
         robot=robot,
         geometries=tuple(geometries),
@@ -271,6 +277,7 @@ def sample_quantities(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
         reach=ca.vertcat(*reach),
         placements=placements,
         zmp=symbolic_zmp(robot, q, v, a),
+        contact_force=contact_force,
     )
 
 

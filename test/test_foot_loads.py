@@ -1,0 +1,199 @@
+"""The foot-load derivation (``gait.foot_loads``) against a linear program over the contact
+forces, at every re-check sample of the shipped robots' default plans; the planner's foot-load
+and friction rows against what they claim.
+
+The LP (HiGHS through CasADi, independent of the derivation): the stance feet's normal forces as
+shares w of the vertical force, sum w = 1, sum w_i p_i = the ZMP (their centre of pressure),
+maximise the smallest share t.  The derivation says t* = min over the support polygon's edges of
+dist(ZMP, edge) / (n d_c(edge)).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from planning_fixtures import planner_for
+from quad_gait_planner.gait.crawl import GaitState, StepCommand, cycle_segments, sample_cycle
+from quad_gait_planner.gait.foot_loads import largest_min_share, required_distances
+from quad_gait_planner.gait.motion import whole_body_motion
+from quad_gait_planner.gait.zmp import zmp_trajectory
+from quad_gait_planner.model.kinematics import leg_geometries
+from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
+from quad_gait_planner.planning.nlp import NlpOptions
+from quad_gait_planner.planning.planner import Planner
+
+pytestmark = pytest.mark.slow
+
+PLANNED = ("go2", "a1", "anymal_c", "hyq", "solo12", "default")
+"""Robots whose default plans are checked (their models are compiled for test_robot_walks too);
+the others are checked along a cycle of their default command at per 0.5, evaluated by
+pinocchio without a compiled model."""
+LP_TOLERANCE = 1e-8
+
+
+@lru_cache(maxsize=None)
+def _lp(feet: int) -> ca.Function:
+    """max t s.t. sum w = 1, sum w_i p_i = z, w_i >= t, w >= 0, as a CasADi conic (HiGHS)."""
+    a = ca.Sparsity.dense(3 + feet, feet + 1)
+    options = {
+        "highs": {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
+        "error_on_fail": True,
+    }
+    solver = ca.conic("loads", "highs", {"a": a, "h": ca.Sparsity(feet + 1, feet + 1)}, options)
+    return solver
+
+
+def lp_min_share(feet_xy: np.ndarray, zmp: np.ndarray) -> float:
+    feet = len(feet_xy)
+    a = np.zeros((3 + feet, feet + 1))
+    a[0, :feet] = 1.0
+    a[1, :feet], a[2, :feet] = feet_xy[:, 0], feet_xy[:, 1]
+    for i in range(feet):
+        a[3 + i, i], a[3 + i, feet] = 1.0, -1.0
+    low = np.concatenate([[1.0, zmp[0], zmp[1]], np.zeros(feet)])
+    high = np.concatenate([[1.0, zmp[0], zmp[1]], np.full(feet, np.inf)])
+    g = np.zeros(feet + 1)
+    g[feet] = -1.0
+    solution = _lp(feet)(
+        g=g,
+        a=a,
+        lba=low,
+        uba=high,
+        lbx=np.concatenate([np.zeros(feet), [-1.0]]),
+        ubx=np.full(feet + 1, np.inf),
+    )
+    return float(solution["x"][feet])
+
+
+def _check_against_lp(feet: np.ndarray, stance: np.ndarray, zmp: np.ndarray, shares) -> float:
+    worst = 0.0
+    for k in range(len(zmp)):
+        on_ground = feet[k][stance[k]][:, :2]
+        lp = lp_min_share(on_ground, zmp[k])
+        worst = max(worst, abs(lp - shares[k]))
+    return worst
+
+
+@pytest.mark.parametrize("name", PLANNED)
+def test_the_load_share_is_the_lp_optimum_at_every_recheck_sample(name: str) -> None:
+    planner = planner_for(name)
+    robot = planner.robot
+    command = StepCommand(*robot.default_command)
+    plan = planner.plan(command, GaitState.standing(robot))
+    assert plan.success, plan.reason
+    dense = planner.recheck.cycle(
+        command, plan.start_state, plan.per, plan.yh, planner.config.recheck_rate
+    )
+    samples = dense.samples
+    assert len(samples.time) > 3000  # every 1 ms of a cycle of 3.3 s or more
+    worst = _check_against_lp(samples.foot_position, samples.stance, dense.zmp, dense.load_share)
+    assert worst < LP_TOLERANCE, worst
+    assert plan.min_load_share == pytest.approx(dense.load_share.min(), abs=1e-12)
+    # The share is a real quantity: positive, and far from the trivial 1 / n.
+    assert 0.0 < plan.min_load_share < 0.2
+
+
+@pytest.mark.parametrize("name", sorted(set(ROBOT_NAMES) - set(PLANNED)))
+def test_the_load_share_is_the_lp_optimum_along_a_cycle(name: str) -> None:
+    robot = load_robot(name)
+    standing = GaitState.standing(robot)
+    yh = 0.2 * np.ptp(standing.feet[:, 1])
+    sampled = sample_cycle(
+        cycle_segments(StepCommand(*robot.default_command), standing, "B", 0.5, yh), 0.0, 1000.0
+    )
+    motion = whole_body_motion(
+        robot,
+        leg_geometries(robot),
+        sampled.time,
+        sampled.body_position,
+        sampled.body_velocity,
+        sampled.body_acceleration,
+        sampled.foot_position,
+        sampled.foot_velocity,
+        sampled.foot_acceleration,
+    )
+    zmp = zmp_trajectory(robot, motion.q, motion.v, motion.a)
+    shares = [
+        largest_min_share(sampled.foot_position[k][sampled.stance[k]][:, :2], zmp[k])
+        for k in range(len(zmp))
+    ]
+    assert _check_against_lp(sampled.foot_position, sampled.stance, zmp, shares) < LP_TOLERANCE
+
+
+def test_shares_of_simple_polygons() -> None:
+    triangle = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    # Three feet: the barycentric coordinates, the smallest of them.
+    assert largest_min_share(triangle, np.array([0.2, 0.3])) == pytest.approx(0.2)
+    assert largest_min_share(triangle, triangle.mean(axis=0)) == pytest.approx(1 / 3)
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    assert largest_min_share(square, np.array([0.5, 0.5])) == pytest.approx(0.25)
+    assert largest_min_share(square, np.array([0.1, 0.5])) == pytest.approx(0.1 / 2)
+    assert largest_min_share(square, np.array([-0.1, 0.5])) < 0.0  # outside: no distribution
+    _, _, required = required_distances(square, 0.1)
+    np.testing.assert_allclose(required, 4 * 0.1 * 0.5)
+
+
+@pytest.fixture(scope="module")
+def loaded_planner():
+    """The default robot planned with every stance foot carrying at least 8 % (its default
+    plan's lightest foot can carry 5.2 %)."""
+    base = planner_for("default")
+    options = replace(base.config.nlp, min_foot_load=0.08)
+    return Planner(replace(base.config, nlp=options), robot=base.robot)
+
+
+def test_a_minimum_foot_load_binds_and_holds_at_every_recheck_sample(loaded_planner) -> None:
+    robot = loaded_planner.robot
+    command = StepCommand(*robot.default_command)
+    free = planner_for("default").plan(command, GaitState.standing(robot))
+    plan = loaded_planner.plan(command, GaitState.standing(robot))
+    assert plan.success, plan.reason
+    assert free.min_load_share < 0.08 <= plan.min_load_share + 1e-6
+    assert plan.per != pytest.approx(free.per, abs=1e-3)  # the gait changed to meet it
+    assert plan.recheck_margin >= loaded_planner.config.nlp.zmp_margin - 1e-4
+    dense = loaded_planner.recheck.cycle(
+        command, plan.start_state, plan.per, plan.yh, loaded_planner.config.recheck_rate
+    )
+    lp = [
+        lp_min_share(dense.samples.foot_position[k][dense.samples.stance[k]][:, :2], dense.zmp[k])
+        for k in range(0, len(dense.zmp), 5)
+    ]
+    assert min(lp) >= 0.08 - 1e-6
+
+
+def test_an_unreachable_load_is_refused_naming_the_family_time_step_and_phase() -> None:
+    base = planner_for("default")
+    options = replace(base.config.nlp, min_foot_load=0.15)
+    planner = Planner(replace(base.config, nlp=options), robot=base.robot)
+    robot = planner.robot
+    plan = planner.plan(StepCommand(*robot.default_command), GaitState.standing(robot))
+    assert not plan.success
+    assert plan.reason.startswith("infeasible: foot_load: the ZMP is "), plan.reason
+    assert "carries 15.0% of the weight at t = " in plan.reason
+    assert "(step " in plan.reason and "phase " in plan.reason
+
+
+def test_the_friction_rows_are_pinocchios_contact_force() -> None:
+    """The friction family's quantity, the ground's force in weights, against pinocchio's
+    centroidal momentum rate plus the weight, at every re-check sample of a plan."""
+    planner = planner_for("solo12")
+    robot = planner.robot
+    command = StepCommand(*robot.default_command)
+    plan = planner.plan(command, GaitState.standing(robot))
+    dense = planner.recheck.cycle(command, plan.start_state, plan.per, plan.yh, 1000.0)
+    motion = dense.motion(robot)
+    data = robot.model.createData()
+    weight = robot.total_mass * 9.81
+    expected = []
+    for q, v, a in zip(motion.q, motion.v, motion.a):
+        pin.computeCentroidalMomentumTimeVariation(robot.model, data, q, v, a)
+        expected.append((data.dhg.linear - robot.model.gravity.linear * robot.total_mass) / weight)
+    np.testing.assert_allclose(dense.quantities["friction"], expected, rtol=0, atol=1e-9)
+    ratio = np.hypot(*np.array(expected)[:, :2].T) / np.array(expected)[:, 2]
+    assert 0.05 < ratio.max() <= NlpOptions().mu_plan  # a real sideways force, within mu_plan
