@@ -39,11 +39,13 @@
        not resolve these: install them with pip -r requirements.txt.
        python3-casadi: casadi; python3-example-robot-data: example-robot-data-loaders (module
        example_robot_data); python3-mcap: mcap; python3-viser: viser;
-       python3-mcap-ros2-support (tests): mcap-ros2-support (module mcap_ros2). -->
+       python3-mcap-ros2-support (tests): mcap-ros2-support (module mcap_ros2);
+       python3-mujoco: mujoco (the second plant, sim/mujoco_plant.py). -->
   <exec_depend>python3-casadi</exec_depend>
   <exec_depend>python3-example-robot-data</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
   <exec_depend>python3-viser</exec_depend>
+  <exec_depend>python3-mujoco</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

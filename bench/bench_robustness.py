@@ -17,6 +17,7 @@ succeeds when it has no tip, slip or fall; "upright" counts runs without tip or 
 Identical plans are simulated once.  Prints a table per robot and writes the plot.
 
     scripts/with_env.sh python bench/bench_robustness.py [--quick] [--models 6] [--seed 0]
+        [--physics pinocchio|mujoco] [--mu 0.8] [--min-foot-load 0.0]
         [--out docs/figures/robustness.png]
 """
 
@@ -42,6 +43,7 @@ from quad_gait_planner.gait.crawl import GaitState, StepCommand
 from quad_gait_planner.model.robot_model import load_robot
 from quad_gait_planner.planning.nlp import NlpOptions
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
+from quad_gait_planner.sim.config import PlantConfig
 
 TYPICAL = {name: StepCommand(*command) for name, command in COMMANDS.items()}
 """Each robot's typical command (``command_streams.COMMANDS``, the demo's first)."""
@@ -53,11 +55,14 @@ DELTA_V = (0.0, 0.01, 0.025, 0.05, 0.1, 0.2, 0.4)
 QUICK_MARGINS, QUICK_DELTA_V, QUICK_MODELS = (0.0, 0.02, 0.04), (0.0, 0.05, 0.2), 3
 
 
+MIN_FOOT_LOAD = NlpOptions().min_foot_load
+"""The planner's min_foot_load for the sweep (``--min-foot-load``)."""
+
+
 def plan_for(robot, margin: float, command: StepCommand):
     """Plan ``command`` from standing with ZMP margin ``margin`` [m]."""
-    planner = Planner(
-        PlannerConfig(robot=robot.name, nlp=replace(NlpOptions(), zmp_margin=margin)), robot=robot
-    )
+    options = replace(NlpOptions(), zmp_margin=margin, min_foot_load=MIN_FOOT_LOAD)
+    planner = Planner(PlannerConfig(robot=robot.name, nlp=options), robot=robot)
     return planner, planner.plan(command, GaitState.standing(robot))
 
 
@@ -83,8 +88,16 @@ def main() -> int:
     parser.add_argument("--models", type=int, help="model errors per plan [default 6, quick 3]")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--robot", choices=(*COMMANDS, "both"), default="both")
+    parser.add_argument("--physics", choices=("pinocchio", "mujoco"), default="pinocchio")
+    parser.add_argument("--mu", type=float, default=PlantConfig().mu, help="the plant's friction")
+    parser.add_argument(
+        "--min-foot-load", type=float, default=MIN_FOOT_LOAD, help="the planner's min_foot_load"
+    )
     parser.add_argument("--out", type=Path, default=Path("docs/figures/robustness.png"))
     args = parser.parse_args()
+    global MIN_FOOT_LOAD
+    MIN_FOOT_LOAD = args.min_foot_load
+    plant = PlantConfig(mu=args.mu)
     margins = QUICK_MARGINS if args.quick else MARGINS
     delta_v = QUICK_DELTA_V if args.quick else DELTA_V
     models = args.models or (QUICK_MODELS if args.quick else 6)
@@ -98,7 +111,8 @@ def main() -> int:
         scenario = Scenario(impulses, model_count=models, seed=args.seed)
         errors = scenario.model_errors()
         print(
-            f"\n{name}: {robot.total_mass:.2f} kg, typical command {TYPICAL[name]}, "
+            f"\n{name} in {args.physics} (mu {args.mu:g}, min_foot_load {MIN_FOOT_LOAD:g}): "
+            f"{robot.total_mass:.2f} kg, typical command {TYPICAL[name]}, "
             f"{len(errors)} model errors (seed {args.seed}), impulses "
             f"{', '.join(f'{j:.3g}' for j in impulses)} N s",
             flush=True,
@@ -132,6 +146,8 @@ def main() -> int:
                                 prepared,
                                 error,
                                 critical_push(plan, impulse, scenario.push_duration),
+                                plant,
+                                args.physics,
                             )
                             for error in errors
                         ]

@@ -11,6 +11,13 @@ planner:
     sequence: B
     # required ZMP distance inside the support polygon [m]; range 0 .. 0.2
     zmp_margin: 0.03
+    # the smallest share of the vertical contact force every stance foot must be able to
+    # carry (the ZMP kept inside the support polygon shrunk about its feet's centroid) [-];
+    # range 0 .. 0.25
+    min_foot_load: 0.0
+    # friction coefficient the planned contact force may use, below the ground's (the plant's
+    # mu) [-]; range 0.01 .. 2
+    mu_plan: 0.6
     # NLP constraint samples per second in every phase [Hz]; range 100 .. 1000
     sample_rate: 100.0
     # gait_plan, marker and path samples per second [Hz]; range 10 .. 1000
@@ -19,7 +26,9 @@ planner:
     recheck_rate: 1000.0
     # joint_trajectory points: 'adaptive' (as few re-check samples as keep the quintic
     # through them within 2.5e-05 rad, 0.01 rad/s and 10 rad/s^2 of the planned motion, at
-    # most 0.1 s apart) or 'uniform' (one per output_rate sample); one of adaptive, uniform
+    # most 0.05 s apart and on both sides of every contact switch) or 'uniform' (one per
+    # output_rate sample); each point's effort is the planned joint torque; one of adaptive,
+    # uniform
     trajectory_points: adaptive
     # commands that may wait while one is solved; range 1 .. 1000
     queue_length: 8

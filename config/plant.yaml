@@ -9,6 +9,10 @@ plant:
     robot: default
     # physics integration step [s]; range 0.0001 .. 0.01
     time_step: 0.001
+    # the plant's dynamics: 'pinocchio' (rigid point contacts, constraint dynamics;
+    # sim.simulator) or 'mujoco' (MuJoCo's soft contacts, foot spheres, noslip;
+    # sim.mujoco_plant); one of pinocchio, mujoco
+    physics: pinocchio
     # true: run each trajectory at its header.stamp on the node clock; false: as fast as
     # possible on simulated time, publishing clock
     real_time: true

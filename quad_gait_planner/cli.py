@@ -116,13 +116,13 @@ def _plan(args: argparse.Namespace) -> int:
     except (ValueError, RuntimeError) as error:  # a robot the planner cannot use (its IK)
         return fail(prog, f"--robot {args.robot}: {error}")
     try:
-        return _run(planner, args)
+        return _run(planner, args, config.nlp.min_foot_load)
     except OSError as error:
         where = f" {error.filename}" if error.filename else ""
         return fail(prog, f"cannot write{where}: {error.strerror or error}", status=1)
 
 
-def _run(planner: Planner, args: argparse.Namespace) -> int:
+def _run(planner: Planner, args: argparse.Namespace, min_foot_load: float = 0.0) -> int:
     state, warm_start, plans = GaitState.standing(planner.robot), None, []
     defaults = planner.robot.default_command
     given = (args.length, args.height, args.speed)
@@ -146,7 +146,7 @@ def _run(planner: Planner, args: argparse.Namespace) -> int:
         )
         state, warm_start = plan.end_state, plan.warm_start
     if args.json:
-        write_json(plans, planner.robot, Path(args.json))
+        write_json(plans, planner.robot, Path(args.json), min_foot_load)
         print(f"wrote {args.json}")
     if args.plot and any(p.success for p in plans):
         plot_plan(

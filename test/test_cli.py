@@ -263,7 +263,7 @@ def test_a_write_that_fails_after_the_solve_is_one_line(tmp_path, capsys, monkey
     """A full device under --json: the write fails after the plan; one line, exit 1."""
     from quad_gait_planner import cli
 
-    def write_json(plans, robot, path):
+    def write_json(plans, robot, path, min_foot_load):
         raise OSError(28, "No space left on device", str(path))
 
     class Plan:
@@ -318,7 +318,7 @@ def test_random_arguments_never_raise_a_traceback(argv, tmp_path, monkeypatch, c
 
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(cli, "Planner", lambda config, robot: robot)
-    monkeypatch.setattr(cli, "_run", lambda planner, args: 0)
+    monkeypatch.setattr(cli, "_run", lambda planner, args, min_foot_load: 0)
     monkeypatch.setattr(analysis_cli, "_analyze", lambda args: 0)
     try:
         status = cli.main(list(argv))

@@ -124,9 +124,10 @@ def test_extra_margin_tightens_the_zmp_family(name, nlp, solved) -> None:
 
 
 def test_the_checks_rows_are_the_nlps_rows(name, nlp, solved) -> None:
-    """The numeric rows the solve derives from its check (ZMP slots and the kinematic soft
-    minima over the kinematic slots, used to tell which carried multipliers are still active
-    and whether the kinematic slots hold) equal the NLP's g."""
+    """The numeric rows the solve derives from its check (ZMP slots, the rows held at them
+    besides the ZMP's (friction), and the kinematic soft minima over the kinematic slots, used
+    to tell which carried multipliers are still active and whether the kinematic slots hold)
+    equal the NLP's g."""
     command, state = COMMANDS[name], standing(name)
     x, base = solved.warm_start[0], nlp.parameters(command, state)
     values = nlp._check(x, command, state, base)
@@ -140,8 +141,11 @@ def test_the_checks_rows_are_the_nlps_rows(name, nlp, solved) -> None:
     np.testing.assert_allclose(
         g[:count], values["zmp"][slots[:, 0] * EDGES + slots[:, 1]] - x[3], atol=1e-12
     )
+    at_slots = np.concatenate(nlp._at_slots(values, slots))
+    assert len(at_slots) == count  # the friction's row at each slot
+    np.testing.assert_allclose(g[count : 2 * count], at_slots, atol=1e-12)
     np.testing.assert_allclose(
-        g[count:], nlp.exchange.kinematic_rows(values, kinematic_slots), atol=1e-10
+        g[2 * count :], nlp.exchange.kinematic_rows(values, kinematic_slots), atol=1e-10
     )
 
 

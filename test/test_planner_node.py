@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from nav_msgs.msg import Path
 from quad_gait_msgs.msg import GaitPlan, StepCommand
@@ -93,6 +94,13 @@ def test_a_command_yields_a_valid_trajectory_and_plan(session):
     assert times[-1] == pytest.approx(4 * plan.step_duration, abs=1e-6)
     for point in trajectory.points:
         assert len(point.positions) == len(point.velocities) == len(point.accelerations) == 12
+        assert len(point.effort) == 0  # adaptive points: the plant computes the torques
+    # The planned contact forces: every sample's four feet, carrying the robot's weight on
+    # average (its momentum returns to rest), every stance foot at least min_load_share.
+    forces = np.array(plan.contact_forces).reshape(len(plan.time), 4, 3)
+    weight = load_robot("default").total_mass * 9.81
+    assert np.mean(forces[:, :, 2].sum(axis=1)) == pytest.approx(weight, rel=0.02)
+    assert 0.0 < plan.min_load_share < 0.25
     start = trajectory.header.stamp.sec + 1e-9 * trajectory.header.stamp.nanosec
     produced = plan.header.stamp.sec + 1e-9 * plan.header.stamp.nanosec
     assert start > produced, "execution starts after the plan was made"

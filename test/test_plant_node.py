@@ -28,6 +28,9 @@ COMMANDS = {
     "go2": (0.15, 0.05, 0.0375),  # a URDF robot beyond the paper's two, through the nodes
 }
 """(length [m], height [m], speed [m/s]) of the walking test, per robot: its default command."""
+MAX_LOAD_ERROR = 0.25
+"""[weights] The largest |measured - planned| normal force of a foot over a walking cycle (17-19
+% measured, at load changes: a rigid point contact takes up a landing foot's load at once)."""
 READY_TIMEOUT = 300.0  # [s] the planner's first start on a machine compiles its C code
 ANSWER_TIMEOUT = 120.0  # [s] one command planned and executed, or one trajectory answered
 
@@ -165,6 +168,8 @@ def test_three_step_commands_walk_without_tip_slip_or_fall(session):
             "contact schedule and inverse-dynamics feed-forward"
             in session.of(stamp, "executing")[0].reason
         )
+        # The feet's measured loads against the gait_plan's planned forces.
+        assert 0.0 < summary.max_load_error < MAX_LOAD_ERROR, summary.max_load_error
         assert "no contact schedule" not in summary.reason
         assert summary.duration == pytest.approx(session.length / session.speed, abs=2e-3)
         assert summary.real_time_factor > 1.0

@@ -98,13 +98,21 @@ def test_gait_plan_holds_the_plans_series(plan):
 
 
 def test_the_plants_schedule_is_read_from_the_plan_message(plan):
-    time, base, stance = plan_schedule_from_msg(
+    time, base, stance, normal = plan_schedule_from_msg(
         round_trip(gait_plan_msg(plan, StepCommandMsg(), 1.0, "odom", 7.25))
     )
     assert np.array_equal(time, plan.motion.time - plan.motion.time[0])
     assert np.array_equal(base, plan.motion.q[:, :7]) and np.array_equal(
         stance, plan.samples.stance
     )
+    assert normal is None  # no planned forces in this message
+    forces = np.random.default_rng(3).uniform(0.0, 50.0, (len(time), 4, 3))
+    message = gait_plan_msg(plan, StepCommandMsg(), 1.0, "odom", 7.25, "", forces)
+    *_, normal = plan_schedule_from_msg(round_trip(message))
+    assert np.array_equal(normal, forces[:, :, 2])
+    message.contact_forces = message.contact_forces[:-1]
+    with pytest.raises(ValueError, match=r"^contact_forces: expected \d+ values \(12 per"):
+        plan_schedule_from_msg(message)
 
 
 @pytest.mark.parametrize(

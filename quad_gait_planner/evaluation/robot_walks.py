@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from ..gait.crawl import GaitState, StepCommand
 from ..planning.planner import GaitPlan, Planner
 from ..sim.config import PlantConfig
@@ -25,7 +27,9 @@ class Walk:
     """plans: the cycles planned (the last one refused when ``refused``); tips, slips, falls:
     the plant's events over every executed cycle; planned [m]: the planned distance (the
     strides of the executed cycles); walked [m]: the base's x travel in the plant; status:
-    the plant's last status ("ok", "fell", "diverged"; "" when nothing ran)."""
+    the plant's last status ("ok", "fell", "diverged"; "" when nothing ran); max_slide [m]:
+    the farthest a stance foot's contact slid (MuJoCo's; 0 in the pinocchio plant, whose
+    contacts hold); unloaded [s]: the longest a foot the plan has in stance was out of contact."""
 
     plans: tuple[GaitPlan, ...]
     tips: int
@@ -34,6 +38,8 @@ class Walk:
     planned: float
     walked: float
     status: str
+    max_slide: float = 0.0
+    unloaded: float = 0.0
 
     @property
     def refused(self) -> bool:
@@ -66,16 +72,40 @@ def plan_cycles(planner: Planner, command: StepCommand, cycles: int) -> tuple[Ga
     return tuple(plans)
 
 
+def longest_unloaded(report, schedule, time_step: float) -> float:
+    """The longest run [s] of a run's steps in which a foot the schedule has in stance (at the
+    step's middle) is out of contact."""
+    middle = report.time - 0.5 * time_step
+    unloaded = schedule.stance_at(middle) & ~np.asarray(report.contact, dtype=bool)
+    longest = 0
+    for leg in range(unloaded.shape[1]):
+        run = 0
+        for flag in unloaded[:, leg]:
+            run = run + 1 if flag else 0
+            longest = max(longest, run)
+    return longest * time_step
+
+
 def walk(
     planner: Planner,
     command: StepCommand,
     cycles: int = 3,
     config: PlantConfig = PlantConfig(),
+    physics: str = "pinocchio",
 ) -> Walk:
-    """Plan ``cycles`` cycles of ``command`` and execute the planned ones in the plant."""
+    """Plan ``cycles`` cycles of ``command`` and execute the planned ones in the plant
+    (physics: "pinocchio", ``PlantSimulator``, or "mujoco", ``MujocoPlant``)."""
     plans = plan_cycles(planner, command, cycles)
     robot = planner.robot
-    simulator = PlantSimulator(robot, config)
+    if physics == "mujoco":
+        from ..sim.mujoco_plant import MujocoPlant  # MuJoCo is loaded only when asked for
+
+        simulator = MujocoPlant(robot, config)
+    elif physics == "pinocchio":
+        simulator = PlantSimulator(robot, config)
+    else:
+        raise ValueError(f"physics: expected 'pinocchio' or 'mujoco', got {physics!r}")
+    max_slide = unloaded = 0.0
     counts = {EventKind.TIP: 0, EventKind.SLIP: 0, EventKind.FALL: 0}
     start_x, state, status = math.nan, None, ""
     executed = [plan for plan in plans if plan.success]
@@ -88,6 +118,8 @@ def walk(
         )
         if state is None:
             start_x = float(report.initial_q[0])
+        max_slide = max(max_slide, float(np.max(getattr(simulator, "max_slide", 0.0))))
+        unloaded = max(unloaded, longest_unloaded(report, prepared.schedule, config.time_step))
         for event in report.events:
             if event.kind in counts:
                 counts[event.kind] += 1
@@ -105,4 +137,6 @@ def walk(
         planned=sum(plan.command.length for plan in executed),
         walked=walked,
         status=status,
+        max_slide=max_slide,
+        unloaded=unloaded,
     )

@@ -224,10 +224,19 @@ def run_trial(
     error: Optional[ModelError] = None,
     push: Optional[Push] = None,
     config: PlantConfig = PlantConfig(),
+    physics: str = "pinocchio",
 ) -> TrialResult:
-    """Execute ``prepared`` in the plant with ``error`` (None: the nominal model) and ``push``."""
+    """Execute ``prepared`` in the plant with ``error`` (None: the nominal model) and ``push``;
+    physics: "pinocchio" (``PlantSimulator``) or "mujoco" (``MujocoPlant``)."""
     plant_model = None if error is None else perturbed_model(robot, error)
-    simulator = PlantSimulator(robot, config, plant_model=plant_model)
+    if physics == "mujoco":
+        from ..sim.mujoco_plant import MujocoPlant  # MuJoCo is loaded only when asked for
+
+        simulator = MujocoPlant(robot, config, plant_model=plant_model)
+    elif physics == "pinocchio":
+        simulator = PlantSimulator(robot, config, plant_model=plant_model)
+    else:
+        raise ValueError(f"physics: expected 'pinocchio' or 'mujoco', got {physics!r}")
     report = simulator.run(
         prepared.target,
         prepared.schedule,

@@ -220,12 +220,21 @@ def _contact_force(s: "SampleQuantities") -> Any:
     return s.contact_force / weight
 
 
+FRICTION_LENGTH = 0.1
+"""[m] per weight of friction slack: the friction rows' scale, so that the NLP weighs them like
+the ZMP's distances (a tangential force 1 % of the weight beyond the cone is 1 mm); unscaled, a
+speed search from a step too short for the friction cone diverged."""
+
+
 def _friction_rows(force: Any, context: RowContext) -> Any:
-    """mu_plan F_z - |F_xy| [weights]: the tangential force the feet can carry at mu_plan with
-    every foot loaded in proportion (``gait.foot_loads``), minus the one needed (its norm
-    smoothed by 1e-4 weights, so that the row has a gradient at a zero tangential force)."""
-    tangential = (force[0:1, :] ** 2 + force[1:2, :] ** 2 + 1e-8) ** 0.5
-    return context.options.mu_plan * force[2:3, :] - tangential
+    """FRICTION_LENGTH ((mu F_z)^2 - |F_xy|^2) / (2 mu) [m], the force in weights, mu = mu_plan:
+    >= 0 exactly inside the friction cone of mu_plan, which every foot meets when loaded in
+    proportion (``gait.foot_loads``); near the cone (F_z about one weight) it is FRICTION_LENGTH
+    (mu F_z - |F_xy|).  Squared rather than a norm: smooth where the tangential force vanishes
+    (a norm's curvature there misled IPOPT's quasi-Newton steps)."""
+    mu = context.options.mu_plan
+    cone = (mu * force[2:3, :]) ** 2 - force[0:1, :] ** 2 - force[1:2, :] ** 2
+    return FRICTION_LENGTH * cone / (2.0 * mu)
 
 
 def _leg_of_each(per_leg: int) -> Callable[["RobotModel"], Sequence[str]]:
@@ -290,13 +299,13 @@ SWING_CLEARANCE = ConstraintFamily(
 FRICTION = ConstraintFamily(
     "friction",
     1,
-    "weights",
+    "m",
     0.01,
-    AtZmpSlots(1.0),
+    AtZmpSlots(10.0),
     _contact_force,
     _friction_rows,
-    "the feet's tangential force exceeds mu_plan times their normal force by {amount:.4f} of the "
-    "robot's weight",
+    "the contact force is {amount:.4f} {unit} outside the friction cone of mu_plan (0.1 m per "
+    "weight of tangential force)",
 )
 FOOT_LOAD = ConstraintFamily(
     "foot_load",

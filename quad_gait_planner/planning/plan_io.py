@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from ..gait.crawl import gait_parameters
+from .contact_forces import planned_contacts
 from .planner import GaitPlan
 from ..model.robot_model import RobotModel
 from ..model.robot_file import LEG_NAMES
@@ -23,9 +24,10 @@ def _polygons(plan: GaitPlan) -> list[list[list[float]]]:
     return [_polygon_at(plan, k) for k in range(len(plan.samples.time))]
 
 
-def cycle_to_dict(plan: GaitPlan, robot: RobotModel) -> dict[str, Any]:
+def cycle_to_dict(plan: GaitPlan, robot: RobotModel, min_foot_load: float = 0.0) -> dict[str, Any]:
     """One cycle's plan as plain JSON types (SI units, world frame, quaternion x y z w; times
-    from the start of the first cycle of the chain)."""
+    from the start of the first cycle of the chain); its contact forces and joint torques by
+    ``contact_forces.planned_contacts`` with ``min_foot_load``."""
     result: dict[str, Any] = {
         "success": plan.success,
         "reason": plan.reason,
@@ -44,6 +46,7 @@ def cycle_to_dict(plan: GaitPlan, robot: RobotModel) -> dict[str, Any]:
     table = gait_parameters(plan.command, plan.per, plan.yh, previous_yh)
     motion, samples = plan.motion, plan.samples
     joints_q, joints_v = robot.joint_q_indices(), robot.joint_v_indices()
+    contacts = planned_contacts(robot, plan, min_foot_load)
     result.update(
         {
             "start_time": float(motion.time[0]),
@@ -55,6 +58,7 @@ def cycle_to_dict(plan: GaitPlan, robot: RobotModel) -> dict[str, Any]:
             },
             "min_margin": plan.min_margin,
             "recheck_margin": plan.recheck_margin,
+            "min_load_share": plan.min_load_share,
             "samples": {
                 "time": motion.time.tolist(),
                 "base_position": motion.q[:, :3].tolist(),
@@ -64,6 +68,8 @@ def cycle_to_dict(plan: GaitPlan, robot: RobotModel) -> dict[str, Any]:
                 "joint_accelerations": motion.a[:, joints_v].tolist(),
                 "stance": samples.stance.tolist(),
                 "foot_positions": samples.foot_position.tolist(),
+                "contact_forces": contacts.forces.tolist(),
+                "joint_torques": contacts.torques.tolist(),
                 "zmp": plan.zmp.tolist(),
                 "support_polygon": _polygons(plan),
                 "margin": plan.margin.tolist(),
@@ -73,7 +79,9 @@ def cycle_to_dict(plan: GaitPlan, robot: RobotModel) -> dict[str, Any]:
     return result
 
 
-def walk_to_dict(plans: list[GaitPlan], robot: RobotModel) -> dict[str, Any]:
+def walk_to_dict(
+    plans: list[GaitPlan], robot: RobotModel, min_foot_load: float = 0.0
+) -> dict[str, Any]:
     """Consecutive cycles of one command as one document: what was planned, the outcome (the
     last cycle's reason), and ``cycles`` in order, each starting where the one before ended (its
     first sample repeats the previous cycle's last, at the same time)."""
@@ -86,14 +94,16 @@ def walk_to_dict(plans: list[GaitPlan], robot: RobotModel) -> dict[str, Any]:
         "reason": plans[-1].reason,
         "joint_names": list(robot.joint_names),
         "leg_names": list(LEG_NAMES),
-        "cycles": [cycle_to_dict(plan, robot) for plan in plans],
+        "cycles": [cycle_to_dict(plan, robot, min_foot_load) for plan in plans],
     }
 
 
-def write_json(plans: list[GaitPlan], robot: RobotModel, path: Path) -> None:
+def write_json(
+    plans: list[GaitPlan], robot: RobotModel, path: Path, min_foot_load: float = 0.0
+) -> None:
     """Write the cycles' JSON document to ``path`` (its folder made as needed)."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
-    Path(path).write_text(json.dumps(walk_to_dict(plans, robot), indent=1))
+    Path(path).write_text(json.dumps(walk_to_dict(plans, robot, min_foot_load), indent=1))
 
 
 def draw_route(axes, plans: list[GaitPlan]) -> None:

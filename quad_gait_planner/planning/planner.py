@@ -103,6 +103,7 @@ class GaitPlan:
     samples: Optional[SampledCycle] = None
     motion: Optional[WholeBodyMotion] = None
     trajectory: Optional[WholeBodyMotion] = None  # the joint trajectory's points (PlannerConfig)
+    trajectory_stance: Optional[np.ndarray] = None  # feet in stance at those points (N x 4)
     zmp: Optional[np.ndarray] = None
     margin: Optional[np.ndarray] = None
     start_state: Optional[GaitState] = None
@@ -400,6 +401,7 @@ class Planner:
         last = len(dense.samples.time) - 1
         keep = np.append(np.arange(0, last, step), last)  # the cycle's end always included
         motion = trajectory = dense.motion(self.robot, keep)
+        points = keep
         if self.config.trajectory_points == "adaptive":
             points = quintic_points(
                 dense.samples.time,
@@ -427,6 +429,7 @@ class Planner:
             samples=_subsample(dense.samples, keep),
             motion=motion,
             trajectory=trajectory,
+            trajectory_stance=dense.samples.stance[points],
             zmp=dense.zmp[keep],
             margin=dense.margin[keep],
             start_state=state,

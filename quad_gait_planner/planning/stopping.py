@@ -17,6 +17,7 @@ import time as clock
 import numpy as np
 
 from ..gait.crawl import GaitState, SampledCycle, StepCommand
+from ..gait.foot_loads import largest_min_share
 from ..gait.motion import WholeBodyMotion, whole_body_motion
 from ..gait.quintic import coefficients, evaluate
 from ..gait.support_polygon import SupportPolygon
@@ -148,8 +149,10 @@ def plan_stop(planner: Planner, start: GaitState, command: StepCommand) -> GaitP
         samples=samples,
         motion=motion,
         trajectory=WholeBodyMotion(motion.time, motion.q, motion.v, motion.a),
+        trajectory_stance=np.ones((count, 4), dtype=bool),
         zmp=zmp,
         margin=polygon.signed_distance(zmp),
+        min_load_share=float(np.min(largest_min_share(feet[0][:, :2], zmp))),
         start_state=start,
         end_state=end,
     )

@@ -54,11 +54,16 @@ def _set_pose(
 
 
 def joint_trajectory_msg(
-    plan: GaitPlan, robot: RobotModel, start: float, frame_id: str
+    plan: GaitPlan,
+    robot: RobotModel,
+    start: float,
+    frame_id: str,
+    efforts: np.ndarray | None = None,
 ) -> JointTrajectory:
-    """The 12 joint positions, velocities and accelerations at the plan's trajectory points;
-    header.stamp = ``start`` [s], the time execution should begin; time_from_start strictly
-    increasing from 0."""
+    """The 12 joint positions, velocities and accelerations at the plan's trajectory points and,
+    when given, their efforts (the planned joint torques, points x 12 [N m]); header.stamp =
+    ``start`` [s], the time execution should begin; time_from_start strictly increasing from
+    0."""
     message = JointTrajectory()
     message.header = Header(stamp=time_msg(start), frame_id=frame_id)
     message.joint_names = list(robot.joint_names)
@@ -79,6 +84,9 @@ def joint_trajectory_msg(
         )
         point.time_from_start.sec, point.time_from_start.nanosec = sec, nanosec
         points.append(point)
+    if efforts is not None:
+        for point, effort in zip(points, _float_rows(efforts)):
+            point.effort = effort
     message.points = points
     return message
 
@@ -102,10 +110,12 @@ def gait_plan_msg(
     frame_id: str,
     execution_start: float = 0.0,
     start_state: str = "",
+    contact_forces: np.ndarray | None = None,
 ) -> GaitPlanMsg:
     """The GaitPlan message of a plan (or of a rejection: success false with the reason);
     execution_start [s] is its trajectory's header.stamp, start_state where the cycle starts
-    (``planning.start_states``: nominal, chained, measured)."""
+    (``planning.start_states``: nominal, chained, measured), contact_forces the planned ground
+    force on each foot at each sample (samples x 4 x 3 [N]; None: left empty)."""
     message = GaitPlanMsg()
     message.header = Header(stamp=time_msg(stamp), frame_id=frame_id)
     message.execution_start = time_msg(execution_start)
@@ -118,6 +128,7 @@ def gait_plan_msg(
         value = getattr(plan, field)
         setattr(message, field, float(value) if value is not None else math.nan)
     message.min_zmp_margin = float(plan.recheck_margin)
+    message.min_load_share = float(plan.min_load_share)
     message.solve_time = float(plan.solve_time)
     message.iterations = int(plan.iterations)
     message.solver_status = plan.solver_status
@@ -131,6 +142,8 @@ def gait_plan_msg(
         message.planned_zmp_y = _float_list(plan.zmp[:, 1])
         message.contact_mask = array.array("B", contact_mask(plan.samples.stance))
         message.foot_positions = _float_list(plan.samples.foot_position.reshape(-1, 12))
+        if contact_forces is not None:
+            message.contact_forces = _float_list(np.asarray(contact_forces).reshape(-1, 12))
     return message
 
 

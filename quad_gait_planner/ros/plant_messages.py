@@ -151,9 +151,10 @@ a drawn-out quaternion is a corrupt message, not rounding)."""
 
 def plan_schedule_from_msg(
     msg: GaitPlanMsg, max_samples: int | None = None, max_duration: float = math.inf
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None]:
     """(time [s] from execution_start (N), base configuration N x 7 (position [m], quaternion x
-    y z w), planned stance N x 4 bool in LEG_NAMES order) of a successful GaitPlan.
+    y z w), planned stance N x 4 bool in LEG_NAMES order, planned normal force of each foot N x
+    4 [N] or None when contact_forces is empty) of a successful GaitPlan.
 
     Raises ValueError whose text starts with the offending field when the series are missing
     or of unequal length, a value is not finite, the times do not strictly increase, a
@@ -214,7 +215,19 @@ def plan_schedule_from_msg(
             f"(x y z w) within {QUATERNION_TOLERANCE:g} is expected"
         )
     base = np.column_stack([positions, orientations])
-    return times, base, stance_from_mask(msg.contact_mask)
+    normal = None
+    if len(msg.contact_forces):
+        if len(msg.contact_forces) != 12 * count:
+            raise ValueError(
+                f"contact_forces: expected {12 * count} values (12 per sample, {count} samples) "
+                f"or none, got {len(msg.contact_forces)}"
+            )
+        forces = np.asarray(msg.contact_forces, dtype=float).reshape(count, 4, 3)
+        if not np.isfinite(forces).all():
+            k = int(np.argmin(np.isfinite(forces).all(axis=(1, 2))))
+            raise ValueError(f"contact_forces: sample {k} holds a non-finite value")
+        normal = forces[:, :, 2]
+    return times, base, stance_from_mask(msg.contact_mask), normal
 
 
 def nanosec_error(stamp, field: str) -> str | None:
@@ -365,6 +378,7 @@ def plant_status_msg(
     duration: float = 0.0,
     real_time_factor: float = 0.0,
     event_origin: float = 0.0,
+    max_load_error: float = math.nan,
 ) -> PlantStatusMsg:
     """quad_gait_msgs/PlantStatus (see the message for the fields' meaning and units); event
     times are given from ``event_origin`` [s] (``plant_event_text``)."""
@@ -379,6 +393,7 @@ def plant_status_msg(
         min_cop_margin=float(min_cop_margin),
         distance=float(distance),
         max_torque=float(max_torque),
+        max_load_error=float(max_load_error),
         duration=float(duration),
         real_time_factor=float(real_time_factor),
     )

@@ -26,11 +26,13 @@ _LEG_WEIGHTS = np.array([1, 2, 4, 8])
 @dataclass(frozen=True)
 class PlanSchedule:
     """What a GaitPlan gives the plant: time [s] from its execution_start (N), base
-    configuration (N x 7: position [m], quaternion x y z w) and planned stance (N x 4 bool)."""
+    configuration (N x 7: position [m], quaternion x y z w), planned stance (N x 4 bool) and
+    planned normal force of each foot (N x 4 [N], or None)."""
 
     time: np.ndarray
     base: np.ndarray
     stance: np.ndarray
+    normal_force: Optional[np.ndarray] = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -177,6 +179,12 @@ class Execution:
     max_torque: float = 0.0
     events: list = field(default_factory=list)
     end_x: float = math.nan
+    # The planned normal forces (their times on the simulated clock, N x 4 [N]) and the largest
+    # |measured - planned| so far, as a share of the weight.
+    planned_loads: Optional[tuple[np.ndarray, np.ndarray]] = None
+    weight: float = math.nan
+    time_step: float = math.nan
+    max_load_error: float = math.nan
 
     @classmethod
     def prepare(
@@ -217,6 +225,8 @@ class Execution:
             if feedforward == "plan" and target.efforts is None:
                 target = planned_feedforward(robot, target, plan, config.ground_height)
                 note = "contact schedule and inverse-dynamics feed-forward of its gait_plan"
+            elif feedforward == "plan":
+                note = "contact schedule of its gait_plan, feed-forward of its efforts"
             else:
                 note = "contact schedule of its gait_plan"
         if feedforward == "online" and target.efforts is not None:
@@ -240,7 +250,12 @@ class Execution:
             schedule = ContactSchedule(schedule.time + offset, schedule.stance)
         duration = float(target.time[-1] - target.time[0])
         count = int(math.floor(duration / config.time_step + 1e-9))
-        return cls(queued, target, schedule, note, start, start_x, wall_start, count)
+        execution = cls(queued, target, schedule, note, start, start_x, wall_start, count)
+        if plan is not None and plan.normal_force is not None:
+            execution.planned_loads = (plan.time + offset, plan.normal_force)
+            execution.weight = robot.total_mass * float(-robot.model.gravity.linear[2])
+            execution.time_step = config.time_step
+        return execution
 
     @property
     def duration(self) -> float:
@@ -272,6 +287,15 @@ class Execution:
         if len(samples.torque):
             self.max_torque = max(self.max_torque, float(np.abs(samples.torque).max()))
             self.end_x = float(samples.q[-1, 0])
+            if self.planned_loads is not None:
+                times, planned = self.planned_loads
+                # The force over a step against the plan at the step's middle.
+                middle = samples.time - 0.5 * self.time_step
+                wanted = np.column_stack(
+                    [np.interp(middle, times, planned[:, leg]) for leg in range(4)]
+                )
+                error = float(np.abs(samples.contact_force[:, :, 2] - wanted).max()) / self.weight
+                self.max_load_error = float(np.fmax(self.max_load_error, error))
         for event in samples.events:
             self.events.append(event)
             self.tips += event.kind == EventKind.TIP
@@ -289,4 +313,5 @@ class Execution:
             min_cop_margin=self.min_margin if math.isfinite(self.min_margin) else math.nan,
             distance=0.0 if math.isnan(self.end_x) else self.end_x - self.start_x,
             max_torque=self.max_torque,
+            max_load_error=float(self.max_load_error),
         )

@@ -43,16 +43,32 @@ def motion_feedforward(
     ground_height: float = 0.0,
     floor: float = 0.05,
 ) -> np.ndarray:
+    """The joint torques of ``motion_contact_wrenches`` (N x 12): a trajectory's ``efforts``."""
+    return motion_contact_wrenches(robot, q, v, a, stance, ground_height, floor)[0]
+
+
+def motion_contact_wrenches(
+    robot: RobotModel,
+    q: np.ndarray,
+    v: np.ndarray,
+    a: np.ndarray,
+    stance: np.ndarray,
+    ground_height: float = 0.0,
+    floor: float = 0.05,
+) -> tuple[np.ndarray, np.ndarray]:
     """Joint torques [N m] (N x 12, robot joint order) that realise a whole-body motion (q N x
     nq, v and a N x nv, e.g. a plan's ``motion``) with the ``stance`` feet (N x 4 bool) on the
     ground: tau = RNEA(q, v, a)_joints - J_joints^T f, the ground forces f spread over the
     stance feet by ``distribute_wrench`` at the feet's frames, ``robot.foot_radius`` above the
-    ground at ``ground_height`` [m].  Suitable as a trajectory's ``efforts``."""
+    ground at ``ground_height`` [m] (``floor``: ``support_weights``').  Returns (the torques, N
+    x 12 [N m], the contact forces, N x 4 x 3 [N], world axes, ground on robot, zero for the
+    feet not in stance)."""
     model, data = robot.model, robot.model.createData()
     feet = robot.foot_frame_ids
     torques = np.empty((len(q), 12))
-    for q_k, v_k, a_k, stance_k, torque in zip(
-        q, v, a, np.asarray(stance, dtype=bool).tolist(), torques
+    contact_forces = np.zeros((len(q), 4, 3))
+    for q_k, v_k, a_k, stance_k, torque, at_k in zip(
+        q, v, a, np.asarray(stance, dtype=bool).tolist(), torques, contact_forces
     ):
         tau_full = pin.rnea(model, data, q_k, v_k, a_k)
         torque[:] = tau_full[6:]
@@ -75,9 +91,10 @@ def motion_feedforward(
             ground_height + robot.foot_radius,
             floor,
         )
-        for jacobian, force in zip(jacobians, forces):
+        for leg, jacobian, force in zip(legs, jacobians, forces):
             torque -= jacobian.T @ np.asarray(force)
-    return torques
+            at_k[leg] = force
+    return torques, contact_forces
 
 
 def contact_feedforward(

@@ -20,6 +20,7 @@ float64 per                   # fraction of the step time T in which the body mo
 float64 yh                    # lateral body offset from the feet's mid-line while a leg swings [m]
 float64 step_duration         # step time T: duration of one step, all three phases [s]
 float64 min_zmp_margin        # smallest distance of the planned ZMP inside the support polygon, re-checked at 1 kHz [m]
+float64 min_load_share        # smallest share of the vertical contact force that every stance foot can carry, re-checked at 1 kHz [-]
 
 # Solver statistics
 float64 solve_time            # wall-clock time of the optimisation [s]
@@ -33,5 +34,6 @@ float64[] base_orientations   # base orientation per sample: unit quaternion x, 
 float64[] planned_zmp_x       # planned ZMP x per sample [m]
 float64[] planned_zmp_y       # planned ZMP y per sample [m]
 float64[] foot_positions      # feet per sample: 4 legs in leg_names order, x, y, z each (12 per sample), world frame [m]
+float64[] contact_forces      # planned ground force on each foot per sample: 4 legs in leg_names order, fx, fy, fz each (12 per sample; 0 for swing feet), world frame, ground on robot [N]
 uint8[] contact_mask          # one byte per sample: bit i set when leg i of leg_names (lf=0, rf=1, lh=2, rh=3) is in stance [-]
 string[] leg_names            # leg order for contact_mask bits: ["lf", "rf", "lh", "rh"]

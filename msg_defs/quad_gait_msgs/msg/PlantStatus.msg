@@ -14,5 +14,6 @@ int32 falls                          # 1 when the base height or tilt passed its
 float64 min_cop_margin               # smallest CoP margin inside the contact polygon, >= 3 contacts [m]
 float64 distance                     # base x travelled during the trajectory [m]
 float64 max_torque                   # largest |joint torque| applied [N m]
+float64 max_load_error               # largest |measured - planned| normal force of a foot, as a share of the robot's weight (NaN: its gait_plan had no planned forces) [-]
 float64 duration                     # simulated time of the trajectory [s]
 float64 real_time_factor             # simulated seconds per wall-clock second

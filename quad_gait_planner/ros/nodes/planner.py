@@ -69,6 +69,7 @@ from visualization_msgs.msg import MarkerArray
 from ...gait.crawl import SEQUENCES
 from ...model.robot_model import ROBOT_NAMES
 from ...model.spec_fields import RobotSpecError
+from ...planning.contact_forces import planned_contacts
 from ...planning.nlp import NlpOptions
 from ...planning.planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
 from ...planning.start_states import MEASURED, Start, measured_gait_state
@@ -105,6 +106,24 @@ PARAMETERS = (
         runtime=True,
     ),
     ParameterSpec(
+        "min_foot_load",
+        NlpOptions().min_foot_load,
+        "the smallest share of the vertical contact force every stance foot must be able to "
+        "carry (the ZMP kept inside the support polygon shrunk about its feet's centroid) [-]",
+        0.0,
+        0.25,
+        runtime=True,
+    ),
+    ParameterSpec(
+        "mu_plan",
+        NlpOptions().mu_plan,
+        "friction coefficient the planned contact force may use, below the ground's (the "
+        "plant's mu) [-]",
+        0.01,
+        2.0,
+        runtime=True,
+    ),
+    ParameterSpec(
         "sample_rate",
         100.0,
         "NLP constraint samples per second in every phase [Hz]",
@@ -133,7 +152,8 @@ PARAMETERS = (
         "adaptive",
         "joint_trajectory points: 'adaptive' (as few re-check samples "
         "as keep the quintic through them within {:g} rad, {:g} rad/s and {:g} rad/s^2 of the "
-        "planned motion, at most {:g} s apart) or 'uniform' (one per output_rate sample)".format(
+        "planned motion, at most {:g} s apart) or 'uniform' (one per output_rate sample, each "
+        "with the planned joint torques as its effort)".format(
             *PlannerConfig().trajectory_tolerance, PlannerConfig().trajectory_spacing
         ),
         choices=TRAJECTORY_POINTS,
@@ -205,6 +225,8 @@ PUBLISHED_TOPICS = (
 PLANNER_PARAMETERS = (
     "sequence",
     "zmp_margin",
+    "min_foot_load",
+    "mu_plan",
     "sample_rate",
     "output_rate",
     "recheck_rate",
@@ -221,7 +243,13 @@ def planner_config(p: dict) -> PlannerConfig:
         output_rate=p["output_rate"],
         recheck_rate=p["recheck_rate"],
         trajectory_points=p["trajectory_points"],
-        nlp=replace(NlpOptions(), zmp_margin=p["zmp_margin"], sample_rate=p["sample_rate"]),
+        nlp=replace(
+            NlpOptions(),
+            zmp_margin=p["zmp_margin"],
+            min_foot_load=p["min_foot_load"],
+            mu_plan=p["mu_plan"],
+            sample_rate=p["sample_rate"],
+        ),
     )
 
 
@@ -454,9 +482,35 @@ class PlannerNode(Node):
         start = start or self.next_start()
         plan = self.solve(command, start, relative_start(start.state))
         now = self.now()
-        response.plan = gait_plan_msg(plan, request.command, now, frame, 0.0, start.source)
+        contacts = self.contacts(plan)
+        response.plan = gait_plan_msg(
+            plan, request.command, now, frame, 0.0, start.source, contacts[0]
+        )
         if plan.success:
-            response.trajectory = joint_trajectory_msg(plan, self.planner.robot, 0.0, frame)
+            response.trajectory = joint_trajectory_msg(
+                plan, self.planner.robot, 0.0, frame, contacts[1]
+            )
+
+    def contacts(self, plan: GaitPlan) -> tuple:
+        """(the planned contact forces at the plan's samples, the joint torques at its
+        trajectory's points or None), or (None, None) for a plan that is not feasible.
+
+        The torques (the trajectory's efforts) only with uniform points: between the adaptive
+        points, as few as the joints' quintic needs (tenths of a second apart), a linear effort
+        misses the load changes (measured: the demo's plant slipped once in each of its last two
+        cycles); the plant then computes the same torques along the gait_plan's samples."""
+        if not plan.success:
+            return None, None
+        config, robot = self.planner.config, self.planner.robot
+        share = config.nlp.min_foot_load
+        try:
+            forces = planned_contacts(robot, plan, share).forces
+            if config.trajectory_points != "uniform":
+                return forces, None
+            return forces, planned_contacts(robot, plan, share, points=True).torques
+        except Exception as error:  # noqa: BLE001 - the plan is still answered, without them
+            self.get_logger().warning(f"contact forces: not computed: {error!r}")
+            return None, None
 
     def requested_start(self, request: PlanSrv.Request) -> Start:
         """The start state a ~/plan request gives (ValueError naming what is wrong)."""
@@ -524,22 +578,25 @@ class PlannerNode(Node):
         start = self.next_start()
         relative = relative_start(start.state)
         plan = self.solve(command, start, relative, stop)
+        contacts = self.contacts(plan)
         with self.publishing:
             if not self.closed:
-                return self.publish_plan(plan, msg, command, relative, start)
+                return self.publish_plan(plan, msg, command, relative, start, contacts)
         return None
 
     def publish_plan(
-        self, plan: GaitPlan, msg: StepCommandMsg, command, relative, source: Start
+        self, plan: GaitPlan, msg: StepCommandMsg, command, relative, source: Start, contacts
     ) -> GaitPlanMsg:
-        """Publish a plan: its trajectory, markers and path if feasible, its GaitPlan always."""
+        """Publish a plan: its trajectory (with ``contacts``' efforts), markers and path if
+        feasible, its GaitPlan (with ``contacts``' forces) always."""
         frame = self.settings["frame_id"]
+        forces, efforts = contacts
         now = self.now()
         start = 0.0
         if plan.success:
             start = self.starts.published(plan, source, now)
             self.trajectory_pub.publish(
-                joint_trajectory_msg(plan, self.planner.robot, start, frame)
+                joint_trajectory_msg(plan, self.planner.robot, start, frame, efforts)
             )
             self.marker_pub.publish(zmp_markers(plan, now, frame))
             self.path_pub.publish(base_path_msg(plan, start, frame))
@@ -557,7 +614,7 @@ class PlannerNode(Node):
             )
         else:
             self.get_logger().warning(f"command rejected: {plan.reason}")
-        answer = gait_plan_msg(plan, msg, now, frame, start, source.source)
+        answer = gait_plan_msg(plan, msg, now, frame, start, source.source, forces)
         self.plan_pub.publish(answer)
         if plan.success:
             self.latest_plan_pub.publish(answer)

@@ -63,6 +63,11 @@ change during a trajectory does not touch it.  body_mass_scale (read-only) simul
 whose base body is heavier or lighter than the robot file says, while the trajectories it
 receives, the PD gains and the feed-forward are the nominal robot's (``evaluation.robustness``).
 
+physics (read-only) chooses the engine: ``sim.simulator.PlantSimulator`` ('pinocchio': rigid
+point contacts, friction checked, not enforced) or ``sim.mujoco_plant.MujocoPlant`` ('mujoco':
+MuJoCo's soft contacts with friction mu enforced; a slip is a stance foot sliding 5 mm); both
+take the same trajectories, feed-forward and model error and report the same way.
+
 Over 500 lines as one node: its parameter table, and its two ways of executing (as fast as
 possible, or paced to the node clock) sharing its publishers, simulator and current execution;
 what needs no node is in ``sim.execution`` and ``sim.trajectory_queue``.
@@ -129,6 +134,14 @@ PARAMETERS = (
         "must be the planner's",
     ),
     ParameterSpec("time_step", 0.001, "physics integration step [s]", 1e-4, 0.01),
+    ParameterSpec(
+        "physics",
+        "pinocchio",
+        "the plant's dynamics: 'pinocchio' (rigid point contacts, constraint dynamics; "
+        "sim.simulator) or 'mujoco' (MuJoCo's soft contacts, foot spheres, noslip; "
+        "sim.mujoco_plant)",
+        choices=("pinocchio", "mujoco"),
+    ),
     ParameterSpec(
         "real_time",
         True,
@@ -376,18 +389,24 @@ class PlantNode(Node):
         )
         self.worker.start()
         self.get_logger().info(
-            f"ready: robot {self.robot.name}, {1.0 / dt:.0f} Hz physics, "
+            f"ready: robot {self.robot.name}, {1.0 / dt:.0f} Hz {p['physics']} physics, "
             f"{'real time' if p['real_time'] else 'as fast as possible'}, "
             f"feed-forward {p['feedforward']}"
         )
 
-    def make_simulator(self, state=None) -> PlantSimulator:
-        """A simulator with ``self.config`` and the plant's dynamics, at ``state`` (a
-        ``PlantState``; None: standing at the origin at t = 0)."""
+    def make_simulator(self, state=None):
+        """A simulator (``PlantSimulator``, or ``MujocoPlant`` when physics is 'mujoco') with
+        ``self.config`` and the plant's dynamics, at ``state`` (a ``PlantState``; None:
+        standing at the origin at t = 0)."""
+        engine = PlantSimulator
+        if self.settings["physics"] == "mujoco":
+            from ...sim.mujoco_plant import MujocoPlant  # imports MuJoCo only when chosen
+
+            engine = MujocoPlant
         if state is None:
-            simulator = PlantSimulator(self.robot, self.config, plant_model=self.plant_model)
+            simulator = engine(self.robot, self.config, plant_model=self.plant_model)
         else:
-            simulator = PlantSimulator(
+            simulator = engine(
                 self.robot,
                 self.config,
                 state.q,
@@ -494,6 +513,7 @@ class PlantNode(Node):
         running = "executing" if self.execution is not None else "idle"
         answers = {state: self.answers[state] for state in ("done", "rejected", "aborted")}
         values = {
+            "physics": self.settings["physics"],
             "queued": len(self.trajectories),
             **answers,
             **{kind: self.totals[kind] for kind in ("tips", "slips", "falls")},
