@@ -10,7 +10,10 @@ command (the robot file's ``command``), then
   start); warm: the same cycle solved again from its own answer (the latency bench's warm);
 - the largest feasible speed at that stride and height (the planner's own search, started from
   three times the command's speed);
-- the 3 cycles executed in the plant: tips, slips, falls, the distance walked against the plan.
+- the 3 cycles executed in the plant: tips, slips, falls, the distance walked against the plan;
+- and in the MuJoCo plant (``sim/mujoco_plant.py``): its events (a slip there: a stance foot
+  sliding 5 mm), the farthest a stance foot slid, the longest a planned stance foot was out of
+  contact, the distance against the plan.
 
 It prints a Markdown table and draws each robot's first cycle (support polygons, planned ZMP,
 body path) into one figure.
@@ -99,6 +102,13 @@ def bench_robot(name: str) -> tuple[dict, list]:
             else "-"
         ),
     }
+    if not result.refused:
+        soft = walk(planner, command, CYCLES, physics="mujoco")
+        row["MuJoCo: tips, slips, falls"] = f"{soft.tips}, {soft.slips}, {soft.falls}"
+        row["MuJoCo: slide [mm], unloaded [ms]"] = (
+            f"{soft.max_slide * 1000:.1f}, {soft.unloaded * 1000:.0f}"
+        )
+        row["MuJoCo: distance error"] = f"{100 * soft.distance_error:+.1f} %"
     if result.refused:
         row["plant: tips, slips, falls"] = f"refused: {result.plans[-1].reason[:60]}"
     return row, [p for p in result.plans[:1] if p.success]

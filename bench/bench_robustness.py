@@ -55,22 +55,18 @@ DELTA_V = (0.0, 0.01, 0.025, 0.05, 0.1, 0.2, 0.4)
 QUICK_MARGINS, QUICK_DELTA_V, QUICK_MODELS = (0.0, 0.02, 0.04), (0.0, 0.05, 0.2), 3
 
 
-MIN_FOOT_LOAD = NlpOptions().min_foot_load
-"""The planner's min_foot_load for the sweep (``--min-foot-load``)."""
-
-
-def plan_for(robot, margin: float, command: StepCommand):
-    """Plan ``command`` from standing with ZMP margin ``margin`` [m]."""
-    options = replace(NlpOptions(), zmp_margin=margin, min_foot_load=MIN_FOOT_LOAD)
+def plan_for(robot, margin: float, command: StepCommand, min_foot_load: float = 0.0):
+    """Plan ``command`` from standing with ZMP margin ``margin`` [m] and ``min_foot_load``."""
+    options = replace(NlpOptions(), zmp_margin=margin, min_foot_load=min_foot_load)
     planner = Planner(PlannerConfig(robot=robot.name, nlp=options), robot=robot)
     return planner, planner.plan(command, GaitState.standing(robot))
 
 
-def fastest_plan(robot, margin: float, typical: StepCommand):
+def fastest_plan(robot, margin: float, typical: StepCommand, min_foot_load: float = 0.0):
     """The plan at the largest speed (typical length and height) the planner accepts with
     ``margin``, or a refused plan when none down to the search's floor is feasible."""
     fast = StepCommand(typical.length, typical.height, SPEED_SEARCH * typical.speed)
-    planner, plan = plan_for(robot, margin, fast)
+    planner, plan = plan_for(robot, margin, fast, min_foot_load)
     # Planned a hair below the limit the speed search found, which the dense re-check then meets.
     factor = 0.995
     while not plan.success and plan.max_feasible_speed is not None and factor > 0.95:
@@ -91,12 +87,13 @@ def main() -> int:
     parser.add_argument("--physics", choices=("pinocchio", "mujoco"), default="pinocchio")
     parser.add_argument("--mu", type=float, default=PlantConfig().mu, help="the plant's friction")
     parser.add_argument(
-        "--min-foot-load", type=float, default=MIN_FOOT_LOAD, help="the planner's min_foot_load"
+        "--min-foot-load",
+        type=float,
+        default=NlpOptions().min_foot_load,
+        help="the planner's min_foot_load",
     )
     parser.add_argument("--out", type=Path, default=Path("docs/figures/robustness.png"))
     args = parser.parse_args()
-    global MIN_FOOT_LOAD
-    MIN_FOOT_LOAD = args.min_foot_load
     plant = PlantConfig(mu=args.mu)
     margins = QUICK_MARGINS if args.quick else MARGINS
     delta_v = QUICK_DELTA_V if args.quick else DELTA_V
@@ -111,7 +108,7 @@ def main() -> int:
         scenario = Scenario(impulses, model_count=models, seed=args.seed)
         errors = scenario.model_errors()
         print(
-            f"\n{name} in {args.physics} (mu {args.mu:g}, min_foot_load {MIN_FOOT_LOAD:g}): "
+            f"\n{name} in {args.physics} (mu {args.mu:g}, min_foot_load {args.min_foot_load:g}): "
             f"{robot.total_mass:.2f} kg, typical command {TYPICAL[name]}, "
             f"{len(errors)} model errors (seed {args.seed}), impulses "
             f"{', '.join(f'{j:.3g}' for j in impulses)} N s",
@@ -122,9 +119,9 @@ def main() -> int:
             for kind in ("typical", "fastest"):
                 start = time.perf_counter()
                 plan = (
-                    plan_for(robot, margin, TYPICAL[name])[1]
+                    plan_for(robot, margin, TYPICAL[name], args.min_foot_load)[1]
                     if kind == "typical"
-                    else fastest_plan(robot, margin, TYPICAL[name])
+                    else fastest_plan(robot, margin, TYPICAL[name], args.min_foot_load)
                 )
                 planned = time.perf_counter() - start
                 entry = dict(plan=plan, impulses=impulses, outcome=None)

@@ -33,4 +33,4 @@ standing:
 # vertical), its vertices 19-26 mm from the frame.  A sphere of 22.7 mm on the frame stands in.
 foot_radius: 0.0227
 # The default step command (steps of 1 s); bench/bench_robots.py measures it.
-command: {length: 0.15, height: 0.05, speed: 0.0375}
+command: {length: 0.15, height: 0.04, speed: 0.0375}
