@@ -189,3 +189,25 @@ def test_large_push_is_a_tip_or_fall(default_robot, prepared) -> None:
         critical_push(prepared.plan, impulse=1.0 * default_robot.total_mass),
     )
     assert not trial.success and trial.tips + trial.falls > 0, trial
+
+
+@pytest.mark.slow
+def test_trials_in_mujoco_walk_nominal_and_model_error_and_tip_under_a_large_push(
+    default_robot, prepared
+) -> None:
+    """The same trials in the second plant: the nominal cycle and a drawn model error walk
+    cleanly, a push of 1 m/s tips or fells it; a trial names its engine's outcome alone."""
+    nominal = run_trial(default_robot, prepared, physics="mujoco")
+    assert nominal.success and nominal.walked == pytest.approx(COMMAND.length, rel=0.1), nominal
+    error = Scenario((0.0,), model_count=1, seed=0).model_errors()[0]
+    assert run_trial(default_robot, prepared, error, physics="mujoco").success
+    pushed = run_trial(
+        default_robot,
+        prepared,
+        None,
+        critical_push(prepared.plan, impulse=1.0 * default_robot.total_mass),
+        physics="mujoco",
+    )
+    assert not pushed.success and pushed.tips + pushed.falls > 0, pushed
+    with pytest.raises(ValueError, match="^physics: expected 'pinocchio' or 'mujoco'"):
+        run_trial(default_robot, prepared, physics="bullet")

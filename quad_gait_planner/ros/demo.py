@@ -188,11 +188,13 @@ def run(
     out: Path,
     mcap: Path | None = None,
     view_port: int | None = None,
+    physics: str = "pinocchio",
 ) -> int:
     """Run the demo for one robot; 0 when every command was walked without tip, slip or fall.
 
     view_port: also start the viewer node there (live 3D view in the browser) with the plant in
-    real time, so that the walk can be watched, and keep it open after the run until Ctrl-C."""
+    real time, so that the walk can be watched, and keep it open after the run until Ctrl-C;
+    physics: the plant's ("pinocchio" or "mujoco")."""
     robot = load_robot(robot_name)
     print_summary(robot)
     domain = os.getpid() % 150 + 30
@@ -204,7 +206,16 @@ def run(
     real_time = "true" if view_port is not None else "false"
     processes = [
         start_node("planner", domain, "-p", f"robot:={robot_name}"),
-        start_node("plant", domain, "-p", f"robot:={robot_name}", "-p", f"real_time:={real_time}"),
+        start_node(
+            "plant",
+            domain,
+            "-p",
+            f"robot:={robot_name}",
+            "-p",
+            f"real_time:={real_time}",
+            "-p",
+            f"physics:={physics}",
+        ),
     ]
     if view_port is not None:
         processes.append(
@@ -318,6 +329,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="folder for the plots")
     parser.add_argument(
+        "--physics",
+        choices=("pinocchio", "mujoco"),
+        default="pinocchio",
+        help="the plant's dynamics (plant parameter physics)",
+    )
+    parser.add_argument(
         "--mcap",
         type=Path,
         help="MCAP file of the run's topics [default: <out>/<robot>/demo.mcap]",
@@ -338,7 +355,8 @@ def main(argv: list[str] | None = None) -> int:
         mcap = args.mcap
         if mcap is not None and len(robots) > 1:
             mcap = mcap.with_name(f"{mcap.stem}_{name}{mcap.suffix}")
-        status |= run(name, args.commands or demo_commands(name), args.out / name, mcap, args.view)
+        commands = args.commands or demo_commands(name)
+        status |= run(name, commands, args.out / name, mcap, args.view, args.physics)
     print(f"\nplots are in {args.out.resolve()}")
     return status
 
