@@ -17,7 +17,7 @@ succeeds when it has no tip, slip or fall; "upright" counts runs without tip or 
 Identical plans are simulated once.  Prints a table per robot and writes the plot.
 
     scripts/with_env.sh python bench/bench_robustness.py [--quick] [--models 6] [--seed 0]
-        [--physics pinocchio|mujoco] [--mu 0.8] [--min-foot-load 0.0]
+        [--robot both|all|NAME ...] [--physics pinocchio|mujoco] [--mu 0.8] [--min-foot-load 0.0]
         [--out docs/figures/robustness.png]
 """
 
@@ -40,13 +40,14 @@ from quad_gait_planner.evaluation.robustness import (
     run_trial,
 )
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
-from quad_gait_planner.model.robot_model import load_robot
+from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
 from quad_gait_planner.planning.nlp import NlpOptions
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 from quad_gait_planner.sim.config import PlantConfig
 
 TYPICAL = {name: StepCommand(*command) for name, command in COMMANDS.items()}
-"""Each robot's typical command (``command_streams.COMMANDS``, the demo's first)."""
+"""The typical command of the paper's robot and Solo-12 (``command_streams.COMMANDS``, the demo's
+first); any other robot's is its default command (its robot file's ``command``)."""
 SPEED_SEARCH = 3.0
 """The fastest command tried is this times the typical speed: the planner searches the largest
 feasible speed down to a third of a refused command's."""
@@ -83,7 +84,13 @@ def main() -> int:
     parser.add_argument("--quick", action="store_true", help="3 margins, 3 models, 3 pushes")
     parser.add_argument("--models", type=int, help="model errors per plan [default 6, quick 3]")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--robot", choices=(*COMMANDS, "both"), default="both")
+    parser.add_argument(
+        "--robot",
+        nargs="+",
+        choices=(*ROBOT_NAMES, "both", "all"),
+        default=["both"],
+        help="robots (both: default and solo12; all: every shipped robot)",
+    )
     parser.add_argument("--physics", choices=("pinocchio", "mujoco"), default="pinocchio")
     parser.add_argument("--mu", type=float, default=PlantConfig().mu, help="the plant's friction")
     parser.add_argument(
@@ -98,12 +105,17 @@ def main() -> int:
     margins = QUICK_MARGINS if args.quick else MARGINS
     delta_v = QUICK_DELTA_V if args.quick else DELTA_V
     models = args.models or (QUICK_MODELS if args.quick else 6)
-    robots = tuple(COMMANDS) if args.robot == "both" else (args.robot,)
+    robots = tuple(args.robot)
+    if robots == ("both",):
+        robots = tuple(COMMANDS)
+    elif robots == ("all",):
+        robots = ROBOT_NAMES
     wall = time.perf_counter()
 
     results = {}  # (robot, kind, margin) -> dict
     for name in robots:
         robot = load_robot(name)
+        TYPICAL.setdefault(name, StepCommand(*robot.default_command))
         impulses = tuple(robot.total_mass * dv for dv in delta_v)
         scenario = Scenario(impulses, model_count=models, seed=args.seed)
         errors = scenario.model_errors()

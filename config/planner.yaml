@@ -26,9 +26,8 @@ planner:
     recheck_rate: 1000.0
     # joint_trajectory points: 'adaptive' (as few re-check samples as keep the quintic
     # through them within 2.5e-05 rad, 0.01 rad/s and 10 rad/s^2 of the planned motion, at
-    # most 0.05 s apart and on both sides of every contact switch) or 'uniform' (one per
-    # output_rate sample); each point's effort is the planned joint torque; one of adaptive,
-    # uniform
+    # most 0.1 s apart) or 'uniform' (one per output_rate sample, each with the planned joint
+    # torques as its effort); one of adaptive, uniform
     trajectory_points: adaptive
     # commands that may wait while one is solved; range 1 .. 1000
     queue_length: 8

@@ -16,6 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from quad_gait_planner.gait.crawl import GaitState, StepCommand
+from quad_gait_planner.model.robot_model import load_robot
 from quad_gait_planner.planning.planner import GaitPlan, Planner, PlannerConfig
 from quad_gait_planner.gait.support_polygon import SupportPolygon
 
@@ -32,10 +33,17 @@ INFEASIBLE_COMMAND = StepCommand(0.2, 0.05, 0.2)
 
 
 @lru_cache(maxsize=None)
+def shipped_robot(name: str):
+    """A shipped robot's model, loaded once per test session (a URDF robot's load reads its
+    meshes through example-robot-data: 1-4 s)."""
+    return load_robot(name)
+
+
+@lru_cache(maxsize=None)
 def planner_for(robot: str = "default", sequence: str = "B") -> Planner:
     """The shared Planner of a robot and sequence (the robot model is shared across sequences)."""
     if sequence == "B":
-        return Planner(PlannerConfig(robot=robot))
+        return Planner(PlannerConfig(robot=robot), robot=shipped_robot(robot))
     return Planner(PlannerConfig(robot=robot, sequence=sequence), robot=planner_for(robot).robot)
 
 

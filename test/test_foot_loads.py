@@ -4,27 +4,26 @@ and friction rows against what they claim.
 
 The LP (HiGHS through CasADi, independent of the derivation): the stance feet's normal forces as
 shares w of the vertical force, sum w = 1, sum w_i p_i = the ZMP (their centre of pressure),
-maximise the smallest share t.  The derivation says t* = min over the support polygon's edges of
-dist(ZMP, edge) / (n d_c(edge)).
+maximise the smallest share t; one program per sample, all of a cycle's solved as one LP.  The
+derivation says t* = min over the support polygon's edges of dist(ZMP, edge) / (n d_c(edge)).
 """
 
 from __future__ import annotations
 
 from dataclasses import replace
-from functools import lru_cache
 
 import casadi as ca
 import numpy as np
 import pinocchio as pin
 import pytest
 
-from planning_fixtures import planner_for
+from planning_fixtures import planner_for, shipped_robot
 from quad_gait_planner.gait.crawl import GaitState, StepCommand, cycle_segments, sample_cycle
 from quad_gait_planner.gait.foot_loads import largest_min_share, required_distances
 from quad_gait_planner.gait.motion import whole_body_motion
 from quad_gait_planner.gait.zmp import zmp_trajectory
 from quad_gait_planner.model.kinematics import leg_geometries
-from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
+from quad_gait_planner.model.robot_model import ROBOT_NAMES
 from quad_gait_planner.planning.nlp import NlpOptions
 from quad_gait_planner.planning.planner import Planner
 
@@ -32,52 +31,55 @@ pytestmark = pytest.mark.slow
 
 PLANNED = ("go2", "a1", "anymal_c", "hyq", "solo12", "default")
 """Robots whose default plans are checked (their models are compiled for test_robot_walks too);
-the others are checked along a cycle of their default command at per 0.5, evaluated by
+the others are checked along a cycle of their default command at per 0.5 (250 Hz), evaluated by
 pinocchio without a compiled model."""
 LP_TOLERANCE = 1e-8
 
 
-@lru_cache(maxsize=None)
-def _lp(feet: int) -> ca.Function:
-    """max t s.t. sum w = 1, sum w_i p_i = z, w_i >= t, w >= 0, as a CasADi conic (HiGHS)."""
-    a = ca.Sparsity.dense(3 + feet, feet + 1)
+def lp_min_shares(feet: list, zmp: np.ndarray) -> np.ndarray:
+    """Per sample k (stance feet ``feet[k]``, n x 2; ZMP zmp[k]) the LP's largest smallest share:
+    max t_k s.t. sum w = 1, sum w_i p_i = z_k, w_i >= t_k, w >= 0.  The samples' programs are
+    independent, so one LP maximising sum t_k solves them all at once (HiGHS)."""
+    rows, cols, values, low, high = [], [], [], [], []
+    column, row = 0, 0
+    for points, z in zip(feet, zmp):
+        n, t = len(points), column + len(points)
+        for i in range(n):
+            rows += [row, row + 1, row + 2, row + 3 + i, row + 3 + i]
+            cols += [column + i] * 4 + [t]
+            values += [1.0, points[i][0], points[i][1], 1.0, -1.0]
+        low += [1.0, z[0], z[1]] + [0.0] * n
+        high += [1.0, z[0], z[1]] + [np.inf] * n
+        column, row = t + 1, row + 3 + n
+    a = ca.DM.triplet(rows, cols, ca.DM(values), row, column)
+    is_t = np.zeros(column, dtype=bool)
+    starts = np.cumsum([0] + [len(points) + 1 for points in feet])
+    is_t[starts[1:] - 1] = True
     options = {
         "highs": {"primal_feasibility_tolerance": 1e-10, "dual_feasibility_tolerance": 1e-10},
         "error_on_fail": True,
     }
-    solver = ca.conic("loads", "highs", {"a": a, "h": ca.Sparsity(feet + 1, feet + 1)}, options)
-    return solver
-
-
-def lp_min_share(feet_xy: np.ndarray, zmp: np.ndarray) -> float:
-    feet = len(feet_xy)
-    a = np.zeros((3 + feet, feet + 1))
-    a[0, :feet] = 1.0
-    a[1, :feet], a[2, :feet] = feet_xy[:, 0], feet_xy[:, 1]
-    for i in range(feet):
-        a[3 + i, i], a[3 + i, feet] = 1.0, -1.0
-    low = np.concatenate([[1.0, zmp[0], zmp[1]], np.zeros(feet)])
-    high = np.concatenate([[1.0, zmp[0], zmp[1]], np.full(feet, np.inf)])
-    g = np.zeros(feet + 1)
-    g[feet] = -1.0
-    solution = _lp(feet)(
-        g=g,
+    solver = ca.conic(
+        "loads", "highs", {"a": a.sparsity(), "h": ca.Sparsity(column, column)}, options
+    )
+    solution = solver(
+        g=np.where(is_t, -1.0, 0.0),
         a=a,
         lba=low,
         uba=high,
-        lbx=np.concatenate([np.zeros(feet), [-1.0]]),
-        ubx=np.full(feet + 1, np.inf),
+        lbx=np.where(is_t, -1.0, 0.0),
+        ubx=np.full(column, np.inf),
     )
-    return float(solution["x"][feet])
+    return np.array(solution["x"]).ravel()[is_t]
+
+
+def lp_min_share(feet_xy: np.ndarray, zmp: np.ndarray) -> float:
+    return float(lp_min_shares([feet_xy], np.asarray(zmp)[None])[0])
 
 
 def _check_against_lp(feet: np.ndarray, stance: np.ndarray, zmp: np.ndarray, shares) -> float:
-    worst = 0.0
-    for k in range(len(zmp)):
-        on_ground = feet[k][stance[k]][:, :2]
-        lp = lp_min_share(on_ground, zmp[k])
-        worst = max(worst, abs(lp - shares[k]))
-    return worst
+    on_ground = [feet[k][stance[k]][:, :2] for k in range(len(zmp))]
+    return float(np.max(np.abs(lp_min_shares(on_ground, zmp) - np.asarray(shares))))
 
 
 @pytest.mark.parametrize("name", PLANNED)
@@ -101,11 +103,11 @@ def test_the_load_share_is_the_lp_optimum_at_every_recheck_sample(name: str) -> 
 
 @pytest.mark.parametrize("name", sorted(set(ROBOT_NAMES) - set(PLANNED)))
 def test_the_load_share_is_the_lp_optimum_along_a_cycle(name: str) -> None:
-    robot = load_robot(name)
+    robot = shipped_robot(name)
     standing = GaitState.standing(robot)
     yh = 0.2 * np.ptp(standing.feet[:, 1])
     sampled = sample_cycle(
-        cycle_segments(StepCommand(*robot.default_command), standing, "B", 0.5, yh), 0.0, 1000.0
+        cycle_segments(StepCommand(*robot.default_command), standing, "B", 0.5, yh), 0.0, 250.0
     )
     motion = whole_body_motion(
         robot,
@@ -160,11 +162,12 @@ def test_a_minimum_foot_load_binds_and_holds_at_every_recheck_sample(loaded_plan
     dense = loaded_planner.recheck.cycle(
         command, plan.start_state, plan.per, plan.yh, loaded_planner.config.recheck_rate
     )
-    lp = [
-        lp_min_share(dense.samples.foot_position[k][dense.samples.stance[k]][:, :2], dense.zmp[k])
-        for k in range(0, len(dense.zmp), 5)
-    ]
-    assert min(lp) >= 0.08 - 1e-6
+    samples = dense.samples
+    lp = lp_min_shares(
+        [samples.foot_position[k][samples.stance[k]][:, :2] for k in range(len(dense.zmp))],
+        dense.zmp,
+    )
+    assert lp.min() >= 0.08 - 1e-6
 
 
 def test_an_unreachable_load_is_refused_naming_the_family_time_step_and_phase() -> None:

@@ -92,6 +92,7 @@ def test_gait_plan_fields():
         "yh": "double",
         "step_duration": "double",
         "min_zmp_margin": "double",
+        "min_load_share": "double",
         "solve_time": "double",
         "iterations": "int32",
         "solver_status": "string",
@@ -100,6 +101,7 @@ def test_gait_plan_fields():
         "base_orientations": "sequence<double>",
         "planned_zmp_x": "sequence<double>",
         "planned_zmp_y": "sequence<double>",
+        "contact_forces": "sequence<double>",
         "contact_mask": "sequence<uint8>",
         "leg_names": "sequence<string>",
     }

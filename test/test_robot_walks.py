@@ -11,13 +11,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planning_fixtures import planner_for
+from planning_fixtures import planner_for, shipped_robot
 from quad_gait_planner.evaluation.robot_walks import walk
 from quad_gait_planner.gait.crawl import GaitState, StepCommand, cycle_segments, sample_cycle
 from quad_gait_planner.gait.motion import whole_body_motion
 from quad_gait_planner.gait.zmp import zmp_trajectory
 from quad_gait_planner.model.kinematics import leg_geometries
-from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
+from quad_gait_planner.model.robot_model import ROBOT_NAMES
 from quad_gait_planner.planning.symbolic_model import zmp_function
 
 pytestmark = pytest.mark.slow
@@ -32,7 +32,7 @@ def test_symbolic_zmp_is_pinocchios_along_a_cycle(name: str) -> None:
     """A cycle of the default command at per 0.5 and a sway of 40 % of the half foot width,
     sampled at 200 Hz: it starts in the standing pose, and the ZMP of its whole-body motion is
     the same, symbolic and pinocchio's."""
-    robot = load_robot(name)
+    robot = shipped_robot(name)
     geometries = leg_geometries(robot)
     standing = GaitState.standing(robot)
     half_width = 0.5 * np.ptp(standing.feet[:, 1])

@@ -13,6 +13,7 @@ from builtin_interfaces.msg import Time
 from rclpy.serialization import deserialize_message, serialize_message
 from tf2_msgs.msg import TFMessage
 
+from planning_fixtures import shipped_robot
 from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
 from quad_gait_planner.model.urdf_export import robot_urdf
 from quad_gait_planner.ros.transforms import RobotTransforms
@@ -76,7 +77,7 @@ def link_frames(robot) -> dict:
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_composed_transforms_are_pinocchio_forward_kinematics(name):
-    robot = load_robot(name)
+    robot = shipped_robot(name)
     urdf = robot_urdf(robot)
     transforms = RobotTransforms(urdf, robot.joint_names, "odom", "base_link")
     fixed = [j for j in ET.fromstring(urdf).findall("joint") if j.get("type") == "fixed"]
@@ -116,7 +117,7 @@ def test_composed_transforms_are_pinocchio_forward_kinematics(name):
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_moving_joints_carry_the_joint_states_names_in_any_order(name):
-    robot = load_robot(name)
+    robot = shipped_robot(name)
     order = list(reversed(robot.joint_names))
     transforms = RobotTransforms(robot_urdf(robot), order)
     assert sorted(transforms.moving_names) == sorted(robot.joint_names)
@@ -222,7 +223,7 @@ def test_a_urdf_whose_joints_are_not_the_joint_names_is_refused():
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_serialized_is_the_serialized_message(name):
-    robot = load_robot(name)
+    robot = shipped_robot(name)
     transforms = RobotTransforms(robot_urdf(robot), robot.joint_names, "odom", "base_link")
     rng = np.random.default_rng(11)
     for sec, nanosec in ((0, 0), (1_700_000_000, 999_999_999), (-5, 1)):

@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from planning_fixtures import shipped_robot
 from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
 from quad_gait_planner.model.urdf_export import ROOT_LINK, robot_urdf
 
@@ -25,7 +26,7 @@ on the base, and the joint LF_HAA below it)."""
 @pytest.fixture(scope="module", params=ROBOT_NAMES)
 def exported(request):
     """(robot, its URDF, the model pinocchio builds from that URDF)."""
-    robot = load_robot(request.param)
+    robot = shipped_robot(request.param)
     urdf = robot_urdf(robot)
     return robot, urdf, pin.buildModelFromXML(urdf, pin.JointModelFreeFlyer())
 

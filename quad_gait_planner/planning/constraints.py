@@ -16,7 +16,8 @@ A constraint family is one `ConstraintFamily` record (`quad_gait_planner/plannin
 2. `rows(value, context)`: its slack rows, >= 0 where it holds, from the quantity at samples (rows
    x samples, numpy or CasADi; `stack_rows` stacks either); limits in `context.robot`, `.options`.
 3. `name`, `rows_per_sample`, `unit`, `violation_unit` (a comparable violation), the aggregation
-   (`SoftMinimum(sharpness)` if the gait's variables move the rows, else `RecheckOnly()`),
+   (`SoftMinimum(sharpness)` if the gait's variables move the rows, `AtZmpSlots(length)` for one
+   row per sample that needs the dynamics, else `RecheckOnly()`),
    `reason` (a format string of `{row}`, `{amount}`, `{unit}`) and `row_labels(robot)`.
 4. Plan with it: `PlannerConfig(nlp=NlpOptions(families=FAMILIES + (family,)))`, or ship it in
    `FAMILIES`; `families_named("zmp", "reach", ...)` selects families by name.  The changed model

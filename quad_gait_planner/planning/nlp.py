@@ -311,7 +311,8 @@ class GaitNlp:
         the slots also sit where a load or the friction binds."""
         rows = values[self._zmp_family.name]
         if self._loads:
-            rows = np.minimum(rows, values[FOOT_LOAD.name] + margin)
+            slack = values[FOOT_LOAD.name] - extra.get(FOOT_LOAD.name, 0.0)
+            rows = np.minimum(rows, slack + margin)
         for family in self._slot_families:  # a sample's row, for every edge
             scaled = family.aggregation.length * (
                 values[family.name] - extra.get(family.name, 0.0)

@@ -211,8 +211,9 @@ def with_default_parameters(argv: list[str], node_name: str) -> list[str]:
     return argv + ["--ros-args", "--params-file", path]
 
 
-STARTUP_STOP_DEADLINE = 0.9
-"""[s] after a signal during start-up, the process ends by this time whatever it is doing."""
+STARTUP_STOP_DEADLINE = 0.5
+"""[s] after a signal during start-up, the process ends by this time whatever it is doing (the
+start-up's exception can be lost: casadi's Python wrappers swallow exceptions raised in them)."""
 
 
 class _Stop(BaseException):
@@ -297,10 +298,12 @@ def run_node(make_node: Callable[[], Node], node_name: str, argv: list[str] | No
             rclpy.shutdown()
         for signum, handler in previous.items():
             signal.signal(signum, handler)
-    if node is not None and getattr(node, "abandoned_work", False):
+    abandoned_start = node is None and stop.is_set()
+    if abandoned_start or (node is not None and getattr(node, "abandoned_work", False)):
         # A worker thread is still inside a solve (C++): the interpreter's normal exit would
-        # destroy C++ statics under it ("pure virtual method called", SIGABRT).  Everything is
-        # closed by now.
+        # destroy C++ statics under it ("pure virtual method called", SIGABRT).  An abandoned
+        # start-up's half-built models would take the interpreter's teardown up to a second to
+        # free.  Everything is closed by now.
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(code)
