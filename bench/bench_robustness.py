@@ -44,6 +44,7 @@ from quad_gait_planner.model.robot_model import ROBOT_NAMES, load_robot
 from quad_gait_planner.planning.nlp import NlpOptions
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 from quad_gait_planner.sim.config import PlantConfig
+from quad_gait_planner.sim.engines import PHYSICS
 
 TYPICAL = {name: StepCommand(*command) for name, command in COMMANDS.items()}
 """The typical command of the paper's robot and Solo-12 (``command_streams.COMMANDS``, the demo's
@@ -91,7 +92,7 @@ def main() -> int:
         default=["both"],
         help="robots (both: default and solo12; all: every shipped robot)",
     )
-    parser.add_argument("--physics", choices=("pinocchio", "mujoco"), default="pinocchio")
+    parser.add_argument("--physics", choices=PHYSICS, default="pinocchio")
     parser.add_argument("--mu", type=float, default=PlantConfig().mu, help="the plant's friction")
     parser.add_argument(
         "--min-foot-load",

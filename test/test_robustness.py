@@ -209,5 +209,5 @@ def test_trials_in_mujoco_walk_nominal_and_model_error_and_tip_under_a_large_pus
         physics="mujoco",
     )
     assert not pushed.success and pushed.tips + pushed.falls > 0, pushed
-    with pytest.raises(ValueError, match="^physics: expected 'pinocchio' or 'mujoco'"):
+    with pytest.raises(ValueError, match="^physics: expected one of pinocchio, mujoco"):
         run_trial(default_robot, prepared, physics="bullet")

@@ -18,7 +18,7 @@ from ..gait.crawl import GaitState, StepCommand
 from ..planning.planner import GaitPlan, Planner
 from ..sim.config import PlantConfig
 from ..sim.events import STATUS_FELL, STATUS_OK, EventKind
-from ..sim.simulator import PlantSimulator
+from ..sim.engines import plant_engine
 from .robustness import PreparedPlan
 
 
@@ -94,17 +94,10 @@ def walk(
     physics: str = "pinocchio",
 ) -> Walk:
     """Plan ``cycles`` cycles of ``command`` and execute the planned ones in the plant
-    (physics: "pinocchio", ``PlantSimulator``, or "mujoco", ``MujocoPlant``)."""
+    (physics: ``sim.engines.PHYSICS``)."""
     plans = plan_cycles(planner, command, cycles)
     robot = planner.robot
-    if physics == "mujoco":
-        from ..sim.mujoco_plant import MujocoPlant  # MuJoCo is loaded only when asked for
-
-        simulator = MujocoPlant(robot, config)
-    elif physics == "pinocchio":
-        simulator = PlantSimulator(robot, config)
-    else:
-        raise ValueError(f"physics: expected 'pinocchio' or 'mujoco', got {physics!r}")
+    simulator = plant_engine(physics)(robot, config)
     max_slide = unloaded = 0.0
     counts = {EventKind.TIP: 0, EventKind.SLIP: 0, EventKind.FALL: 0}
     start_x, state, status = math.nan, None, ""

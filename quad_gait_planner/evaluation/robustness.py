@@ -25,7 +25,7 @@ from ..sim.execution import cop_margins
 from ..sim.config import PlantConfig
 from ..sim.contact_schedule import ContactSchedule
 from ..sim.events import STATUS_OK, EventKind
-from ..sim.simulator import PlantSimulator
+from ..sim.engines import plant_engine
 from ..sim.targets import JointTrajectoryTarget
 from ..planning.planner import GaitPlan
 from ..model.robot_model import RobotModel
@@ -227,16 +227,9 @@ def run_trial(
     physics: str = "pinocchio",
 ) -> TrialResult:
     """Execute ``prepared`` in the plant with ``error`` (None: the nominal model) and ``push``;
-    physics: "pinocchio" (``PlantSimulator``) or "mujoco" (``MujocoPlant``)."""
+    physics: one of ``sim.engines.PHYSICS``."""
     plant_model = None if error is None else perturbed_model(robot, error)
-    if physics == "mujoco":
-        from ..sim.mujoco_plant import MujocoPlant  # MuJoCo is loaded only when asked for
-
-        simulator = MujocoPlant(robot, config, plant_model=plant_model)
-    elif physics == "pinocchio":
-        simulator = PlantSimulator(robot, config, plant_model=plant_model)
-    else:
-        raise ValueError(f"physics: expected 'pinocchio' or 'mujoco', got {physics!r}")
+    simulator = plant_engine(physics)(robot, config, plant_model=plant_model)
     report = simulator.run(
         prepared.target,
         prepared.schedule,

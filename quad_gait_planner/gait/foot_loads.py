@@ -18,8 +18,9 @@ program over the forces at every re-check sample of the shipped robots' plans.
 Friction: a distribution with the same ratio |f_t| / f_n at every foot (f_i = w_i F, F the
 contact wrench's force) needs no more than the total ratio |F_xy| / F_z, and no foot can need
 less than that on average; so the total tangential force against mu F_z is the friction
-condition (``friction_ratio``; the contact wrench's moment about the vertical is left to the
-tangential forces of least norm, as the plant's feed-forward does).
+condition (the ``friction`` family of ``planning/constraints.py``; the contact wrench's moment
+about the vertical is left to the tangential forces of least norm, as the plant's feed-forward
+does).
 """
 
 from __future__ import annotations
@@ -51,11 +52,3 @@ def largest_min_share(feet_xy: np.ndarray, zmp: np.ndarray) -> np.ndarray:
     points = np.atleast_2d(np.asarray(zmp, dtype=float))
     shares = np.min((points @ normals.T - offsets) / per_share, axis=1)
     return shares if np.ndim(zmp) == 2 else shares[0]
-
-
-def friction_ratio(force: np.ndarray) -> np.ndarray:
-    """|F_xy| / F_z of contact forces (m x 3 or 3,) [N]: the friction coefficient a foot needs
-    when every foot shares the force in proportion to its load."""
-    forces = np.atleast_2d(np.asarray(force, dtype=float))
-    ratio = np.hypot(forces[:, 0], forces[:, 1]) / forces[:, 2]
-    return ratio if np.ndim(force) == 2 else ratio[0]

@@ -25,6 +25,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from .node_processes import node_output, start_node, stop_node
 from .recording import DEMO_TOPICS, McapRecorder
 from ..model.robot_model import ROBOT_NAMES, load_robot
+from ..sim.engines import PHYSICS
 from ..model.summary import print_summary
 from .planner_messages import stance_from_mask
 from .stamps import seconds_of
@@ -330,7 +331,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=Path("out/demo"), help="folder for the plots")
     parser.add_argument(
         "--physics",
-        choices=("pinocchio", "mujoco"),
+        choices=PHYSICS,
         default="pinocchio",
         help="the plant's dynamics (plant parameter physics)",
     )

@@ -104,7 +104,7 @@ from ...evaluation.robustness import ROOT_JOINT, ModelError, perturbed_model
 from ...sim.execution import Execution, PlanSchedule, QueuedTrajectory, Samples, cop_margins
 from ...sim.config import PlantConfig, default_gains
 from ...sim.events import STATUS_OK, STATUS_STOPPED, EventKind, PlantEvent
-from ...sim.simulator import PlantSimulator
+from ...sim.engines import PHYSICS, plant_engine
 from ...sim.trajectory_queue import BadPlan, TrajectoryQueue
 from ...model.robot_model import ROBOT_NAMES, load_robot
 from ...model.urdf_export import robot_urdf
@@ -140,7 +140,7 @@ PARAMETERS = (
         "the plant's dynamics: 'pinocchio' (rigid point contacts, constraint dynamics; "
         "sim.simulator) or 'mujoco' (MuJoCo's soft contacts, foot spheres, noslip; "
         "sim.mujoco_plant)",
-        choices=("pinocchio", "mujoco"),
+        choices=PHYSICS,
     ),
     ParameterSpec(
         "real_time",
@@ -398,11 +398,7 @@ class PlantNode(Node):
         """A simulator (``PlantSimulator``, or ``MujocoPlant`` when physics is 'mujoco') with
         ``self.config`` and the plant's dynamics, at ``state`` (a ``PlantState``; None:
         standing at the origin at t = 0)."""
-        engine = PlantSimulator
-        if self.settings["physics"] == "mujoco":
-            from ...sim.mujoco_plant import MujocoPlant  # imports MuJoCo only when chosen
-
-            engine = MujocoPlant
+        engine = plant_engine(self.settings["physics"])
         if state is None:
             simulator = engine(self.robot, self.config, plant_model=self.plant_model)
         else:
