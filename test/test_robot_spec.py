@@ -683,3 +683,16 @@ def test_urdf_two_feet_on_one_leg(tmp_path: Path) -> None:
         r"'FL_FOOT' \(FL_HAA, FL_HFE, FL_KFE\)$",
         message,
     ), message
+
+
+def test_an_inertia_symmetric_within_the_tolerance_is_made_exactly_symmetric(tmp_path) -> None:
+    """A file's inertia off symmetric by round-off (1e-13 kg m^2) loads, as the exactly symmetric
+    matrix pinocchio asks for (it refuses the other)."""
+    raw = _raw()
+    raw["body"]["inertia"][0][1] = 1e-13
+    path = tmp_path / "rounded.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    robot = load_robot(str(path))
+    inertia = robot.model.inertias[1].inertia
+    np.testing.assert_array_equal(inertia, inertia.T)
+    assert inertia[0, 1] == pytest.approx(0.5e-13, abs=1e-20)

@@ -358,6 +358,8 @@ def _link(raw: Any, where: str) -> LinkInertia:
     )
     if not np.allclose(inertia, inertia.T, atol=1e-12):
         raise RobotSpecError(f"{where}.inertia: must be symmetric")
+    # Symmetric within that tolerance, and exactly so for pinocchio (which refuses the rest).
+    inertia = 0.5 * (inertia + inertia.T)
     eigenvalues = np.linalg.eigvalsh(inertia)
     if eigenvalues.min() <= 0.0:
         raise RobotSpecError(

@@ -482,35 +482,40 @@ class PlannerNode(Node):
         start = start or self.next_start()
         plan = self.solve(command, start, relative_start(start.state))
         now = self.now()
-        contacts = self.contacts(plan)
         response.plan = gait_plan_msg(
-            plan, request.command, now, frame, 0.0, start.source, contacts[0]
+            plan, request.command, now, frame, 0.0, start.source, self.planned_forces(plan)
         )
         if plan.success:
             response.trajectory = joint_trajectory_msg(
-                plan, self.planner.robot, 0.0, frame, contacts[1]
+                plan, self.planner.robot, 0.0, frame, self.planned_efforts(plan)
             )
 
-    def contacts(self, plan: GaitPlan) -> tuple:
-        """(the planned contact forces at the plan's samples, the joint torques at its
-        trajectory's points or None), or (None, None) for a plan that is not feasible.
+    def planned_forces(self, plan: GaitPlan):
+        """The planned contact forces at a feasible plan's samples (``planned_contacts``; about
+        0.1 ms a sample), else None."""
+        return self._planned(plan, points=False)
 
-        The torques (the trajectory's efforts) only with uniform points: between the adaptive
-        points, as few as the joints' quintic needs (tenths of a second apart), a linear effort
-        misses the load changes (measured: the demo's plant slipped once in each of its last two
-        cycles); the plant then computes the same torques along the gait_plan's samples."""
+    def planned_efforts(self, plan: GaitPlan):
+        """The joint torques at a feasible plan's trajectory points when they are uniform, else
+        None: between the adaptive points, as few as the joints' quintic needs (tenths of a
+        second apart), a linear effort misses the load changes (measured: the demo's plant
+        slipped once in each of its last two cycles), and the plant computes the same torques
+        along the gait_plan's samples instead."""
+        if self.planner.config.trajectory_points != "uniform":
+            return None
+        return self._planned(plan, points=True)
+
+    def _planned(self, plan: GaitPlan, points: bool):
         if not plan.success:
-            return None, None
-        config, robot = self.planner.config, self.planner.robot
-        share = config.nlp.min_foot_load
+            return None
         try:
-            forces = planned_contacts(robot, plan, share).forces
-            if config.trajectory_points != "uniform":
-                return forces, None
-            return forces, planned_contacts(robot, plan, share, points=True).torques
+            contacts = planned_contacts(
+                self.planner.robot, plan, self.planner.config.nlp.min_foot_load, points
+            )
         except Exception as error:  # noqa: BLE001 - the plan is still answered, without them
             self.get_logger().warning(f"contact forces: not computed: {error!r}")
-            return None, None
+            return None
+        return contacts.torques if points else contacts.forces
 
     def requested_start(self, request: PlanSrv.Request) -> Start:
         """The start state a ~/plan request gives (ValueError naming what is wrong)."""
@@ -578,19 +583,19 @@ class PlannerNode(Node):
         start = self.next_start()
         relative = relative_start(start.state)
         plan = self.solve(command, start, relative, stop)
-        contacts = self.contacts(plan)
+        efforts = self.planned_efforts(plan)
         with self.publishing:
             if not self.closed:
-                return self.publish_plan(plan, msg, command, relative, start, contacts)
+                return self.publish_plan(plan, msg, command, relative, start, efforts)
         return None
 
     def publish_plan(
-        self, plan: GaitPlan, msg: StepCommandMsg, command, relative, source: Start, contacts
+        self, plan: GaitPlan, msg: StepCommandMsg, command, relative, source: Start, efforts
     ) -> GaitPlanMsg:
-        """Publish a plan: its trajectory (with ``contacts``' efforts), markers and path if
-        feasible, its GaitPlan (with ``contacts``' forces) always."""
+        """Publish a plan: its trajectory (with ``efforts``), markers and path if feasible, then
+        its GaitPlan (with the planned contact forces, computed once the trajectory is out)
+        always."""
         frame = self.settings["frame_id"]
-        forces, efforts = contacts
         now = self.now()
         start = 0.0
         if plan.success:
@@ -614,6 +619,7 @@ class PlannerNode(Node):
             )
         else:
             self.get_logger().warning(f"command rejected: {plan.reason}")
+        forces = self.planned_forces(plan)
         answer = gait_plan_msg(plan, msg, now, frame, start, source.source, forces)
         self.plan_pub.publish(answer)
         if plan.success:
