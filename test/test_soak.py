@@ -19,6 +19,8 @@ from ros_harness import domain_id
 pytestmark = [pytest.mark.ros, pytest.mark.slow]  # slow: 100 commands, about a minute
 
 COMMANDS = 100
+CACHE_STEP_LIMIT = 60.0
+"""[MB] the largest single rise of a node's RSS: one NLP built into the planner's cache."""
 
 
 def test_a_short_soak_loses_nothing_and_does_not_grow():
@@ -35,9 +37,12 @@ def test_a_short_soak_loses_nothing_and_does_not_grow():
     for name in NODES:
         assert len(result.rss[name]) == COMMANDS
         step, after = result.largest_step(name)
-        assert result.growth(name) <= GROWTH_TARGET, (
-            f"{name}: RSS grew {result.growth(name):.1f} MB after the warm-up; its largest rise, "
-            f"{step:.1f} MB after command {after}, is a cache filling if it is most of it "
-            f"(docs/soak.md), a leak if the growth is steady: {result.rss[name]}"
+        # A leak climbs steadily; the planner's NLP cache (at most 3 NLPs) fills in a step, when a
+        # command needs an NLP of another class (a speed search's: 36 MB measured).
+        assert result.growth(name) - max(step, 0.0) <= GROWTH_TARGET, (
+            f"{name}: RSS grew {result.growth(name):.1f} MB after the warm-up besides its "
+            f"largest rise, {step:.1f} MB after command {after}: a leak (docs/soak.md): "
+            f"{result.rss[name]}"
         )
+        assert step <= CACHE_STEP_LIMIT, (name, step, after)
     assert np.isfinite(result.latency).all()
