@@ -129,7 +129,9 @@ def _run(planner: Planner, args: argparse.Namespace, min_foot_load: float = 0.0)
     args.length, args.height, args.speed = (
         default if value is None else value for value, default in zip(given, defaults)
     )
-    command = StepCommand(args.length, args.height, args.speed)
+    command = StepCommand(
+        args.length, args.height, args.speed, lateral=args.lateral, turn=args.turn
+    )
     if None in given:
         print(f"command: length {args.length} m, height {args.height} m, speed {args.speed} m/s")
     for cycle in range(args.cycles):
@@ -143,6 +145,12 @@ def _run(planner: Planner, args: argparse.Namespace, min_foot_load: float = 0.0)
             f"T = {plan.step_duration:.3f} s, min ZMP margin {plan.min_margin * 1000:.1f} mm "
             f"(1 kHz re-check {plan.recheck_margin * 1000:.1f} mm), "
             f"{plan.iterations} iterations, {plan.solve_time * 1000:.0f} ms [{plan.solver_status}]"
+            + (
+                f", ends at x {plan.end_state.body_position[0]:.3f} m, "
+                f"y {plan.end_state.body_position[1]:.3f} m, yaw {plan.end_state.yaw:.3f} rad"
+                if command.steers
+                else ""
+            )
         )
         state, warm_start = plan.end_state, plan.warm_start
     if args.json:
@@ -168,7 +176,20 @@ def main(argv: list[str] | None = None) -> int:
     default = "(default: the robot's default command)"
     plan.add_argument("--length", type=float, help=f"stride per cycle [m] {default}")
     plan.add_argument("--height", type=float, help=f"swing apex height [m] {default}")
-    plan.add_argument("--speed", type=float, help=f"mean forward speed [m/s] {default}")
+    plan.add_argument(
+        "--speed",
+        type=float,
+        help=f"the feet's mean speed (straight: the body's) [m/s] {default}",
+    )
+    plan.add_argument(
+        "--lateral", type=float, default=0.0, help="sideways stride per cycle, left positive [m]"
+    )
+    plan.add_argument(
+        "--turn",
+        type=float,
+        default=0.0,
+        help="yaw change per cycle, counter-clockwise positive [rad] (--length 0: turn in place)",
+    )
     plan.add_argument(
         "--robot",
         default="default",

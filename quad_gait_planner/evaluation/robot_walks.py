@@ -29,7 +29,9 @@ class Walk:
     strides of the executed cycles); walked [m]: the base's x travel in the plant; status:
     the plant's last status ("ok", "fell", "diverged"; "" when nothing ran); max_slide [m]:
     the farthest a stance foot's contact slid (MuJoCo's; 0 in the pinocchio plant, whose
-    contacts hold); unloaded [s]: the longest a foot the plan has in stance was out of contact."""
+    contacts hold); unloaded [s]: the longest a foot the plan has in stance was out of contact;
+    planned_pose and walked_pose: the base's planned and walked change of (x [m], y [m], yaw
+    [rad]) over the executed cycles, world frame (the yaw unwrapped)."""
 
     plans: tuple[GaitPlan, ...]
     tips: int
@@ -40,6 +42,8 @@ class Walk:
     status: str
     max_slide: float = 0.0
     unloaded: float = 0.0
+    planned_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    walked_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     @property
     def refused(self) -> bool:
@@ -58,6 +62,12 @@ class Walk:
     def distance_error(self) -> float:
         """(walked - planned) / planned; NaN when nothing was planned."""
         return (self.walked - self.planned) / self.planned if self.planned > 0 else math.nan
+
+
+def base_yaw(q: np.ndarray) -> float:
+    """The heading [rad] of a configuration's free flyer (quaternion x, y, z, w at q[3:7])."""
+    x, y, z, w = q[3:7]
+    return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
 
 
 def plan_cycles(planner: Planner, command: StepCommand, cycles: int) -> tuple[GaitPlan, ...]:
@@ -100,7 +110,7 @@ def walk(
     simulator = plant_engine(physics)(robot, config)
     max_slide = unloaded = 0.0
     counts = {EventKind.TIP: 0, EventKind.SLIP: 0, EventKind.FALL: 0}
-    start_x, state, status = math.nan, None, ""
+    start, state, status, turned = None, None, "", 0.0
     executed = [plan for plan in plans if plan.success]
     for plan in executed:
         prepared = PreparedPlan.of(robot, plan)
@@ -110,7 +120,13 @@ def walk(
             prepared.target, prepared.schedule, prepared.initial_q, prepared.initial_v
         )
         if state is None:
-            start_x = float(report.initial_q[0])
+            start = report.initial_q.copy()
+        # The yaw unwrapped over every step of the run (a turn may pass +-pi).
+        yaws = np.unwrap(
+            [base_yaw(report.initial_q if state is None else state[0])]
+            + [base_yaw(q) for q in report.q]
+        )
+        turned += float(yaws[-1] - yaws[0])
         max_slide = max(max_slide, float(np.max(getattr(simulator, "max_slide", 0.0))))
         unloaded = max(unloaded, longest_unloaded(report, prepared.schedule, config.time_step))
         for event in report.events:
@@ -121,7 +137,20 @@ def walk(
         if status != STATUS_OK:
             counts[EventKind.FALL] += status != STATUS_FELL  # diverged: counted as a fall
             break
-    walked = float(state[0][0] - start_x) if state is not None else 0.0
+    walked = float(state[0][0] - start[0]) if state is not None else 0.0
+    walked_pose = (
+        (float(state[0][0] - start[0]), float(state[0][1] - start[1]), turned)
+        if state is not None
+        else (0.0, 0.0, 0.0)
+    )
+    planned_pose = (0.0, 0.0, 0.0)
+    if executed:
+        first, last = executed[0].start_state, executed[-1].end_state
+        planned_pose = (
+            float(last.body_position[0] - first.body_position[0]),
+            float(last.body_position[1] - first.body_position[1]),
+            float(last.yaw - first.yaw),
+        )
     return Walk(
         plans=plans,
         tips=counts[EventKind.TIP],
@@ -132,4 +161,6 @@ def walk(
         status=status,
         max_slide=max_slide,
         unloaded=unloaded,
+        planned_pose=planned_pose,
+        walked_pose=walked_pose,
     )

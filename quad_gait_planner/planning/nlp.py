@@ -75,11 +75,14 @@ from .symbolic_model import keypoint_function
 PLAN_MARGIN_FLOOR = -1.0
 """[m] Lower bound of s in plan mode: far below any margin a gait can have, so never binding."""
 
-KEYPOINT_BLOCKS = ((0, 3), (3, 6), (6, 9), (9, 21), (21, 33), (33, 45))
-"""Rows of a key-point column that hold each of the key-point function's six inputs (body p,
-v, a, then feet p, v, a)."""
+KEYPOINT_BLOCKS = ((0, 3), (3, 6), (6, 9), (9, 21), (21, 33), (33, 45), (45, 48))
+"""Rows of a key-point column that hold each of the key-point function's inputs (body p, v, a,
+then feet p, v, a, and a steering NLP's body yaw with its rate and acceleration)."""
 POSITIONS = (0, 3)
-"""The inputs that hold positions (body p, feet p)."""
+"""The inputs that hold positions (body p, feet p; a steering NLP's yaw block too)."""
+STEERING_PARAMETERS = 5
+"""A steering NLP's parameters after the feet: lateral [m], turn [rad], the start's yaw [rad],
+yaw rate [rad/s] and yaw acceleration [rad/s^2]."""
 
 VARIABLES = ("per", "yh", "T", "s")
 _NOMINAL_STATE = GaitState(np.zeros(3), np.zeros(3), np.zeros(3), np.zeros((4, 3)))
@@ -173,6 +176,7 @@ class GaitNlp:
         max_step_duration: float,
         options: NlpOptions,
         mode: str = "plan",
+        steering: bool = False,
     ):
         if sequence not in SEQUENCES:
             raise ValueError(
@@ -182,6 +186,8 @@ class GaitNlp:
             raise ValueError(f"mode: expected 'plan' or 'speed', got {mode!r}")
         check_families(options.families)
         self.robot, self.sequence, self.options, self.mode = robot, sequence, options, mode
+        self.steering = steering
+        self._positions = POSITIONS + ((6,) if steering else ())
         self.families = {family.name: family for family in options.families}
         self._zmp_family = options.families[0]
         self._kinematic_families = tuple(
@@ -219,16 +225,18 @@ class GaitNlp:
         )
         # Kinematic slots per phase: at most the shortest phase's samples (short classes).
         self.kinematic_slots = self.exchange.kinematic_slots
-        self._build(keypoint_function(robot, geometries, options.families))
+        self._build(keypoint_function(robot, geometries, options.families, steering))
 
     # --- parameters --------------------------------------------------------------------------
-    # p = [length, height, x, vx, ax, y, vy, ay, z, T, (spare), 12 feet, 12 x EDGES x 3 planes]
-    @staticmethod
-    def _parameter_count() -> int:
-        return 2 + 9 + 12 + SEGMENTS_PER_CYCLE * EDGES * 3
+    # p = [length, height, x, vx, ax, y, vy, ay, z, T, (spare), 12 feet, (steering: lateral,
+    # turn, yaw, yaw rate, yaw acceleration), 12 x EDGES x 3 planes]
+    def _parameter_count(self) -> int:
+        return 2 + 9 + 12 + self._steering_count() + SEGMENTS_PER_CYCLE * EDGES * 3
 
-    @staticmethod
-    def _unpack(p):
+    def _steering_count(self) -> int:
+        return STEERING_PARAMETERS if self.steering else 0
+
+    def _unpack(self, p):
         command = SimpleNamespace(length=p[0], height=p[1])
         state = SimpleNamespace(
             body_position=[p[2], p[5], p[8]],
@@ -236,7 +244,10 @@ class GaitNlp:
             body_acceleration=[p[4], p[7], 0.0],
             feet=[[p[11 + 3 * leg + k] for k in range(3)] for leg in range(4)],
         )
-        return command, state, 23
+        if self.steering:
+            command.lateral, command.turn = p[23], p[24]
+            state.yaw, state.yaw_rate, state.yaw_acceleration = p[25], p[26], p[27]
+        return command, state, 23 + self._steering_count()
 
     def parameters(self, command: StepCommand, state: GaitState) -> np.ndarray:
         """The numeric parameter vector for a command from a state."""
@@ -262,6 +273,17 @@ class GaitNlp:
                     0.0,
                 ],
                 np.asarray(state.feet, dtype=float).ravel(),
+                (
+                    [
+                        command.lateral,
+                        command.turn,
+                        state.yaw,
+                        state.yaw_rate,
+                        state.yaw_acceleration,
+                    ]
+                    if self.steering
+                    else []
+                ),
                 np.concatenate(halfplanes).ravel(),
             ]
         )
@@ -321,9 +343,9 @@ class GaitNlp:
         return rows
 
     # --- formulation -----------------------------------------------------------------------
-    @staticmethod
-    def _keypoint_matrix(segments, layout) -> ca.SX:
-        """45 x len(layout): body p, v, a then feet p, v, a at every sample, as SX."""
+    def _keypoint_matrix(self, segments, layout) -> ca.SX:
+        """45 x len(layout): body p, v, a then feet p, v, a at every sample, as SX (48 for a
+        steering NLP: its body yaw, yaw rate and yaw acceleration below)."""
         # Each segment's key points are built once at a symbolic fraction u and substituted per
         # sample in C++: building them in Python at every sample costs a Python call per
         # SX operation.
@@ -340,6 +362,7 @@ class GaitNlp:
                     *[c for f in feet_p for c in f],
                     *[c for f in feet_v for c in f],
                     *[c for f in feet_a for c in f],
+                    *(segments[index].yaw_keypoints(u) if self.steering else []),
                 )
             columns.append(ca.substitute(at_u[index], u, fraction))
         return ca.horzcat(*columns)
@@ -382,9 +405,9 @@ class GaitNlp:
         symbols = keypoints.sx_in()
         outputs = dict(zip(keypoints.name_out(), keypoints.call(symbols)))
         kinematic = [outputs[family.name] for family in self._kinematic_families]
-        rates = ca.vertcat(*(symbols[k] for k in range(len(symbols)) if k not in POSITIONS))
+        rates = ca.vertcat(*(symbols[k] for k in range(len(symbols)) if k not in self._positions))
         self._kinematic_inputs = (
-            POSITIONS
+            self._positions
             if not any(ca.depends_on(e, rates) for e in kinematic)
             else tuple(range(len(symbols)))
         )
@@ -399,7 +422,7 @@ class GaitNlp:
         self._slot_quantity_rows = [outputs[f.name].size1() for f in self._slot_families]
         zmp_of = self._compiled(
             ca.Function(
-                "zmp_of_keypoints",
+                "zmp_of_keypoints" + ("_yawed" if self.steering else ""),
                 symbols,
                 [
                     ca.vertcat(
@@ -413,9 +436,10 @@ class GaitNlp:
             ca.Function(
                 (
                     "kinematics_of_positions"
-                    if self._kinematic_inputs == POSITIONS
+                    if self._kinematic_inputs == self._positions
                     else "kinematics_of_keypoints"
-                ),
+                )
+                + ("_yawed" if self.steering else ""),
                 [symbols[k] for k in self._kinematic_inputs],
                 kinematic,
                 [keypoints.name_in(k) for k in self._kinematic_inputs],
@@ -695,7 +719,9 @@ class GaitNlp:
     def _check_inputs(self, segments) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """The key points at every sample of the ZMP and the kinematic layouts, each as the
         compiled functions' six inputs (one sample per column)."""
-        keys = cycle_keypoints_batch(segments, self._check_segments, self._check_fractions)
+        keys = cycle_keypoints_batch(
+            segments, self._check_segments, self._check_fractions, yaw=self.steering
+        )
         zmp_count = len(self.zmp_layout)
         return (
             keypoint_columns(*(k[:zmp_count] for k in keys)),

@@ -89,7 +89,13 @@ def walk_to_dict(
     return {
         "robot": robot.name,
         "sequence": plans[0].sequence,
-        "command": {"length": command.length, "height": command.height, "speed": command.speed},
+        "command": {
+            "length": command.length,
+            "height": command.height,
+            "speed": command.speed,
+            "lateral": command.lateral,
+            "turn": command.turn,
+        },
         "success": all(plan.success for plan in plans),
         "reason": plans[-1].reason,
         "joint_names": list(robot.joint_names),
@@ -126,6 +132,17 @@ def draw_route(axes, plans: list[GaitPlan]) -> None:
         axes.plot(
             samples.body_position[:, 0], samples.body_position[:, 1], color="k", lw=1, ls="--"
         )
+        if samples.body_yaw is not None and np.any(samples.body_yaw[:, 0] != 0.0):
+            every = slice(None, None, max(1, len(samples.time) // 8))
+            yaw = samples.body_yaw[every, 0]
+            axes.quiver(
+                samples.body_position[every, 0],
+                samples.body_position[every, 1],
+                np.cos(yaw),
+                np.sin(yaw),
+                color="k",
+                width=0.003,
+            )
     axes.plot([], [], color="tab:blue", label="support polygons")
     axes.plot([], [], color="tab:red", label="planned ZMP (exact multibody)")
     axes.plot([], [], color="k", ls="--", label="body COM path")

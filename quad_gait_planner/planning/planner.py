@@ -26,9 +26,11 @@ from ..gait.crawl import (
     StepCommand,
     cycle_segments,
     end_state,
+    steers,
 )
 from .command_checks import CommandChecks, CommandError
 from .constraints import FOOT_LOAD, RecheckOnly, check_families
+from .heading import heading_state, turned_plan
 from ..model.kinematics import UnreachableError, leg_geometries
 from ..gait.motion import WholeBodyMotion
 from .nlp import GaitNlp, NlpOptions, NlpResult
@@ -173,8 +175,9 @@ class Planner:
         self.command_checks = CommandChecks(self.robot, self.geometries, config)
 
     # --- solving -----------------------------------------------------------------------------
-    def nlp(self, step_duration: float, mode: str = "plan") -> GaitNlp:
-        """The built NLP whose sampling covers ``step_duration`` [s].
+    def nlp(self, step_duration: float, mode: str = "plan", steering: bool = False) -> GaitNlp:
+        """The built NLP whose sampling covers ``step_duration`` [s] (``steering``: the one for
+        commands with a lateral stride or a turn, whose key points carry the body's yaw).
 
         NLPs are cached by step-duration class (upper bounds 0.25 s x 1.5^k): a class's NLP
         samples its longest step at the configured rate, so every shorter step is sampled more
@@ -185,7 +188,7 @@ class Planner:
         bound = DURATION_CLASS_BASE
         while bound < step_duration * (1 - 1e-12):
             bound *= DURATION_CLASS_RATIO
-        key = (mode, round(bound, 9))
+        key = (mode, round(bound, 9)) + (("steering",) if steering else ())
         if key in self._nlps:
             self._nlps.move_to_end(key)
             return self._nlps[key]
@@ -193,7 +196,13 @@ class Planner:
             self._nlps.popitem(last=False)
             _release_freed_memory()
         nlp = GaitNlp(
-            self.robot, self.geometries, self.config.sequence, bound, self.config.nlp, mode
+            self.robot,
+            self.geometries,
+            self.config.sequence,
+            bound,
+            self.config.nlp,
+            mode,
+            steering,
         )
         self._nlps[key] = nlp
         return nlp
@@ -243,13 +252,13 @@ class Planner:
         upper = min(3.0 * command.step_duration, self.config.max_step_duration)
         if upper <= command.step_duration:
             return None, None
-        nlp = self.nlp(upper, mode="speed")
+        nlp = self.nlp(upper, mode="speed", steering=steers(command, state))
         result = nlp.solve(
             command, state, margin, step_duration_bounds=(command.step_duration, upper)
         )
         if nlp.worst_violation(result, margin) is not None:
             return None, None
-        return command.length / (4.0 * result.step_duration), result
+        return command.foot_travel / (4.0 * result.step_duration), result
 
     def plan(
         self,
@@ -268,7 +277,13 @@ class Planner:
         """
         unkept = self.recheck.unkept_buffers()
         try:
-            return self._plan(command, state, warm_start, previous)
+            yaw = float(getattr(state, "yaw", 0.0))
+            if yaw == 0.0 or not math.isfinite(yaw):
+                return self._plan(command, state, warm_start, previous)
+            # Planned in the heading frame (``heading``), then turned back.
+            local = heading_state(state)
+            plan = self._plan(command, local, warm_start, turned_plan(previous, -yaw))
+            return turned_plan(plan, yaw, start=state)
         finally:
             if self.recheck.unkept_buffers() != unkept:  # a long cycle's, now freed
                 _release_freed_memory(collect=False)
@@ -290,7 +305,7 @@ class Planner:
             return _moved_on(previous, state)
         margin = self.config.nlp.zmp_margin
         extra: dict[str, float] = {}
-        nlp = self.nlp(command.step_duration)
+        nlp = self.nlp(command.step_duration, steering=steers(command, state))
         total_time, total_iterations = 0.0, 0
         for attempt in range(self.config.max_retries + 1):
             result = nlp.solve(command, state, margin, warm_start, extra_margins=extra)
@@ -460,7 +475,13 @@ def relative_start(state: GaitState) -> tuple:
     body = np.asarray(state.body_position, dtype=float)
     feet = np.asarray(state.feet, dtype=float) - [body[0], body[1], 0.0]
     numbers = np.concatenate(
-        [[body[2]], state.body_velocity, state.body_acceleration, feet.ravel()]
+        [
+            [body[2]],
+            state.body_velocity,
+            state.body_acceleration,
+            feet.ravel(),
+            [state.yaw, state.yaw_rate, state.yaw_acceleration],
+        ]
     )
     return tuple(np.round(numbers, 9).tolist())
 
@@ -509,5 +530,8 @@ def _moved_on(plan: GaitPlan, state: GaitState) -> GaitPlan:
 
 def _subsample(sampled: SampledCycle, keep: np.ndarray) -> SampledCycle:
     return SampledCycle(
-        **{name: getattr(sampled, name)[keep] for name in SampledCycle.__dataclass_fields__}
+        **{
+            name: None if getattr(sampled, name) is None else getattr(sampled, name)[keep]
+            for name in SampledCycle.__dataclass_fields__
+        }
     )

@@ -23,9 +23,10 @@ from ..gait.crawl import (
     cycle_segments,
     keypoint_columns,
     sample_cycle,
+    steers,
 )
 from ..gait.foot_loads import required_distances
-from ..gait.motion import WholeBodyMotion
+from ..gait.motion import WholeBodyMotion, yawed_base
 from ..model.kinematics import LegGeometry, UnreachableError
 from ..model.robot_file import LEG_NAMES
 from ..model.robot_model import RobotModel
@@ -63,14 +64,22 @@ class DenseCycle:
     load_slack: np.ndarray
 
     def motion(self, robot: RobotModel, rows: Any = slice(None)) -> WholeBodyMotion:
-        """The whole-body motion (floating base at the body key point, level) at samples
-        ``rows``."""
+        """The whole-body motion (floating base at the body key point, level, turned by the
+        body's yaw) at samples ``rows``."""
         samples, model = self.samples, robot.model
         count = len(samples.time[rows])
         q = np.tile(pin.neutral(model), (count, 1))
         v, a = np.zeros((count, model.nv)), np.zeros((count, model.nv))
-        q[:, :3], v[:, :3] = samples.body_position[rows], samples.body_velocity[rows]
-        a[:, :3] = samples.body_acceleration[rows]
+        if samples.body_yaw is not None and np.any(samples.body_yaw != 0.0):
+            q[:, :7], v[:, :6], a[:, :6] = yawed_base(
+                samples.body_position[rows],
+                samples.body_velocity[rows],
+                samples.body_acceleration[rows],
+                samples.body_yaw[rows],
+            )
+        else:
+            q[:, :3], v[:, :3] = samples.body_position[rows], samples.body_velocity[rows]
+            a[:, :3] = samples.body_acceleration[rows]
         joint_q, joint_v = robot.joint_q_indices(), robot.joint_v_indices()
         q[:, joint_q], v[:, joint_v] = self.joints[rows], self.rates[rows]
         a[:, joint_v] = self.accelerations[rows]
@@ -92,17 +101,28 @@ class DenseRecheck:
         self.min_foot_load = options.min_foot_load
         self._zmp_family = options.families[0]
         self._context = RowContext(robot, options)
-        # The dense re-check evaluates the same symbolic model as the NLP, compiled.
-        distinct, self._keypoint_outputs = _distinct_outputs(
-            keypoint_function(robot, geometries, options.families)
-        )
-        self._keypoints = BatchFunction(
-            compiled(distinct, directions=()), max_kept_samples=KEPT_BUFFER_SAMPLES
-        )
+        self._geometries = geometries
+        # The dense re-check evaluates the same symbolic model as the NLP, compiled; the steering
+        # cycles' (with the body's yaw) is built at the first of them.
+        self._models: dict[bool, tuple[BatchFunction, dict[str, int]]] = {}
+        self._model(False)
+
+    def _model(self, yawed: bool) -> tuple[BatchFunction, dict[str, int]]:
+        if yawed not in self._models:
+            distinct, outputs = _distinct_outputs(
+                keypoint_function(self.robot, self._geometries, self.families, yawed)
+            )
+            self._models[yawed] = (
+                BatchFunction(
+                    compiled(distinct, directions=()), max_kept_samples=KEPT_BUFFER_SAMPLES
+                ),
+                outputs,
+            )
+        return self._models[yawed]
 
     def unkept_buffers(self) -> int:
         """How many evaluations so far used buffers that were freed afterwards (long cycles)."""
-        return self._keypoints.unkept
+        return sum(function.unkept for function, _ in self._models.values())
 
     def cycle(
         self, command: StepCommand, state: GaitState, per: float, yh: float, rate: float
@@ -112,6 +132,7 @@ class DenseRecheck:
             cycle_segments(command, state, self.sequence, per, yh), state.time, rate
         )
         count = len(sampled.time)
+        yawed = steers(command, state)
         inputs = keypoint_columns(
             sampled.body_position,
             sampled.body_velocity,
@@ -119,9 +140,11 @@ class DenseRecheck:
             sampled.foot_position,
             sampled.foot_velocity,
             sampled.foot_acceleration,
+            sampled.body_yaw if yawed else None,
         )
-        distinct = [out.T for out in self._keypoints(*inputs)]
-        outputs = {name: distinct[k] for name, k in self._keypoint_outputs.items()}
+        function, names = self._model(yawed)
+        distinct = [out.T for out in function(*inputs)]
+        outputs = {name: distinct[k] for name, k in names.items()}
         zmp, joints, reach = (
             outputs[self._zmp_family.name],
             outputs["joints"],

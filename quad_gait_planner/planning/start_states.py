@@ -47,8 +47,9 @@ def measured_gait_state(
     joints,
     time: float = 0.0,
 ) -> GaitState:
-    """The GaitState of a measured robot: its base position and world-frame velocity, and its
-    feet (forward kinematics of the measured joints, put on the ground: z = foot_radius)."""
+    """The GaitState of a measured robot: its base position, world-frame velocity and heading
+    (the yaw of its orientation), and its feet (forward kinematics of the measured joints, put
+    on the ground: z = foot_radius)."""
     quaternion = np.asarray(quaternion, dtype=float)
     norm = np.linalg.norm(quaternion)
     if not np.isfinite(norm) or norm < 1e-9:
@@ -69,7 +70,14 @@ def measured_gait_state(
         body_acceleration=np.zeros(3),
         feet=feet,
         time=time,
+        yaw=_yaw(q[3:7]),
     )
+
+
+def _yaw(quaternion: np.ndarray) -> float:
+    """The heading [rad] of a unit quaternion (x, y, z, w): the yaw of its z-y-x Euler angles."""
+    x, y, z, w = quaternion
+    return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
 
 
 def deviation(a: GaitState, b: GaitState) -> float:

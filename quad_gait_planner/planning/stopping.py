@@ -2,8 +2,9 @@
 feet, with its exact multibody ZMP kept inside the support polygon.
 
 The feet stay where they are; the level body follows one quintic per axis from the start state
-(position, velocity, acceleration) to its standing place over the feet (the standing pattern's
-body offset from the feet's centroid) at rest, at the start height.  The shortest duration of
+(position, velocity, acceleration, and its yaw's) to its standing place over the feet (the
+standing pattern's body offset from the feet's centroid, in the heading frame) at rest, at the
+start height and heading.  The shortest duration of
 STOP_DURATIONS whose ZMP, re-checked at the planner's recheck_rate, keeps ``zmp_margin`` inside
 the four feet's polygon is chosen.  The answer is a ``GaitPlan`` like a cycle's: its samples and
 motion at output_rate (all four feet in stance, one phase), its trajectory uniform at that rate.
@@ -23,6 +24,7 @@ from ..gait.quintic import coefficients, evaluate
 from ..gait.support_polygon import SupportPolygon
 from ..gait.zmp import zmp_trajectory
 from ..model.kinematics import UnreachableError
+from .heading import heading_state, turned_plan
 from .planner import GaitPlan, Planner
 
 STOP_STATUS = "stop"
@@ -40,21 +42,25 @@ def resting_place(planner: Planner, feet: np.ndarray) -> np.ndarray:
 
 
 def _body(start: GaitState, target: np.ndarray, duration: float, times: np.ndarray):
-    """Body position, velocity, acceleration (N x 3) of the quintic stop at ``times``."""
+    """Body position, velocity, acceleration (N x 3) of the quintic stop at ``times``, and the
+    body's yaw, yaw rate and yaw acceleration (N x 3; None without a yaw rate to stop)."""
     p0 = np.asarray(start.body_position, dtype=float)
     p1 = np.array([target[0], target[1], p0[2]])
+    v0 = np.asarray(start.body_velocity, dtype=float)
+    a0 = np.asarray(start.body_acceleration, dtype=float)
+    turning = start.yaw_rate != 0.0 or start.yaw_acceleration != 0.0
+    if turning:  # the yaw as a fourth axis, back to the heading at rest
+        p0, p1 = np.append(p0, start.yaw), np.append(p1, start.yaw)
+        v0, a0 = np.append(v0, start.yaw_rate), np.append(a0, start.yaw_acceleration)
     h = np.array([[duration]])
-    c = coefficients(
-        h,
-        p0[None, :],
-        np.asarray(start.body_velocity, dtype=float)[None, :],
-        np.asarray(start.body_acceleration, dtype=float)[None, :],
-        p1[None, :],
-        np.zeros((1, 3)),
-        np.zeros((1, 3)),
-    )
+    zeros = np.zeros((1, len(p0)))
+    c = coefficients(h, p0[None, :], v0[None, :], a0[None, :], p1[None, :], zeros, zeros)
     s = (times / duration)[:, None]
-    return evaluate(p0[None, :], c, h, s)
+    position, velocity, acceleration = evaluate(p0[None, :], c, h, s)
+    if not turning:
+        return position, velocity, acceleration, None
+    yaw = np.column_stack([position[:, 3], velocity[:, 3], acceleration[:, 3]])
+    return position[:, :3], velocity[:, :3], acceleration[:, :3], yaw
 
 
 def _motion(planner: Planner, start: GaitState, target, duration: float, rate: float):
@@ -65,7 +71,7 @@ def _motion(planner: Planner, start: GaitState, target, duration: float, rate: f
         if count / rate < duration - 1e-9
         else (np.arange(count + 1) / rate)
     )
-    position, velocity, acceleration = _body(start, target, duration, times)
+    position, velocity, acceleration, yaw = _body(start, target, duration, times)
     feet = np.repeat(np.asarray(start.feet, dtype=float)[None], len(times), axis=0)
     zeros = np.zeros_like(feet)
     motion = whole_body_motion(
@@ -78,13 +84,17 @@ def _motion(planner: Planner, start: GaitState, target, duration: float, rate: f
         feet,
         zeros,
         zeros,
+        yaw,
     )
-    return times, (position, velocity, acceleration), motion
+    return times, (position, velocity, acceleration), yaw, motion
 
 
 def plan_stop(planner: Planner, start: GaitState, command: StepCommand) -> GaitPlan:
     """The stopping motion from ``start`` (a GaitPlan; success false with the reason when no
     duration keeps the margin).  ``command`` is echoed (the walk's last)."""
+    if start.yaw != 0.0:  # planned in the heading frame, then turned back
+        plan = plan_stop(planner, heading_state(start), command)
+        return turned_plan(plan, start.yaw, start=start)
     began = clock.perf_counter()
     config = planner.config
     margin_required = config.nlp.zmp_margin
@@ -93,7 +103,7 @@ def plan_stop(planner: Planner, start: GaitState, command: StepCommand) -> GaitP
     best = -math.inf
     for duration in STOP_DURATIONS:
         try:
-            _, _, dense = _motion(planner, start, target, duration, config.recheck_rate)
+            _, _, _, dense = _motion(planner, start, target, duration, config.recheck_rate)
         except UnreachableError as error:
             return GaitPlan(
                 command=command,
@@ -115,7 +125,7 @@ def plan_stop(planner: Planner, start: GaitState, command: StepCommand) -> GaitP
             f"{STOP_DURATIONS[-1]} s)",
             sequence=config.sequence,
         )
-    times, body, motion = _motion(planner, start, target, duration, config.output_rate)
+    times, body, yaw, motion = _motion(planner, start, target, duration, config.output_rate)
     zmp = zmp_trajectory(planner.robot, motion.q, motion.v, motion.a)
     count = len(times)
     feet = np.repeat(np.asarray(start.feet, dtype=float)[None], count, axis=0)
@@ -128,6 +138,7 @@ def plan_stop(planner: Planner, start: GaitState, command: StepCommand) -> GaitP
         np.ones((count, 4), dtype=bool),
         np.zeros(count, dtype=int),
         np.ones(count, dtype=int),
+        body_yaw=yaw,
     )
     end = GaitState(
         body_position=body[0][-1].copy(),
@@ -135,6 +146,7 @@ def plan_stop(planner: Planner, start: GaitState, command: StepCommand) -> GaitP
         body_acceleration=np.zeros(3),
         feet=np.asarray(start.feet, dtype=float).copy(),
         time=start.time + duration,
+        yaw=start.yaw,
     )
     return GaitPlan(
         command=command,

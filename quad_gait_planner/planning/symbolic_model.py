@@ -195,10 +195,12 @@ class SampleQuantities:
     family's ``quantity`` is made of.
 
     robot and geometries (the legs'); the key points: body_p, body_v, body_a (3 each) [m, m/s,
-    m/s^2], world, level body; feet_p, feet_v, feet_a (12 each, legs in LEG_NAMES order, world);
-    feet_relative (12) [m]: every foot relative to the body; q (nq), v, a (nv): the whole-body
-    state; joints (12) [rad], the IK angles in joint_names order, joint_velocities [rad/s] and
-    joint_accelerations [rad/s^2], their exact time derivatives; reach (12): leg_reach_residuals
+    m/s^2], world, level body; body_yaw (3: yaw [rad], its rate [rad/s] and acceleration
+    [rad/s^2]; None: the body faces x); feet_p, feet_v, feet_a (12 each, legs in LEG_NAMES
+    order, world); feet_relative (12) [m]: every foot relative to the body, in the body frame;
+    q (nq), v, a (nv): the whole-body state; joints (12) [rad], the IK angles in joint_names
+    order, joint_velocities [rad/s] and joint_accelerations [rad/s^2], their exact time
+    derivatives; reach (12): leg_reach_residuals
     of every leg (all >= 0 when reachable); placements: world (R, p) [-, m] of every joint,
     pinocchio's joint order (the universe first); zmp (2) [m].
     """
@@ -211,6 +213,7 @@ class SampleQuantities:
     feet_p: ca.SX
     feet_v: ca.SX
     feet_a: ca.SX
+    body_yaw: ca.SX | None
     feet_relative: ca.SX
     q: ca.SX
     v: ca.SX
@@ -224,23 +227,61 @@ class SampleQuantities:
     contact_force: ca.SX
 
 
-def sample_quantities(robot: RobotModel, geometries: tuple[LegGeometry, ...]) -> SampleQuantities:
-    """The symbolic quantities of one sample, on fresh key-point symbols.
+def _yawed_base(body_v: ca.SX, body_a: ca.SX, body_yaw: ca.SX):
+    """The body frame's rotation (world to body: R^T) and the free flyer's local velocity and
+    acceleration (6 each, linear then angular) of a level body turning about z."""
+    c, s = ca.cos(body_yaw[0]), ca.sin(body_yaw[0])
+    to_body = ca.vertcat(ca.horzcat(c, s, 0), ca.horzcat(-s, c, 0), ca.horzcat(0, 0, 1))
+    omega = ca.vertcat(0, 0, body_yaw[1])
+    linear = to_body @ body_v
+    # The free flyer's acceleration is d/dt of its local velocity: R^T p'' - omega x (R^T p').
+    return (
+        to_body,
+        omega,
+        ca.vertcat(linear, omega),
+        (ca.vertcat(to_body @ body_a - ca.cross(omega, linear), 0, 0, body_yaw[2])),
+    )
+
+
+def sample_quantities(
+    robot: RobotModel, geometries: tuple[LegGeometry, ...], yawed: bool = False
+) -> SampleQuantities:
+    """The symbolic quantities of one sample, on fresh key-point symbols (with ``yawed``, also
+    the body's yaw, its rate and acceleration: the steering cycles').
 
     The joint rates and accelerations are the exact time derivatives of the closed-form IK:
-    q' = dIK/dp p' and q'' = dIK/dp p'' + p'^T d2IK/dp2 p'.
+    q' = dIK/dp p' and q'' = dIK/dp p'' + p'^T d2IK/dp2 p', of the feet relative to the body
+    in the body frame (r = R^T d, r' = R^T d' - w x r, r'' = R^T d'' - w x R^T d' - a x r -
+    w x r' for d the world-frame difference, w and a the yaw rate and acceleration about z).
     """
     model = robot.model
     body_p, body_v, body_a = (ca.SX.sym(n, 3) for n in ("body_p", "body_v", "body_a"))
     feet_p, feet_v, feet_a = (ca.SX.sym(n, 12) for n in ("feet_p", "feet_v", "feet_a"))
+    body_yaw = ca.SX.sym("body_yaw", 3) if yawed else None
     q, v, a = ca.SX.zeros(model.nq), ca.SX.zeros(model.nv), ca.SX.zeros(model.nv)
-    q[:3], q[6] = body_p, 1.0
-    v[:3], a[:3] = body_v, body_a
+    if yawed:
+        to_body, omega, base_v, base_a = _yawed_base(body_v, body_a, body_yaw)
+        alpha = ca.vertcat(0, 0, body_yaw[2])
+        q[:3], q[5], q[6] = body_p, ca.sin(body_yaw[0] / 2), ca.cos(body_yaw[0] / 2)
+        v[:6], a[:6] = base_v, base_a
+    else:
+        q[:3], q[6] = body_p, 1.0
+        v[:3], a[:3] = body_v, body_a
     relatives, joints, rates, accelerations, reach = [], [], [], [], []
     for leg, geometry in enumerate(geometries):
         relative = feet_p[3 * leg : 3 * leg + 3] - body_p
         relative_v = feet_v[3 * leg : 3 * leg + 3] - body_v
         relative_a = feet_a[3 * leg : 3 * leg + 3] - body_a
+        if yawed:
+            relative = to_body @ relative
+            rotated_v = to_body @ relative_v
+            relative_v = rotated_v - ca.cross(omega, relative)
+            relative_a = (
+                to_body @ relative_a
+                - ca.cross(omega, rotated_v)
+                - ca.cross(alpha, relative)
+                - ca.cross(omega, relative_v)
+            )
         angles, rate, acceleration = _leg_ik_derivatives(geometry)(
             relative, relative_v, relative_a
         )
@@ -267,6 +308,7 @@ def sample_quantities(robot: RobotModel, geometries: tuple[LegGeometry, ...]) ->
         feet_p=feet_p,
         feet_v=feet_v,
         feet_a=feet_a,
+        body_yaw=body_yaw,
         feet_relative=ca.vertcat(*relatives),
         q=q,
         v=v,
@@ -285,20 +327,22 @@ def keypoint_function(
     robot: RobotModel,
     geometries: tuple[LegGeometry, ...],
     families: Sequence[ConstraintFamily] = FAMILIES,
+    yawed: bool = False,
 ) -> ca.Function:
     """casadi.Function from key points to what the gait NLP constrains and a plan is made of.
 
     Inputs: body_p, body_v, body_a (3 each) and feet_p, feet_v, feet_a (12 each), as in
-    ``SampleQuantities``.  Outputs, by name: MODEL_OUTPUTS (joints [rad], joint_velocities
-    [rad/s], joint_accelerations [rad/s^2], 12 each in joint_names order; reach_residuals (12)),
-    then one per constraint family, named after it: its ``quantity`` (the shipped ones: zmp (2)
-    [m]; joint_limits, the joints; reach, the residuals; knee_clearance, the knee heights (4)
-    [m]; swing_clearance, the feet's heights (4) [m]).
+    ``SampleQuantities``, and with ``yawed`` body_yaw (3).  Outputs, by name: MODEL_OUTPUTS
+    (joints [rad], joint_velocities [rad/s], joint_accelerations [rad/s^2], 12 each in
+    joint_names order; reach_residuals (12)), then one per constraint family, named after it:
+    its ``quantity`` (the shipped ones: zmp (2) [m]; joint_limits, the joints; reach, the
+    residuals; knee_clearance, the knee heights (4) [m]; swing_clearance, the feet's heights (4)
+    [m]).
     """
     names = MODEL_OUTPUTS + tuple(family.name for family in families)
     if len(set(names)) != len(names):
         raise ValueError(f"families: a family's name repeats another output's, in {list(names)}")
-    s = sample_quantities(robot, geometries)
+    s = sample_quantities(robot, geometries, yawed)
     expressions = [s.joints, s.joint_velocities, s.joint_accelerations, s.reach]
     for family in families:
         quantity = ca.SX(family.quantity(s))
@@ -311,10 +355,9 @@ def keypoint_function(
     # instructions, ~9 % faster compiled, bit-identical results.
     outputs = ca.cse(expressions)
     inputs = [s.body_p, s.body_v, s.body_a, s.feet_p, s.feet_v, s.feet_a]
+    input_names = ["body_p", "body_v", "body_a", "feet_p", "feet_v", "feet_a"]
+    if yawed:
+        inputs, input_names = inputs + [s.body_yaw], input_names + ["body_yaw"]
     return ca.Function(
-        "keypoints",
-        inputs,
-        outputs,
-        ["body_p", "body_v", "body_a", "feet_p", "feet_v", "feet_a"],
-        list(names),
+        "keypoints_yawed" if yawed else "keypoints", inputs, outputs, input_names, list(names)
     )

@@ -29,7 +29,13 @@ from .stamps import split_stamps, time_msg
 
 def command_from_msg(msg: StepCommandMsg) -> StepCommand:
     """The core's command from a message (values are validated by the planner)."""
-    return StepCommand(length=float(msg.length), height=float(msg.height), speed=float(msg.speed))
+    return StepCommand(
+        length=float(msg.length),
+        height=float(msg.height),
+        speed=float(msg.speed),
+        lateral=float(msg.lateral),
+        turn=float(msg.turn),
+    )
 
 
 def _float_list(values) -> array.array:
