@@ -158,7 +158,13 @@ def test_plan_writes_the_documented_json(runs) -> None:
     assert "cycle 1: per = " in completed.stdout
     document = _strict_json(json_path)
     assert document["robot"] == "default" and document["sequence"] == "B"
-    assert document["command"] == {"length": 0.2, "height": 0.05, "speed": 0.05}
+    assert document["command"] == {
+        "length": 0.2,
+        "height": 0.05,
+        "speed": 0.05,
+        "lateral": 0.0,
+        "turn": 0.0,
+    }
     _check_walk_document(document, "lf_")
     assert document["cycles"][0]["solver"]["iterations"] > 0, "planned from standing: solved"
     assert document["joint_names"] == [

@@ -73,6 +73,8 @@ def test_step_command_fields():
         "length": "double",
         "height": "double",
         "speed": "double",
+        "lateral": "double",
+        "turn": "double",
     }
 
 

@@ -105,7 +105,36 @@ def walk(
 ) -> Walk:
     """Plan ``cycles`` cycles of ``command`` and execute the planned ones in the plant
     (physics: ``sim.engines.PHYSICS``)."""
-    plans = plan_cycles(planner, command, cycles)
+    return execute(planner, plan_cycles(planner, command, cycles), config, physics)
+
+
+def plan_route(
+    planner: Planner, commands: list[StepCommand], stop: bool = True
+) -> tuple[GaitPlan, ...]:
+    """One cycle per command, chained from standing, and with ``stop`` the stopping motion to
+    rest after the last; stops at the first refusal."""
+    from ..planning.stopping import plan_stop  # stopping imports the planner
+
+    state, warm_start, plans = GaitState.standing(planner.robot), None, []
+    for command in commands:
+        plan = planner.plan(command, state, warm_start, previous=plans[-1] if plans else None)
+        plans.append(plan)
+        if not plan.success:
+            return tuple(plans)
+        state, warm_start = plan.end_state, plan.warm_start
+    if stop and plans:
+        plans.append(plan_stop(planner, state, commands[-1]))
+    return tuple(plans)
+
+
+def execute(
+    planner: Planner,
+    plans: tuple[GaitPlan, ...],
+    config: PlantConfig = PlantConfig(),
+    physics: str = "pinocchio",
+) -> Walk:
+    """Execute the successful ones of chained ``plans`` one after another in the plant, each
+    from the state the one before left the robot in."""
     robot = planner.robot
     simulator = plant_engine(physics)(robot, config)
     max_slide = unloaded = 0.0
@@ -156,7 +185,7 @@ def walk(
         tips=counts[EventKind.TIP],
         slips=counts[EventKind.SLIP],
         falls=counts[EventKind.FALL],
-        planned=sum(plan.command.length for plan in executed),
+        planned=sum(plan.command.length for plan in executed if plan.solver_status != "stop"),
         walked=walked,
         status=status,
         max_slide=max_slide,
