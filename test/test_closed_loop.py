@@ -2,7 +2,8 @@
 (odom, joint_states) when the chain of planned cycles no longer describes the robot, follows the
 plant's answers and restarts, ends the chain on ~/reset (std_srvs/Trigger), answers ~/plan
 (quad_gait_msgs/Plan) without executing anything, takes its planning parameters at runtime, and
-walks goals of the walk action (quad_gait_msgs/Walk) to rest, cancelled or not.
+walks goals of the walk action (quad_gait_msgs/Walk) to rest, cancelled or not, and walks to a
+goal pose or through a path's poses (quad_gait_msgs/WalkTo), turning in place on the way.
 
 Installed planner and plant nodes (real time, so that the plant publishes its state between
 trajectories, as a robot does) on a private ROS domain.
@@ -10,20 +11,24 @@ trajectories, as a robot does) on a private ROS domain.
 
 from __future__ import annotations
 
+import math
+
 import pytest
-from geometry_msgs.msg import Pose, Quaternion
+from geometry_msgs.msg import Pose, PoseStamped, Quaternion
 from diagnostic_msgs.msg import DiagnosticArray
 from diagnostic_msgs.msg import DiagnosticStatus
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from quad_gait_msgs.msg import GaitPlan, PlantStatus, StepCommand
 from action_msgs.msg import GoalStatus
 from quad_gait_msgs.action import Walk as WalkAction
+from quad_gait_msgs.action import WalkTo as WalkToAction
 from quad_gait_msgs.srv import Plan as PlanSrv
 from rclpy.action import ActionClient
 from sensor_msgs.msg import JointState
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Header
 from std_srvs.srv import Trigger
 
 from quad_gait_planner.model.robot_model import load_robot
@@ -238,15 +243,15 @@ def test_planning_parameters_change_at_runtime_with_validation(walk):
 class WalkClient:
     """The walk action's client on the test's node."""
 
-    def __init__(self, walk: Walk):
-        self.walk = walk
-        self.client = ActionClient(walk.client.node, WalkAction, "walk")
-        walk.client.wait_for(lambda: self.client.server_is_ready(), 30, "the walk action")
+    def __init__(self, walk: Walk, action=WalkAction, name: str = "walk"):
+        self.walk, self.action = walk, action
+        self.client = ActionClient(walk.client.node, action, name)
+        walk.client.wait_for(lambda: self.client.server_is_ready(), 30, f"the {name} action")
         self.feedback: list = []
 
     def send(self, **goal):
         future = self.client.send_goal_async(
-            WalkAction.Goal(**goal), feedback_callback=lambda m: self.feedback.append(m.feedback)
+            self.action.Goal(**goal), feedback_callback=lambda m: self.feedback.append(m.feedback)
         )
         self.walk.client.wait_for(future.done, 30, "the goal's acceptance")
         handle = future.result()
@@ -301,3 +306,69 @@ def test_a_walk_without_commands_is_aborted_naming_the_field(walk):
     answer = actions.result(actions.send(cycles=0))
     assert answer.status == GoalStatus.STATUS_ABORTED
     assert answer.result.reason.startswith("commands:"), answer.result.reason
+
+
+def rest_pose(walk: Walk) -> tuple[float, float, float]:
+    """The base's last measured x, y [m] and yaw [rad]."""
+    pose = walk.odom[-1].pose.pose
+    q = pose.orientation
+    yaw = math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return pose.position.x, pose.position.y, yaw
+
+
+def test_walk_to_walks_to_a_goal_pose_turning_in_place_and_stops_at_rest(walk):
+    actions = WalkClient(walk, WalkToAction, "walk_to")
+    x0, y0, yaw0 = rest_pose(walk)
+    goal = (x0 + 0.4 * math.cos(yaw0), y0 + 0.4 * math.sin(yaw0), yaw0 + math.pi / 5)
+    answer = actions.result(actions.send(x=goal[0], y=goal[1], yaw=goal[2]), timeout=120.0)
+    assert answer.status == GoalStatus.STATUS_SUCCEEDED, answer.result.reason
+    result = answer.result
+    assert result.success and result.reason == ""
+    assert result.cycles_walked == len(actions.feedback) >= 3  # 2 strides, 1-2 turns
+    assert all(f.planned_margin >= 0.03 for f in actions.feedback)
+    assert not [e for e in result.events if e.startswith(("tip", "slip", "fall"))]
+    assert at_rest(walk)
+    x, y, yaw = rest_pose(walk)
+    assert math.hypot(x - goal[0], y - goal[1]) <= 0.05
+    assert abs(math.remainder(yaw - goal[2], 2 * math.pi)) <= math.radians(3)
+    assert result.position_error <= 0.05 and abs(result.yaw_error) <= math.radians(3)
+    assert result.x == pytest.approx(x, abs=0.01) and result.yaw == pytest.approx(yaw, abs=0.01)
+
+
+def test_walk_to_follows_a_path_through_its_poses(walk):
+    actions = WalkClient(walk, WalkToAction, "walk_to")
+    x0, y0, yaw0 = rest_pose(walk)
+    ahead = (math.cos(yaw0), math.sin(yaw0))
+    path = Path()
+    path.header.frame_id = "odom"
+    for distance, yaw in ((0.2, None), (0.4, yaw0 - math.pi / 10)):
+        stamped = PoseStamped()
+        stamped.pose.position.x = x0 + distance * ahead[0]
+        stamped.pose.position.y = y0 + distance * ahead[1]
+        if yaw is not None:
+            stamped.pose.orientation = Quaternion(z=math.sin(yaw / 2), w=math.cos(yaw / 2))
+        else:
+            stamped.pose.orientation = Quaternion(x=0.0, y=0.0, z=0.0, w=0.0)
+        path.poses.append(stamped)
+    answer = actions.result(actions.send(path=path), timeout=120.0)
+    assert answer.status == GoalStatus.STATUS_SUCCEEDED, answer.result.reason
+    assert [f.waypoint for f in actions.feedback][:2] == [0, 1]
+    assert answer.result.position_error <= 0.05
+    assert abs(answer.result.yaw_error) <= math.radians(3)
+
+
+@pytest.mark.parametrize(
+    "goal, field",
+    [
+        ({"x": math.nan}, "x:"),
+        (
+            {"path": Path(header=Header(frame_id="map"), poses=[PoseStamped()])},
+            "path.header.frame_id:",
+        ),
+    ],
+)
+def test_a_bad_walk_to_goal_is_aborted_naming_the_field(walk, goal, field):
+    actions = WalkClient(walk, WalkToAction, "walk_to")
+    answer = actions.result(actions.send(**goal))
+    assert answer.status == GoalStatus.STATUS_ABORTED
+    assert answer.result.reason.startswith(field), answer.result.reason

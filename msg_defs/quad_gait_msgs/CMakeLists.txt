@@ -9,6 +9,7 @@ find_package(builtin_interfaces REQUIRED)
 find_package(action_msgs REQUIRED)
 find_package(sensor_msgs REQUIRED)
 find_package(trajectory_msgs REQUIRED)
+find_package(nav_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/StepCommand.msg"
@@ -17,7 +18,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PlantStatus.msg"
   "srv/Plan.srv"
   "action/Walk.action"
-  DEPENDENCIES std_msgs geometry_msgs builtin_interfaces action_msgs sensor_msgs trajectory_msgs
+  "action/WalkTo.action"
+  DEPENDENCIES std_msgs geometry_msgs builtin_interfaces action_msgs sensor_msgs trajectory_msgs nav_msgs
 )
 
 # The ROS 2 Jazzy PyPI wheels export their <pkg>__rosidl_generator_py targets

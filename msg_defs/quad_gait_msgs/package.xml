@@ -16,6 +16,7 @@
   <depend>action_msgs</depend>
   <depend>sensor_msgs</depend>
   <depend>trajectory_msgs</depend>
+  <depend>nav_msgs</depend>
 
   <exec_depend>rosidl_default_runtime</exec_depend>
 

@@ -1,6 +1,7 @@
 """Step commands that take the robot from where it stands to a goal pose: turn, walk, turn.
 
-ROS-free.  A pose is (x [m], y [m], yaw [rad]) of the body at rest in ``odom`` (REP 105).  A turn
+ROS-free.  A pose is (x [m], y [m], yaw [rad]; yaw None: any heading, for a path's inner
+waypoints) of the body at rest in ``odom`` (REP 105).  A turn
 in place keeps the feet's centre where it is and a straight stride moves it along the heading, so
 the route is planned for the feet's centre (the body at rest stands at the robot's standing offset
 from it, turned with the heading): first a turn in place to face the goal, then straight cycles
@@ -29,14 +30,17 @@ class RouteLimits:
     """stride [m]: the longest straight cycle; max_turn [rad]: the largest turn per cycle; height
     [m]: the swing height; speed [m/s] of the straight cycles and turn_speed [m/s] of the turns
     (the feet's mean travel per second); tolerance [m]: a goal nearer than this is reached by
-    turning alone."""
+    turning alone (a stride shorter than the planner's smallest is not walked); min_turn [rad]:
+    a smaller heading error is left (a turn whose feet travel less than the smallest stride is
+    not walked)."""
 
     stride: float
     max_turn: float
     height: float
     speed: float
     turn_speed: float
-    tolerance: float = 0.01
+    tolerance: float = 0.02
+    min_turn: float = 0.0
 
 
 def rest_offset(standing: GaitState) -> np.ndarray:
@@ -51,13 +55,17 @@ def _rotate(angle: float, vector: np.ndarray) -> np.ndarray:
 
 
 def route_commands(
-    state: GaitState, goal: tuple[float, float, float], offset: np.ndarray, limits: RouteLimits
+    state: GaitState, goal: tuple, offset: np.ndarray, limits: RouteLimits
 ) -> list[StepCommand]:
-    """The cycles' commands from ``state`` (standing: its feet's centre and yaw) to ``goal``
-    (x, y, yaw of the body at rest, with the standing ``offset`` from the feet's centre)."""
+    """The cycles' commands from ``state`` (its feet's centre and yaw, at any cycle's start) to
+    ``goal`` (x, y, yaw of the body at rest, with the standing ``offset`` from the feet's
+    centre; yaw None: the heading the walk ends with)."""
     feet = np.asarray(state.feet, dtype=float)
     centre = feet[:, :2].mean(axis=0)
-    goal_centre = np.array(goal[:2], dtype=float) - _rotate(goal[2], offset)
+    goal_yaw = goal[2]
+    goal_centre = np.array(goal[:2], dtype=float)
+    if goal_yaw is not None:
+        goal_centre = goal_centre - _rotate(goal_yaw, offset)
     travel = goal_centre - centre
     distance = float(np.linalg.norm(travel))
     commands: list[StepCommand] = []
@@ -68,12 +76,52 @@ def route_commands(
         cycles = math.ceil(distance / limits.stride - 1e-9)
         commands += [StepCommand(distance / cycles, limits.height, limits.speed)] * cycles
         heading = bearing
-    commands += _turns(wrapped(goal[2] - heading), limits)
+    if goal_yaw is not None:
+        commands += _turns(wrapped(goal_yaw - heading), limits)
     return commands
 
 
+def pose_error(state: GaitState, goal: tuple, offset: np.ndarray) -> tuple[float, float]:
+    """How far [m] the body at rest over ``state``'s feet is from ``goal``, and its heading
+    error [rad] (0 when the goal's yaw is None)."""
+    feet = np.asarray(state.feet, dtype=float)
+    rest = feet[:, :2].mean(axis=0) + _rotate(float(state.yaw), offset)
+    heading = 0.0 if goal[2] is None else wrapped(goal[2] - float(state.yaw))
+    return float(np.linalg.norm(np.array(goal[:2], dtype=float) - rest)), heading
+
+
 def _turns(angle: float, limits: RouteLimits) -> list[StepCommand]:
-    if abs(angle) < 1e-9:
+    if abs(angle) < max(limits.min_turn, 1e-9):
         return []
     cycles = math.ceil(abs(angle) / limits.max_turn - 1e-9)
     return [StepCommand(0.0, limits.height, limits.turn_speed, turn=angle / cycles)] * cycles
+
+
+MAX_ROUTE_TURN = math.pi / 10
+"""[rad] The largest turn per cycle a route asks for (the legs' reach may allow less)."""
+
+
+def route_limits(planner) -> RouteLimits:
+    """A planner's route limits: its robot's default command for the straight cycles (and the
+    turns' height and speed), turns of at most MAX_ROUTE_TURN (or 80 % of the legs' reach), and
+    the smallest stride and turn the planner accepts."""
+    from .command_checks import foot_travel, largest
+
+    length, height, speed = planner.robot.default_command
+    checks, smallest = planner.command_checks, planner.config.min_length
+    max_turn = min(MAX_ROUTE_TURN, 0.8 * checks.max_turn)
+
+    def too_short(angle: float) -> bool:
+        return foot_travel(checks.standing_feet, StepCommand(0.0, height, speed, turn=angle)) < (
+            smallest
+        )
+
+    return RouteLimits(
+        stride=length,
+        max_turn=max_turn,
+        height=height,
+        speed=speed,
+        turn_speed=speed,
+        tolerance=smallest,
+        min_turn=1.01 * largest(too_short, max_turn),
+    )

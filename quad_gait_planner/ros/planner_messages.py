@@ -38,6 +38,17 @@ def command_from_msg(msg: StepCommandMsg) -> StepCommand:
     )
 
 
+def command_msg(command: StepCommand) -> StepCommandMsg:
+    """The message of a core command (its header left empty)."""
+    return StepCommandMsg(
+        length=float(command.length),
+        height=float(command.height),
+        speed=float(command.speed),
+        lateral=float(command.lateral),
+        turn=float(command.turn),
+    )
+
+
 def _float_list(values) -> array.array:
     """float64[] field content without the generated setter's per-element checks."""
     return array.array("d", np.ascontiguousarray(values, dtype=float).tobytes())

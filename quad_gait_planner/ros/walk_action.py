@@ -22,7 +22,7 @@ from __future__ import annotations
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Callable, Optional
 
 import rclpy
 from quad_gait_msgs.action import Walk
@@ -45,12 +45,18 @@ POLL = 0.1
 @dataclass
 class WalkJob:
     """A walk's command for the planner's worker (``stop``: the stopping motion); ``answer`` is
-    the GaitPlan published (None: the planner stopped), set before ``done``."""
+    the GaitPlan published (None: the planner stopped, or with a ``route`` arrived), set before
+    ``done``.  A walk_to's job has no command but a ``route``: the next cycle's command from the
+    state the cycle starts in (None: arrived, and the worker sets ``arrived``); ``slower`` is
+    told a command the worker slowed down to a feasible speed."""
 
-    command: StepCommandMsg
+    command: Optional[StepCommandMsg]
     stop: bool = False
     answer: Optional[GaitPlanMsg] = None
     done: threading.Event = field(default_factory=threading.Event)
+    route: Optional[Callable] = None
+    slower: Optional[Callable] = None
+    arrived: bool = False
 
 
 class WalkServer:
@@ -74,6 +80,9 @@ class WalkServer:
             cancel_callback=lambda handle: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup(),
         )
+        from .walk_to_action import WalkToServer  # it builds on this module's jobs
+
+        self.walk_to = WalkToServer(self)
         self.executor = MultiThreadedExecutor(num_threads=2, context=planner_node.context)
         self.executor.add_node(self.node)
         self.thread = threading.Thread(target=self.spin, name="walk-action", daemon=True)
@@ -91,6 +100,7 @@ class WalkServer:
         self.executor.shutdown(timeout_sec=1.0)
         try:
             self.server.destroy()
+            self.walk_to.destroy()
             self.node.destroy_node()
         except Exception:  # noqa: BLE001 - the context may be gone at shutdown
             pass
@@ -101,7 +111,10 @@ class WalkServer:
     # --- one walk ------------------------------------------------------------------------------
     def run(self, command: StepCommandMsg, stop: bool = False) -> Optional[GaitPlanMsg]:
         """Plan (and publish) one command through the planner's worker; its GaitPlan."""
-        job = WalkJob(command, stop)
+        return self.run_job(WalkJob(command, stop))
+
+    def run_job(self, job: WalkJob) -> Optional[GaitPlanMsg]:
+        """Hand a job to the planner's worker and wait for it; its GaitPlan."""
         if not self.planner.submit(job):
             return None
         while not job.done.wait(POLL):

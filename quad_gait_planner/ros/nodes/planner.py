@@ -80,7 +80,13 @@ from ..diagnostics import OK, WARN, Health, Status, recording_status
 from ..markers import zmp_markers
 from ..measured_state import base_state, joint_positions
 from ..parameters import ParameterSpec, declare, run_node
-from ..planner_messages import base_path_msg, command_from_msg, gait_plan_msg, joint_trajectory_msg
+from ..planner_messages import (
+    base_path_msg,
+    command_from_msg,
+    command_msg,
+    gait_plan_msg,
+    joint_trajectory_msg,
+)
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..walk_action import WalkJob, WalkServer
 
@@ -545,8 +551,10 @@ class PlannerNode(Node):
                 with self.planning:
                     if job is None:
                         self.plan_command(msg)
-                    else:
+                    elif job.route is None:
                         job.answer = self.plan_command(job.command, job.stop)
+                    else:
+                        job.answer = self.plan_route_step(job)
             except Exception as error:  # noqa: BLE001 - the worker must outlive any one command
                 if not self.closed:
                     self.get_logger().error(f"answering a command failed: {error!r}")
@@ -575,6 +583,30 @@ class PlannerNode(Node):
                 sequence=self.settings["sequence"],
                 reason=f"{INTERNAL_ERROR}{error!r}",
             )
+
+    def plan_route_step(self, job: WalkJob) -> GaitPlanMsg | None:
+        """A walk_to's next cycle: its command from where the cycle starts (``job.route``; None:
+        arrived, ``job.arrived``), at a feasible speed (a command found too fast is planned
+        again at 95 % of its largest feasible speed, which the route then keeps), planned and
+        published as a command's."""
+        start = self.next_start()
+        command = job.route(start.state)
+        if command is None:
+            job.arrived = True
+            return None
+        relative = relative_start(start.state)
+        plan = self.solve(command, start, relative)
+        if not plan.success and plan.max_feasible_speed:
+            command = replace(command, speed=0.95 * plan.max_feasible_speed)
+            plan = self.solve(command, start, relative)
+            if plan.success and job.slower is not None:
+                job.slower(command)
+        msg = command_msg(command)
+        efforts = self.planned_efforts(plan)
+        with self.publishing:
+            if not self.closed:
+                return self.publish_plan(plan, msg, command, relative, start, efforts)
+        return None
 
     def plan_command(self, msg: StepCommandMsg, stop: bool = False) -> GaitPlanMsg | None:
         """Plan one command (or the stopping motion) and publish everything it produces

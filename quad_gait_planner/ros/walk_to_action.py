@@ -1,0 +1,173 @@
+"""The planner's ``walk_to`` action (``quad_gait_msgs/WalkTo``): walk to a goal pose in odom, or
+through the poses of a ``nav_msgs/Path``, cycle by cycle, then stop at rest on four feet.
+
+Every cycle's command comes from where that cycle starts (``planning.routes``: turn in place to
+face the waypoint, walk straight to it, turn in place to the goal's yaw), so a robot the plant
+moved off the plan (the planner then starts from its measured state) is routed from where it is.
+A command found too fast is walked at 95 % of its largest feasible speed, which the route keeps
+for the rest of the walk.  Feedback after every executed cycle; the result gives the final pose
+(measured when the planner has a fresh measured state) and its error.  It shares the ``walk``
+action's node, worker, stopping and cancelling (``walk_action``), and one walk runs at a time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Optional
+
+from quad_gait_msgs.action import WalkTo
+from rclpy.action import ActionServer, CancelResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+
+from ..gait.crawl import GaitState
+from ..planning.routes import pose_error, rest_offset, route_commands, route_limits, wrapped
+from .walk_action import MAX_CYCLES, WalkJob
+
+
+def _yaw_of(orientation) -> Optional[float]:
+    """The heading [rad] of a geometry_msgs/Quaternion (None: all zero, no orientation)."""
+    x, y, z, w = orientation.x, orientation.y, orientation.z, orientation.w
+    if x == y == z == w == 0.0:
+        return None
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def waypoints(goal, frame_id: str) -> list[tuple]:
+    """The goal's waypoints (x, y, yaw; yaw None on a path's inner poses); ValueError naming the
+    field when one is not finite or the path is in another frame."""
+    poses = list(goal.path.poses)
+    if not poses:
+        values = (("x", goal.x), ("y", goal.y), ("yaw", goal.yaw))
+        for name, value in values:
+            if not math.isfinite(value):
+                raise ValueError(f"{name}: must be finite, got {value}")
+        return [(goal.x, goal.y, goal.yaw)]
+    frame = goal.path.header.frame_id
+    if frame not in ("", frame_id):
+        raise ValueError(f"path.header.frame_id: {frame!r} is not the planner's {frame_id!r}")
+    if len(poses) > MAX_CYCLES:
+        raise ValueError(f"path.poses: {len(poses)} poses, more than {MAX_CYCLES}")
+    points = []
+    for index, stamped in enumerate(poses):
+        p, o = stamped.pose.position, stamped.pose.orientation
+        if not all(math.isfinite(v) for v in (p.x, p.y, o.x, o.y, o.z, o.w)):
+            raise ValueError(f"path.poses[{index}]: not finite")
+        points.append((p.x, p.y, None))
+    last = _yaw_of(poses[-1].pose.orientation)
+    points[-1] = (points[-1][0], points[-1][1], last)
+    return points
+
+
+class WalkToServer:
+    """The ``walk_to`` action beside a planner node's ``walk`` (see the module docstring)."""
+
+    def __init__(self, walks):
+        self.walks = walks
+        planner = walks.planner.planner
+        self.limits = route_limits(planner)
+        self.offset = rest_offset(GaitState.standing(planner.robot))
+        self.server = ActionServer(
+            walks.node,
+            WalkTo,
+            "walk_to",
+            execute_callback=self.execute,
+            goal_callback=walks.on_goal,
+            cancel_callback=lambda handle: CancelResponse.ACCEPT,
+            callback_group=ReentrantCallbackGroup(),
+        )
+
+    def destroy(self) -> None:
+        self.server.destroy()
+
+    def execute(self, goal_handle) -> WalkTo.Result:
+        self.walks.busy = True
+        try:
+            return self.walk_to(goal_handle)
+        finally:
+            self.walks.busy = False
+
+    def route(self, goal: tuple, speeds: dict):
+        """The next cycle's command toward ``goal`` from a start state (None: there)."""
+
+        def next_command(state: GaitState):
+            commands = route_commands(state, goal, self.offset, self.limits)
+            if not commands:
+                return None
+            command = commands[0]
+            return replace(
+                command, speed=speeds.get((command.length, command.turn), command.speed)
+            )
+
+        return next_command
+
+    def walk_to(self, goal_handle) -> WalkTo.Result:
+        walks, result = self.walks, WalkTo.Result()
+        try:
+            points = waypoints(goal_handle.request, walks.planner.settings["frame_id"])
+        except ValueError as error:
+            result.reason = str(error)
+            goal_handle.abort()
+            return result
+        speeds: dict = {}
+
+        def slower(command) -> None:
+            speeds[(command.length, command.turn)] = command.speed
+
+        waypoint, moving, last = 0, False, None
+        for index in range(MAX_CYCLES + len(points)):
+            if goal_handle.is_cancel_requested:
+                return self.finish(
+                    walks.end(goal_handle, result, last, moving, "cancelled", cancel=True), points
+                )
+            job = WalkJob(None, route=self.route(points[waypoint], speeds), slower=slower)
+            plan = walks.run_job(job)
+            if job.arrived:
+                if waypoint + 1 < len(points):
+                    waypoint += 1
+                    continue
+                break
+            if plan is None:
+                return self.finish(walks.fail(goal_handle, result, "the planner stopped"), points)
+            cycle = result.cycles_walked
+            if not plan.success:
+                reason = f"cycle {cycle}: {plan.reason}"
+                return self.finish(walks.end(goal_handle, result, last, moving, reason), points)
+            answer = walks.wait(plan)
+            if answer is None:
+                reason = f"cycle {cycle}: no answer from the plant"
+                return self.finish(walks.fail(goal_handle, result, reason), points)
+            walks.add(result, answer)
+            if answer.state != "done" or answer.falls:
+                reason = f"cycle {cycle}: plant {answer.state}: {answer.reason}"
+                return self.finish(walks.fail(goal_handle, result, reason), points)
+            moving, last = True, plan.command
+            result.cycles_walked = cycle + 1
+            planned = walks.planner.starts.chain.state
+            goal_handle.publish_feedback(
+                WalkTo.Feedback(
+                    cycle=cycle,
+                    waypoint=waypoint,
+                    planned_margin=plan.min_zmp_margin,
+                    measured_margin=answer.min_cop_margin,
+                    distance_to_goal=pose_error(planned, points[waypoint], self.offset)[0],
+                    events=list(answer.events),
+                )
+            )
+        else:
+            reason = f"cycles: the goal not reached in {MAX_CYCLES} cycles"
+            return self.finish(walks.end(goal_handle, result, last, moving, reason), points)
+        return self.finish(walks.end(goal_handle, result, last, moving, ""), points)
+
+    def finish(self, result: WalkTo.Result, points: list) -> WalkTo.Result:
+        """The result with the final pose (measured if fresh, else planned) and its error."""
+        node = self.walks.planner
+        latest = node.starts.listener.fresh(node.now(), node.settings["state_timeout"])
+        state = latest[1] if latest is not None else node.starts.chain.state
+        result.x, result.y = (float(v) for v in state.body_position[:2])
+        result.yaw = float(state.yaw)
+        if points:
+            goal = points[-1]
+            result.position_error = math.hypot(goal[0] - result.x, goal[1] - result.y)
+            result.yaw_error = 0.0 if goal[2] is None else wrapped(goal[2] - result.yaw)
+        return result
