@@ -193,3 +193,17 @@ def test_polyline_segments():
     assert np.allclose(closed[-1], [[0.0, 1.0, 0.5], [0.0, 0.0, 0.5]])
     assert polyline_segments(square, 0.0).shape == (3, 2, 3)
     assert polyline_segments(square[:1], 0.0).shape == (1, 2, 3), "a placeholder, drawn hidden"
+
+
+def test_the_heading_arrow_follows_the_base_yaw(view, robots) -> None:
+    q = robots.q_standing.copy()
+    yaw = 2.5
+    q[3:7] = [0.0, 0.0, np.sin(yaw / 2), np.cos(yaw / 2)]
+    view.show_robot(q)
+    view.render()
+    shaft = np.array(view.handles["/robot/heading"].points)[0]
+    direction = shaft[1] - shaft[0]
+    np.testing.assert_allclose(shaft[0], q[:3], atol=1e-6)
+    assert direction[2] == pytest.approx(0.0, abs=1e-6)
+    assert np.arctan2(direction[1], direction[0]) == pytest.approx(yaw, abs=1e-5)
+    assert "heading 143.2 deg" in view.status.content

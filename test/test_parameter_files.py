@@ -1,5 +1,5 @@
-"""The nodes' parameters have one source: config/*.yaml and the README's tables are rendered
-from the nodes' PARAMETERS, and the declarations load the files' values unchanged."""
+"""The nodes' parameters have one source: config/*.yaml and docs/parameters.md's tables are
+rendered from the nodes' PARAMETERS, and the declarations load the files' values unchanged."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import yaml
 from quad_gait_planner.ros.parameter_files import (
     REPO_ROOT,
     node_parameters,
-    readme_table,
+    PARAMETERS_DOCUMENT,
+    document_table,
     render_table,
     render_yaml,
 )
@@ -37,9 +38,9 @@ def test_config_file_holds_every_default_once(node):
 
 
 @pytest.mark.parametrize("node", sorted(NODES))
-def test_readme_table_is_the_rendered_declarations(node):
-    table = readme_table((REPO_ROOT / "README.md").read_text(), node)
-    assert table is not None, f"README.md has no <!-- parameters: {node} --> block"
+def test_parameters_document_table_is_the_rendered_declarations(node):
+    table = document_table((REPO_ROOT / PARAMETERS_DOCUMENT).read_text(), node)
+    assert table is not None, f"{PARAMETERS_DOCUMENT} has no <!-- parameters: {node} --> block"
     assert table == render_table(NODES[node])
 
 

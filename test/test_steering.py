@@ -14,6 +14,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from planning_fixtures import planner_for, shipped_robot, standing
 from quad_gait_planner.evaluation.robot_walks import execute, plan_route, walk
@@ -22,6 +24,7 @@ from quad_gait_planner.gait.crawl import GaitState, StepCommand, cycle_segments,
 from quad_gait_planner.gait.motion import whole_body_motion
 from quad_gait_planner.gait.zmp import zmp_trajectory
 from quad_gait_planner.model.kinematics import leg_geometries
+from quad_gait_planner.planning.command_checks import CommandError
 from quad_gait_planner.planning.heading import turned_state
 from quad_gait_planner.planning.routes import RouteLimits, rest_offset, route_commands, wrapped
 from quad_gait_planner.planning.symbolic_model import keypoint_function
@@ -266,3 +269,27 @@ def test_a_square_ends_where_it_started() -> None:
     assert math.hypot(*walked.planned_pose[:2]) <= 1e-9
     assert math.hypot(*walked.walked_pose[:2]) <= 0.05
     assert abs(math.degrees(walked.walked_pose[2] - 2 * math.pi)) <= 3.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    length=st.one_of(st.floats(-0.3, 0.3), st.floats(allow_nan=True, allow_infinity=True)),
+    lateral=st.one_of(st.floats(-0.3, 0.3), st.just(0.0), st.floats(allow_nan=True)),
+    turn=st.one_of(st.floats(-1.0, 1.0), st.just(0.0), st.floats(allow_nan=True)),
+    speed=st.floats(min_value=-1.0, max_value=1.0),
+)
+def test_any_direction_is_accepted_with_its_travel_or_refused_in_one_line(
+    length, lateral, turn, speed
+) -> None:
+    checks = planner_for("default").command_checks
+    command = StepCommand(length, 0.05, speed, lateral=lateral, turn=turn)
+    try:
+        valid = checks.validate(command, standing("default"))
+    except CommandError as error:
+        text = str(error)
+        assert "\n" not in text
+        assert text.split(":")[0] in ("length", "height", "speed", "lateral", "turn"), text
+    else:
+        assert valid.steers == (lateral != 0.0 or turn != 0.0)
+        assert valid.travel is None if not valid.steers else valid.travel >= 0.02
+        assert 0.25 <= valid.step_duration <= 10.0

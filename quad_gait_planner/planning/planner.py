@@ -48,6 +48,8 @@ otherwise keep one per class and mode (a planner node grew past 600 MB), and reb
 one gives the same answers, ~0.7 s later.  3: a normal stream's class, its speed search and one
 more; the node then stays under 300 MB (bench/bench_hostile_memory.py)."""
 
+TURN_BISECTIONS = 6
+"""Solves that find the largest feasible turn of an infeasible turning command (to 1/64)."""
 TRAJECTORY_POINTS = ("adaptive", "uniform")
 """PlannerConfig.trajectory_points: how the joint trajectory's points are chosen."""
 
@@ -260,6 +262,27 @@ class Planner:
             return None, None
         return command.foot_travel / (4.0 * result.step_duration), result
 
+    def _max_feasible_turn(
+        self, command: StepCommand, state: GaitState, margin: float
+    ) -> Optional[float]:
+        """The largest turn per cycle [rad] (same sign, length, lateral stride, height and speed)
+        whose gait meets every sampled constraint, to 1/2^TURN_BISECTIONS of the command's turn
+        (bisection); None if none is found."""
+        low, high, sign = 0.0, abs(command.turn), math.copysign(1.0, command.turn)
+        for _ in range(TURN_BISECTIONS):
+            middle = 0.5 * (low + high)
+            try:
+                trial = self.command_checks.validate(
+                    replace(command, turn=sign * middle, travel=None), state
+                )
+            except CommandError:
+                feasible = False
+            else:
+                nlp = self.nlp(trial.step_duration, steering=True)
+                feasible = nlp.worst_violation(nlp.solve(trial, state, margin), margin) is None
+            low, high = (middle, high) if feasible else (low, middle)
+        return sign * low if low > 0.0 else None
+
     def plan(
         self,
         command: StepCommand,
@@ -338,6 +361,13 @@ class Planner:
                         if speed is not None
                         else "; no speed down to a third of this one is feasible"
                     )
+                    if command.turn != 0.0:
+                        turn = self._max_feasible_turn(command, state, margin)
+                        suffix += (
+                            f"; the largest feasible turn at this speed is {turn:.4f} rad"
+                            if turn is not None
+                            else "; no smaller turn is feasible at this speed"
+                        )
                     return GaitPlan(
                         command=command,
                         success=False,

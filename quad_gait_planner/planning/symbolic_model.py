@@ -198,7 +198,8 @@ class SampleQuantities:
     m/s^2], world, level body; body_yaw (3: yaw [rad], its rate [rad/s] and acceleration
     [rad/s^2]; None: the body faces x); feet_p, feet_v, feet_a (12 each, legs in LEG_NAMES
     order, world); feet_relative (12) [m]: every foot relative to the body, in the body frame;
-    q (nq), v, a (nv): the whole-body state; joints (12) [rad], the IK angles in joint_names
+    q (nq), v, a (nv): the whole-body state (a yawed sample's in its heading frame: the base
+    over the origin, facing x); joints (12) [rad], the IK angles in joint_names
     order, joint_velocities [rad/s] and joint_accelerations [rad/s^2], their exact time
     derivatives; reach (12): leg_reach_residuals
     of every leg (all >= 0 when reachable); placements: world (R, p) [-, m] of every joint,
@@ -260,9 +261,12 @@ def sample_quantities(
     body_yaw = ca.SX.sym("body_yaw", 3) if yawed else None
     q, v, a = ca.SX.zeros(model.nq), ca.SX.zeros(model.nv), ca.SX.zeros(model.nv)
     if yawed:
+        # The dynamics in the body's heading frame at this instant (the base over its origin,
+        # facing x, turning at the yaw rate): on flat ground the ZMP turns and moves with the
+        # frame, and a constant base orientation keeps the model as small as the level one's.
         to_body, omega, base_v, base_a = _yawed_base(body_v, body_a, body_yaw)
         alpha = ca.vertcat(0, 0, body_yaw[2])
-        q[:3], q[5], q[6] = body_p, ca.sin(body_yaw[0] / 2), ca.cos(body_yaw[0] / 2)
+        q[2], q[6] = body_p[2], 1.0
         v[:6], a[:6] = base_v, base_a
     else:
         q[:3], q[6] = body_p, 1.0
@@ -299,6 +303,12 @@ def sample_quantities(
         (model.inertias[i].mass * body.acceleration for i, body in enumerate(bodies, start=1)),
         ca.DM([0.0, 0.0, weight]),
     )
+    zmp = symbolic_zmp(robot, q, v, a)
+    if yawed:  # from the heading frame back to the world
+        to_world, ground = to_body.T, ca.vertcat(body_p[0], body_p[1], 0)
+        placements = [(to_world @ r, ground + to_world @ p) for r, p in placements]
+        contact_force = to_world @ contact_force
+        zmp = body_p[:2] + to_world[:2, :2] @ zmp
     return SampleQuantities(
         robot=robot,
         geometries=tuple(geometries),
@@ -318,7 +328,7 @@ def sample_quantities(
         joint_accelerations=ca.vertcat(*accelerations),
         reach=ca.vertcat(*reach),
         placements=placements,
-        zmp=symbolic_zmp(robot, q, v, a),
+        zmp=zmp,
         contact_force=contact_force,
     )
 

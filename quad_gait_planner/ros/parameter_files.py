@@ -1,5 +1,6 @@
 """The nodes' parameters have one source, each node's ``PARAMETERS`` (ParameterSpec tuples); the
-default parameters files ``config/<node>.yaml`` and the README's parameter tables are rendered
+default parameters files ``config/<node>.yaml`` and the parameter tables of ``docs/parameters.md``
+are rendered
 from them.  ``test/test_parameter_files.py`` checks that the committed files equal the rendering.
 
     scripts/with_env.sh python -m quad_gait_planner.ros.parameter_files --write
@@ -22,6 +23,10 @@ from .parameters import type_name as value_type_name
 REPO_ROOT = Path(__file__).resolve().parents[2]
 WIDTH = 99
 """Line length of the rendered files (ament's flake8 limit)."""
+
+
+PARAMETERS_DOCUMENT = "docs/parameters.md"
+"""The document (relative to the repository) that holds the nodes' parameter tables."""
 
 
 def node_parameters() -> dict[str, tuple[ParameterSpec, ...]]:
@@ -81,7 +86,7 @@ def render_yaml(node: str, specs: Sequence[ParameterSpec]) -> str:
 
 
 def render_table(specs: Sequence[ParameterSpec]) -> str:
-    """The README's Markdown table of one node's parameters; its ``set`` column says whether a
+    """The Markdown table of one node's parameters; its ``set`` column says whether a
     parameter can be set while the node runs (``runtime``) or only at ``start-up``."""
     rows = [
         "| parameter | type | default | accepted | set | description |",
@@ -97,20 +102,21 @@ def render_table(specs: Sequence[ParameterSpec]) -> str:
 
 
 def table_marker(node: str) -> re.Pattern:
-    """The README's block between ``<!-- parameters: node -->`` and ``<!-- end parameters -->``."""
+    """The parameters document's block between ``<!-- parameters: node -->`` and
+    ``<!-- end parameters -->``."""
     return re.compile(rf"(<!-- parameters: {node} -->\n)(.*?)(<!-- end parameters -->)", re.S)
 
 
-def readme_table(readme: str, node: str) -> str | None:
-    """The table in the README's block of a node, or None when it has none."""
-    found = table_marker(node).search(readme)
+def document_table(document: str, node: str) -> str | None:
+    """The table in the parameters document's block of a node, or None when it has none."""
+    found = table_marker(node).search(document)
     return None if found is None else found.group(2)
 
 
 def write(root: Path = REPO_ROOT) -> list[Path]:
-    """Render every node's config file and README table into ``root``; the files changed."""
+    """Render every node's config file and parameter table into ``root``; the files changed."""
     changed = []
-    readme_path = root / "README.md"
+    readme_path = root / PARAMETERS_DOCUMENT
     readme = readme_path.read_text()
     for node, specs in node_parameters().items():
         path = root / "config" / f"{node}.yaml"
@@ -130,7 +136,9 @@ def write(root: Path = REPO_ROOT) -> list[Path]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="parameter_files", description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--write", action="store_true", help="rewrite config/*.yaml and the README's tables"
+        "--write",
+        action="store_true",
+        help="rewrite config/*.yaml and docs/parameters.md's tables",
     )
     args = parser.parse_args(argv)
     if not args.write:

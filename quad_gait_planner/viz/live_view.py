@@ -13,6 +13,7 @@ the browser lists in its "Scene tree" panel:
     /robot/legs        line segments hip -> ... -> knee -> foot, from pinocchio's placements
                        (joint placements and foot frames: no meshes, so any RobotModel works)
     /robot/feet        one point per foot: dark in contact, light in the air
+    /robot/heading     an arrow from the base along its x axis (the heading), level
     /support_polygon   outline of the feet in contact (closed line strip on the ground)
     /planned_zmp       the planned ZMP route (every gait plan's, appended)
     /measured_zmp      the measured ZMP (the plant's centre of pressure) route
@@ -41,6 +42,7 @@ NODE_NAMES: tuple[str, ...] = (
     "/robot/base",
     "/robot/legs",
     "/robot/feet",
+    "/robot/heading",
     "/support_polygon",
     "/planned_zmp",
     "/measured_zmp",
@@ -57,6 +59,7 @@ COLOURS: dict[str, tuple[int, int, int]] = {
     "planned_zmp": (215, 25, 25),  # red
     "measured_zmp": (20, 165, 40),  # green
     "body_path": (150, 50, 200),  # purple
+    "heading": (240, 190, 0),  # amber
 }
 """RGB of each element; saturated and distinct so that a screenshot shows which are drawn."""
 
@@ -128,13 +131,16 @@ def polyline_segments(points: np.ndarray, z: float, closed: bool = False) -> np.
 class RobotDrawing:
     """The robot's drawing at one configuration, all in the world frame [m]:
     base position (3) and orientation (w, x, y, z, viser's order), the box centre (3), the leg
-    segments (S x 2 x 3) and the feet (4 x 3)."""
+    segments (S x 2 x 3), the feet (4 x 3), the heading arrow (3 x 2 x 3: the shaft and two
+    barbs, level at the base's height) and the heading's yaw [rad]."""
 
     base_position: np.ndarray
     base_wxyz: np.ndarray
     box_centre: np.ndarray
     leg_segments: np.ndarray
     feet: np.ndarray
+    heading: np.ndarray
+    yaw: float
 
 
 class RobotSketch:
@@ -183,13 +189,29 @@ class RobotSketch:
             ]
         base = self.data.oMi[1]  # joint 1: the free-flyer root of every RobotModel
         x, y, z, w = pin.Quaternion(base.rotation).coeffs()
+        forward = base.rotation[:, 0]
+        yaw = float(np.arctan2(forward[1], forward[0]))
         return RobotDrawing(
             base_position=base.translation.copy(),
             base_wxyz=np.array([w, x, y, z]),
             box_centre=base.act(self.box_offset),
             leg_segments=np.array(segments, dtype=float).reshape(-1, 2, 3),
             feet=np.array([self.data.oMf[f].translation for f in self.robot.foot_frame_ids]),
+            heading=self.arrow(base.translation, yaw),
+            yaw=yaw,
         )
+
+    def arrow(self, origin: np.ndarray, yaw: float) -> np.ndarray:
+        """The heading arrow (3 x 2 x 3): a shaft of 0.75 x the robot's size from ``origin``
+        along ``yaw`` [rad], level, and two barbs at its tip."""
+        length = 0.75 * self.size
+
+        def along(angle: float, distance: float) -> np.ndarray:
+            return np.array([np.cos(angle), np.sin(angle), 0.0]) * distance
+
+        tip = origin + along(yaw, length)
+        barbs = [tip + along(yaw + np.pi + side * 0.5, 0.2 * length) for side in (1.0, -1.0)]
+        return np.array([[origin, tip], [tip, barbs[0]], [tip, barbs[1]]], dtype=float)
 
 
 class LiveView:
@@ -255,6 +277,9 @@ class LiveView:
                 point_size=0.07 * size,
                 point_shape="circle",
                 precision="float32",
+            ),
+            "/robot/heading": scene.add_line_segments(
+                "/robot/heading", drawing.heading, COLOURS["heading"], thickness=0.04 * size
             ),
         }
         for name in ("support_polygon", "planned_zmp", "measured_zmp", "body_path"):
@@ -349,6 +374,7 @@ class LiveView:
             handles["/robot/legs"].points = drawing.leg_segments
             handles["/robot/feet"].points = drawing.feet
             handles["/robot/feet"].colors = self._foot_colours()
+            handles["/robot/heading"].points = drawing.heading
             self._support_vertices = self._polygon(drawing.feet)
             polygon = handles["/support_polygon"]
             polygon.points = polyline_segments(
@@ -370,6 +396,8 @@ class LiveView:
     def status_text(self) -> str:
         """The status panel (markdown): what is shown, in numbers."""
         x, y, z = self.q[:3]
+        qx, qy, qz, qw = self.q[3:7]
+        yaw = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
         down = [leg for leg, c in zip(self.robot.leg_names, self.contact) if c]
         up = [leg for leg, c in zip(self.robot.leg_names, self.contact) if not c]
         zmp = (
@@ -383,7 +411,8 @@ class LiveView:
         )
         return (
             f"**robot** {self.robot.name} at t = {stamp}  \n"
-            f"base x = {x:.3f} m, y = {y:.3f} m, z = {z:.3f} m  \n"
+            f"base x = {x:.3f} m, y = {y:.3f} m, z = {z:.3f} m, "
+            f"heading {np.degrees(yaw):.1f} deg  \n"
             f"feet in contact: {' '.join(down) or 'none'}; "
             f"in the air: {' '.join(up) or 'none'}  \n"
             f"measured ZMP: {zmp}  \n"

@@ -643,7 +643,13 @@ class PlannerNode(Node):
                 f"a stop in {plan.step_duration:.2f} s"
                 if plan.solver_status == STOP_STATUS
                 else f"length {command.length} m, height {command.height} m, "
-                f"speed {command.speed} m/s: per {plan.per:.3f}, yh {plan.yh:.4f} m"
+                f"speed {command.speed} m/s"
+                + (
+                    f", lateral {command.lateral} m, turn {command.turn} rad"
+                    if command.steers
+                    else ""
+                )
+                + f": per {plan.per:.3f}, yh {plan.yh:.4f} m"
             )
             self.get_logger().info(
                 f"planned {what}, margin {plan.recheck_margin * 1000:.1f} mm, "
