@@ -293,3 +293,18 @@ def test_any_direction_is_accepted_with_its_travel_or_refused_in_one_line(
         assert valid.steers == (lateral != 0.0 or turn != 0.0)
         assert valid.travel is None if not valid.steers else valid.travel >= 0.02
         assert 0.25 <= valid.step_duration <= 10.0
+
+
+@pytest.mark.slow
+def test_a_scaled_square_ends_where_it_started_for_solo12() -> None:
+    """Solo-12's square: 4 x (0.5 m straight, a 90 degree turn in place in 8 cycles)."""
+    planner = planner_for("solo12")
+    side = [StepCommand(0.1, 0.03, 0.03)] * 5 + [
+        StepCommand(0.0, 0.03, 0.015, turn=math.pi / 16)
+    ] * 8
+    plans = plan_route(planner, side * 4)
+    assert all(p.success for p in plans), plans[-1].reason
+    walked = execute(planner, plans)
+    assert walked.clean, (walked.status, walked.tips, walked.slips, walked.falls)
+    assert math.hypot(*walked.walked_pose[:2]) <= 0.05
+    assert abs(math.degrees(walked.walked_pose[2] - 2 * math.pi)) <= 3.0
