@@ -8,11 +8,11 @@ per command: the speed used, per, yh, the 1 kHz re-checked ZMP margin, plan()'s 
 standing without a warm start (its NLP built), then 3 chained cycles executed in the pinocchio
 plant (tips, slips, falls; the planned and walked change of x, y and yaw).
 
-Then the cost of a new command at one step duration: per robot, a chain of 12 commands that each
-differ from the one before, each planned from the previous plan's end with its warm start, all
-with the turn in place's step duration T (speeds set to it): straight strides of 0.6-1.0 L, and
-turns in place of 0.6-1.0 x pi/16; plan() p50 and p95 of each (the first two left out) and the
-turning / straight ratio of the p50s.
+Then the cost of a new command at one step duration: per robot, two chains of 22 commands that
+each differ from the one before, each planned from its chain's previous end with its warm start,
+the chains taking turns (so that both see the machine's same periods), all at the turn in place's
+step duration T (speeds set to it): straight strides of 0.6-1.0 L, and turns in place of 0.6-1.0
+x pi/16; plan() p50 and p95 of each (the first two left out) and the ratio of the p50s.
 
 It draws the arc's 3 cycles of each robot (support polygons, planned ZMP, body path, heading).
 
@@ -37,7 +37,7 @@ from quad_gait_planner.planning.planner import Planner, PlannerConfig
 
 ROBOTS = ("default", "solo12", "go2")
 CYCLES = 3
-NEW_COMMANDS = 12
+NEW_COMMANDS = 22
 
 
 def commands(planner: Planner) -> dict[str, StepCommand]:
@@ -64,9 +64,9 @@ def feasible(planner: Planner, command: StepCommand):
     return (plan.command if plan.success else command), plan, elapsed
 
 
-def new_command_times(planner: Planner, base: StepCommand, step_duration: float) -> np.ndarray:
-    """plan() wall times [s] of a chain of commands that each differ from the one before: base
-    scaled 0.6-1.0 (its stride, sideways stride and turn), each at ``step_duration`` [s]."""
+def scaled_chain(planner: Planner, base: StepCommand, step_duration: float) -> list:
+    """NEW_COMMANDS commands that each differ from the one before: ``base`` scaled 0.6-1.0 (its
+    stride, sideways stride and turn), each at ``step_duration`` [s]."""
     chain = []
     for factor in (0.6, 0.8, 1.0, 0.7, 0.9):
         scaled = replace(
@@ -79,15 +79,26 @@ def new_command_times(planner: Planner, base: StepCommand, step_duration: float)
         if scaled.steers:
             scaled = planner.command_checks.validate(scaled, GaitState.standing(planner.robot))
         chain.append(replace(scaled, speed=scaled.foot_travel / (4.0 * step_duration)))
-    chain = (chain * (NEW_COMMANDS // len(chain) + 1))[:NEW_COMMANDS]
-    state, warm, times = GaitState.standing(planner.robot), None, []
-    for command in chain:
-        began = time.perf_counter()
-        plan = planner.plan(command, state, warm)
-        times.append(time.perf_counter() - began)
-        if plan.success:
-            state, warm = plan.end_state, plan.warm_start
-    return np.array(times[2:])  # the first two build NLPs
+    return (chain * (NEW_COMMANDS // len(chain) + 1))[:NEW_COMMANDS]
+
+
+def new_command_times(planner: Planner, bases: dict, step_duration: float) -> dict:
+    """plan() wall times [s] of each base's chain (``scaled_chain``), each command planned from
+    its chain's previous end with its warm start; the chains take turns command by command, so
+    that they share the machine's periods (its speed swings), and the first two of each are left
+    out (they build NLPs)."""
+    chains = {kind: scaled_chain(planner, base, step_duration) for kind, base in bases.items()}
+    starts = {kind: (GaitState.standing(planner.robot), None) for kind in bases}
+    times: dict = {kind: [] for kind in bases}
+    for index in range(NEW_COMMANDS):
+        for kind, chain in chains.items():
+            state, warm = starts[kind]
+            began = time.perf_counter()
+            plan = planner.plan(chain[index], state, warm)
+            times[kind].append(time.perf_counter() - began)
+            if plan.success:
+                starts[kind] = (plan.end_state, plan.warm_start)
+    return {kind: np.array(values[2:]) for kind, values in times.items()}
 
 
 def main() -> int:
@@ -121,8 +132,9 @@ def main() -> int:
             if kind == "arc":
                 routes.append((name, plans))
         duration = used["turn in place"].step_duration
-        straight = new_command_times(planner, used["straight"], duration)
-        turning = new_command_times(planner, used["turn in place"], duration)
+        kinds = {"straight": used["straight"], "turn in place": used["turn in place"]}
+        times = new_command_times(planner, kinds, duration)
+        straight, turning = times["straight"], times["turn in place"]
         costs.append(
             f"| {name} | {duration:.2f} | {np.median(straight) * 1000:.0f} / "
             f"{np.percentile(straight, 95) * 1000:.0f} "

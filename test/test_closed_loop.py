@@ -357,6 +357,22 @@ def test_walk_to_follows_a_path_through_its_poses(walk):
     assert abs(answer.result.yaw_error) <= math.radians(3)
 
 
+def test_a_cancelled_walk_to_stops_at_rest_on_four_feet(walk):
+    actions = WalkClient(walk, WalkToAction, "walk_to")
+    x0, y0, yaw0 = rest_pose(walk)
+    handle = actions.send(x=x0 + 2.0 * math.cos(yaw0), y=y0 + 2.0 * math.sin(yaw0), yaw=yaw0)
+    walk.client.wait_for(lambda: actions.feedback, 60, "the first cycle's feedback")
+    cancel = handle.cancel_goal_async()
+    walk.client.wait_for(cancel.done, 30, "the cancel's answer")
+    answer = actions.result(handle)
+    assert answer.status == GoalStatus.STATUS_CANCELED, answer.result.reason
+    result = answer.result
+    assert result.reason.startswith("cancelled: at rest on four feet")
+    assert 1 <= result.cycles_walked < 10
+    assert result.position_error > 1.0  # it stopped short of the goal
+    assert at_rest(walk)
+
+
 @pytest.mark.parametrize(
     "goal, field",
     [

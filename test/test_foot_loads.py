@@ -20,7 +20,7 @@ import pytest
 from planning_fixtures import planner_for, shipped_robot
 from quad_gait_planner.gait.crawl import GaitState, StepCommand, cycle_segments, sample_cycle
 from quad_gait_planner.gait.foot_loads import largest_min_share, required_distances
-from quad_gait_planner.gait.motion import whole_body_motion
+from quad_gait_planner.gait.motion import sampled_motion
 from quad_gait_planner.gait.zmp import zmp_trajectory
 from quad_gait_planner.model.kinematics import leg_geometries
 from quad_gait_planner.model.robot_model import ROBOT_NAMES
@@ -109,17 +109,7 @@ def test_the_load_share_is_the_lp_optimum_along_a_cycle(name: str) -> None:
     sampled = sample_cycle(
         cycle_segments(StepCommand(*robot.default_command), standing, "B", 0.5, yh), 0.0, 250.0
     )
-    motion = whole_body_motion(
-        robot,
-        leg_geometries(robot),
-        sampled.time,
-        sampled.body_position,
-        sampled.body_velocity,
-        sampled.body_acceleration,
-        sampled.foot_position,
-        sampled.foot_velocity,
-        sampled.foot_acceleration,
-    )
+    motion = sampled_motion(robot, leg_geometries(robot), sampled)
     zmp = zmp_trajectory(robot, motion.q, motion.v, motion.a)
     shares = [
         largest_min_share(sampled.foot_position[k][sampled.stance[k]][:, :2], zmp[k])

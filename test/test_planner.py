@@ -30,7 +30,7 @@ from quad_gait_planner.gait.crawl import (
     end_state,
     sample_cycle,
 )
-from quad_gait_planner.gait.motion import whole_body_motion
+from quad_gait_planner.gait.motion import sampled_motion
 from quad_gait_planner.planning.plan_io import walk_to_dict
 from quad_gait_planner.planning.command_checks import CommandError
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
@@ -60,17 +60,7 @@ def pinocchio_recheck(plan):
     sampled = sample_cycle(
         cycle_segments(DEFAULT_COMMAND, state, "B", plan.per, plan.yh), state.time, 1000.0
     )
-    motion = whole_body_motion(
-        planner.robot,
-        planner.geometries,
-        sampled.time,
-        sampled.body_position,
-        sampled.body_velocity,
-        sampled.body_acceleration,
-        sampled.foot_position,
-        sampled.foot_velocity,
-        sampled.foot_acceleration,
-    )
+    motion = sampled_motion(planner.robot, planner.geometries, sampled)
     zmp = zmp_trajectory(planner.robot, motion.q, motion.v, motion.a)
     return sampled, motion, zmp, support_margins(sampled, zmp)
 

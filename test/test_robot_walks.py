@@ -14,7 +14,7 @@ import pytest
 from planning_fixtures import planner_for, shipped_robot
 from quad_gait_planner.evaluation.robot_walks import walk
 from quad_gait_planner.gait.crawl import GaitState, StepCommand, cycle_segments, sample_cycle
-from quad_gait_planner.gait.motion import whole_body_motion
+from quad_gait_planner.gait.motion import sampled_motion
 from quad_gait_planner.gait.zmp import zmp_trajectory
 from quad_gait_planner.model.kinematics import leg_geometries
 from quad_gait_planner.model.robot_model import ROBOT_NAMES
@@ -40,17 +40,7 @@ def test_symbolic_zmp_is_pinocchios_along_a_cycle(name: str) -> None:
         StepCommand(*robot.default_command), standing, "B", 0.5, 0.4 * half_width
     )
     sampled = sample_cycle(segments, 0.0, 200.0)
-    motion = whole_body_motion(
-        robot,
-        geometries,
-        sampled.time,
-        sampled.body_position,
-        sampled.body_velocity,
-        sampled.body_acceleration,
-        sampled.foot_position,
-        sampled.foot_velocity,
-        sampled.foot_acceleration,
-    )
+    motion = sampled_motion(robot, geometries, sampled)
     # The cycle starts where the robot stands: the foot frames on the ground at foot_radius (a
     # spherical foot's centre), the same joint angles.
     np.testing.assert_allclose(standing.feet[:, 2], robot.foot_radius, rtol=0, atol=0)

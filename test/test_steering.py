@@ -21,7 +21,7 @@ from planning_fixtures import planner_for, shipped_robot, standing
 from quad_gait_planner.evaluation.robot_walks import execute, plan_route, walk
 from quad_gait_planner.gait import crawl
 from quad_gait_planner.gait.crawl import GaitState, StepCommand, cycle_segments, sample_cycle
-from quad_gait_planner.gait.motion import whole_body_motion
+from quad_gait_planner.gait.motion import sampled_motion
 from quad_gait_planner.gait.zmp import zmp_trajectory
 from quad_gait_planner.model.kinematics import leg_geometries
 from quad_gait_planner.planning.command_checks import CommandError
@@ -42,18 +42,7 @@ SOLO12_STEERING = {
 
 
 def _motion_of(robot, sampled):
-    return whole_body_motion(
-        robot,
-        leg_geometries(robot),
-        sampled.time,
-        sampled.body_position,
-        sampled.body_velocity,
-        sampled.body_acceleration,
-        sampled.foot_position,
-        sampled.foot_velocity,
-        sampled.foot_acceleration,
-        sampled.body_yaw,
-    )
+    return sampled_motion(robot, leg_geometries(robot), sampled)
 
 
 def test_the_steering_construction_without_a_stride_or_turn_is_the_level_one() -> None:

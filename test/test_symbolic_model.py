@@ -16,7 +16,7 @@ import pytest
 
 from planning_fixtures import COMMANDS, knee_heights, planner_for, reference_plan, standing
 from quad_gait_planner.gait.crawl import cycle_segments, sample_cycle
-from quad_gait_planner.gait.motion import whole_body_motion
+from quad_gait_planner.gait.motion import sampled_motion
 from quad_gait_planner.planning.symbolic_model import (
     keypoint_function,
     symbolic_bodies,
@@ -187,17 +187,7 @@ def test_keypoint_function_equals_the_numeric_pipeline(
     rates, accelerations = outputs["joint_velocities"], outputs["joint_accelerations"]
     # A family's output is the quantity it bounds: the joint limits' are the joints themselves.
     np.testing.assert_array_equal(outputs["joint_limits"], joints)
-    motion = whole_body_motion(
-        robot,
-        planner.geometries,
-        sampled.time,
-        sampled.body_position,
-        sampled.body_velocity,
-        sampled.body_acceleration,
-        sampled.foot_position,
-        sampled.foot_velocity,
-        sampled.foot_acceleration,
-    )
+    motion = sampled_motion(robot, planner.geometries, sampled)
     joint_q, joint_v = robot.joint_q_indices(), robot.joint_v_indices()
     np.testing.assert_allclose(joints, motion.q[:, joint_q], rtol=0, atol=TOL)
     # Rates and accelerations relative to their peak (the swing leg's knee reaches hundreds of

@@ -15,6 +15,11 @@ follow quintic Bezier segments whose boundary positions, velocities and accelera
 by neighbouring segments, so everything is C2 across every phase boundary and across the seam
 between consecutive cycles.
 
+A command with a sideways stride or a turn (or a start that still turns) is built by the
+steering construction (``_steering_segments``): the feet's frame moves a quarter of the cycle's
+rigid motion per step (``cycle_transform``), every foot lands where that motion takes it, and the
+body's x, y and yaw follow quintics per phase, its sway yh in the body frame.
+
 The construction is written in plain arithmetic on (per, yh, T), so the same code gives numbers
 for a plan and CasADi expressions for the NLP.  World frame (REP 103), SI units.
 """

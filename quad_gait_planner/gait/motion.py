@@ -188,3 +188,21 @@ def _yawed_motion(
                 jacobians[leg][:, leg_v[leg]], foot_acceleration[k, leg] - known
             )
     return WholeBodyMotion(time=time, q=q, v=v, a=a)
+
+
+def sampled_motion(
+    robot: RobotModel, geometries: tuple[LegGeometry, ...], sampled
+) -> WholeBodyMotion:
+    """``whole_body_motion`` of a ``crawl.SampledCycle``'s key points (its body yaw too)."""
+    return whole_body_motion(
+        robot,
+        geometries,
+        sampled.time,
+        sampled.body_position,
+        sampled.body_velocity,
+        sampled.body_acceleration,
+        sampled.foot_position,
+        sampled.foot_velocity,
+        sampled.foot_acceleration,
+        sampled.body_yaw,
+    )
