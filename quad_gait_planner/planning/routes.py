@@ -99,12 +99,16 @@ def _turns(angle: float, limits: RouteLimits) -> list[StepCommand]:
 
 MAX_ROUTE_TURN = math.pi / 10
 """[rad] The largest turn per cycle a route asks for (the legs' reach may allow less)."""
+TURN_SPEED_FRACTION = 0.4
+"""A route's turns start at this fraction of the default command's speed (the feet's mean
+travel; a too fast one is walked at 95 % of its largest feasible speed instead)."""
 
 
 def route_limits(planner) -> RouteLimits:
     """A planner's route limits: its robot's default command for the straight cycles (and the
-    turns' height and speed), turns of at most MAX_ROUTE_TURN (or 80 % of the legs' reach), and
-    the smallest stride and turn the planner accepts."""
+    turns' height; their speed TURN_SPEED_FRACTION of its speed), turns of at most
+    MAX_ROUTE_TURN (or 80 % of the legs' reach), and the smallest stride and turn the planner
+    accepts."""
     from .command_checks import foot_travel, largest
 
     length, height, speed = planner.robot.default_command
@@ -121,7 +125,7 @@ def route_limits(planner) -> RouteLimits:
         max_turn=max_turn,
         height=height,
         speed=speed,
-        turn_speed=speed,
+        turn_speed=TURN_SPEED_FRACTION * speed,
         tolerance=smallest,
         min_turn=1.01 * largest(too_short, max_turn),
     )

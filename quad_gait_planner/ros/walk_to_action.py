@@ -33,6 +33,12 @@ def _yaw_of(orientation) -> Optional[float]:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
+def _key(command) -> tuple:
+    """A route command's stride and turn, rounded: the same cycle of a route recomputed from the
+    next start differs in the last digits."""
+    return (round(command.length, 6), round(command.turn, 6))
+
+
 def waypoints(goal, frame_id: str) -> list[tuple]:
     """The goal's waypoints (x, y, yaw; yaw None on a path's inner poses); ValueError naming the
     field when one is not finite or the path is in another frame."""
@@ -95,9 +101,7 @@ class WalkToServer:
             if not commands:
                 return None
             command = commands[0]
-            return replace(
-                command, speed=speeds.get((command.length, command.turn), command.speed)
-            )
+            return replace(command, speed=speeds.get(_key(command), command.speed))
 
         return next_command
 
@@ -112,10 +116,10 @@ class WalkToServer:
         speeds: dict = {}
 
         def slower(command) -> None:
-            speeds[(command.length, command.turn)] = command.speed
+            speeds[_key(command)] = command.speed
 
         waypoint, moving, last = 0, False, None
-        for index in range(MAX_CYCLES + len(points)):
+        for _ in range(MAX_CYCLES + len(points)):
             if goal_handle.is_cancel_requested:
                 return self.finish(
                     walks.end(goal_handle, result, last, moving, "cancelled", cancel=True), points
