@@ -367,7 +367,7 @@ class GaitNlp:
             columns.append(ca.substitute(at_u[index], u, fraction))
         if self.steering:
             # One evaluation of the Bernstein weights a sample's x, y and yaw curves share (and
-            # of any other repeated term): 40 % fewer instructions.
+            # of any other repeated term): about half the instructions.
             return ca.cse(ca.horzcat(*columns))
         return ca.horzcat(*columns)
 
