@@ -352,7 +352,8 @@ def test_walk_to_follows_a_path_through_its_poses(walk):
         path.poses.append(stamped)
     answer = actions.result(actions.send(path=path), timeout=120.0)
     assert answer.status == GoalStatus.STATUS_SUCCEEDED, answer.result.reason
-    assert [f.waypoint for f in actions.feedback][:2] == [0, 1]
+    reached = [f.waypoint for f in actions.feedback]
+    assert reached == sorted(reached) and reached[0] == 0 and reached[-1] == 1, reached
     assert answer.result.position_error <= 0.05
     assert abs(answer.result.yaw_error) <= math.radians(3)
 

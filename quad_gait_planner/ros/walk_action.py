@@ -6,7 +6,9 @@ feet.
 
 Feedback after every executed cycle (its index, planned and measured margin, the distance so
 far, its events); the result says whether the walk succeeded, how far it went and why it ended.
-A cancel ends the walk after the cycle in hand, with the stopping motion.  A cycle the planner
+Each cycle is planned while the one before it executes (it follows without a pause), so a
+cancel ends the walk after the cycle in hand and the one planned after it, with the stopping
+motion.  A cycle the planner
 refuses ends the walk (stopping first, when the robot is moving); a plant answer other than a
 "done" without falls ends it at once (the robot's state is then unknown).  One walk at a time:
 a goal sent while one runs is rejected.
@@ -152,37 +154,62 @@ class WalkServer:
             )
             goal_handle.abort()
             return result
-        moving = False
-        for index, command in enumerate(commands):
-            if goal_handle.is_cancel_requested:
-                return self.end(goal_handle, result, command, moving, "cancelled", cancel=True)
-            plan = self.run(command)
-            if plan is None:
-                return self.fail(goal_handle, result, "the planner stopped")
-            if not plan.success:
-                return self.end(
-                    goal_handle, result, command, moving, f"cycle {index}: " f"{plan.reason}"
-                )
-            answer = self.wait(plan)
-            if answer is None:
-                return self.fail(goal_handle, result, f"cycle {index}: no answer from the plant")
-            self.add(result, answer)
-            if answer.state != "done" or answer.falls:
-                return self.fail(
-                    goal_handle, result, f"cycle {index}: plant {answer.state}: {answer.reason}"
-                )
-            moving = True
-            result.cycles_walked = index + 1
-            feedback = Walk.Feedback(
-                cycle=index,
+
+        def plan_next(cycle: int):
+            if cycle >= len(commands):
+                return None, None
+            return commands[cycle], self.run(commands[cycle])
+
+        def feedback(cycle: int, tag, plan, answer):
+            return Walk.Feedback(
+                cycle=cycle,
                 cycles=len(commands),
                 planned_margin=plan.min_zmp_margin,
                 measured_margin=answer.min_cop_margin,
                 distance=result.distance,
                 events=list(answer.events),
             )
-            goal_handle.publish_feedback(feedback)
-        return self.end(goal_handle, result, commands[-1], moving, "")
+
+        return self.cycles(goal_handle, result, plan_next, feedback, commands[0])
+
+    def cycles(self, goal_handle, result, plan_next, feedback, first_command):
+        """Walk the cycles that ``plan_next(cycle)`` plans and publishes, as (tag, its GaitPlan;
+        None: the planner stopped), or (None, None) when there are no more, or (None, reason)
+        when the walk is to end there for that reason; then stop.
+
+        Each cycle's successor is planned as soon as the cycle is published, before its
+        plant's answer is awaited: it is chained to the cycle's planned end and follows it
+        without a pause (a pause would leave the robot at rest where the plan has it moving).
+        A cancel therefore ends the walk after the cycle in hand and the one already planned
+        after it.  ``feedback(cycle, tag, plan, answer)`` is published after every executed
+        cycle."""
+        moving, last, cycle = False, first_command, 0
+        if goal_handle.is_cancel_requested:
+            return self.end(goal_handle, result, last, moving, "cancelled", cancel=True)
+        tag, plan = plan_next(0)
+        while True:
+            if tag is None:
+                cancel = goal_handle.is_cancel_requested and plan is None
+                reason = plan or ("cancelled" if cancel else "")
+                return self.end(goal_handle, result, last, moving, reason, cancel=cancel)
+            if plan is None:
+                return self.fail(goal_handle, result, "the planner stopped")
+            if not plan.success:
+                return self.end(goal_handle, result, last, moving, f"cycle {cycle}: {plan.reason}")
+            cancelled = goal_handle.is_cancel_requested
+            following = (None, None) if cancelled else plan_next(cycle + 1)
+            answer = self.wait(plan)
+            if answer is None:
+                return self.fail(goal_handle, result, f"cycle {cycle}: no answer from the plant")
+            self.add(result, answer)
+            if answer.state != "done" or answer.falls:
+                return self.fail(
+                    goal_handle, result, f"cycle {cycle}: plant {answer.state}: {answer.reason}"
+                )
+            moving, last = True, plan.command
+            result.cycles_walked = cycle + 1
+            goal_handle.publish_feedback(feedback(cycle, tag, plan, answer))
+            (tag, plan), cycle = following, cycle + 1
 
     @staticmethod
     def add(result: Walk.Result, answer) -> None:

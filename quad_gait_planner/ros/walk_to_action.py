@@ -14,7 +14,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from types import SimpleNamespace
 from typing import Optional
+
+import numpy as np
 
 from quad_gait_msgs.action import WalkTo
 from rclpy.action import ActionServer, CancelResponse
@@ -25,9 +28,8 @@ from ..planning.routes import pose_error, rest_offset, route_commands, route_lim
 from .walk_action import MAX_CYCLES, WalkJob
 
 
-def _yaw_of(orientation) -> Optional[float]:
-    """The heading [rad] of a geometry_msgs/Quaternion (None: all zero, no orientation)."""
-    x, y, z, w = orientation.x, orientation.y, orientation.z, orientation.w
+def _yaw_of(x: float, y: float, z: float, w: float) -> Optional[float]:
+    """The heading [rad] of a quaternion (None: all zero, no orientation)."""
     if x == y == z == w == 0.0:
         return None
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
@@ -60,7 +62,8 @@ def waypoints(goal, frame_id: str) -> list[tuple]:
         if not all(math.isfinite(v) for v in (p.x, p.y, o.x, o.y, o.z, o.w)):
             raise ValueError(f"path.poses[{index}]: not finite")
         points.append((p.x, p.y, None))
-    last = _yaw_of(poses[-1].pose.orientation)
+    o = poses[-1].pose.orientation
+    last = _yaw_of(o.x, o.y, o.z, o.w)
     points[-1] = (points[-1][0], points[-1][1], last)
     return points
 
@@ -118,50 +121,37 @@ class WalkToServer:
         def slower(command) -> None:
             speeds[_key(command)] = command.speed
 
-        waypoint, moving, last = 0, False, None
-        for _ in range(MAX_CYCLES + len(points)):
-            if goal_handle.is_cancel_requested:
-                return self.finish(
-                    walks.end(goal_handle, result, last, moving, "cancelled", cancel=True), points
-                )
-            job = WalkJob(None, route=self.route(points[waypoint], speeds), slower=slower)
-            plan = walks.run_job(job)
-            if job.arrived:
-                if waypoint + 1 < len(points):
-                    waypoint += 1
-                    continue
-                break
-            if plan is None:
-                return self.finish(walks.fail(goal_handle, result, "the planner stopped"), points)
-            cycle = result.cycles_walked
-            if not plan.success:
-                reason = f"cycle {cycle}: {plan.reason}"
-                return self.finish(walks.end(goal_handle, result, last, moving, reason), points)
-            answer = walks.wait(plan)
-            if answer is None:
-                reason = f"cycle {cycle}: no answer from the plant"
-                return self.finish(walks.fail(goal_handle, result, reason), points)
-            walks.add(result, answer)
-            if answer.state != "done" or answer.falls:
-                reason = f"cycle {cycle}: plant {answer.state}: {answer.reason}"
-                return self.finish(walks.fail(goal_handle, result, reason), points)
-            moving, last = True, plan.command
-            result.cycles_walked = cycle + 1
-            planned = walks.planner.starts.chain.state
-            goal_handle.publish_feedback(
-                WalkTo.Feedback(
-                    cycle=cycle,
-                    waypoint=waypoint,
-                    planned_margin=plan.min_zmp_margin,
-                    measured_margin=answer.min_cop_margin,
-                    distance_to_goal=pose_error(planned, points[waypoint], self.offset)[0],
-                    events=list(answer.events),
-                )
+        waypoint = [0]
+
+        def plan_next(cycle: int):
+            """The next cycle toward the current waypoint, moving on to the next waypoint when
+            the route says it is there."""
+            if cycle >= MAX_CYCLES:
+                return None, f"cycles: the goal not reached in {MAX_CYCLES} cycles"
+            while True:
+                job = WalkJob(None, route=self.route(points[waypoint[0]], speeds), slower=slower)
+                plan = walks.run_job(job)
+                if not job.arrived:
+                    return waypoint[0], plan
+                if waypoint[0] + 1 == len(points):
+                    return None, None
+                waypoint[0] += 1
+
+        def feedback(cycle: int, tag, plan, answer):
+            planned = SimpleNamespace(  # the cycle's planned end
+                feet=np.reshape(plan.foot_positions[-12:], (4, 3)),
+                yaw=_yaw_of(*plan.base_orientations[-4:]),
             )
-        else:
-            reason = f"cycles: the goal not reached in {MAX_CYCLES} cycles"
-            return self.finish(walks.end(goal_handle, result, last, moving, reason), points)
-        return self.finish(walks.end(goal_handle, result, last, moving, ""), points)
+            return WalkTo.Feedback(
+                cycle=cycle,
+                waypoint=tag,
+                planned_margin=plan.min_zmp_margin,
+                measured_margin=answer.min_cop_margin,
+                distance_to_goal=pose_error(planned, points[tag], self.offset)[0],
+                events=list(answer.events),
+            )
+
+        return self.finish(walks.cycles(goal_handle, result, plan_next, feedback, None), points)
 
     def finish(self, result: WalkTo.Result, points: list) -> WalkTo.Result:
         """The result with the final pose (measured if fresh, else planned) and its error."""
