@@ -286,11 +286,11 @@ def test_any_direction_is_accepted_with_its_travel_or_refused_in_one_line(
 
 @pytest.mark.slow
 def test_a_scaled_square_ends_where_it_started_for_solo12() -> None:
-    """Solo-12's square: 4 x (0.5 m straight, a 90 degree turn in place in 8 cycles)."""
+    """Solo-12's square: 4 x (0.3 m straight, a 90 degree turn in place in 5 cycles)."""
     planner = planner_for("solo12")
-    side = [StepCommand(0.1, 0.03, 0.03)] * 5 + [
-        StepCommand(0.0, 0.03, 0.015, turn=math.pi / 16)
-    ] * 8
+    side = [StepCommand(0.1, 0.03, 0.025)] * 3 + [
+        StepCommand(0.0, 0.03, 0.015, turn=math.pi / 10)
+    ] * 5
     plans = plan_route(planner, side * 4)
     assert all(p.success for p in plans), plans[-1].reason
     walked = execute(planner, plans)

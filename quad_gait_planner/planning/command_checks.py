@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import replace
+from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -76,7 +77,8 @@ class CommandChecks:
     """The checks of one planner's commands: its robot's legs and its configuration's limits
     (sequence, min_length, min_height, max_height_fraction, min_step_duration and
     max_step_duration); max_length [m], max_lateral [m] and max_turn [rad]: the longest stride,
-    sideways stride and turn (each alone) within the legs' reach from standing.
+    sideways stride and turn (each alone) within the legs' reach from standing (the last two
+    found at the first steering command).
     """
 
     def __init__(
@@ -88,10 +90,18 @@ class CommandChecks:
         self.max_length = largest(
             lambda v: self.reachable(StepCommand(v, 0.01, 0.1), standing), 1.0
         )
-        self.max_lateral = largest(
+
+    @cached_property
+    def max_lateral(self) -> float:
+        standing = GaitState.standing(self.robot)
+        return largest(
             lambda v: self.reachable(StepCommand(0.0, 0.01, 0.1, lateral=v), standing), 1.0
         )
-        self.max_turn = largest(
+
+    @cached_property
+    def max_turn(self) -> float:
+        standing = GaitState.standing(self.robot)
+        return largest(
             lambda v: self.reachable(StepCommand(0.0, 0.01, 0.1, turn=v), standing), MAX_TURN
         )
 
