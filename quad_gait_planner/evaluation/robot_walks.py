@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..gait.crawl import GaitState, StepCommand
+from ..gait.motion import quaternion_yaw
 from ..planning.planner import GaitPlan, Planner
 from ..sim.config import PlantConfig
 from ..sim.events import STATUS_FELL, STATUS_OK, EventKind
@@ -62,12 +63,6 @@ class Walk:
     def distance_error(self) -> float:
         """(walked - planned) / planned; NaN when nothing was planned."""
         return (self.walked - self.planned) / self.planned if self.planned > 0 else math.nan
-
-
-def base_yaw(q: np.ndarray) -> float:
-    """The heading [rad] of a configuration's free flyer (quaternion x, y, z, w at q[3:7])."""
-    x, y, z, w = q[3:7]
-    return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
 
 
 def plan_cycles(planner: Planner, command: StepCommand, cycles: int) -> tuple[GaitPlan, ...]:
@@ -152,8 +147,8 @@ def execute(
             start = report.initial_q.copy()
         # The yaw unwrapped over every step of the run (a turn may pass +-pi).
         yaws = np.unwrap(
-            [base_yaw(report.initial_q if state is None else state[0])]
-            + [base_yaw(q) for q in report.q]
+            [quaternion_yaw(*(report.initial_q if state is None else state[0])[3:7])]
+            + [quaternion_yaw(*q[3:7]) for q in report.q]
         )
         turned += float(yaws[-1] - yaws[0])
         max_slide = max(max_slide, float(np.max(getattr(simulator, "max_slide", 0.0))))

@@ -102,6 +102,12 @@ def whole_body_motion(
     return WholeBodyMotion(time=np.asarray(time, dtype=float), q=q, v=v, a=a)
 
 
+def quaternion_yaw(x: float, y: float, z: float, w: float) -> float:
+    """The heading [rad] of a unit quaternion (x, y, z, w): the yaw of its z-y-x Euler angles,
+    in (-pi, pi]."""
+    return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+
+
 def yawed_base(
     position: np.ndarray, velocity: np.ndarray, acceleration: np.ndarray, yaw: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -28,6 +28,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..gait.crawl import GaitState
+from ..gait.motion import quaternion_yaw
 from ..model.robot_model import RobotModel
 
 NOMINAL, CHAINED, MEASURED = "nominal", "chained", "measured"
@@ -70,14 +71,8 @@ def measured_gait_state(
         body_acceleration=np.zeros(3),
         feet=feet,
         time=time,
-        yaw=_yaw(q[3:7]),
+        yaw=quaternion_yaw(*q[3:7]),
     )
-
-
-def _yaw(quaternion: np.ndarray) -> float:
-    """The heading [rad] of a unit quaternion (x, y, z, w): the yaw of its z-y-x Euler angles."""
-    x, y, z, w = quaternion
-    return float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
 
 
 def deviation(a: GaitState, b: GaitState) -> float:

@@ -24,15 +24,14 @@ from rclpy.action import ActionServer, CancelResponse
 from rclpy.callback_groups import ReentrantCallbackGroup
 
 from ..gait.crawl import GaitState
+from ..gait.motion import quaternion_yaw
 from ..planning.routes import pose_error, rest_offset, route_commands, route_limits, wrapped
 from .walk_action import MAX_CYCLES, WalkJob
 
 
 def _yaw_of(x: float, y: float, z: float, w: float) -> Optional[float]:
     """The heading [rad] of a quaternion (None: all zero, no orientation)."""
-    if x == y == z == w == 0.0:
-        return None
-    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return None if x == y == z == w == 0.0 else quaternion_yaw(x, y, z, w)
 
 
 def _key(command) -> tuple:

@@ -33,6 +33,7 @@ import numpy as np
 import pinocchio as pin
 import viser
 
+from ..gait.motion import quaternion_yaw
 from ..model.robot_model import RobotModel
 from ..gait.support_polygon import SupportPolygon
 
@@ -396,8 +397,7 @@ class LiveView:
     def status_text(self) -> str:
         """The status panel (markdown): what is shown, in numbers."""
         x, y, z = self.q[:3]
-        qx, qy, qz, qw = self.q[3:7]
-        yaw = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        yaw = quaternion_yaw(*self.q[3:7])
         down = [leg for leg, c in zip(self.robot.leg_names, self.contact) if c]
         up = [leg for leg, c in zip(self.robot.leg_names, self.contact) if not c]
         zmp = (
