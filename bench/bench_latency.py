@@ -112,14 +112,7 @@ def speed_probe() -> float:
         0.0,
         1000.0,
     )
-    inputs = keypoint_columns(
-        sampled.body_position,
-        sampled.body_velocity,
-        sampled.body_acceleration,
-        sampled.foot_position,
-        sampled.foot_velocity,
-        sampled.foot_acceleration,
-    )
+    inputs = keypoint_columns(*sampled.keypoints())
     times = []
     for _ in range(31):
         started = time.perf_counter()

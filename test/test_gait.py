@@ -448,14 +448,7 @@ def test_sample_cycle_matches_keypoints(default_robot, rate, sequence) -> None:
         # The landing sample at the cycle's end has all four feet down again.
         expected_stance = (0, 1, 2, 3) if k == len(sampled.time) - 1 else segment.stance_legs()
         assert tuple(np.flatnonzero(sampled.stance[k])) == expected_stance
-    columns = (
-        sampled.body_position,
-        sampled.body_velocity,
-        sampled.body_acceleration,
-        sampled.foot_position,
-        sampled.foot_velocity,
-        sampled.foot_acceleration,
-    )
+    columns = sampled.keypoints()
     for name, column, value in zip(KEY_NAMES, columns, expected):
         np.testing.assert_allclose(column, np.array(value), rtol=0, atol=TOL, err_msg=name)
 

@@ -87,17 +87,7 @@ def test_the_yawed_symbolic_zmp_is_pinocchios_along_turning_cycles(name: str) ->
         outputs = dict(
             zip(
                 function.name_out(),
-                function(
-                    *crawl.keypoint_columns(
-                        sampled.body_position,
-                        sampled.body_velocity,
-                        sampled.body_acceleration,
-                        sampled.foot_position,
-                        sampled.foot_velocity,
-                        sampled.foot_acceleration,
-                        sampled.body_yaw,
-                    )
-                ),
+                function(*crawl.keypoint_columns(*sampled.keypoints(), sampled.body_yaw)),
             )
         )
         joints_q, joints_v = robot.joint_q_indices(), robot.joint_v_indices()

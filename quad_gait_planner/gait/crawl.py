@@ -700,6 +700,17 @@ class SampledCycle:
     phase: np.ndarray
     body_yaw: np.ndarray | None = None
 
+    def keypoints(self) -> tuple[np.ndarray, ...]:
+        """Body p, v, a (N x 3) and feet p, v, a (N x 4 x 3): ``keypoint_columns``' arguments."""
+        return (
+            self.body_position,
+            self.body_velocity,
+            self.body_acceleration,
+            self.foot_position,
+            self.foot_velocity,
+            self.foot_acceleration,
+        )
+
     def yaw_columns(self) -> np.ndarray:
         """The body's yaw, yaw rate and yaw acceleration (N x 3), zeros for a level body."""
         if self.body_yaw is None:

@@ -201,14 +201,5 @@ def sampled_motion(
 ) -> WholeBodyMotion:
     """``whole_body_motion`` of a ``crawl.SampledCycle``'s key points (its body yaw too)."""
     return whole_body_motion(
-        robot,
-        geometries,
-        sampled.time,
-        sampled.body_position,
-        sampled.body_velocity,
-        sampled.body_acceleration,
-        sampled.foot_position,
-        sampled.foot_velocity,
-        sampled.foot_acceleration,
-        sampled.body_yaw,
+        robot, geometries, sampled.time, *sampled.keypoints(), sampled.body_yaw
     )

@@ -133,15 +133,7 @@ class DenseRecheck:
         )
         count = len(sampled.time)
         yawed = steers(command, state)
-        inputs = keypoint_columns(
-            sampled.body_position,
-            sampled.body_velocity,
-            sampled.body_acceleration,
-            sampled.foot_position,
-            sampled.foot_velocity,
-            sampled.foot_acceleration,
-            sampled.body_yaw if yawed else None,
-        )
+        inputs = keypoint_columns(*sampled.keypoints(), sampled.body_yaw if yawed else None)
         function, names = self._model(yawed)
         distinct = [out.T for out in function(*inputs)]
         outputs = {name: distinct[k] for name, k in names.items()}
