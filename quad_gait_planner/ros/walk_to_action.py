@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from functools import cached_property
 from types import SimpleNamespace
 from typing import Optional
 
@@ -72,9 +73,7 @@ class WalkToServer:
 
     def __init__(self, walks):
         self.walks = walks
-        planner = walks.planner.planner
-        self.limits = route_limits(planner)
-        self.offset = rest_offset(GaitState.standing(planner.robot))
+        self.offset = rest_offset(GaitState.standing(walks.planner.planner.robot))
         self.server = ActionServer(
             walks.node,
             WalkTo,
@@ -84,6 +83,11 @@ class WalkToServer:
             cancel_callback=lambda handle: CancelResponse.ACCEPT,
             callback_group=ReentrantCallbackGroup(),
         )
+
+    @cached_property
+    def limits(self):
+        """The planner's route limits (``routes.route_limits``), found at the first goal."""
+        return route_limits(self.walks.planner.planner)
 
     def destroy(self) -> None:
         self.server.destroy()
