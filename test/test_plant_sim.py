@@ -261,10 +261,11 @@ def test_lifted_foot_is_released_and_is_a_tip_in_stance(robots, geometries_of) -
     assert [e.leg_name for e in liftoffs] == ["lf"] and [e.leg_name for e in tips] == ["lf"]
     assert tips[0].time == liftoffs[0].time > 0.35 and liftoffs[0].value < 0.0
     k = int(np.searchsorted(report.time, liftoffs[0].time))
-    # Its normal force fell from its standing share towards zero before the release ...
+    # Its normal force fell from its standing share before the release (the feed-forward keeps
+    # LOAD_FLOOR of the weight on a planned stance foot, the joint PD lifts it) ...
     loaded = report.contact_force[int(np.searchsorted(report.time, 0.35)), 0, 2]
     assert loaded > 0.05 * robots.total_mass * GRAVITY
-    assert 0.0 <= report.contact_force[k - 1, 0, 2] < 0.5 * loaded
+    assert 0.0 <= report.contact_force[k - 1, 0, 2] < 0.7 * loaded
     # ... it carries none once released, and the foot leaves the ground.
     assert not report.contact[k, 0] and np.all(report.contact_force[k:, 0] == 0.0)
     assert report.foot_position[-1, 0, 2] > 0.5 * LIFT * robots.q_standing[2]

@@ -19,12 +19,8 @@ import numpy as np
 
 from ..model.robot_model import RobotModel
 from ..sim.feedforward import motion_contact_wrenches
+from ..sim.wrench_distribution import LOAD_FLOOR
 from .planner import GaitPlan
-
-LOAD_FLOOR = 0.05
-"""[-] The share each of four stance feet is given at least where the ZMP allows it (the
-plant's feed-forward default): a foot kept lightly loaded is not released by the smallest
-disturbance."""
 
 
 class PlannedContacts(NamedTuple):

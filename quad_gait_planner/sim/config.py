@@ -16,6 +16,7 @@ import pinocchio as pin
 
 from ..model.robot_model import RobotModel
 from .targets import INTERPOLATIONS
+from .wrench_distribution import LOAD_FLOOR
 
 
 @dataclass(frozen=True)
@@ -59,7 +60,7 @@ class PlantConfig:
     kp: Optional[float | Sequence[float]] = None
     kd: Optional[float | Sequence[float]] = None
     feedforward: bool = True
-    feedforward_min_share: float = 0.05
+    feedforward_min_share: float = LOAD_FLOOR
     mu: float = 0.8
     tip_grace: float = 0.02
     slip_tolerance: float = 0.01

@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..model.robot_model import RobotModel
-from .wrench_distribution import distribute_wrench
+from .wrench_distribution import LOAD_FLOOR, distribute_wrench
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -41,7 +41,7 @@ def motion_feedforward(
     a: np.ndarray,
     stance: np.ndarray,
     ground_height: float = 0.0,
-    floor: float = 0.05,
+    floor: float = LOAD_FLOOR,
 ) -> np.ndarray:
     """The joint torques of ``motion_contact_wrenches`` (N x 12): a trajectory's ``efforts``."""
     return motion_contact_wrenches(robot, q, v, a, stance, ground_height, floor)[0]
@@ -54,7 +54,7 @@ def motion_contact_wrenches(
     a: np.ndarray,
     stance: np.ndarray,
     ground_height: float = 0.0,
-    floor: float = 0.05,
+    floor: float = LOAD_FLOOR,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Joint torques [N m] (N x 12, robot joint order) that realise a whole-body motion (q N x
     nq, v and a N x nv, e.g. a plan's ``motion``) with the ``stance`` feet (N x 4 bool) on the
@@ -106,7 +106,7 @@ def contact_feedforward(
     joint_acceleration: np.ndarray,
     stance: Sequence[bool],
     ground_height: float = 0.0,
-    floor: float = 0.05,
+    floor: float = LOAD_FLOOR,
 ) -> np.ndarray:
     """Joint torques [N m] (12) that produce ``joint_acceleration`` [rad/s^2] (12) at (q, v)
     with the ``stance`` feet (4 bool; ``feet``: their frame ids) fixed on the ground.

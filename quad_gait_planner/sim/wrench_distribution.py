@@ -10,6 +10,11 @@ from __future__ import annotations
 import math
 from typing import Sequence
 
+LOAD_FLOOR = 0.1
+"""[-] The share of the vertical load each of four stance feet is given at least, where the
+centre of pressure allows it: the lightest stance foot is the first that model error or a push
+releases (``docs/performance.md``, robustness)."""
+
 
 def _barycentric(
     a: Sequence[float], b: Sequence[float], c: Sequence[float], p: Sequence[float]
@@ -29,7 +34,7 @@ def _triangle_det(a: Sequence[float], b: Sequence[float], c: Sequence[float]) ->
 
 
 def support_weights(
-    points: Sequence[Sequence[float]], target: Sequence[float], floor: float = 0.05
+    points: Sequence[Sequence[float]], target: Sequence[float], floor: float = LOAD_FLOOR
 ) -> list[float]:
     """Weights w_i >= 0 summing to 1 with sum w_i points_i = target: how a vertical load whose
     centre of pressure is ``target`` (x, y) [m] spreads over ground points (n x 2, n <= 4).
@@ -111,7 +116,7 @@ def distribute_wrench(
     origin: Sequence[float],
     points: Sequence[Sequence[float]],
     ground_height: float = 0.0,
-    floor: float = 0.05,
+    floor: float = LOAD_FLOOR,
 ) -> list[list[float]]:
     """Contact forces f_i [N] (n x 3, world) at ``points`` (n x 3) [m] with sum f_i = ``force``
     [N] and sum (p_i - origin) x f_i = ``moment`` [N m] (world axes, about ``origin``).
