@@ -224,9 +224,11 @@ def set_parameters(walk: Walk, **values) -> list:
 def test_planning_parameters_change_at_runtime_with_validation(walk):
     (result,) = set_parameters(walk, zmp_margin=0.06)  # more than the command's best 51.7 mm
     assert result.successful, result.reason
-    answer = plan_request(walk)
-    assert not answer.plan.success and "margin" in answer.plan.reason, answer.plan.reason
-    (result,) = set_parameters(walk, zmp_margin=0.03)
+    try:
+        answer = plan_request(walk)
+        assert not answer.plan.success and "margin" in answer.plan.reason, answer.plan.reason
+    finally:  # the later tests walk at the default margin
+        (result,) = set_parameters(walk, zmp_margin=0.03)
     assert result.successful and plan_request(walk).plan.success
     refused = {
         "recheck_rate": (150.0, "recheck_rate"),  # not a multiple of output_rate

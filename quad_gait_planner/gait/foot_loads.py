@@ -19,8 +19,8 @@ Friction: a distribution with the same ratio |f_t| / f_n at every foot (f_i = w_
 contact wrench's force) needs no more than the total ratio |F_xy| / F_z, and no foot can need
 less than that on average; so the total tangential force against mu F_z is the friction
 condition (the ``friction`` family of ``planning/constraints.py``; the contact wrench's moment
-about the vertical is left to the tangential forces of least norm, as the plant's feed-forward
-does).
+about the vertical is left to tangential forces in proportion to the feet's loads, as the
+plant's feed-forward does).
 """
 
 from __future__ import annotations

@@ -246,6 +246,13 @@ class Planner:
             f"phase {segment.phase}{swing}); solver status {result.status}"
         )
 
+    def _violation_units(self, nlp: GaitNlp, result: NlpResult, margin: float) -> float:
+        """How far a result is from feasible, in its worst family's unit (0: feasible)."""
+        worst = nlp.worst_violation(result, margin)
+        if worst is None:
+            return 0.0
+        return worst.amount / self.families[worst.family].violation_unit
+
     def _max_feasible_speed(
         self, command: StepCommand, state: GaitState, margin: float
     ) -> tuple[Optional[float], Optional[NlpResult]]:
@@ -338,6 +345,16 @@ class Planner:
             # meets every sampled constraint; the dense re-check below then decides, as for
             # any solve.
             if nlp.worst_violation(result, margin) is not None:
+                if warm_start is not None and not result.success:
+                    # A warm solve that stopped short (iteration limit) can end anywhere; the
+                    # reason is told from the less violated of it and a cold solve.
+                    cold = nlp.solve(command, state, margin, None, extra_margins=extra)
+                    total_time += cold.solve_time
+                    total_iterations += cold.iterations
+                    if self._violation_units(nlp, cold, margin) < self._violation_units(
+                        nlp, result, margin
+                    ):
+                        result = cold
                 reason = self._describe(nlp, result, margin, command, state)
                 speed, fastest = self._max_feasible_speed(command, state, margin)
                 if speed is not None and speed >= command.speed * (1 - 1e-6) and attempt == 0:

@@ -101,7 +101,12 @@ MAX_ROUTE_TURN = math.pi / 10
 """[rad] The largest turn per cycle a route asks for (the legs' reach may allow less)."""
 TURN_SPEED_FRACTION = 0.4
 """A route's turns start at this fraction of the default command's speed (the feet's mean
-travel; a too fast one is walked at 95 % of its largest feasible speed instead)."""
+travel; a too fast one is walked at SLOWER_FRACTION of its largest feasible speed instead)."""
+SLOWER_FRACTION = 0.75
+"""A route's command found too fast is walked at this fraction of its largest feasible speed: near
+that speed the plan has only the margin parameter's ZMP margin and its hardest accelerations
+(the default robot's turn of pi/20 from a straight stride: 34 mm at 95 %, 52 mm at 75 %, and
+the lightest foot's planned load 11 N against 25 N in its first 0.3 s)."""
 
 
 def route_limits(planner) -> RouteLimits:

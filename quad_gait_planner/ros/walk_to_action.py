@@ -4,9 +4,10 @@ through the poses of a ``nav_msgs/Path``, cycle by cycle, then stop at rest on f
 Every cycle's command comes from where that cycle starts (``planning.routes``: turn in place to
 face the waypoint, walk straight to it, turn in place to the goal's yaw), so a robot the plant
 moved off the plan (the planner then starts from its measured state) is routed from where it is.
-A command found too fast is walked at 95 % of its largest feasible speed, which the route keeps
-for the rest of the walk.  Feedback after every executed cycle; the result gives the final pose
-(measured when the planner has a fresh measured state) and its error.  It shares the ``walk``
+A command found too fast is walked at 75 % of its largest feasible speed
+(``routes.SLOWER_FRACTION``), which the route keeps for the rest of the walk.  Feedback after
+every executed cycle; the result gives the final pose (measured when the planner has a fresh
+measured state) and its error.  It shares the ``walk``
 action's node, worker, stopping and cancelling (``walk_action``), and one walk runs at a time.
 """
 

@@ -125,8 +125,9 @@ def distribute_wrench(
     has no horizontal moment); ``support_weights`` (with ``floor``) splits it over the feet,
     every foot taking the same share of the tangential force as of the normal one, so all
     feet use the same friction ratio |F_t| / F_z, the smallest that can carry the wrench.
-    The remaining moment about the vertical is added as the tangential forces of least norm
-    that make it, f_i += m_z z x (p_i - p_mean) / sum |p_i - p_mean|^2 (their sum is zero).
+    The remaining moment m_z about the vertical is added as tangential forces in proportion to
+    each foot's load, f_i += w_i m_z z x (p_i - c) / sum w_j |p_j - c|^2 about the loads' centre
+    c = sum w_j p_j (their sum is zero; the least-norm forces weighted by 1 / w_i).
     With no upward force to spread (the robot does not press on the ground) the force is
     split evenly and the moment is not balanced.
     """
@@ -143,13 +144,18 @@ def distribute_wrench(
     cx = sum(w * p[0] for w, p in zip(weights, points))
     cy = sum(w * p[1] for w, p in zip(weights, points))
     yaw_residual = mz - ((cx - ox) * fy - (cy - oy) * fx)
-    if n >= 2:
-        mean_x = sum(p[0] for p in points) / n
-        mean_y = sum(p[1] for p in points) / n
-        spread = sum((p[0] - mean_x) ** 2 + (p[1] - mean_y) ** 2 for p in points)
-        if spread > 0.0:
-            rate = yaw_residual / spread
-            for f, p in zip(forces, points):
-                f[0] -= rate * (p[1] - mean_y)
-                f[1] += rate * (p[0] - mean_x)
+    # The moment about the vertical: foot i adds w_i rate z x (p_i - c) about the loads' centre
+    # c, so a lightly loaded foot takes a small part of it (its friction ratio stays that of the
+    # others); where the loads give no lever (one loaded foot), the feet share it evenly.
+    spread = sum(w * ((p[0] - cx) ** 2 + (p[1] - cy) ** 2) for w, p in zip(weights, points))
+    shares = weights
+    if n >= 2 and spread <= 1e-12:
+        cx, cy = sum(p[0] for p in points) / n, sum(p[1] for p in points) / n
+        spread = sum((p[0] - cx) ** 2 + (p[1] - cy) ** 2 for p in points)
+        shares = [1.0] * n
+    if n >= 2 and spread > 0.0:
+        rate = yaw_residual / spread
+        for f, p, share in zip(forces, points, shares):
+            f[0] -= rate * share * (p[1] - cy)
+            f[1] += rate * share * (p[0] - cx)
     return forces

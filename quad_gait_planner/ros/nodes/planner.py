@@ -72,6 +72,7 @@ from ...model.spec_fields import RobotSpecError
 from ...planning.contact_forces import planned_contacts
 from ...planning.nlp import NlpOptions
 from ...planning.planner import TRAJECTORY_POINTS, GaitPlan, Planner, PlannerConfig, relative_start
+from ...planning.routes import SLOWER_FRACTION
 from ...planning.start_states import MEASURED, Start, measured_gait_state
 from ...planning.stopping import STOP_STATUS, plan_stop
 from ...planning.warm_starts import WarmStartMemory
@@ -587,8 +588,8 @@ class PlannerNode(Node):
     def plan_route_step(self, job: WalkJob) -> GaitPlanMsg | None:
         """A walk_to's next cycle: its command from where the cycle starts (``job.route``; None:
         arrived, ``job.arrived``), at a feasible speed (a command found too fast is planned
-        again at 95 % of its largest feasible speed, which the route then keeps), planned and
-        published as a command's."""
+        again at SLOWER_FRACTION of its largest feasible speed, which the route then keeps),
+        planned and published as a command's."""
         start = self.next_start()
         command = job.route(start.state)
         if command is None:
@@ -597,7 +598,7 @@ class PlannerNode(Node):
         relative = relative_start(start.state)
         plan = self.solve(command, start, relative)
         if not plan.success and plan.max_feasible_speed:
-            command = replace(command, speed=0.95 * plan.max_feasible_speed)
+            command = replace(command, speed=SLOWER_FRACTION * plan.max_feasible_speed)
             plan = self.solve(command, start, relative)
             if plan.success and job.slower is not None:
                 job.slower(command)
