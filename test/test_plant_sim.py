@@ -219,6 +219,32 @@ def test_force_distribution_reproduces_the_wrench() -> None:
             np.testing.assert_allclose(np.array(share) @ points[:, :2], centre, atol=1e-12)
 
 
+def test_the_moment_about_the_vertical_goes_to_the_feet_by_their_loads() -> None:
+    # Reference: the tangential forces dF of least sum |dF_i|^2 / w_i that add no force and make
+    # the yaw moment left after the loads' shares of the force, from the KKT system (numpy).
+    rng = np.random.default_rng(5)
+    points = np.array(
+        [[0.25, 0.25, 0.0], [0.25, -0.25, 0.0], [-0.25, 0.25, 0.0], [-0.25, -0.25, 0]]
+    )
+    origin = np.array([0.0, 0.0, 0.3])
+    for _ in range(50):
+        centre = np.array([rng.uniform(-0.2, 0.2), rng.uniform(0.1, 0.22)])  # the right feet light
+        force = np.array([*rng.uniform(-30, 30, 2), rng.uniform(100, 400)])
+        yaw = rng.uniform(-10, 10)
+        lever = np.array([centre[0], centre[1], 0.0]) - origin
+        moment = np.cross(lever, force) + np.array([0.0, 0.0, yaw])
+        forces = np.array(distribute_wrench(force, moment, origin, points.tolist(), 0.0, 0.1))
+        weights = forces[:, 2] / force[2]
+        added = forces[:, :2] - weights[:, None] * force[:2]
+        rows = np.zeros((3, 8))
+        rows[0, 0::2] = rows[1, 1::2] = 1.0
+        rows[2, 0::2], rows[2, 1::2] = -(points[:, 1] - origin[1]), points[:, 0] - origin[0]
+        residual = moment[2] - np.cross(weights @ points - origin, force)[2]
+        scale = np.diag(np.repeat(weights, 2))
+        reference = scale @ rows.T @ np.linalg.solve(rows @ scale @ rows.T, [0.0, 0.0, residual])
+        np.testing.assert_allclose(added.ravel(), reference, atol=1e-9)
+
+
 def test_motion_feedforward_holds_a_static_pose(robots, leaning_pose) -> None:
     q = leaning_pose(robots)
     torque = motion_feedforward(
