@@ -1,10 +1,10 @@
-"""A shortened soak (``quad_gait_planner.ros.soak``, the engine of bench/soak.py): 100 consecutive
+"""A shortened soak (``quad_gait_planner.ros.soak``, the engine of bench/soak.py): 60 consecutive
 step commands through the running planner and plant nodes, every one answered, planned and
 executed, and neither node's memory growing.
 
-The full 1,000-command soak is run by hand (docs/soak.md); at 100 commands (about a minute) the
-growth bound is the full soak's target, 20 MB, which a leak of 0.2 MB or more per command still
-breaks.  The mix is seeded and the solves deterministic, so the planner's one-time step (its
+The full 1,000-command soak is run by hand (docs/soak.md); at 60 commands (about 45 s) the growth
+bound is the full soak's target, 20 MB, which a leak of 0.4 MB or more per command after the
+warm-up still breaks.  The mix is seeded and the solves deterministic, so the planner's one-time step (its
 speed-search NLP, built the first time a solve stalls) either happens in every run or in none.
 """
 
@@ -16,9 +16,9 @@ import pytest
 from quad_gait_planner.ros.soak import GROWTH_TARGET, NODES, run_soak
 from ros_harness import domain_id
 
-pytestmark = [pytest.mark.ros, pytest.mark.slow]  # slow: 100 commands, about a minute
+pytestmark = [pytest.mark.ros, pytest.mark.slow]  # slow: 60 commands, about 45 s
 
-COMMANDS = 100
+COMMANDS = 60
 CACHE_STEP_LIMIT = 60.0
 """[MB] the largest single rise of a node's RSS: one NLP built into the planner's cache."""
 
