@@ -33,6 +33,7 @@ from quad_gait_planner.gait.crawl import (
 from quad_gait_planner.gait.motion import sampled_motion
 from quad_gait_planner.planning.plan_io import walk_to_dict
 from quad_gait_planner.planning.command_checks import CommandError
+from quad_gait_planner.planning.nlp import NlpOptions
 from quad_gait_planner.planning.planner import Planner, PlannerConfig
 from quad_gait_planner.gait.support_polygon import SupportPolygon
 from quad_gait_planner.gait.zmp import zmp_trajectory
@@ -216,6 +217,33 @@ def test_infeasible_command_names_zmp_time_step_phase_and_amount(infeasible) -> 
         infeasible.samples is None and infeasible.motion is None and infeasible.end_state is None
     )
     assert infeasible.iterations > 0
+
+
+def test_a_solve_stopped_far_off_is_not_the_reason(monkeypatch) -> None:
+    # A solve that ends at its iteration limit far from any sensible point (as a warm start can
+    # make it, NaN rows and all): the reason is still the binding constraint, the ZMP margin.
+    planner = Planner(PlannerConfig(nlp=replace(NlpOptions(), zmp_margin=0.06)))
+    nlp = planner.nlp(1.0)
+    solve, calls = nlp.solve, []
+
+    def stopped_far_off(*args, **kwargs):
+        result = solve(*args, **kwargs)
+        calls.append(kwargs.get("initial_guess") is not None)
+        if len(calls) > 1:
+            return result
+        constraints = {name: rows.copy() for name, rows in result.constraints.items()}
+        constraints["friction"][3] = -51.9  # a row the diverged point leaves far outside the cone
+        return replace(
+            result,
+            success=False,
+            status="Maximum_Iterations_Exceeded",
+            **{"constraints": constraints},
+        )
+
+    monkeypatch.setattr(nlp, "solve", stopped_far_off)
+    plan = planner.plan(StepCommand(0.2, 0.05, 0.05), standing("default"))
+    assert not plan.success and REASON.search(plan.reason), plan.reason
+    assert "friction" not in plan.reason and calls[-1], calls  # solved again from the search's
 
 
 def test_max_feasible_speed_is_the_boundary(infeasible) -> None:

@@ -4,8 +4,9 @@ executed, and neither node's memory growing.
 
 The full 1,000-command soak is run by hand (docs/soak.md); at 60 commands (about 45 s) the growth
 bound is the full soak's target, 20 MB, which a leak of 0.4 MB or more per command after the
-warm-up still breaks.  The mix is seeded and the solves deterministic, so the planner's one-time step (its
-speed-search NLP, built the first time a solve stalls) either happens in every run or in none.
+warm-up still breaks.  The mix is seeded and the solves deterministic, so the planner's one-time
+step (its speed-search NLP, built the first time a solve stalls) either happens in every run or
+in none.
 """
 
 from __future__ import annotations

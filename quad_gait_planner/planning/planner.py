@@ -345,23 +345,13 @@ class Planner:
             # meets every sampled constraint; the dense re-check below then decides, as for
             # any solve.
             if nlp.worst_violation(result, margin) is not None:
-                if warm_start is not None and not result.success:
-                    # A warm solve that stopped short (iteration limit) can end anywhere; the
-                    # reason is told from the less violated of it and a cold solve.
-                    cold = nlp.solve(command, state, margin, None, extra_margins=extra)
-                    total_time += cold.solve_time
-                    total_iterations += cold.iterations
-                    if self._violation_units(nlp, cold, margin) < self._violation_units(
-                        nlp, result, margin
-                    ):
-                        result = cold
-                reason = self._describe(nlp, result, margin, command, state)
                 speed, fastest = self._max_feasible_speed(command, state, margin)
-                if speed is not None and speed >= command.speed * (1 - 1e-6) and attempt == 0:
-                    # The commanded speed itself is feasible: the plan solve stalled (the solver
-                    # can, from a poor start). Solve again from the feasible point
-                    # the search found.
-                    result = nlp.solve(
+                feasible = speed is not None and speed >= command.speed * (1 - 1e-6)
+                if fastest is not None and attempt == 0 and (feasible or not result.success):
+                    # The solve stalled (the commanded speed is feasible) or stopped short (at
+                    # its iteration limit it can end anywhere, far from the binding constraint):
+                    # solve again from the feasible point the search found, keep the less violated.
+                    again = nlp.solve(
                         command,
                         state,
                         margin,
@@ -369,9 +359,14 @@ class Planner:
                         extra_margins=extra,
                         initial_guess=fastest.warm_start[0],
                     )
-                    total_time += result.solve_time
-                    total_iterations += result.iterations
+                    total_time += again.solve_time
+                    total_iterations += again.iterations
+                    if self._violation_units(nlp, again, margin) <= self._violation_units(
+                        nlp, result, margin
+                    ):
+                        result = again
                 if nlp.worst_violation(result, margin) is not None:
+                    reason = self._describe(nlp, result, margin, command, state)
                     suffix = (
                         f"; the largest feasible speed at this length and height is "
                         f"{speed:.4f} m/s"
