@@ -211,3 +211,28 @@ def test_trials_in_mujoco_walk_nominal_and_model_error_and_tip_under_a_large_pus
     assert not pushed.success and pushed.tips + pushed.falls > 0, pushed
     with pytest.raises(ValueError, match="^physics: expected one of pinocchio, mujoco"):
         run_trial(default_robot, prepared, physics="bullet")
+
+
+def test_the_targets_bench_prints_a_row_per_plant_and_friction(tmp_path) -> None:
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parent.parent / "bench" / "bench_robustness_targets.py"
+    figure = tmp_path / "targets.png"
+    completed = subprocess.run(
+        [sys.executable, str(script), "--robot", "solo12", "--physics", "pinocchio"]
+        + ["--mu", "0.8", "0.5", "--models", "1", "--out", str(figure)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert completed.returncode == 0, completed.stderr[-2000:]
+    rows = [line for line in completed.stdout.splitlines() if line.startswith("| solo12 |")]
+    assert [row.split("|")[2:4] for row in rows] == [
+        [" pinocchio ", " 0.8 "],
+        [" pinocchio ", " 0.5 "],
+    ]
+    # Solo-12's typical command stands the bench's pushes (3 runs a friction): no fall, no tip.
+    assert all(row.split("|")[5:7] == [" 1.00 ", " 1.00 "] for row in rows), rows
+    assert figure.stat().st_size > 0

@@ -8,8 +8,8 @@ of at least ``max(min_foot_load, LOAD_FLOOR)`` where the ZMP allows it (the plan
 ``min_foot_load`` rows make it allow at least that), every foot with the same friction ratio
 (the total one, which the plan's ``friction`` rows bound by mu_plan), the moment about the
 vertical by tangential forces in proportion to each foot's load; they reproduce the wrench to
-rounding.  About
-0.1 ms per sample (pinocchio's RNEA and Jacobians), so computed for the samples asked for only.
+rounding.  About 0.1 ms per sample (pinocchio's RNEA and Jacobians), so computed for the samples
+asked for only.
 """
 
 from __future__ import annotations

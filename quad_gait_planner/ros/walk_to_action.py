@@ -7,8 +7,8 @@ moved off the plan (the planner then starts from its measured state) is routed f
 A command found too fast is walked at 75 % of its largest feasible speed
 (``routes.SLOWER_FRACTION``), which the route keeps for the rest of the walk.  Feedback after
 every executed cycle; the result gives the final pose (measured when the planner has a fresh
-measured state) and its error.  It shares the ``walk``
-action's node, worker, stopping and cancelling (``walk_action``), and one walk runs at a time.
+measured state) and its error.  It shares the ``walk`` action's node, worker, stopping and
+cancelling (``walk_action``), and one walk runs at a time.
 """
 
 from __future__ import annotations

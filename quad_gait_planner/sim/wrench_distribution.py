@@ -145,8 +145,8 @@ def distribute_wrench(
     cy = sum(w * p[1] for w, p in zip(weights, points))
     yaw_residual = mz - ((cx - ox) * fy - (cy - oy) * fx)
     # The moment about the vertical: foot i adds w_i rate z x (p_i - c) about the loads' centre
-    # c, so a lightly loaded foot takes a small part of it (its friction ratio stays that of the
-    # others); where the loads give no lever (one loaded foot), the feet share it evenly.
+    # c, so what it adds to a foot's friction ratio depends on its lever, not on how lightly it
+    # is loaded; where the loads give no lever (one loaded foot), the feet share it evenly.
     spread = sum(w * ((p[0] - cx) ** 2 + (p[1] - cy) ** 2) for w, p in zip(weights, points))
     shares = weights
     if n >= 2 and spread <= 1e-12:
