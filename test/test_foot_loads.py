@@ -25,7 +25,7 @@ from quad_gait_planner.gait.zmp import zmp_trajectory
 from quad_gait_planner.model.kinematics import leg_geometries
 from quad_gait_planner.model.robot_model import ROBOT_NAMES
 from quad_gait_planner.planning.nlp import NlpOptions
-from quad_gait_planner.planning.planner import Planner
+from quad_gait_planner.planning.planner import RECHECK_TOLERANCE, Planner
 
 pytestmark = pytest.mark.slow
 
@@ -146,7 +146,10 @@ def test_a_minimum_foot_load_binds_and_holds_at_every_recheck_sample(loaded_plan
     free = planner_for("default").plan(command, GaitState.standing(robot))
     plan = loaded_planner.plan(command, GaitState.standing(robot))
     assert plan.success, plan.reason
-    assert free.min_load_share < 0.08 <= plan.min_load_share + 1e-6
+    # The re-check accepts the ZMP RECHECK_TOLERANCE short of the shrunk polygon: for the
+    # default robot's support polygons (n d_c >= 0.35 m) a share at most 3e-4 short.
+    short = RECHECK_TOLERANCE / 0.35
+    assert free.min_load_share < 0.08 <= plan.min_load_share + short
     assert plan.per != pytest.approx(free.per, abs=1e-3)  # the gait changed to meet it
     assert plan.recheck_margin >= loaded_planner.config.nlp.zmp_margin - 1e-4
     dense = loaded_planner.recheck.cycle(
@@ -157,7 +160,7 @@ def test_a_minimum_foot_load_binds_and_holds_at_every_recheck_sample(loaded_plan
         [samples.foot_position[k][samples.stance[k]][:, :2] for k in range(len(dense.zmp))],
         dense.zmp,
     )
-    assert lp.min() >= 0.08 - 1e-6
+    assert lp.min() >= 0.08 - short
 
 
 def test_an_unreachable_load_is_refused_naming_the_family_time_step_and_phase() -> None:

@@ -48,6 +48,10 @@ otherwise keep one per class and mode (a planner node grew past 600 MB), and reb
 one gives the same answers, ~0.7 s later.  3: a normal stream's class, its speed search and one
 more; the node then stays under 300 MB (bench/bench_hostile_memory.py)."""
 
+RECHECK_TOLERANCE = 1e-4
+"""[m] How far the 1 kHz re-check may find the ZMP short of the margin, or of where every stance
+foot carries min_foot_load (a share about 1e-4 of the weight), before the NLP is tightened and
+solved again: the 100 Hz rows leave peaks this small between their samples."""
 TURN_BISECTIONS = 6
 """Solves that find the largest feasible turn of an infeasible turning command (to 1/64)."""
 TRAJECTORY_POINTS = ("adaptive", "uniform")
@@ -412,8 +416,8 @@ class Planner:
             violation = self.recheck.violation(dense)
             # How far the ZMP falls short of where every stance foot carries min_foot_load.
             unloaded = -float(dense.load_slack.min()) if self.config.nlp.min_foot_load else 0.0
-            zmp_holds = recheck >= self.config.nlp.zmp_margin - 1e-4
-            if violation is None and zmp_holds and unloaded <= 1e-6:
+            zmp_holds = recheck >= self.config.nlp.zmp_margin - RECHECK_TOLERANCE
+            if violation is None and zmp_holds and unloaded <= RECHECK_TOLERANCE:
                 break
             if violation is None and zmp_holds:
                 extra[FOOT_LOAD.name] = extra.get(FOOT_LOAD.name, 0.0) + unloaded + 1e-4
