@@ -57,14 +57,15 @@ DELTA_V = (0.0, 0.01, 0.025, 0.05, 0.1, 0.2, 0.4)
 QUICK_MARGINS, QUICK_DELTA_V, QUICK_MODELS = (0.0, 0.02, 0.04), (0.0, 0.05, 0.2), 3
 
 
-def plan_for(robot, margin: float, command: StepCommand, min_foot_load: float = 0.0):
-    """Plan ``command`` from standing with ZMP margin ``margin`` [m] and ``min_foot_load``."""
+def plan_for(robot, margin: float, command: StepCommand, min_foot_load: float | None = None):
+    """Plan ``command`` from standing with ZMP margin ``margin`` [m] and ``min_foot_load``
+    (None: the robot file's)."""
     options = replace(NlpOptions(), zmp_margin=margin, min_foot_load=min_foot_load)
     planner = Planner(PlannerConfig(robot=robot.name, nlp=options), robot=robot)
     return planner, planner.plan(command, GaitState.standing(robot))
 
 
-def fastest_plan(robot, margin: float, typical: StepCommand, min_foot_load: float = 0.0):
+def fastest_plan(robot, margin: float, typical: StepCommand, min_foot_load: float | None = None):
     """The plan at the largest speed (typical length and height) the planner accepts with
     ``margin``, or a refused plan when none down to the search's floor is feasible."""
     fast = StepCommand(typical.length, typical.height, SPEED_SEARCH * typical.speed)
@@ -98,7 +99,7 @@ def main() -> int:
         "--min-foot-load",
         type=float,
         default=NlpOptions().min_foot_load,
-        help="the planner's min_foot_load",
+        help="the planner's min_foot_load (default: each robot file's)",
     )
     parser.add_argument("--out", type=Path, default=Path("docs/figures/robustness.png"))
     args = parser.parse_args()
@@ -120,8 +121,9 @@ def main() -> int:
         impulses = tuple(robot.total_mass * dv for dv in delta_v)
         scenario = Scenario(impulses, model_count=models, seed=args.seed)
         errors = scenario.model_errors()
+        share = robot.min_foot_load if args.min_foot_load is None else args.min_foot_load
         print(
-            f"\n{name} in {args.physics} (mu {args.mu:g}, min_foot_load {args.min_foot_load:g}): "
+            f"\n{name} in {args.physics} (mu {args.mu:g}, min_foot_load {share:g}): "
             f"{robot.total_mass:.2f} kg, typical command {TYPICAL[name]}, "
             f"{len(errors)} model errors (seed {args.seed}), impulses "
             f"{', '.join(f'{j:.3g}' for j in impulses)} N s",

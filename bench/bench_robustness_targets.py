@@ -1,19 +1,19 @@
 """Robustness targets per robot: its default command under model error, friction and pushes, in
 both plants.
 
-For each robot, its default command (the robot file's ``command``; the paper's robot and
-Solo-12: the demo's typical command) is planned once from standing with the nominal model
-(``--min-foot-load``, ``--zmp-margin``) and executed in each plant (``--physics``) at each
-friction coefficient (``--mu``) under the same seeded model errors (body mass +-20 %, link
-masses +-10 %, body COM moved up to 2 cm) and lateral pushes of dv in {0, 0.025, 0.05} m/s
-(J = m_robot dv over 0.1 s at the plan's most critical instant, toward the nearest support edge;
-``quad_gait_planner.evaluation.robustness``).  Per robot, plant and friction: the runs without a
-fall, without a tip and without a tip, slip or fall, over all pushes and per push.  The targets:
-at least 95 % without a fall and 90 % without a tip over the runs up to dv = 0.05 m/s.
+For each robot, its default command (the robot file's ``command``; the paper's robot and Solo-12:
+the demo's typical command) is planned once from standing with the nominal model
+(``--min-foot-load``, by default each robot file's, and ``--zmp-margin``) and executed in each
+plant (``--physics``) at each friction coefficient (``--mu``) under the same seeded model errors
+(body mass +-20 %, link masses +-10 %, body COM moved up to 2 cm) and lateral pushes of dv in {0,
+0.025, 0.05} m/s (J = m_robot dv over 0.1 s at the plan's most critical instant, toward the nearest
+support edge; ``quad_gait_planner.evaluation.robustness``). Per robot, plant and friction: the runs
+without a fall, without a tip and without a tip, slip or fall, over all pushes and per push. The
+targets: at least 95 % without a fall and 90 % without a tip over the runs up to dv = 0.05 m/s.
 
     scripts/with_env.sh python bench/bench_robustness_targets.py [--robot all|NAME ...]
         [--physics pinocchio mujoco] [--mu 0.8 0.5] [--models 10] [--seed 0]
-        [--min-foot-load 0.0] [--zmp-margin 0.03] [--out docs/figures/robustness_targets.png]
+        [--min-foot-load SHARE] [--zmp-margin 0.03] [--out docs/figures/robustness_targets.png]
 """
 
 from __future__ import annotations
@@ -58,7 +58,12 @@ def main() -> int:
     parser.add_argument("--mu", nargs="+", type=float, default=[PlantConfig().mu, 0.5])
     parser.add_argument("--models", type=int, default=10, help="model errors per push")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--min-foot-load", type=float, default=NlpOptions().min_foot_load)
+    parser.add_argument(
+        "--min-foot-load",
+        type=float,
+        default=NlpOptions().min_foot_load,
+        help="the planner's min_foot_load (default: each robot file's)",
+    )
     parser.add_argument("--zmp-margin", type=float, default=NlpOptions().zmp_margin)
     parser.add_argument("--out", type=Path, default=Path("docs/figures/robustness_targets.png"))
     args = parser.parse_args()
@@ -67,7 +72,9 @@ def main() -> int:
     print(
         f"{len(robots)} robots, plants {' '.join(args.physics)}, mu {args.mu}, "
         f"{args.models} model errors (seed {args.seed}) x pushes {DELTA_V} m/s; "
-        f"min_foot_load {args.min_foot_load:g}, zmp_margin {args.zmp_margin:g} m",
+        "min_foot_load "
+        + ("each robot file's" if args.min_foot_load is None else f"{args.min_foot_load:g}")
+        + f", zmp_margin {args.zmp_margin:g} m",
         flush=True,
     )
     wall = time.perf_counter()
@@ -77,6 +84,7 @@ def main() -> int:
         command = default_command(robot)
         planner = Planner(PlannerConfig(robot=name, nlp=options), robot=robot)
         plan = planner.plan(command, GaitState.standing(robot))
+        print(f"{name}: {command}, min_foot_load {planner.config.nlp.min_foot_load:g}", flush=True)
         if not plan.success:
             print(f"{name}: {command} refused: {plan.reason}", flush=True)
             rows.append((name, None, None, plan, None))

@@ -13,8 +13,8 @@ planner:
     zmp_margin: 0.03
     # the smallest share of the vertical contact force every stance foot must be able to
     # carry (the ZMP kept inside the support polygon shrunk about its feet's centroid) [-];
-    # range 0 .. 0.25
-    min_foot_load: 0.0
+    # negative: the robot file's min_foot_load; range -1 .. 0.25
+    min_foot_load: -1.0
     # friction coefficient the planned contact force may use, below the ground's (the plant's
     # mu) [-]; range 0.01 .. 2
     mu_plan: 0.6

@@ -116,7 +116,7 @@ def _plan(args: argparse.Namespace) -> int:
     except (ValueError, RuntimeError) as error:  # a robot the planner cannot use (its IK)
         return fail(prog, f"--robot {args.robot}: {error}")
     try:
-        return _run(planner, args, config.nlp.min_foot_load)
+        return _run(planner, args, config.nlp.for_robot(robot).min_foot_load)
     except OSError as error:
         where = f" {error.filename}" if error.filename else ""
         return fail(prog, f"cannot write{where}: {error.strerror or error}", status=1)

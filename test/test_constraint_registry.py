@@ -68,11 +68,13 @@ def base_height(minimum: float) -> ConstraintFamily:
     )
 
 
-def planner_with(knee_limit: float, minimum_height: float) -> Planner:
+def planner_with(
+    knee_limit: float, minimum_height: float, min_foot_load: float | None = None
+) -> Planner:
     """A planner of the default robot with both toy families added to the shipped ones."""
     families = FAMILIES + (knee_flexion(knee_limit), base_height(minimum_height))
     return Planner(
-        PlannerConfig(nlp=replace(NlpOptions(), families=families)),
+        PlannerConfig(nlp=replace(NlpOptions(), families=families, min_foot_load=min_foot_load)),
         robot=planner_for("default").robot,
     )
 
@@ -113,13 +115,16 @@ def test_loose_bounds_leave_the_answer_unchanged(reference) -> None:
     )
 
 
-def test_a_binding_knee_limit_moves_the_gait_and_holds_at_every_dense_sample(reference) -> None:
+def test_a_binding_knee_limit_moves_the_gait_and_holds_at_every_dense_sample() -> None:
     """Just below the reference plan's largest knee angle, the limit binds: the gait changes (and
     loses margin, since the reference maximised it without the limit), and the knees stay within
-    the limit at every 1 kHz sample, not only at the NLP's 50 Hz samples."""
-    largest = _largest_knee_angle(planner_for("default"), reference)
+    the limit at every 1 kHz sample, not only at the NLP's 50 Hz samples.  Without foot-load
+    rows: at the default robot's 7 % its knees have no room left."""
+    free = planner_with(knee_limit=10.0, minimum_height=0.0, min_foot_load=0.0)
+    reference = free.plan(DEFAULT_COMMAND, standing("default"))
+    largest = _largest_knee_angle(free, reference)
     limit = largest - 0.002
-    planner = planner_with(knee_limit=limit, minimum_height=0.0)
+    planner = planner_with(knee_limit=limit, minimum_height=0.0, min_foot_load=0.0)
     plan = planner.plan(DEFAULT_COMMAND, standing("default"))
     assert plan.success, plan.reason
     assert _largest_knee_angle(planner, plan) <= limit + 1e-6
@@ -176,9 +181,10 @@ def test_a_family_left_out_is_neither_in_the_nlp_nor_in_the_recheck() -> None:
     plan = planner.plan(DEFAULT_COMMAND, standing("default"))
     assert plan.success, plan.reason
     nlp = planner.nlp(DEFAULT_COMMAND.step_duration)
-    assert list(nlp.families) == ["zmp", "joint_limits", "reach", "swing_clearance"]
+    loads = ["foot_load"] if planner.config.nlp.min_foot_load > 0.0 else []
+    assert list(nlp.families) == ["zmp", "joint_limits", "reach", "swing_clearance"] + loads
     result = nlp.solve(DEFAULT_COMMAND, standing("default"), options.zmp_margin, plan.warm_start)
-    assert set(result.constraints) == {"zmp", "joint_limits", "reach"}
+    assert set(result.constraints) == {"zmp", "joint_limits", "reach"} | set(loads)
     dense = planner.recheck.cycle(DEFAULT_COMMAND, standing("default"), plan.per, plan.yh, 1000.0)
     assert "knee_clearance" not in dense.quantities
 

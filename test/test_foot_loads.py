@@ -10,6 +10,7 @@ derivation says t* = min over the support polygon's edges of dist(ZMP, edge) / (
 
 from __future__ import annotations
 
+import re
 from dataclasses import replace
 
 import casadi as ca
@@ -23,6 +24,7 @@ from quad_gait_planner.gait.foot_loads import largest_min_share, required_distan
 from quad_gait_planner.gait.motion import sampled_motion
 from quad_gait_planner.gait.zmp import zmp_trajectory
 from quad_gait_planner.model.kinematics import leg_geometries
+from quad_gait_planner.model.robot_file import ROBOTS_DIR
 from quad_gait_planner.model.robot_model import ROBOT_NAMES
 from quad_gait_planner.planning.nlp import NlpOptions
 from quad_gait_planner.planning.planner import RECHECK_TOLERANCE, Planner
@@ -131,10 +133,17 @@ def test_shares_of_simple_polygons() -> None:
     np.testing.assert_allclose(required, 4 * 0.1 * 0.5)
 
 
+def without_load_rows(robot: str = "default") -> Planner:
+    """The robot's planner with min_foot_load 0 (its robot file's replaced)."""
+    base = planner_for(robot)
+    options = replace(base.config.nlp, min_foot_load=0.0)
+    return Planner(replace(base.config, nlp=options), robot=base.robot)
+
+
 @pytest.fixture(scope="module")
 def loaded_planner():
-    """The default robot planned with every stance foot carrying at least 8 % (its default
-    plan's lightest foot can carry 5.2 %)."""
+    """The default robot planned with every stance foot carrying at least 8 % (without load rows
+    its default plan's lightest foot can carry 5.2 %)."""
     base = planner_for("default")
     options = replace(base.config.nlp, min_foot_load=0.08)
     return Planner(replace(base.config, nlp=options), robot=base.robot)
@@ -143,7 +152,7 @@ def loaded_planner():
 def test_a_minimum_foot_load_binds_and_holds_at_every_recheck_sample(loaded_planner) -> None:
     robot = loaded_planner.robot
     command = StepCommand(*robot.default_command)
-    free = planner_for("default").plan(command, GaitState.standing(robot))
+    free = without_load_rows().plan(command, GaitState.standing(robot))
     plan = loaded_planner.plan(command, GaitState.standing(robot))
     assert plan.success, plan.reason
     # The re-check accepts the ZMP RECHECK_TOLERANCE short of the shrunk polygon: for the
@@ -161,6 +170,31 @@ def test_a_minimum_foot_load_binds_and_holds_at_every_recheck_sample(loaded_plan
         dense.zmp,
     )
     assert lp.min() >= 0.08 - short
+
+
+@pytest.mark.parametrize("name", ["default", "go2"])
+def test_a_robot_files_min_foot_load_is_its_planners_unless_one_is_given(name) -> None:
+    """The robot file's share is the planner's when NlpOptions leaves it None; its default plan
+    then carries it, and an explicit 0 gives the plan without load rows, which does not."""
+    text = (ROBOTS_DIR / f"{name}.yaml").read_text()
+    share = float(re.search(r"^min_foot_load: (\S+)$", text, re.MULTILINE).group(1))
+    planner = planner_for(name)
+    assert NlpOptions().min_foot_load is None
+    assert planner.config.nlp.min_foot_load == planner.recheck.min_foot_load == share > 0.0
+    free = without_load_rows(name)
+    assert free.config.nlp.min_foot_load == free.recheck.min_foot_load == 0.0
+    robot = planner.robot
+    command = StepCommand(*robot.default_command)
+    plan = planner.plan(command, GaitState.standing(robot))
+    unloaded = free.plan(command, GaitState.standing(robot))
+    assert plan.success and unloaded.success, (plan.reason, unloaded.reason)
+    short = RECHECK_TOLERANCE / 0.2  # n d_c >= 0.2 m for both robots' support polygons
+    assert unloaded.min_load_share < share <= plan.min_load_share + short
+
+
+def test_a_robot_file_without_min_foot_load_plans_without_load_rows() -> None:
+    assert "min_foot_load" not in (ROBOTS_DIR / "solo12.yaml").read_text()
+    assert planner_for("solo12").config.nlp.min_foot_load == 0.0
 
 
 def test_an_unreachable_load_is_refused_naming_the_family_time_step_and_phase() -> None:

@@ -142,10 +142,12 @@ def test_the_checks_rows_are_the_nlps_rows(name, nlp, solved) -> None:
         g[:count], values["zmp"][slots[:, 0] * EDGES + slots[:, 1]] - x[3], atol=1e-12
     )
     at_slots = np.concatenate(nlp._at_slots(values, slots))
-    assert len(at_slots) == count  # the friction's row at each slot
-    np.testing.assert_allclose(g[count : 2 * count], at_slots, atol=1e-12)
+    # The foot loads' row (for a robot with min_foot_load) and the friction's at each slot.
+    held = count * len(nlp._slot_names)
+    assert len(at_slots) == held and len(nlp._slot_names) == 1 + nlp._loads
+    np.testing.assert_allclose(g[count : count + held], at_slots, atol=1e-12)
     np.testing.assert_allclose(
-        g[2 * count :], nlp.exchange.kinematic_rows(values, kinematic_slots), atol=1e-10
+        g[count + held :], nlp.exchange.kinematic_rows(values, kinematic_slots), atol=1e-10
     )
 
 
@@ -337,6 +339,14 @@ def _kinematically_feasible(name: str, per: float, yh: float) -> bool:
     )
 
 
+def _loads_feasible(name: str, per: float, yh: float) -> bool:
+    """Every stance foot can carry the planner's min_foot_load at every 1 kHz sample."""
+    planner = planner_for(name)
+    share = planner.config.nlp.min_foot_load
+    dense = planner.recheck.cycle(COMMANDS[name], standing(name), per, yh, 1000.0)
+    return share == 0.0 or bool(dense.load_share.min() >= share)
+
+
 _KEYPOINTS: dict = {}
 
 
@@ -348,10 +358,10 @@ def _keypoints(name: str):
 
 
 def test_the_optimum_is_locally_maximal(name, nlp) -> None:
-    """Perturbing (per, yh) by (+-0.02, +-0.005 m) in any direction that stays feasible does not
-    raise the dense (1 kHz) smallest ZMP margin by more than the exchange tolerance and the
-    100 Hz sampling allow: the plan is a local maximiser of the true margin, not just of its
-    sampled one."""
+    """Perturbing (per, yh) by (+-0.02, +-0.005 m) in any direction that stays feasible (joints,
+    reach, knees, foot loads) does not raise the dense (1 kHz) smallest ZMP margin by more than
+    the exchange tolerance and the 100 Hz sampling allow: the plan is a local maximiser of the
+    true margin, not just of its sampled one."""
     plan = reference_plan(name)
     planner, command, state = planner_for(name), COMMANDS[name], standing(name)
     best = planner.evaluate(command, state, plan.per, plan.yh, 1000.0)[3].min()
@@ -368,7 +378,7 @@ def test_the_optimum_is_locally_maximal(name, nlp) -> None:
                 low <= per <= high and 0.0 <= yh <= nlp.options.yh_max
             ):
                 continue
-            if not _kinematically_feasible(name, per, yh):
+            if not _kinematically_feasible(name, per, yh) or not _loads_feasible(name, per, yh):
                 continue
             gains[(d_per, d_yh)] = (
                 planner.evaluate(command, state, per, yh, 1000.0)[3].min() - best

@@ -190,6 +190,10 @@ REASON = re.compile(
     r"zmp: the ZMP is (?P<amount>\d+\.\d+) m short of the (?P<margin>\d+\.\d+) m margin "
     r"at t = (?P<time>\d+\.\d+) s \(step (?P<step>\d), phase (?P<phase>\d)"
 )
+ANY_REASON = re.compile(
+    r"infeasible: (?P<family>\w+): .+ at t = \d+\.\d+ s \(step \d, phase \d.*; "
+    r"(the largest feasible speed at this length and height is \d+\.\d+ m/s|no speed down)"
+)
 
 
 @pytest.fixture(scope="module")
@@ -255,7 +259,7 @@ def test_max_feasible_speed_is_the_boundary(infeasible) -> None:
     slower = planner.plan(StepCommand(length, height, 0.95 * speed), state)
     assert slower.success, slower.reason
     faster = planner.plan(StepCommand(length, height, 1.3 * speed), state)
-    assert not faster.success and "zmp" in faster.reason
+    assert not faster.success and re.match(r"infeasible: (zmp|foot_load): ", faster.reason)
     assert faster.max_feasible_speed == pytest.approx(speed, rel=0.05)
 
 
@@ -264,7 +268,7 @@ def test_a_zmp_peak_the_re_check_finds_without_a_re_solve_is_named_with_its_shor
     1e-4 m: with the margin required just below the sampled optimum and no re-solve allowed, the
     plan fails at the 1 kHz re-check, naming the ZMP, its shortfall there and when."""
     robot = planner_for("default").robot
-    sparse = replace(planner_for("default").config.nlp, sample_rate=10.0)
+    sparse = replace(planner_for("default").config.nlp, sample_rate=10.0, min_foot_load=0.0)
     first = Planner(PlannerConfig(nlp=sparse, max_retries=0), robot=robot).plan(
         DEFAULT_COMMAND, standing("default")
     )
@@ -374,6 +378,9 @@ def test_planner_keeps_working_after_bad_commands(plan) -> None:
         ({"output_rate": 0.0}, "output_rate"),
         ({"recheck_rate": float("nan")}, "recheck_rate"),
         ({"min_step_duration": 20.0}, "min_step_duration"),
+        ({"nlp": replace(NlpOptions(), min_foot_load=0.3)}, "min_foot_load"),
+        ({"nlp": replace(NlpOptions(), min_foot_load=-0.01)}, "min_foot_load"),
+        ({"nlp": replace(NlpOptions(), min_foot_load=float("nan"))}, "min_foot_load"),
     ],
 )
 def test_planner_config_validation(changes, field) -> None:
@@ -415,7 +422,7 @@ def test_sequence_comparison(sequence_plans, capsys) -> None:
             assert plan.min_margin >= _margin() and plan.recheck_margin >= _margin() - 1e-4
         else:
             # Infeasible is an answer too, if it says why and how fast would work.
-            assert plan.reason.startswith("infeasible") and REASON.search(plan.reason), plan.reason
+            assert ANY_REASON.match(plan.reason), plan.reason
             assert (
                 plan.max_feasible_speed is None or plan.max_feasible_speed < DEFAULT_COMMAND.speed
             )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from quad_gait_planner.model.robot_model import load_robot
+from quad_gait_planner.planning.planner import Planner
+from quad_gait_planner.ros.nodes.planner import PARAMETERS, planner_config
 from ros_harness import (
     close_client,
     domain_id,
@@ -108,12 +111,24 @@ def test_a_command_yields_a_valid_trajectory_and_plan(session):
     assert {"planned_zmp", "planned_support_polygon", "planned_com_ground"} <= namespaces
 
 
+def test_a_negative_min_foot_load_parameter_is_the_robot_files():
+    """The parameter's default (-1) leaves the share to the robot file; a value overrides it."""
+    parameters = {spec.name: spec.default for spec in PARAMETERS}
+    assert parameters["min_foot_load"] < 0.0
+    assert planner_config(parameters).nlp.min_foot_load is None
+    robot = load_robot("default")
+    assert Planner(planner_config(parameters), robot=robot).config.nlp.min_foot_load == 0.07
+    parameters["min_foot_load"] = 0.0
+    assert Planner(planner_config(parameters), robot=robot).config.nlp.min_foot_load == 0.0
+
+
 def test_an_infeasible_command_gets_a_reason_and_no_trajectory(session):
     client, _, _, _, trajectories, _ = session
     before = len(trajectories)
     plan = send(session, 0.2, 0.05, 0.2)
     assert not plan.success
-    assert "zmp" in plan.reason and "largest feasible speed" in plan.reason
+    assert re.match(r"infeasible: (zmp|foot_load): ", plan.reason), plan.reason
+    assert "largest feasible speed" in plan.reason
     client.spin_for(1.0)
     assert len(trajectories) == before
 

@@ -461,7 +461,7 @@ def test_quintic_velocity_and_acceleration_are_its_derivatives() -> None:
 
 def test_quintic_follows_a_planned_motion_closer_than_cubic(default_robot, planned_cycle) -> None:
     # The 100 Hz trajectory against the planner's own motion at 1 kHz: the quintic uses the
-    # accelerations the trajectory carries (measured: 2.5e-5 against 1.9e-4 rad).
+    # accelerations the trajectory carries (measured: 5.0e-5 against 3.7e-4 rad).
     planner = Planner(PlannerConfig(robot="default", output_rate=1000.0), robot=default_robot)
     plan = planner.plan(planned_cycle.command, planned_cycle.start_state)
     exact = JointTrajectoryTarget.from_motion(default_robot, plan.motion)
@@ -470,7 +470,7 @@ def test_quintic_follows_a_planned_motion_closer_than_cubic(default_robot, plann
         method: np.abs(target.sample(exact.time, method)[0] - exact.positions).max()
         for method in ("quintic", "hermite")
     }
-    assert error["quintic"] < 5e-5 < error["hermite"]
+    assert error["quintic"] < 1e-4 < error["hermite"]
     assert error["quintic"] < error["hermite"] / 4
 
 

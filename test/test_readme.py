@@ -201,7 +201,7 @@ def test_demo_prints_the_readme_table(tmp_path):
     assert len(printed) == len(expected), completed.stdout
     for got, want in zip(printed, expected):
         assert len(got) == len(want) == 16, (got, want)
-        # the measured margin (column 10) sits near a rounding boundary: 47.15 mm prints either way
+        # the measured margin (column 10): the plant's last digit may round either way
         assert float(got[MEASURED_MARGIN]) == pytest.approx(
             float(want[MEASURED_MARGIN]), abs=0.11
         ), (got, want)

@@ -113,6 +113,22 @@ def test_mass_true_is_refused(tmp_path: Path) -> None:
     assert "body.mass: expected a number, got True (bool)" in _refused(_write(tmp_path, text))
 
 
+@pytest.mark.parametrize(
+    "value, reason",
+    [
+        ("0.3", "min_foot_load: must be within [0, 0.25] (a share of the weight), got 0.3"),
+        ("-0.1", "min_foot_load: must be within [0, 0.25] (a share of the weight), got -0.1"),
+        ("yes", "min_foot_load: expected a number, got True (bool)"),
+    ],
+)
+def test_a_min_foot_load_outside_a_quarter_of_the_weight_is_refused(
+    tmp_path: Path, value: str, reason: str
+) -> None:
+    assert "\nmin_foot_load: 0.07\n" in DEFAULT_TEXT
+    text = DEFAULT_TEXT.replace("\nmin_foot_load: 0.07\n", f"\nmin_foot_load: {value}\n")
+    assert reason in _refused(_write(tmp_path, text))
+
+
 def test_a_misspelt_key_gets_a_guess(tmp_path: Path) -> None:
     text = DEFAULT_TEXT.replace("foot_radius:", "foot_radus:")
     assert "did you mean 'foot_radius'?" in _refused(_write(tmp_path, text))

@@ -30,7 +30,7 @@ from quad_gait_planner.planning.routes import RouteLimits, rest_offset, route_co
 from quad_gait_planner.planning.symbolic_model import keypoint_function
 
 TOL = 1e-9  # [m]
-TURN_IN_PLACE = StepCommand(0.0, 0.05, 0.02, turn=math.pi / 10)
+TURN_IN_PLACE = StepCommand(0.0, 0.05, 0.015, turn=math.pi / 10)
 SIDEWAYS = StepCommand(0.0, 0.05, 0.02, lateral=0.1)
 ARC = StepCommand(0.1, 0.05, 0.02, turn=0.1)
 STEERING = {"turn in place": TURN_IN_PLACE, "sideways": SIDEWAYS, "arc": ARC}
@@ -195,14 +195,14 @@ def test_a_turns_speed_is_the_feet_mean_travel() -> None:
     feet = standing("default").feet
     radius = np.linalg.norm(feet[:, :2] - feet[:, :2].mean(axis=0), axis=1).mean()
     assert command.travel == pytest.approx(2 * radius * math.sin(math.pi / 20), rel=1e-12)
-    assert command.step_duration == pytest.approx(command.travel / (4 * 0.02), rel=1e-12)
+    assert command.step_duration == pytest.approx(command.travel / (4 * 0.015), rel=1e-12)
 
 
 def test_a_route_to_a_goal_is_turn_walk_turn_and_ends_at_the_goal() -> None:
     planner = planner_for("default")
     start = standing("default")
     limits = RouteLimits(
-        stride=0.2, max_turn=math.pi / 10, height=0.05, speed=0.05, turn_speed=0.02
+        stride=0.2, max_turn=math.pi / 10, height=0.05, speed=0.04, turn_speed=0.015
     )
     goal = (0.5, 0.5, -math.pi / 2)
     commands = route_commands(start, goal, rest_offset(start), limits)

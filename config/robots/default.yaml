@@ -21,6 +21,10 @@ description: SILO4-like 18-DOF point-foot quadruped (the paper's robot)
 foot_radius: 0.0   # point feet, as in the paper: the foot is the end of the shank (DH frame 3)
 # The default step command (the paper's robot: steps of 1 s); bench/bench_robots.py measures it.
 command: {length: 0.2, height: 0.05, speed: 0.05}
+# Every stance foot able to carry 7 % of the weight: with none, the four-feet phase before the
+# right hind swing leaves each right foot 5.5 %, and a 2 cm COM error or a 0.05 m/s push tips
+# it in 13 % of bench/bench_robustness_targets.py's rigid-plant runs (7 %: 7 %).
+min_foot_load: 0.07
 body:
   mass: 24.0
   com: [0.0, 0.0, 0.0]

@@ -34,3 +34,7 @@ standing:
 foot_radius: 0.0227
 # The default step command (steps of 1 s); bench/bench_robots.py measures it.
 command: {length: 0.15, height: 0.04, speed: 0.0375}
+# Every stance foot able to carry 10 % of the weight: below it the lightly loaded stance foot
+# slides 6 mm in MuJoCo over the command's 3 cycles (bench/bench_robots.py), at 10 % 4.6 mm;
+# 12 % leaves the command infeasible.
+min_foot_load: 0.1

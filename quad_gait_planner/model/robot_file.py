@@ -13,7 +13,7 @@ Physical bounds (a value outside them is refused, naming the field): every mass 
 in [1e-3, 1e4] kg; every |coordinate| of a COM, a mount's xyz and a DH row's d and a at most
 10 m; the thigh and shank (DH rows 1 and 2) at least 1e-3 m long (sqrt(d^2 + a^2)); every
 inertia symmetric, positive definite, its principal moments in [1e-9, 1e6] kg m^2 and obeying
-the triangle inequality; foot_radius in [0, 1] m.
+the triangle inequality; foot_radius in [0, 1] m; min_foot_load in [0, 0.25].
 
 Fields of every robot file::
 
@@ -26,6 +26,9 @@ Fields of every robot file::
     command:      {length [m], height [m], speed [m/s]}: the robot's default step command, one
                   the planner accepts (optional; default_command scales one from the standing
                   height otherwise).  The CLI, the demo, the analyses and the benches use it.
+    min_foot_load: the smallest share of the vertical contact force every stance foot must be
+                  able to carry, in [0, 0.25], when the planner is not given one (optional,
+                  default 0: no load rows; ``planning.nlp.NlpOptions.min_foot_load``)
     templates:    anything, ignored: a place for YAML anchors (&name) that other fields reuse
 
 Leg values (joint angles and limits) are three numbers per leg in the order hip abduction
@@ -103,7 +106,15 @@ URDF_JOINT_FIELDS: tuple[str, ...] = ("hip_abduction", "hip_flexion", "knee")
 
 LIMIT_FIELDS: tuple[str, ...] = ("lower_limit", "upper_limit", "effort_limit", "velocity_limit")
 
-_COMMON_FIELDS = ("kind", "name", "description", "foot_radius", "command", "templates")
+_COMMON_FIELDS = (
+    "kind",
+    "name",
+    "description",
+    "foot_radius",
+    "command",
+    "min_foot_load",
+    "templates",
+)
 COMMAND_FIELDS = ("length", "height", "speed")
 _DH_FIELDS = _COMMON_FIELDS + ("body", "legs")
 _URDF_FIELDS = _COMMON_FIELDS + ("model", "leg_prefixes", "legs", "standing") + LIMIT_FIELDS
@@ -123,6 +134,9 @@ INERTIA_BOUNDS = (1e-9, 1e6)
 
 MAX_FOOT_RADIUS = 1.0
 """[m]: the largest foot radius."""
+
+MAX_MIN_FOOT_LOAD = 0.25
+"""[-]: the largest min_foot_load, a quarter of the weight on each of four stance feet."""
 
 
 def _find_config_dir(module_file: Path = Path(__file__)) -> Path:
@@ -200,7 +214,8 @@ class DHRobotSpec:
     """A whole DH robot: the body (floating base) and four legs in the order LEG_NAMES.
 
     foot_radius [m]: contact sphere radius at each foot (0: point feet).  command: the default
-    step command (length [m], height [m], speed [m/s]) or None.
+    step command (length [m], height [m], speed [m/s]) or None.  min_foot_load [-]: the
+    planner's default smallest foot load share.
     """
 
     name: str
@@ -209,6 +224,7 @@ class DHRobotSpec:
     legs: tuple[LegSpec, ...]
     foot_radius: float = 0.0
     command: Optional[tuple[float, float, float]] = None
+    min_foot_load: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -239,7 +255,8 @@ class UrdfRobotSpec:
     standing_reference and standing_joints (12 angles [rad], LEG_NAMES x JOINT_KINDS) is set.
     The limits (12 values each; [rad], [N m], [rad/s]) are None where the URDF's are kept.
     foot_radius [m]: contact sphere radius at each foot frame (0: point feet).  command: the
-    default step command (length [m], height [m], speed [m/s]) or None.
+    default step command (length [m], height [m], speed [m/s]) or None.  min_foot_load [-]: the
+    planner's default smallest foot load share.
     """
 
     name: str
@@ -256,6 +273,7 @@ class UrdfRobotSpec:
     velocity_limit: Optional[np.ndarray]
     foot_radius: float = 0.0
     command: Optional[tuple[float, float, float]] = None
+    min_foot_load: float = 0.0
 
 
 RobotSpec = Union[DHRobotSpec, UrdfRobotSpec]
@@ -266,6 +284,11 @@ def _foot_radius(raw: Mapping[str, Any]) -> float:
     if radius < 0.0:
         raise RobotSpecError(f"foot_radius: must be 0 (point feet) or positive, got {radius}")
     return within(radius, 0.0, MAX_FOOT_RADIUS, "foot_radius", "m")
+
+
+def _min_foot_load(raw: Mapping[str, Any]) -> float:
+    share = number(raw.get("min_foot_load", 0.0), "min_foot_load")
+    return within(share, 0.0, MAX_MIN_FOOT_LOAD, "min_foot_load", "(a share of the weight)")
 
 
 def _command(raw: Mapping[str, Any]) -> Optional[tuple[float, float, float]]:
@@ -470,6 +493,7 @@ def parse_dh_robot(raw: Any) -> DHRobotSpec:
         legs=tuple(_dh_leg(leg, legs[leg]) for leg in LEG_NAMES),
         foot_radius=_foot_radius(raw),
         command=_command(raw),
+        min_foot_load=_min_foot_load(raw),
     )
 
 
@@ -556,6 +580,7 @@ def parse_urdf_robot(raw: Any, folder: Path = Path("."), file: str = "") -> Urdf
         standing_joints=joints,
         foot_radius=_foot_radius(raw),
         command=_command(raw),
+        min_foot_load=_min_foot_load(raw),
         **limits,
     )
 

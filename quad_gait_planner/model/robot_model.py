@@ -85,6 +85,12 @@ class RobotModel:
         )
 
     @property
+    def min_foot_load(self) -> float:
+        """The planner's default smallest share of the vertical contact force on every stance
+        foot [-]: its robot file's ``min_foot_load`` (0 when it has none)."""
+        return self.spec.min_foot_load if self.spec is not None else 0.0
+
+    @property
     def total_mass(self) -> float:
         """Total mass [kg]."""
         return float(sum(inertia.mass for inertia in self.model.inertias))

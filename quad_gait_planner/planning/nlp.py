@@ -38,7 +38,7 @@ check they run read the same layouts, parameter vector and family rows (the slot
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from types import SimpleNamespace
 from typing import Any, NamedTuple
 
@@ -95,12 +95,12 @@ class NlpOptions:
 
     zmp_margin [m]: required ZMP distance inside the support polygon; min_foot_load [-]: the
     smallest share of the vertical contact force every stance foot must be able to carry (0: no
-    such rows; ``constraints.FOOT_LOAD``); mu_plan [-]: the friction coefficient the planned
-    contact force may use (the ``friction`` family); sample_rate [Hz]: constraint
-    samples per second in every phase (>= 100); kinematic_rate [Hz]: samples per second for the
-    kinematic (``SoftMinimum``) families, smooth and cheap to re-check densely; knee_clearance
-    [m]; reach_margin [-]: on the knee's cos(gamma) residuals (both read by the shipped families'
-    rows); per_bounds [-]; yh_max [m]; max_iterations; jit: compile the NLP
+    such rows; ``constraints.FOOT_LOAD``; None: the robot file's, see ``for_robot``); mu_plan [-]:
+    the friction coefficient the planned contact force may use (the ``friction`` family);
+    sample_rate [Hz]: constraint samples per second in every phase (>= 100); kinematic_rate [Hz]:
+    samples per second for the kinematic (``SoftMinimum``) families, smooth and cheap to re-check
+    densely; knee_clearance [m]; reach_margin [-]: on the knee's cos(gamma) residuals (both read by
+    the shipped families' rows); per_bounds [-]; yh_max [m]; max_iterations; jit: compile the NLP
     to C (faster solves, slower first build); yh_regularisation [1/m]: weight of yh^2;
     zmp_slots: ZMP rows per phase inside the NLP (the exchange method's working set);
     slot_neighbours: samples on each side of a phase's lowest margin minimum that get a slot too
@@ -116,7 +116,7 @@ class NlpOptions:
     """
 
     zmp_margin: float = 0.03
-    min_foot_load: float = 0.0
+    min_foot_load: float | None = None
     mu_plan: float = 0.6
     sample_rate: float = 100.0
     kinematic_rate: float = 50.0
@@ -133,6 +133,12 @@ class NlpOptions:
     exchange_rounds: int = 6
     exchange_tolerance: float = 5e-5
     families: tuple[ConstraintFamily, ...] = FAMILIES
+
+    def for_robot(self, robot: RobotModel) -> NlpOptions:
+        """These options with a min_foot_load of None replaced by the robot's own."""
+        if self.min_foot_load is not None:
+            return self
+        return replace(self, min_foot_load=robot.min_foot_load)
 
 
 @dataclass(frozen=True)
@@ -185,6 +191,7 @@ class GaitNlp:
         if mode not in ("plan", "speed"):
             raise ValueError(f"mode: expected 'plan' or 'speed', got {mode!r}")
         check_families(options.families)
+        options = options.for_robot(robot)
         self.robot, self.sequence, self.options, self.mode = robot, sequence, options, mode
         self.steering = steering
         self._positions = POSITIONS + ((6,) if steering else ())

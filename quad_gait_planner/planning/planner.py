@@ -35,7 +35,7 @@ from ..model.kinematics import UnreachableError, leg_geometries
 from ..gait.motion import WholeBodyMotion
 from .nlp import GaitNlp, NlpOptions, NlpResult
 from ..model.robot_model import RobotModel, load_robot
-from ..model.robot_file import LEG_NAMES
+from ..model.robot_file import LEG_NAMES, MAX_MIN_FOOT_LOAD
 from .recheck import DenseRecheck
 from ..gait.trajectory_points import quintic_points
 
@@ -170,8 +170,15 @@ class Planner:
                 f"max_step_duration {config.max_step_duration} s"
             )
         check_families(config.nlp.families)
-        self.config = config
         self.robot = robot if robot is not None else load_robot(config.robot)
+        config = replace(config, nlp=config.nlp.for_robot(self.robot))
+        share = config.nlp.min_foot_load
+        if not (isinstance(share, numbers.Real) and 0.0 <= share <= MAX_MIN_FOOT_LOAD):
+            raise ValueError(
+                f"min_foot_load: must be a share of the weight in [0, {MAX_MIN_FOOT_LOAD:g}], "
+                f"got {share!r}"
+            )
+        self.config = config
         self.geometries = leg_geometries(self.robot)
         self._nlps: OrderedDict[tuple, GaitNlp] = OrderedDict()  # least recently used first
         self.families = {family.name: family for family in config.nlp.families}
@@ -261,7 +268,9 @@ class Planner:
         self, command: StepCommand, state: GaitState, margin: float
     ) -> tuple[Optional[float], Optional[NlpResult]]:
         """Largest speed (same length and height) whose gait satisfies every sampled constraint,
-        by minimising the step duration over [T, 3 T]; (None, None) if even 3 T fails."""
+        by minimising the step duration over [T, 3 T], and the search's solve; the speed is None
+        if even 3 T fails (the solve is then its least violated point), both if T is the
+        longest step."""
         upper = min(3.0 * command.step_duration, self.config.max_step_duration)
         if upper <= command.step_duration:
             return None, None
@@ -270,7 +279,7 @@ class Planner:
             command, state, margin, step_duration_bounds=(command.step_duration, upper)
         )
         if nlp.worst_violation(result, margin) is not None:
-            return None, None
+            return None, result
         return command.foot_travel / (4.0 * result.step_duration), result
 
     def _max_feasible_turn(
@@ -354,7 +363,7 @@ class Planner:
                 if fastest is not None and attempt == 0 and (feasible or not result.success):
                     # The solve stalled (the commanded speed is feasible) or stopped short (at
                     # its iteration limit it can end anywhere, far from the binding constraint):
-                    # solve again from the feasible point the search found, keep the less violated.
+                    # solve again from the search's point, keep the less violated.
                     again = nlp.solve(
                         command,
                         state,

@@ -97,6 +97,7 @@ class DenseRecheck:
         sequence: str,
         options: NlpOptions,
     ):
+        options = options.for_robot(robot)
         self.robot, self.sequence, self.families = robot, sequence, options.families
         self.min_foot_load = options.min_foot_load
         self._zmp_family = options.families[0]

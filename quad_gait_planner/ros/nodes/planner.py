@@ -67,6 +67,7 @@ from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from ...gait.crawl import SEQUENCES
+from ...model.robot_file import MAX_MIN_FOOT_LOAD
 from ...model.robot_model import ROBOT_NAMES
 from ...model.spec_fields import RobotSpecError
 from ...planning.contact_forces import planned_contacts
@@ -91,6 +92,9 @@ from ..planner_messages import (
 from ..recording import MCAP_PATH_PARAMETER, close_recording, record_published
 from ..walk_action import WalkJob, WalkServer
 
+ROBOT_FILE_MIN_FOOT_LOAD = -1.0
+"""The min_foot_load parameter's default: any negative value takes the robot file's."""
+
 PARAMETERS = (
     ParameterSpec(
         "robot",
@@ -114,11 +118,12 @@ PARAMETERS = (
     ),
     ParameterSpec(
         "min_foot_load",
-        NlpOptions().min_foot_load,
+        ROBOT_FILE_MIN_FOOT_LOAD,
         "the smallest share of the vertical contact force every stance foot must be able to "
-        "carry (the ZMP kept inside the support polygon shrunk about its feet's centroid) [-]",
-        0.0,
-        0.25,
+        "carry (the ZMP kept inside the support polygon shrunk about its feet's centroid) [-]; "
+        "negative: the robot file's min_foot_load",
+        ROBOT_FILE_MIN_FOOT_LOAD,
+        MAX_MIN_FOOT_LOAD,
         runtime=True,
     ),
     ParameterSpec(
@@ -253,7 +258,7 @@ def planner_config(p: dict) -> PlannerConfig:
         nlp=replace(
             NlpOptions(),
             zmp_margin=p["zmp_margin"],
-            min_foot_load=p["min_foot_load"],
+            min_foot_load=p["min_foot_load"] if p["min_foot_load"] >= 0.0 else None,
             mu_plan=p["mu_plan"],
             sample_rate=p["sample_rate"],
         ),
@@ -318,7 +323,10 @@ class PlannerNode(Node):
         self.other_planners: frozenset = frozenset()
         self.check_other_planners()
         self.create_timer(DUPLICATE_CHECK_PERIOD, self.check_other_planners)
-        self.get_logger().info(f"ready: robot {self.planner.robot.name}, sequence {p['sequence']}")
+        self.get_logger().info(
+            f"ready: robot {self.planner.robot.name}, sequence {p['sequence']}, "
+            f"min_foot_load {self.planner.config.nlp.min_foot_load:g}"
+        )
 
     def on_parameters(self, changed: dict) -> None:
         """Runtime parameters: a change of the planning ones builds a new Planner (the next
