@@ -222,7 +222,7 @@ def set_parameters(walk: Walk, **values) -> list:
 
 
 def test_planning_parameters_change_at_runtime_with_validation(walk):
-    (result,) = set_parameters(walk, zmp_margin=0.06)  # more than the command's best 51.7 mm
+    (result,) = set_parameters(walk, zmp_margin=0.06)  # more than the command's best 48.9 mm
     assert result.successful, result.reason
     try:
         answer = plan_request(walk)

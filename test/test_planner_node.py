@@ -125,7 +125,7 @@ def test_a_negative_min_foot_load_parameter_is_the_robot_files():
 def test_an_infeasible_command_gets_a_reason_and_no_trajectory(session):
     client, _, _, _, trajectories, _ = session
     before = len(trajectories)
-    plan = send(session, 0.2, 0.05, 0.2)
+    plan = send(session, 0.2, 0.05, 0.15)  # a third of it is feasible
     assert not plan.success
     assert re.match(r"infeasible: (zmp|foot_load): ", plan.reason), plan.reason
     assert "largest feasible speed" in plan.reason

@@ -27,7 +27,7 @@ from quad_gait_planner.evaluation.robustness import (
 )
 
 COMMAND = StepCommand(0.2, 0.05, 0.05)
-PER, YH = 0.583, 0.1123  # the planner's solution for COMMAND (README, sequence B)
+PER, YH = 0.583, 0.1123  # the planner's solution for COMMAND without load rows (sequence B)
 
 
 @pytest.fixture(scope="module")

@@ -21,12 +21,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Callable, Optional, Sequence
 
 import numpy as np
 
 from ..gait.crawl import StepCommand
+from ..planning.nlp import NlpOptions
 from ..planning.planner import Planner, PlannerConfig
 from .lateral_peak import PeakFit, fit_peak_model, peak_line
 from .periodic_cycles import CycleCache, ZmpRoute
@@ -136,11 +137,13 @@ def analyze_robot(
     command: default ``DEFAULT_COMMANDS[robot]``, else the robot's default command; rate [Hz]
     of the evaluated cycles; yhs [m]: the fig. 8 grid (default ``default_yhs``); margins [m]:
     default (0, the planner's ZMP margin); plan: also solve the NLP and check its (per, yh);
-    planner: reuse a built Planner.
+    planner: reuse a built Planner (default: the paper's problem, the ZMP without foot-load rows).
     """
     started = time.perf_counter()
     say = progress or (lambda message: None)
-    planner = planner or Planner(PlannerConfig(robot=robot))
+    planner = planner or Planner(
+        PlannerConfig(robot=robot, nlp=replace(NlpOptions(), min_foot_load=0.0))
+    )
     command = command or DEFAULT_COMMANDS.get(robot)
     command = command or StepCommand(*planner.robot.default_command)
     margins = tuple(margins) if margins is not None else (0.0, planner.config.nlp.zmp_margin)
