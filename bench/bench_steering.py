@@ -3,7 +3,8 @@
 For the paper's robot, Solo-12 and Go2, four commands scaled from each robot's default command
 (length L, height H, speed V): straight (L, V), sideways (lateral L/3), turning in place (a turn
 of pi/16 per cycle) and an arc (L/2 with a turn of pi/20).  A command found too fast is planned
-at 95 % of the largest feasible speed the planner names (as the walk_to action does).  Printed
+at 95 % of the largest feasible speed the planner names (at half its speed when it names
+none).  Printed
 per command: the speed used, per, yh, the 1 kHz re-checked ZMP margin, plan()'s wall time from
 standing without a warm start (its NLP built), then 3 chained cycles executed in the pinocchio
 plant (tips, slips, falls; the planned and walked change of x, y and yaw).
@@ -50,14 +51,22 @@ def commands(planner: Planner) -> dict[str, StepCommand]:
     }
 
 
+SLOWER_TRIES = 3
+"""A command found too fast is planned again at most this many times, slower each time."""
+
+
 def feasible(planner: Planner, command: StepCommand):
     """(the command at a feasible speed, its plan from standing, plan()'s wall time with the
     NLP built)."""
     standing = GaitState.standing(planner.robot)
     plan = planner.plan(command, standing)
-    if not plan.success and plan.max_feasible_speed:
-        command = replace(command, speed=0.95 * plan.max_feasible_speed, travel=None)
-        planner.plan(command, standing)
+    for _ in range(SLOWER_TRIES):
+        if plan.success:
+            break
+        # The speed search looks down to a third of the speed: below that, try half the speed.
+        speed = 0.95 * plan.max_feasible_speed if plan.max_feasible_speed else command.speed / 2
+        command = replace(command, speed=speed, travel=None)
+        plan = planner.plan(command, standing)
     began = time.perf_counter()
     plan = planner.plan(command, standing)
     elapsed = time.perf_counter() - began

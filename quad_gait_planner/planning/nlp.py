@@ -778,7 +778,7 @@ class GaitNlp:
         """The most violated per-sample row of the NLP's families at a result, or None.  For the
         ZMP the amount is how far [m] the sampled ZMP falls short of ``margin`` (the row: the
         nearest edge), for the foot loads how far it is from where every foot carries its
-        share."""
+        share (beyond the exchange tolerance)."""
         worst, worst_units = None, 0.0
         loads = (FOOT_LOAD,) if self._loads else ()
         families = (self._zmp_family, *loads, *self._slot_families, *self._kinematic_families)
@@ -793,8 +793,11 @@ class GaitNlp:
             else:
                 per_sample, layout = family.rows_per_sample, self.kinematic_layout
             index = int(np.argmin(slack))
+            # The load rows are held at the ZMP's slots, so between them they may fall short by
+            # as much as the exchange lets the ZMP fall below its margin.
+            tolerance = self.options.exchange_tolerance if family is FOOT_LOAD else 1e-6
             # Families compare by their violation relative to a unit of their own (m, rad, ...).
-            if -slack[index] > 1e-6 and (
+            if -slack[index] > tolerance and (
                 worst is None or -slack[index] / family.violation_unit > worst_units
             ):
                 segment, u = layout[index // per_sample]

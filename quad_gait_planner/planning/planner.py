@@ -268,9 +268,7 @@ class Planner:
         self, command: StepCommand, state: GaitState, margin: float
     ) -> tuple[Optional[float], Optional[NlpResult]]:
         """Largest speed (same length and height) whose gait satisfies every sampled constraint,
-        by minimising the step duration over [T, 3 T], and the search's solve; the speed is None
-        if even 3 T fails (the solve is then its least violated point), both if T is the
-        longest step."""
+        by minimising the step duration over [T, 3 T]; (None, None) if even 3 T fails."""
         upper = min(3.0 * command.step_duration, self.config.max_step_duration)
         if upper <= command.step_duration:
             return None, None
@@ -279,7 +277,7 @@ class Planner:
             command, state, margin, step_duration_bounds=(command.step_duration, upper)
         )
         if nlp.worst_violation(result, margin) is not None:
-            return None, result
+            return None, None
         return command.foot_travel / (4.0 * result.step_duration), result
 
     def _max_feasible_turn(
@@ -363,7 +361,7 @@ class Planner:
                 if fastest is not None and attempt == 0 and (feasible or not result.success):
                     # The solve stalled (the commanded speed is feasible) or stopped short (at
                     # its iteration limit it can end anywhere, far from the binding constraint):
-                    # solve again from the search's point, keep the less violated.
+                    # solve again from the feasible point the search found, keep the less violated.
                     again = nlp.solve(
                         command,
                         state,
