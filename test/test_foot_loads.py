@@ -10,6 +10,7 @@ derivation says t* = min over the support polygon's edges of dist(ZMP, edge) / (
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import replace
 
@@ -190,6 +191,22 @@ def test_a_robot_files_min_foot_load_is_its_planners_unless_one_is_given(name) -
     assert plan.success and unloaded.success, (plan.reason, unloaded.reason)
     short = RECHECK_TOLERANCE / 0.2  # n d_c >= 0.2 m for both robots' support polygons
     assert unloaded.min_load_share < share <= plan.min_load_share + short
+
+
+def test_a_loaded_command_at_its_largest_feasible_speed_is_planned() -> None:
+    """Go2's arc (10 % on every stance foot) at 95 % of the speed its refusal names: the load
+    rows, held at the ZMP's slots, fall short between them by less than the exchange tolerance,
+    and the plan is accepted (it was refused '0.0000 m short'), its loads within the re-check's
+    tolerance."""
+    planner = planner_for("go2")
+    state = GaitState.standing(planner.robot)
+    command = StepCommand(0.075, 0.04, 0.0375, turn=math.pi / 20)
+    refused = planner.plan(command, state)
+    assert not refused.success and refused.max_feasible_speed < command.speed
+    slower = replace(command, speed=0.95 * refused.max_feasible_speed, travel=None)
+    plan = planner.plan(slower, state)
+    assert plan.success, plan.reason
+    assert plan.min_load_share >= planner.config.nlp.min_foot_load - RECHECK_TOLERANCE / 0.2
 
 
 def test_a_robot_file_without_min_foot_load_plans_without_load_rows() -> None:
