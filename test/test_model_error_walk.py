@@ -125,6 +125,7 @@ def walk(salt: int, *planner_args: str) -> dict:
             lambda: commands.get_subscription_count() > 0
             and node.count_publishers("gait_plan") > 0
             and node.count_publishers("odom") > 0
+            and node.count_publishers("plant_status") > 0
             and node.count_subscribers("joint_trajectory") > 0,
             120,
             "the planner and the plant",
@@ -149,7 +150,10 @@ def walk(salt: int, *planner_args: str) -> dict:
             )
             (done,) = answers("done", "rejected", "aborted")
             assert done.state == "done", f"cycle {cycle}: {done.state}: {done.reason}"
-            executing = answers("executing")[0]  # the start (events follow in this state)
+            # The start ("N points, D s; ..."); a tip or slip is "executing" too, at its time.
+            starts = [s for s in answers("executing") if " points, " in s.reason]
+            assert starts, f"cycle {cycle}: its start status was not received"
+            executing = starts[0]
             # the samples up to the end's stamp (the plant publishes them before "done")
             end = seconds(done.header.stamp)
             client.wait_for(
