@@ -7,8 +7,8 @@ trajectory's "done".  Every foothold of every cycle (where a leg's contact_mask 
 swing to stance in the GaitPlan) is compared with the foot measured at that instant: forward
 kinematics of the plant's joint_states and odom stamped nearest it.  In fast mode the plant's
 clock starts at 0 and stands still between trajectories, so a trajectory's plan time t is at
-the plant's stamp ``executing.header.stamp + t - time[0]`` (its "executing" status is stamped
-where it starts).
+the plant's stamp ``done.header.stamp - (time[-1] - time[0]) + t`` (its "done" status is stamped
+where it ends; its "executing" status, where it starts).
 
 The same walk with the planner's state_timeout 0 (never planning from the measured state) is the
 open-loop reference: its footholds drift from the measured ones cycle after cycle; the closed
@@ -150,10 +150,9 @@ def walk(salt: int, *planner_args: str) -> dict:
             )
             (done,) = answers("done", "rejected", "aborted")
             assert done.state == "done", f"cycle {cycle}: {done.state}: {done.reason}"
-            # The start ("N points, D s; ..."); a tip or slip is "executing" too, at its time.
+            # Its start ("N points, D s; ..."); fast mode publishes its slips at its end, also as
+            # "executing".
             starts = [s for s in answers("executing") if " points, " in s.reason]
-            assert starts, f"cycle {cycle}: its start status was not received"
-            executing = starts[0]
             # the samples up to the end's stamp (the plant publishes them before "done")
             end = seconds(done.header.stamp)
             client.wait_for(
@@ -163,7 +162,11 @@ def walk(salt: int, *planner_args: str) -> dict:
                 f"cycle {cycle}'s last samples",
                 plant,
             )
-            start = seconds(executing.header.stamp)
+            # The plant's clock at the start: the end less the duration (as the start status
+            # says, when it is received: one published before the subscription matched is not).
+            start = end - (plan.time[-1] - plan.time[0])
+            for started in starts:
+                assert abs(seconds(started.header.stamp) - start) < 1e-6, (started, end)
             errors = [
                 float(np.linalg.norm(samples.feet_at(start + t)[leg] - planned))
                 for leg, t, planned in touchdowns(plan)
